@@ -1,0 +1,1 @@
+"""Subcommands of the ``texsim`` CLI; each module has ``add_parser`` and ``run``."""
