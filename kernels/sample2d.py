@@ -1,0 +1,161 @@
+"""2D texture lookups: one kernel per (min filter, mag filter, wrap u, wrap v, precision, stats).
+
+The kernel receives λbase per sample (from ``textureLod``'s lod, or from the LOD pre-pass of
+``lod_kernel`` for ``textureGrad``), applies bias and clamps, picks magnification or minification,
+selects mip levels and filters. Only the code of the configured filters is compiled in.
+"""
+
+
+import functools
+
+import warp as wp
+from sampling.kernels.lod import make_lod_funcs
+from sampling.kernels.texel import make_texel_funcs, vector_types
+
+from sampling.sampler import Filter, Wrap
+
+
+def scalar_type(precision: str) -> type:
+    """wp.float32 or wp.float64 for ``precision`` "float32" / "float64"."""
+    return {"float32": wp.float32, "float64": wp.float64}[precision]
+
+
+@functools.cache
+def lod_kernel(precision: str):
+    """λbase = log2 ρ per sample from uv derivatives (the LOD pre-pass).
+
+    Inputs: dx, dy (N vec2), size (W, H) of level 0 as vec2, out (N scalar), start index.
+    """
+    F = scalar_type(precision)
+    V2, _ = vector_types(F)
+    lod = make_lod_funcs(F)
+
+    @wp.kernel(enable_backward=False, module="unique")
+    def lod_from_grads(
+        dx: wp.array(dtype=V2), dy: wp.array(dtype=V2), size: V2, out: wp.array(dtype=F), start: int
+    ):
+        tid = wp.tid() + start
+        out[tid] = lod.lod_base(lod.rho(dx[tid], dy[tid], size))
+
+    return lod_from_grads
+
+
+@functools.cache
+def make_level_filter(F: type, linear: bool, wrap_u: Wrap, wrap_v: Wrap):
+    """``filter(texels, levels, k, s, t, border) -> (color, texels_read)`` within mip level k."""
+    tx = make_texel_funcs(F, wrap_u, wrap_v)
+    V4 = tx.V4
+    texel_filter = tx.bilinear if linear else tx.nearest
+    taps = 4 if linear else 1
+
+    @wp.func
+    def level_filter(texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, s: F, t: F, border: V4):
+        return texel_filter(texels, levels[k], s, t, border), taps
+
+    return level_filter
+
+
+@functools.cache
+def make_gl_filter(F: type, min_filter: Filter, mag_filter: Filter, wrap_u: Wrap, wrap_v: Wrap):
+    """``gl_filter(texels, levels, q, s, t, lam, border) -> (color, texels, levels_touched)``.
+
+    GL 4.6 §8.14: magnification (λ <= 0) filters level 0 with ``mag_filter``; minification uses
+    ``min_filter``, choosing and blending mip levels as §8.14.3 says. ``q`` is the last level.
+    """
+    lod = make_lod_funcs(F)
+    mag = make_level_filter(F, mag_filter == Filter.LINEAR, wrap_u, wrap_v)
+    minf = make_level_filter(F, min_filter.texel_filter_is_linear, wrap_u, wrap_v)
+    V4 = vector_types(F)[1]
+
+    if min_filter.blends_levels:
+
+        @wp.func
+        def minify(
+            texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), q: int, s: F, t: F, lam: F, border: V4
+        ):
+            if lam >= F(q):
+                c, n = minf(texels, levels, q, s, t, border)
+                return c, n, 1
+            d1 = int(wp.floor(lam))
+            f = lam - F(d1)
+            c1, n1 = minf(texels, levels, d1, s, t, border)
+            if f == F(0.0):  # the second level has weight 0: GL's sum is the first level alone
+                return c1, n1, 1
+            c2, n2 = minf(texels, levels, d1 + 1, s, t, border)
+            return (F(1.0) - f) * c1 + f * c2, n1 + n2, 2
+
+    elif min_filter.uses_mipmaps:
+
+        @wp.func
+        def minify(
+            texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), q: int, s: F, t: F, lam: F, border: V4
+        ):
+            c, n = minf(texels, levels, lod.nearest_level(lam, q), s, t, border)
+            return c, n, 1
+
+    else:
+
+        @wp.func
+        def minify(
+            texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), q: int, s: F, t: F, lam: F, border: V4
+        ):
+            c, n = minf(texels, levels, 0, s, t, border)
+            return c, n, 1
+
+    @wp.func
+    def gl_filter(
+        texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), q: int, s: F, t: F, lam: F, border: V4
+    ):
+        if lam <= F(0.0):
+            c, n = mag(texels, levels, 0, s, t, border)
+            return c, n, 1
+        cm, nm, lm = minify(texels, levels, q, s, t, lam, border)
+        return cm, nm, lm
+
+    return gl_filter
+
+
+@functools.cache
+def sample_kernel(
+    min_filter: Filter, mag_filter: Filter, wrap_u: Wrap, wrap_v: Wrap, precision: str, with_stats: bool
+):
+    """The lookup kernel of one sampler configuration.
+
+    Arguments, in order: texels (vec4 array of all built levels), levels (vec3i (offset, w, h) per
+    built level), q (last usable level), uv (N vec2), lod_base (λbase array), lod_stride (0 to
+    broadcast lod_base[0], 1 for one per sample), lod_params (vec4: clamped bias, min_lod, max_lod,
+    unused), border (vec4), out (N vec4), stats arrays lam (N), texels_read (N int32), levels_read
+    (N int32) (length 1 and unwritten without stats), start index.
+    """
+    F = scalar_type(precision)
+    V2, V4 = vector_types(F)
+    lod = make_lod_funcs(F)
+    gl_filter = make_gl_filter(F, min_filter, mag_filter, wrap_u, wrap_v)
+
+    @wp.kernel(enable_backward=False, module="unique")
+    def sample_2d(
+        texels: wp.array(dtype=V4),
+        levels: wp.array(dtype=wp.vec3i),
+        q: int,
+        uv: wp.array(dtype=V2),
+        lod_base: wp.array(dtype=F),
+        lod_stride: int,
+        lod_params: V4,
+        border: V4,
+        out: wp.array(dtype=V4),
+        st_lod: wp.array(dtype=F),
+        st_texels: wp.array(dtype=wp.int32),
+        st_levels: wp.array(dtype=wp.int32),
+        start: int,
+    ):
+        tid = wp.tid() + start
+        lam = lod.clamp_lod(lod_base[tid * lod_stride], lod_params[0], lod_params[1], lod_params[2])
+        p = uv[tid]
+        c, n, nl = gl_filter(texels, levels, q, p[0], p[1], lam, border)
+        out[tid] = c
+        if wp.static(with_stats):
+            st_lod[tid] = lam
+            st_texels[tid] = n
+            st_levels[tid] = nl
+
+    return sample_2d

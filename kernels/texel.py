@@ -1,0 +1,199 @@
+"""Texel addressing: GL wrap modes, texel coordinates and fetches (GL 4.6 §8.14.2, Table 8.20).
+
+``make_texel_funcs(F, wrap_u, wrap_v)`` returns the ``@wp.func`` pieces for one scalar type and one
+pair of wrap modes; every 2D and cube kernel composes these, so the addressing rules live here once.
+
+Float32 care: ``u·W − 1/2`` loses sub-texel bits once ``|u·W|`` is large. Periodic modes first
+reduce ``s`` to (−period, period) (``s − floor(s)`` is exact for |s| >= 1, and smaller ``s`` is left
+alone, since ``1 + s`` would round away its low bits), clamping modes clamp ``s`` to [−2, 2] (every
+texel index beyond that clamps to the same edge or border texel), and the product with the level
+size is split into a high part that is exact and a small low part, so the fraction α carries the
+error of one rounding instead of the error of ``u·W``'s rounding (see docs/conventions.md).
+"""
+
+
+import functools
+from types import SimpleNamespace
+
+import warp as wp
+
+from sampling.sampler import Wrap
+
+# fh = floor(f·SPLIT)/SPLIT keeps at most 11 significant bits of f (|f| < 2), so fh·size is exact in
+# float32 for sizes up to 8192 texels.
+SPLIT = 1024.0
+
+
+def vector_types(F: type) -> tuple[type, type]:
+    """The 2- and 4-vectors of scalar type ``F`` (wp.float32 or wp.float64)."""
+    return wp.types.vector(2, F), wp.types.vector(4, F)
+
+
+@functools.cache
+def make_wrap_func(wrap: Wrap):
+    """The integer wrap function of one mode: ``wrap(i, size) -> i'`` (Table 8.20).
+
+    Out-of-range results are possible only for CLAMP_TO_BORDER (−1 or size), meaning "border".
+    """
+    if wrap == Wrap.REPEAT:
+
+        @wp.func
+        def wrap_index(i: int, size: int) -> int:
+            r = i % size
+            if r < 0:
+                r += size
+            return r
+
+    elif wrap == Wrap.CLAMP_TO_EDGE:
+
+        @wp.func
+        def wrap_index(i: int, size: int) -> int:
+            return wp.clamp(i, 0, size - 1)
+
+    elif wrap == Wrap.CLAMP_TO_BORDER:
+
+        @wp.func
+        def wrap_index(i: int, size: int) -> int:
+            return wp.clamp(i, -1, size)
+
+    elif wrap == Wrap.MIRRORED_REPEAT:
+
+        @wp.func
+        def wrap_index(i: int, size: int) -> int:
+            period = 2 * size
+            r = i % period
+            if r < 0:
+                r += period
+            a = r - size
+            if a < 0:
+                a = -(1 + a)
+            return (size - 1) - a
+
+    elif wrap == Wrap.MIRROR_CLAMP_TO_EDGE:
+
+        @wp.func
+        def wrap_index(i: int, size: int) -> int:
+            a = i
+            if a < 0:
+                a = -(1 + a)
+            return wp.clamp(a, 0, size - 1)
+
+    else:  # pragma: no cover - the enum is closed
+        raise ValueError(f"wrap: unsupported mode {wrap!r}")
+    return wrap_index
+
+
+@functools.cache
+def make_reduce_func(F: type, wrap: Wrap):
+    """``reduce(s) -> s'``: a coordinate that addresses the same texels with fewer bits to lose.
+
+    Non-finite ``s`` (which the Python boundary rejects) maps to 0, so no input can reach an
+    undefined float-to-int conversion.
+    """
+    if wrap == Wrap.REPEAT:
+
+        @wp.func
+        def reduce_coord(s: F) -> F:
+            if not wp.isfinite(s):
+                return F(0.0)
+            if s >= F(1.0) or s < F(-1.0):  # exact only for |s| >= 1; smaller s need no reduction
+                return s - wp.floor(s)
+            return s
+
+    elif wrap == Wrap.MIRRORED_REPEAT:
+
+        @wp.func
+        def reduce_coord(s: F) -> F:
+            if not wp.isfinite(s):
+                return F(0.0)
+            if s >= F(2.0) or s < F(-2.0):  # exact only for |s| >= 2
+                return s - F(2.0) * wp.floor(s * F(0.5))
+            return s
+
+    else:
+
+        @wp.func
+        def reduce_coord(s: F) -> F:
+            if not wp.isfinite(s):
+                return F(0.0)
+            return wp.clamp(s, F(-2.0), F(2.0))
+
+    return reduce_coord
+
+
+@functools.cache
+def make_coord_func(F: type):
+    """``texel_coord(f, size, half) -> (i, alpha)`` with i + alpha = f·size − half, 0 <= alpha < 1.
+
+    ``half`` is 0.5 for LINEAR (GL's u − 1/2) and 0 for NEAREST. ``f`` must be reduced (|f| <= 2).
+    """
+
+    @wp.func
+    def texel_coord(f: F, size: int, half: F):
+        fh = wp.floor(f * F(SPLIT)) / F(SPLIT)
+        fl = f - fh
+        a = fh * F(size) - half  # exact: fh has few bits, size is an integer
+        b = fl * F(size)  # small: |fl| < 1/SPLIT
+        i = int(wp.floor(a + b))
+        alpha = (a - F(i)) + b
+        if alpha < F(0.0):
+            i -= 1
+            alpha += F(1.0)
+        if alpha >= F(1.0):
+            i += 1
+            alpha -= F(1.0)
+        return i, alpha
+
+    return texel_coord
+
+
+@functools.cache
+def make_texel_funcs(F: type, wrap_u: Wrap, wrap_v: Wrap) -> SimpleNamespace:
+    """The addressing and filtering pieces for scalar type ``F`` and wrap modes (u, v).
+
+    Returns a namespace with ``@wp.func`` members:
+        fetch(texels, lvl, i, j, border) -> vec4: texel (i, j) of the level ``lvl = (offset, w, h)``,
+            or ``border`` when (i, j) is outside it (only CLAMP_TO_BORDER produces such indices; the
+            check also keeps every read in bounds whatever the input).
+        nearest(texels, lvl, s, t, border) -> vec4: GL NEAREST within one level.
+        bilinear(texels, lvl, s, t, border) -> vec4: GL LINEAR within one level.
+    """
+    V2, V4 = vector_types(F)
+    wrap_i = make_wrap_func(wrap_u)
+    wrap_j = make_wrap_func(wrap_v)
+    reduce_s = make_reduce_func(F, wrap_u)
+    reduce_t = make_reduce_func(F, wrap_v)
+    texel_coord = make_coord_func(F)
+
+    @wp.func
+    def fetch(texels: wp.array(dtype=V4), lvl: wp.vec3i, i: int, j: int, border: V4) -> V4:
+        if i < 0 or j < 0 or i >= lvl[1] or j >= lvl[2]:
+            return border
+        return texels[lvl[0] + j * lvl[1] + i]
+
+    @wp.func
+    def nearest(texels: wp.array(dtype=V4), lvl: wp.vec3i, s: F, t: F, border: V4) -> V4:
+        iu, au = texel_coord(reduce_s(s), lvl[1], F(0.0))
+        jv, av = texel_coord(reduce_t(t), lvl[2], F(0.0))
+        return fetch(texels, lvl, wrap_i(iu, lvl[1]), wrap_j(jv, lvl[2]), border)
+
+    @wp.func
+    def bilinear(texels: wp.array(dtype=V4), lvl: wp.vec3i, s: F, t: F, border: V4) -> V4:
+        w = lvl[1]
+        h = lvl[2]
+        i0, a = texel_coord(reduce_s(s), w, F(0.5))
+        j0, b = texel_coord(reduce_t(t), h, F(0.5))
+        i1 = wrap_i(i0 + 1, w)
+        j1 = wrap_j(j0 + 1, h)
+        i0 = wrap_i(i0, w)
+        j0 = wrap_j(j0, h)
+        t00 = fetch(texels, lvl, i0, j0, border)
+        t10 = fetch(texels, lvl, i1, j0, border)
+        t01 = fetch(texels, lvl, i0, j1, border)
+        t11 = fetch(texels, lvl, i1, j1, border)
+        one = F(1.0)
+        return ((one - a) * (one - b)) * t00 + (a * (one - b)) * t10 + ((one - a) * b) * t01 + (a * b) * t11
+
+    return SimpleNamespace(
+        V2=V2, V4=V4, fetch=fetch, nearest=nearest, bilinear=bilinear, texel_coord=texel_coord
+    )

@@ -1,0 +1,61 @@
+"""Launching kernels over both cores.
+
+Warp runs a CPU launch as one serial loop on the calling thread, but releases the GIL while it
+runs. ``parallel_launch`` therefore splits the work into contiguous tiles, one per worker thread,
+each a launch whose last kernel argument is the tile's first index. On CUDA it is one launch.
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+from functools import cache
+
+# Below this many work items a second thread costs more than it saves (launch overhead ~20 µs).
+MIN_ITEMS_PER_TILE = 4096
+
+
+def cpu_threads() -> int:
+    """Worker threads for CPU launches: ``TEXSIM_THREADS`` or the usable core count."""
+    env = os.environ.get("TEXSIM_THREADS")
+    if env:
+        return max(1, int(env))
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+@cache
+def _pool(threads: int) -> ThreadPoolExecutor:
+    return ThreadPoolExecutor(max_workers=threads, thread_name_prefix="texsim-launch")
+
+
+def parallel_launch(kernel, n: int, inputs: list, device=None, threads: int | None = None) -> None:
+    """Launch ``kernel`` over ``n`` items, split over CPU threads; ``inputs`` exclude the start index.
+
+    Args:
+        kernel: a Warp kernel whose last argument is ``start: int`` and whose thread ``tid`` works
+            on item ``tid + start``.
+        n: number of work items.
+        inputs: the kernel's other arguments, in order.
+        device: Warp device (default: Warp's default device).
+        threads: worker count (default :func:`cpu_threads`).
+    """
+    import warp as wp
+
+    if n <= 0:
+        return
+    dev = wp.get_device(device)
+    threads = cpu_threads() if threads is None else threads
+    tiles = 1 if dev.is_cuda else max(1, min(threads, n // MIN_ITEMS_PER_TILE))
+    if tiles == 1:
+        wp.launch(kernel, dim=n, inputs=[*inputs, 0], device=dev)
+        return
+    bounds = [n * k // tiles for k in range(tiles + 1)]
+
+    def run(k: int) -> None:
+        wp.launch(kernel, dim=bounds[k + 1] - bounds[k], inputs=[*inputs, bounds[k]], device=dev)
+
+    for future in [_pool(threads).submit(run, k) for k in range(tiles)]:
+        future.result()

@@ -1,0 +1,59 @@
+"""Argument checks shared by every public function.
+
+Each check raises ``TypeError`` (wrong kind of value) or ``ValueError`` (wrong shape, range or
+non-finite values) with a message that starts with the argument's name and says what was expected.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def coordinate_array(
+    value: object, name: str, *, last_dim: int | None, dtype: type = np.float32, finite: bool = True
+) -> np.ndarray:
+    """Convert ``value`` to a C-contiguous float array and check its shape and values.
+
+    Args:
+        value: array-like of real numbers.
+        name: the argument's name, used in error messages.
+        last_dim: required size of the last axis, or None for any shape.
+        dtype: the dtype of the returned array (float32 or float64).
+        finite: reject NaN and infinity.
+
+    Returns:
+        The converted array (a view when no conversion was needed).
+    """
+    if isinstance(value, (str, bytes)) or value is None:
+        raise TypeError(f"{name}: expected an array of real numbers, got {type(value).__name__}")
+    arr = np.asarray(value)
+    if arr.dtype == object or not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)):
+        raise TypeError(f"{name}: expected real numbers, got dtype {arr.dtype}")
+    if arr.dtype == np.bool_:
+        raise TypeError(f"{name}: expected real numbers, got dtype bool")
+    if last_dim is not None and (arr.ndim == 0 or arr.shape[-1] != last_dim):
+        raise ValueError(f"{name}: expected shape (..., {last_dim}), got {arr.shape}")
+    if finite and arr.size and not np.isfinite(arr).all():
+        bad = int(np.size(arr) - np.count_nonzero(np.isfinite(arr)))
+        raise ValueError(f"{name}: contains {bad} non-finite value(s) (NaN or inf)")
+    return np.asarray(arr, dtype=dtype, order="C")  # ascontiguousarray would make 0-d arrays 1-d
+
+
+def matching_shape(arr: np.ndarray, name: str, shape: tuple[int, ...], other: str) -> None:
+    """Check that ``arr`` has ``shape`` (the shape of argument ``other``)."""
+    if arr.shape != shape:
+        raise ValueError(f"{name}: shape {arr.shape} does not match {other}'s shape {shape}")
+
+
+def choice(value: object, name: str, valid: tuple[str, ...]) -> str:
+    """Check that ``value`` is one of the strings ``valid``."""
+    if not isinstance(value, str) or value not in valid:
+        raise ValueError(f"{name}: expected one of {', '.join(map(repr, valid))}, got {value!r}")
+    return value
+
+
+def positive_int(value: object, name: str) -> int:
+    """Check that ``value`` is an integer >= 1."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{name}: expected an integer >= 1, got {value!r}")
+    return int(value)

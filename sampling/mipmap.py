@@ -1,0 +1,182 @@
+"""Mip chains: GL level sizes, lazily built levels, and their device storage.
+
+Level k has size ``max(1, floor(W / 2^k)) x max(1, floor(H / 2^k))`` down to 1x1 (GL 4.6 §8.14.3).
+Each level is built from the one above it, separably, only when a lookup first needs it:
+
+* ``"box"``: an even axis by the 2-tap box (so power-of-two levels are the 2x2 box); an odd axis
+  n = 2m + 1 by the area-exact box out[i] = [(m−i)·x[2i] + m·x[2i+1] + (i+1)·x[2i+2]] / (2m+1),
+  which weighs every input texel by the area it shares with the output texel, so no row or column
+  is dropped.
+* ``"lanczos"``: a Lanczos-3 windowed sinc scaled to the level ratio (sharper; may ring, and is not
+  clamped, so an HDR level may overshoot its parent's range). Edges clamp.
+
+All levels are built in linear light (a texture's data is decoded to linear when loaded).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+MIP_FILTERS = ("box", "lanczos")
+
+
+def level_sizes(width: int, height: int) -> list[tuple[int, int]]:
+    """GL mip level sizes (w, h) from level 0 down to 1x1."""
+    sizes = [(width, height)]
+    while sizes[-1] != (1, 1):
+        w, h = sizes[-1]
+        sizes.append((max(1, w // 2), max(1, h // 2)))
+    return sizes
+
+
+def _box_axis(x: np.ndarray, axis: int) -> np.ndarray:
+    n = x.shape[axis]
+    if n == 1:
+        return x
+    x = np.moveaxis(x, axis, 0)
+    m = n // 2
+    if n % 2 == 0:
+        out = 0.5 * (x[0::2] + x[1::2])
+    else:
+        i = np.arange(m, dtype=np.float64).reshape((m,) + (1,) * (x.ndim - 1))
+        out = ((m - i) * x[0 : 2 * m : 2] + m * x[1 : 2 * m : 2] + (i + 1) * x[2 : 2 * m + 1 : 2]) / n
+    return np.moveaxis(out, 0, axis)
+
+
+def _lanczos_axis(x: np.ndarray, axis: int, lobes: int = 3) -> np.ndarray:
+    n = x.shape[axis]
+    if n == 1:
+        return x
+    m = n // 2
+    scale = n / m
+    centres = (np.arange(m) + 0.5) * scale - 0.5  # output texel centres in input texel units
+    radius = lobes * scale
+    first = np.floor(centres - radius).astype(int) + 1
+    taps = int(np.ceil(2 * radius)) + 1
+    idx = first[:, None] + np.arange(taps)[None, :]
+    d = (idx - centres[:, None]) / scale
+    w = np.sinc(d) * np.sinc(d / lobes) * (np.abs(d) < lobes)
+    w /= w.sum(axis=1, keepdims=True)
+    x = np.moveaxis(x, axis, 0)
+    gathered = x[np.clip(idx, 0, n - 1)]  # (m, taps, ...)
+    out = np.einsum("mt,mt...->m...", w, gathered)
+    return np.moveaxis(out, 0, axis)
+
+
+_AXIS_FILTERS = {"box": _box_axis, "lanczos": _lanczos_axis}
+
+
+def downsample(level: np.ndarray, filter: str = "box") -> np.ndarray:
+    """The next mip level of ``level`` (H, W, C), computed in float64, returned as float32."""
+    axis_filter = _AXIS_FILTERS[filter]
+    x = level.astype(np.float64)
+    return axis_filter(axis_filter(x, 1), 0).astype(np.float32)
+
+
+@dataclass(frozen=True)
+class TexelStorage:
+    """Levels 0..n−1 of a chain packed for the kernels (see docs/architecture.md).
+
+    Attributes:
+        texels: wp.array of vec4 (float32 or float64), every built level row-major, one after another.
+        levels: wp.array of vec3i, (offset, width, height) per level.
+        num_levels: how many levels are packed.
+    """
+
+    texels: object
+    levels: object
+    num_levels: int
+
+
+def pack_rgba(levels: Sequence[np.ndarray], dtype: type) -> tuple[np.ndarray, np.ndarray]:
+    """Pack (h, w, C) levels into one (N, 4) array (missing channels 0, alpha 1) and a level table."""
+    total = sum(lv.shape[0] * lv.shape[1] for lv in levels)
+    flat = np.zeros((total, 4), dtype=dtype)
+    flat[:, 3] = 1.0
+    table = np.zeros((len(levels), 3), dtype=np.int32)
+    offset = 0
+    for k, lv in enumerate(levels):
+        h, w, c = lv.shape
+        flat[offset : offset + h * w, :c] = lv.reshape(h * w, c)
+        table[k] = (offset, w, h)
+        offset += h * w
+    return flat, table
+
+
+class MipChain:
+    """The mip pyramid of one texture, built lazily.
+
+    Args:
+        level0: float32 (H, W, C) linear texels.
+        filter: ``"box"`` or ``"lanczos"`` (see the module docstring).
+        explicit: levels 1.. given by the user (each of GL size), used instead of building.
+    """
+
+    def __init__(self, level0: np.ndarray, filter: str = "box", explicit: Sequence[np.ndarray] = ()):
+        if filter not in MIP_FILTERS:
+            raise ValueError(f"filter: expected one of {MIP_FILTERS}, got {filter!r}")
+        self.filter = filter
+        h, w = level0.shape[:2]
+        self.sizes = level_sizes(w, h)
+        self.channels = level0.shape[2]
+        self._levels: list[np.ndarray] = [level0, *explicit]
+        self._storage: dict[tuple, TexelStorage] = {}
+        self.explicit = bool(explicit)
+
+    @property
+    def num_levels(self) -> int:
+        """Levels in the full GL chain (q + 1), built or not."""
+        return len(self.sizes)
+
+    @property
+    def built(self) -> int:
+        """How many levels exist now (level 0 counts)."""
+        return len(self._levels)
+
+    def ensure(self, last: int) -> None:
+        """Build every level up to ``last`` (inclusive), each from its parent."""
+        last = min(int(last), self.num_levels - 1)
+        while len(self._levels) <= last:
+            self._levels.append(downsample(self._levels[-1], self.filter))
+
+    def level(self, k: int) -> np.ndarray:
+        """Level ``k`` as float32 (h, w, C), building it (and its parents) if needed."""
+        if not 0 <= k < self.num_levels:
+            raise ValueError(f"k: level {k} outside 0..{self.num_levels - 1}")
+        self.ensure(k)
+        return self._levels[k]
+
+    @property
+    def bytes_per_level(self) -> list[int]:
+        """Bytes of each level of the full chain as float32 texels with this chain's channels."""
+        return [w * h * self.channels * 4 for w, h in self.sizes]
+
+    @property
+    def overhead(self) -> float:
+        """Memory of levels 1..q as a fraction of level 0 (1/3 in the limit for power-of-two)."""
+        b = self.bytes_per_level
+        return sum(b[1:]) / b[0]
+
+    def storage(self, num_levels: int, precision: str, device: object) -> TexelStorage:
+        """Levels 0..num_levels−1 packed on ``device`` in ``precision``, cached until more are built."""
+        import warp as wp
+
+        num_levels = max(1, min(num_levels, self.num_levels))
+        key = (precision, str(device))
+        cached = self._storage.get(key)
+        if cached is not None and cached.num_levels >= num_levels:
+            return cached
+        self.ensure(num_levels - 1)
+        dtype = np.float32 if precision == "float32" else np.float64
+        flat, table = pack_rgba(self._levels[:num_levels], dtype)
+        vec = wp.vec4f if precision == "float32" else wp.vec4d
+        storage = TexelStorage(
+            texels=wp.array(flat, dtype=vec, device=device),
+            levels=wp.array(table, dtype=wp.vec3i, device=device),
+            num_levels=num_levels,
+        )
+        self._storage[key] = storage
+        return storage

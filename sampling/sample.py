@@ -1,0 +1,193 @@
+"""``sample()``: 2D texture lookups exactly as GL 4.6 §8.14 defines them.
+
+Flow: validate at the boundary → λbase per sample (explicit ``lod``, or the LOD pre-pass kernel on
+the derivatives) → build only the mip levels some sample reaches → one specialised kernel launch,
+split over the CPU cores.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sampling import _validate
+from sampling._buffers import from_warp, output_array, to_warp
+from sampling._launch import parallel_launch
+from sampling._warp import init_warp
+from sampling.sampler import Filter, Sampler
+from sampling.texture import Texture
+
+PRECISIONS = ("float32", "float64")
+
+
+@dataclass
+class SampleStats:
+    """Per-sample cost and LOD of a lookup; every array has the shape of ``uv`` without its last axis.
+
+    Attributes:
+        lod: λ after bias and clamps (float32).
+        probes: filter probes taken (1 for the GL filters; the anisotropic probe count N).
+        texels: texel reads (1 per NEAREST probe and level, 4 per LINEAR).
+        levels: mip levels read (1 or 2).
+    """
+
+    lod: np.ndarray
+    probes: np.ndarray
+    texels: np.ndarray
+    levels: np.ndarray
+
+
+def clamped_bias(sampler: Sampler) -> float:
+    """The sampler's bias clamped to ±MAX_TEXTURE_LOD_BIAS (GL 4.6 eq. 8.6)."""
+    from sampling.kernels.lod import MAX_TEXTURE_LOD_BIAS
+
+    return float(np.clip(sampler.lod_bias, -MAX_TEXTURE_LOD_BIAS, MAX_TEXTURE_LOD_BIAS))
+
+
+def levels_needed(sampler: Sampler, lam_max: float, q: int) -> int:
+    """How many levels (from 0) a lookup reads when its largest λ is ``lam_max``."""
+    f = sampler.min_filter
+    if not f.uses_mipmaps or not lam_max > 0.0:
+        return 1
+    if f.blends_levels:
+        if lam_max >= q:
+            return q + 1
+        d1 = int(np.floor(lam_max))
+        return d1 + (2 if lam_max > d1 else 1)
+    return min(max(int(np.ceil(lam_max + 0.5)) - 1, 0), q) + 1
+
+
+def lod_base_array(
+    texture: Texture, uv_shape: tuple, duv_dx, duv_dy, lod, dtype: type, device
+) -> tuple[np.ndarray, int]:
+    """λbase per sample and its stride (0: one value for all) from ``lod`` or the derivatives."""
+    import warp as wp
+
+    from sampling.kernels.sample2d import lod_kernel
+
+    if duv_dx is not None:
+        dx = _validate.coordinate_array(duv_dx, "duv_dx", last_dim=2, dtype=dtype)
+        dy = _validate.coordinate_array(duv_dy, "duv_dy", last_dim=2, dtype=dtype)
+        _validate.matching_shape(dx, "duv_dx", uv_shape + (2,), "uv")
+        _validate.matching_shape(dy, "duv_dy", uv_shape + (2,), "uv")
+        n = dx.size // 2
+        vec2 = wp.types.vector(2, wp.float32 if dtype == np.float32 else wp.float64)
+        out = output_array((n,), dtype)
+        w_out = to_warp(out, wp.float32 if dtype == np.float32 else wp.float64, device)
+        size = vec2(float(texture.width), float(texture.height))
+        kernel = lod_kernel("float32" if dtype == np.float32 else "float64")
+        parallel_launch(
+            kernel, n, [to_warp(dx.reshape(n, 2), vec2, device), to_warp(dy.reshape(n, 2), vec2, device), size, w_out],
+            device,
+        )
+        return from_warp(w_out, out), 1
+    if lod is None:
+        return np.zeros(1, dtype=dtype), 0
+    lam = _validate.coordinate_array(lod, "lod", last_dim=None, dtype=dtype)
+    if lam.ndim == 0:
+        return lam.reshape(1), 0
+    _validate.matching_shape(lam, "lod", uv_shape, "uv without its last axis")
+    return lam.reshape(-1), 1
+
+
+def sample(
+    texture: Texture,
+    sampler: Sampler,
+    uv: np.ndarray,
+    duv_dx: np.ndarray | None = None,
+    duv_dy: np.ndarray | None = None,
+    *,
+    lod: float | np.ndarray | None = None,
+    stats: bool = False,
+    precision: str = "float32",
+    device: str | None = "cpu",
+) -> np.ndarray | tuple[np.ndarray, SampleStats]:
+    """Sample a 2D texture at ``uv`` as GL's textureGrad / textureLod would.
+
+    Args:
+        texture: the texture; its mip chain is built lazily, only up to the levels read.
+        sampler: filters, wrap modes, LOD bias and clamps.
+        uv: float array (..., 2): normalised coordinates (u, v); texel (i, j) is centred at
+            ((i + 0.5) / W, (j + 0.5) / H). Must be finite.
+        duv_dx: float array (..., 2): ∂(u, v)/∂x in normalised units per pixel (textureGrad's dPdx).
+        duv_dy: float array (..., 2): ∂(u, v)/∂y. Give both derivatives or neither.
+        lod: explicit λbase (textureLod): a scalar or an array of shape ``uv.shape[:-1]``. The
+            sampler's bias and clamps still apply, as in GL. With neither ``lod`` nor derivatives,
+            λbase = 0.
+        stats: also return a :class:`SampleStats`.
+        precision: ``"float32"`` (default) or ``"float64"``: the arithmetic of the kernel (texels are
+            the same float32 values in both).
+        device: Warp device, ``"cpu"`` (default) or ``"cuda:0"``.
+
+    Returns:
+        Colours (..., C) in linear space (float32; float64 with ``precision="float64"``), and with
+        ``stats=True`` the pair ``(colours, stats)``.
+
+    Raises:
+        TypeError: ``texture`` or ``sampler`` of the wrong type, non-numeric arrays.
+        ValueError: wrong shapes, non-finite coordinates, derivatives or lod, unknown precision,
+            both ``lod`` and derivatives given, or only one derivative.
+    """
+    import warp as wp
+
+    from sampling.kernels.sample2d import sample_kernel, scalar_type
+
+    if not isinstance(texture, Texture):
+        raise TypeError(f"texture: expected sampling.Texture, got {type(texture).__name__}")
+    if not isinstance(sampler, Sampler):
+        raise TypeError(f"sampler: expected sampling.Sampler, got {type(sampler).__name__}")
+    _validate.choice(precision, "precision", PRECISIONS)
+    if (duv_dx is None) != (duv_dy is None):
+        raise ValueError("duv_dx, duv_dy: give both derivatives or neither")
+    if duv_dx is not None and lod is not None:
+        raise ValueError("lod: give either lod or the derivatives duv_dx/duv_dy, not both")
+    init_warp()
+    dtype = np.float32 if precision == "float32" else np.float64
+    uv = _validate.coordinate_array(uv, "uv", last_dim=2, dtype=dtype)
+    shape = uv.shape[:-1]
+    n = uv.size // 2
+    F = scalar_type(precision)
+    V2, V4 = wp.types.vector(2, F), wp.types.vector(4, F)
+
+    lam_base, stride = lod_base_array(texture, shape, duv_dx, duv_dy, lod, dtype, device)
+    chain = texture.mipmaps()
+    bias = clamped_bias(sampler)
+    num_levels = 1
+    if n and sampler.uses_mipmaps:
+        lam_max = dtype(np.max(lam_base)) + dtype(bias)  # the kernel's own rounding of λbase + bias
+        lam_max = float(np.clip(lam_max, sampler.min_lod, sampler.max_lod))
+        num_levels = levels_needed(sampler, lam_max, chain.num_levels - 1)
+    storage = chain.storage(num_levels, precision, device)
+
+    out = output_array((n, 4), dtype)
+    want = stats
+    st = [output_array((n if want else 1,), t) for t in (dtype, np.int32, np.int32)]
+    if n:
+        kernel = sample_kernel(
+            sampler.min_filter, sampler.mag_filter, sampler.wrap_u, sampler.wrap_v, precision, want
+        )
+        w_out = to_warp(out, V4, device)
+        w_st = [to_warp(a, t, device) for a, t in zip(st, (F, wp.int32, wp.int32), strict=True)]
+        inputs = [
+            storage.texels, storage.levels, storage.num_levels - 1,
+            to_warp(uv.reshape(n, 2), V2, device), to_warp(lam_base, F, device), stride,
+            V4(bias, sampler.min_lod, sampler.max_lod, 0.0), V4(*sampler.border_color),
+            w_out, *w_st,
+        ]  # fmt: skip
+        parallel_launch(kernel, n, inputs, device)
+        from_warp(w_out, out)
+        for w, a in zip(w_st, st, strict=True):
+            from_warp(w, a)
+    colours = out[:, : texture.channels].reshape(shape + (texture.channels,))
+    if not stats:
+        return colours
+    return colours, SampleStats(
+        lod=st[0].reshape(shape).astype(np.float32),
+        probes=np.ones(shape, dtype=np.int32),
+        texels=st[1].reshape(shape),
+        levels=st[2].reshape(shape),
+    )
+
+
+__all__ = ["SampleStats", "sample", "Filter"]

@@ -1,0 +1,126 @@
+"""Sampler state: the GL texture parameters that decide how a lookup filters.
+
+Strings given by users are validated once, here, and turned into enums; kernels are specialised on
+the enum values, never on strings.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+
+
+class Filter(enum.IntEnum):
+    """Minification / magnification filters (GL 4.6 §8.14, §8.15)."""
+
+    NEAREST = 0
+    LINEAR = 1
+    NEAREST_MIPMAP_NEAREST = 2
+    LINEAR_MIPMAP_NEAREST = 3
+    NEAREST_MIPMAP_LINEAR = 4
+    LINEAR_MIPMAP_LINEAR = 5
+
+    @property
+    def uses_mipmaps(self) -> bool:
+        """True for the four ``*_mipmap_*`` filters."""
+        return self >= Filter.NEAREST_MIPMAP_NEAREST
+
+    @property
+    def texel_filter_is_linear(self) -> bool:
+        """True when the filter within one level is bilinear (LINEAR, LINEAR_MIPMAP_*)."""
+        return self in (Filter.LINEAR, Filter.LINEAR_MIPMAP_NEAREST, Filter.LINEAR_MIPMAP_LINEAR)
+
+    @property
+    def blends_levels(self) -> bool:
+        """True for ``*_MIPMAP_LINEAR``: two levels blended by frac(λ)."""
+        return self in (Filter.NEAREST_MIPMAP_LINEAR, Filter.LINEAR_MIPMAP_LINEAR)
+
+
+class Wrap(enum.IntEnum):
+    """Texture wrap modes (GL 4.6 Table 8.20)."""
+
+    REPEAT = 0
+    CLAMP_TO_EDGE = 1
+    MIRRORED_REPEAT = 2
+    CLAMP_TO_BORDER = 3
+    MIRROR_CLAMP_TO_EDGE = 4
+
+
+def parse_enum(enum_type: type[enum.IntEnum], value: object, argument: str) -> enum.IntEnum:
+    """Turn a string (case-insensitive) or enum member into ``enum_type``.
+
+    Raises:
+        ValueError: naming ``argument`` and listing the valid values.
+    """
+    if isinstance(value, enum_type):
+        return value
+    if isinstance(value, str):
+        try:
+            return enum_type[value.strip().upper()]
+        except KeyError:
+            pass
+    valid = ", ".join(repr(m.name.lower()) for m in enum_type)
+    raise ValueError(f"{argument}: unknown value {value!r}; valid values are {valid}")
+
+
+@dataclass(frozen=True)
+class Sampler:
+    """GL sampler object state.
+
+    Attributes:
+        min_filter: filter when minifying (λ > 0): one of ``Filter``'s names, lower case.
+        mag_filter: filter when magnifying (λ <= 0): ``"nearest"`` or ``"linear"``.
+        wrap_u: wrap mode along u (GL's S): one of ``Wrap``'s names, lower case.
+        wrap_v: wrap mode along v (GL's T).
+        border_color: RGBA colour of texels outside the image under ``clamp_to_border``.
+        lod_bias: added to log2(ρ) (GL's TEXTURE_LOD_BIAS plus any shader bias).
+        min_lod: lower clamp of λ (GL's TEXTURE_MIN_LOD).
+        max_lod: upper clamp of λ (GL's TEXTURE_MAX_LOD).
+        max_anisotropy: EXT_texture_filter_anisotropic's maximum degree; 1 disables anisotropy.
+    """
+
+    min_filter: Filter | str = Filter.LINEAR_MIPMAP_LINEAR
+    mag_filter: Filter | str = Filter.LINEAR
+    wrap_u: Wrap | str = Wrap.REPEAT
+    wrap_v: Wrap | str = Wrap.REPEAT
+    border_color: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    lod_bias: float = 0.0
+    min_lod: float = -1000.0
+    max_lod: float = 1000.0
+    max_anisotropy: float = 1.0
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "min_filter", parse_enum(Filter, self.min_filter, "min_filter"))
+        mag = parse_enum(Filter, self.mag_filter, "mag_filter")
+        if mag not in (Filter.NEAREST, Filter.LINEAR):
+            raise ValueError(f"mag_filter: must be 'nearest' or 'linear', got {mag.name.lower()!r}")
+        set_(self, "mag_filter", mag)
+        set_(self, "wrap_u", parse_enum(Wrap, self.wrap_u, "wrap_u"))
+        set_(self, "wrap_v", parse_enum(Wrap, self.wrap_v, "wrap_v"))
+        border = tuple(float(c) for c in self.border_color)
+        if len(border) != 4 or not all(math.isfinite(c) for c in border):
+            raise ValueError(f"border_color: expected 4 finite floats (RGBA), got {self.border_color!r}")
+        set_(self, "border_color", border)
+        for name in ("lod_bias", "min_lod", "max_lod", "max_anisotropy"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
+                raise ValueError(f"{name}: expected a number, got {value!r}")
+            set_(self, name, float(value))
+        if not math.isfinite(self.lod_bias):
+            raise ValueError(f"lod_bias: must be finite, got {self.lod_bias}")
+        if self.min_lod > self.max_lod:
+            raise ValueError(f"min_lod ({self.min_lod}) must be <= max_lod ({self.max_lod})")
+        if not (self.max_anisotropy >= 1.0 and math.isfinite(self.max_anisotropy)):
+            raise ValueError(f"max_anisotropy: must be a finite number >= 1, got {self.max_anisotropy}")
+
+    @property
+    def uses_mipmaps(self) -> bool:
+        """True when minification reads mip levels below level 0."""
+        return self.min_filter.uses_mipmaps
+
+    @property
+    def needs_lod(self) -> bool:
+        """True when λ changes the result: mipmapping, or different min and mag filters."""
+        return self.uses_mipmaps or self.min_filter != self.mag_filter

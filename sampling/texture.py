@@ -1,0 +1,157 @@
+"""2D textures: level-0 texels in linear light, their colour space, and their mip chain.
+
+``data[j, i]`` is the texel centred at u = (i + 0.5) / W, v = (j + 0.5) / H: row j = 0 is v's low end,
+the layout glTexImage2D gives a row-major array (see docs/conventions.md).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+
+import numpy as np
+
+from sampling.mipmap import MIP_FILTERS, MipChain, level_sizes
+
+COLOR_SPACES = ("linear", "srgb")
+_NORMALIZED = {np.dtype(np.uint8): 255.0, np.dtype(np.uint16): 65535.0}
+_FLOATS = (np.dtype(np.float16), np.dtype(np.float32), np.dtype(np.float64))
+
+
+def srgb_to_linear(c: np.ndarray) -> np.ndarray:
+    """The sRGB EOTF (IEC 61966-2-1), as GL's SRGB8 formats decode: float64 in, float64 out."""
+    c = np.asarray(c, dtype=np.float64)
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+def linear_to_srgb(c: np.ndarray) -> np.ndarray:
+    """The inverse of :func:`srgb_to_linear`, clamping to [0, 1] first."""
+    c = np.clip(np.asarray(c, dtype=np.float64), 0.0, 1.0)
+    return np.where(c <= 0.0031308, c * 12.92, 1.055 * c ** (1 / 2.4) - 0.055)
+
+
+def to_linear_float(data: object, name: str, color_space: str | None) -> np.ndarray:
+    """Validate texel data and convert it to linear float32 (H, W, C).
+
+    uint8/uint16 are normalised (÷255, ÷65535); floats are taken as they are. With ``"srgb"`` the
+    colour channels (all of them for 1 and 2 channels, RGB for 3 and 4; alpha stays linear, as GL's
+    SRGB8_ALPHA8) are decoded. ``color_space=None`` means sRGB for uint8 data, linear otherwise.
+    """
+    if not isinstance(data, np.ndarray):
+        raise TypeError(f"{name}: expected a NumPy array, got {type(data).__name__}")
+    if data.dtype not in _NORMALIZED and data.dtype not in _FLOATS:
+        raise TypeError(f"{name}: dtype {data.dtype} not supported; use uint8, uint16, float16, float32 or float64")
+    if data.ndim == 2:
+        data = data[:, :, None]
+    if data.ndim != 3 or not 1 <= data.shape[2] <= 4:
+        raise ValueError(f"{name}: expected shape (H, W) or (H, W, C) with C in 1..4, got {data.shape}")
+    if data.shape[0] == 0 or data.shape[1] == 0:
+        raise ValueError(f"{name}: texture is empty (shape {data.shape})")
+    if color_space is None:
+        color_space = "srgb" if data.dtype == np.uint8 else "linear"
+    if color_space not in COLOR_SPACES:
+        raise ValueError(f"color_space: expected one of {COLOR_SPACES}, got {color_space!r}")
+    if data.dtype in _NORMALIZED:
+        values = data.astype(np.float64) / _NORMALIZED[data.dtype]
+    else:
+        values = data.astype(np.float64)
+        if not np.isfinite(values).all():
+            raise ValueError(f"{name}: contains non-finite texel values (NaN or inf)")
+    if color_space == "srgb":
+        colour = values.shape[2] if values.shape[2] <= 2 else 3
+        values[..., :colour] = srgb_to_linear(values[..., :colour])
+    return np.ascontiguousarray(values, dtype=np.float32)
+
+
+class Texture:
+    """A 2D texture: level 0 in linear float32 and a lazily built mip chain.
+
+    Args:
+        data: array (H, W) or (H, W, C), C in 1..4; uint8, uint16, float16, float32 or float64.
+        color_space: ``"srgb"`` or ``"linear"``: the encoding of ``data``; None picks sRGB for uint8
+            and linear for the rest. sRGB data is decoded to linear before any filtering.
+        mip_levels: explicit levels 1..n (each of GL size for its level, same channels as ``data``,
+            same colour space); missing levels below the last one given are built from it.
+        mip_filter: downsampling filter for built levels: ``"box"`` (default) or ``"lanczos"``.
+        name: a label for reports.
+    """
+
+    def __init__(
+        self,
+        data: np.ndarray,
+        *,
+        color_space: str | None = None,
+        mip_levels: Sequence[np.ndarray] | None = None,
+        mip_filter: str = "box",
+        name: str = "",
+    ):
+        self.data = to_linear_float(data, "data", color_space)
+        self.name = name
+        if mip_filter not in MIP_FILTERS:
+            raise ValueError(f"mip_filter: expected one of {MIP_FILTERS}, got {mip_filter!r}")
+        self.mip_filter = mip_filter
+        explicit = []
+        if mip_levels is not None:
+            sizes = level_sizes(self.width, self.height)
+            if len(mip_levels) > len(sizes) - 1:
+                raise ValueError(f"mip_levels: {len(mip_levels)} levels given, the chain has {len(sizes) - 1}")
+            for k, lv in enumerate(mip_levels, start=1):
+                arr = to_linear_float(lv, f"mip_levels[{k - 1}]", color_space)
+                w, h = sizes[k]
+                if arr.shape != (h, w, self.channels):
+                    raise ValueError(
+                        f"mip_levels[{k - 1}]: level {k} must have shape {(h, w, self.channels)}, got {arr.shape}"
+                    )
+                explicit.append(arr)
+        self._chains: dict[str, MipChain] = {}
+        if explicit:
+            self._chains[mip_filter] = MipChain(self.data, mip_filter, explicit)
+
+    @classmethod
+    def from_file(cls, path: str | os.PathLike, *, color_space: str | None = None, **kwargs) -> Texture:
+        """Load an image file through imageio (8-bit files default to sRGB, as images are stored).
+
+        Raises:
+            FileNotFoundError: naming the file when it does not exist.
+            ValueError: naming the file when it is not a readable image.
+        """
+        import imageio.v3 as iio
+
+        path = os.fspath(path)
+        if not os.path.isfile(path):
+            raise FileNotFoundError(f"path: no such file: {path}")
+        try:
+            data = np.asarray(iio.imread(path))
+        except Exception as exc:  # imageio raises many types for unreadable files
+            raise ValueError(f"path: cannot read {path} as an image: {exc}") from exc
+        kwargs.setdefault("name", os.path.basename(path))
+        return cls(data, color_space=color_space, **kwargs)
+
+    @property
+    def width(self) -> int:
+        """Level-0 width W in texels."""
+        return self.data.shape[1]
+
+    @property
+    def height(self) -> int:
+        """Level-0 height H in texels."""
+        return self.data.shape[0]
+
+    @property
+    def channels(self) -> int:
+        """Channels C (1..4)."""
+        return self.data.shape[2]
+
+    def mipmaps(self, filter: str | None = None) -> MipChain:
+        """The mip chain built with ``filter`` (default: this texture's ``mip_filter``).
+
+        Levels are built only when a lookup or :meth:`MipChain.level` needs them.
+        """
+        filter = self.mip_filter if filter is None else filter
+        chain = self._chains.get(filter)
+        if chain is None:
+            chain = self._chains[filter] = MipChain(self.data, filter)
+        return chain
+
+    def __repr__(self) -> str:
+        return f"Texture({self.width}x{self.height}x{self.channels}, name={self.name!r})"

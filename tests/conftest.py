@@ -1,0 +1,39 @@
+"""Shared fixtures: the Warp device list and output poisoning."""
+
+import os
+import sys
+
+import pytest
+
+sys.path.insert(0, os.path.dirname(__file__))  # tests/glref.py and friends import as plain modules
+
+from sampling._buffers import POISON  # noqa: E402
+from sampling._warp import init_warp  # noqa: E402
+
+init_warp()
+
+
+def _devices() -> list[str]:
+    import warp as wp
+
+    devices = ["cpu"]
+    if wp.is_cuda_available():
+        devices.append("cuda:0")
+    return devices
+
+
+DEVICES = _devices()
+
+
+@pytest.fixture(params=DEVICES)
+def device(request) -> str:
+    """Every Warp device the machine has: cpu, plus cuda:0 when present."""
+    return request.param
+
+
+@pytest.fixture(autouse=True)
+def poison_outputs():
+    """Fill every kernel output with NaN before launch, so unwritten elements show up."""
+    POISON.enabled = True
+    yield
+    POISON.enabled = False
