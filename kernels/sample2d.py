@@ -131,6 +131,10 @@ def sample_kernel(
     V2, V4 = vector_types(F)
     lod = make_lod_funcs(F)
     gl_filter = make_gl_filter(F, min_filter, mag_filter, wrap_u, wrap_v)
+    # With one non-mipmap filter for both magnification and minification λ changes nothing: the
+    # kernel skips it (lod_base is not read; st_lod gets λ all the same when stats are asked for).
+    lod_free = not min_filter.uses_mipmaps and min_filter == mag_filter
+    level0 = make_level_filter(F, min_filter == Filter.LINEAR, wrap_u, wrap_v)
 
     @wp.kernel(enable_backward=False, module="unique")
     def sample_2d(
@@ -149,8 +153,12 @@ def sample_kernel(
         start: int,
     ):
         tid = wp.tid() + start
-        lam = lod.clamp_lod(lod_base[tid * lod_stride], lod_params[0], lod_params[1], lod_params[2])
         p = uv[tid]
+        if wp.static(lod_free and not with_stats):
+            c0, n0 = level0(texels, levels, 0, p[0], p[1], border)
+            out[tid] = c0
+            return
+        lam = lod.clamp_lod(lod_base[tid * lod_stride], lod_params[0], lod_params[1], lod_params[2])
         c, n, nl = gl_filter(texels, levels, q, p[0], p[1], lam, border)
         out[tid] = c
         if wp.static(with_stats):

@@ -153,8 +153,8 @@ def make_texel_funcs(F: type, wrap_u: Wrap, wrap_v: Wrap) -> SimpleNamespace:
 
     Returns a namespace with ``@wp.func`` members:
         fetch(texels, lvl, i, j, border) -> vec4: texel (i, j) of the level ``lvl = (offset, w, h)``,
-            or ``border`` when (i, j) is outside it (only CLAMP_TO_BORDER produces such indices; the
-            check also keeps every read in bounds whatever the input).
+            or ``border`` when (i, j) is outside it. (i, j) must come from this namespace's wrap
+            functions, which keep them in bounds for any integer input.
         nearest(texels, lvl, s, t, border) -> vec4: GL NEAREST within one level.
         bilinear(texels, lvl, s, t, border) -> vec4: GL LINEAR within one level.
     """
@@ -165,10 +165,19 @@ def make_texel_funcs(F: type, wrap_u: Wrap, wrap_v: Wrap) -> SimpleNamespace:
     reduce_t = make_reduce_func(F, wrap_v)
     texel_coord = make_coord_func(F)
 
+    # Only CLAMP_TO_BORDER's wrap yields indices outside the level (meaning "border"); every other
+    # wrap function maps any integer into [0, size − 1], so only border axes pay for the check.
+    border_u = wrap_u == Wrap.CLAMP_TO_BORDER
+    border_v = wrap_v == Wrap.CLAMP_TO_BORDER
+
     @wp.func
     def fetch(texels: wp.array(dtype=V4), lvl: wp.vec3i, i: int, j: int, border: V4) -> V4:
-        if i < 0 or j < 0 or i >= lvl[1] or j >= lvl[2]:
-            return border
+        if wp.static(border_u):
+            if i < 0 or i >= lvl[1]:
+                return border
+        if wp.static(border_v):
+            if j < 0 or j >= lvl[2]:
+                return border
         return texels[lvl[0] + j * lvl[1] + i]
 
     @wp.func
@@ -195,5 +204,6 @@ def make_texel_funcs(F: type, wrap_u: Wrap, wrap_v: Wrap) -> SimpleNamespace:
         return ((one - a) * (one - b)) * t00 + (a * (one - b)) * t10 + ((one - a) * b) * t01 + (a * b) * t11
 
     return SimpleNamespace(
-        V2=V2, V4=V4, fetch=fetch, nearest=nearest, bilinear=bilinear, texel_coord=texel_coord
+        V2=V2, V4=V4, fetch=fetch, nearest=nearest, bilinear=bilinear, texel_coord=texel_coord,
+        wrap_u=wrap_i, wrap_v=wrap_j, reduce_u=reduce_s, reduce_v=reduce_t,
     )

@@ -1,0 +1,140 @@
+"""Measure texsim against its peers in one run and write docs/performance.md.
+
+Usage: ``python bench/perf_table.py [--repeats N] [--out docs/performance.md]``.
+Each entry is the median of N timed runs after a warm-up; only ratios within this one run mean
+anything, since these machines are shared and noisy.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(__file__))
+
+import workloads  # noqa: E402
+
+from sampling._warp import init_warp  # noqa: E402
+
+
+def measure(fn, repeats: int) -> float:
+    fn()
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times)
+
+
+def run(repeats: int) -> dict:
+    n = workloads.SCREEN[0] * workloads.SCREEN[1]
+    rates: dict = {}
+    for f in ("bilinear", "trilinear"):
+        for pat in workloads.PATTERNS:
+            for name, fn in workloads.peers(f, pat).items():
+                if name == "texsim":
+                    for threads in ("1", "2"):
+                        os.environ["TEXSIM_THREADS"] = threads
+                        rates[(f, pat, f"texsim ({threads} thread{'s' if threads == '2' else ''})")] = (
+                            n / measure(fn, repeats) / 1e6
+                        )
+                    os.environ.pop("TEXSIM_THREADS")
+                else:
+                    rates[(f, pat, name)] = n / measure(fn, repeats) / 1e6
+                print(f"{f:9s} {pat:8s} {name:18s} done", flush=True)
+    return rates
+
+
+def table(rates: dict) -> str:
+    impls = list(dict.fromkeys(k[2] for k in rates))
+    lines = []
+    for f in ("bilinear", "trilinear"):
+        lines += [f"### {f}", "", "| implementation | " + " | ".join(workloads.PATTERNS) + " |",
+                  "|---|" + "---|" * len(workloads.PATTERNS)]  # fmt: skip
+        for impl in impls:
+            cells = []
+            for pat in workloads.PATTERNS:
+                r = rates.get((f, pat, impl))
+                ref = rates[(f, pat, "texsim (2 threads)")]
+                cells.append("—" if r is None else f"{r:.1f} ({ref / r:.2f}x)")
+            if any(c != "—" for c in cells):
+                lines.append(f"| {impl} | " + " | ".join(cells) + " |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def checks(rates: dict) -> list[str]:
+    t2 = lambda f: rates[(f, "rotated", "texsim (2 threads)")]  # noqa: E731
+    out = []
+    for f, peer, factor in (("bilinear", "torch grid_sample", 1.0), ("bilinear", "warp builtin", 3.0),
+                            ("trilinear", "warp builtin", 3.0), ("bilinear", "cv2.remap", 1.0)):  # fmt: skip
+        r = rates.get((f, "rotated", peer))
+        if r is None:
+            out.append(f"- {f} vs {peer}: peer not installed")
+            continue
+        ratio = t2(f) / r
+        verdict = "met" if ratio >= factor else "NOT met"
+        out.append(f"- {f} on the rotated pattern: texsim / {peer} = {ratio:.2f} (wanted >= {factor:g}): {verdict}")
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "..", "docs", "performance.md"))
+    args = ap.parse_args()
+    init_warp()
+    import warp as wp
+
+    rates = run(args.repeats)
+    try:
+        import torch
+
+        torch_info = f"torch {torch.__version__} ({torch.get_num_threads()} threads)"
+    except ImportError:
+        torch_info = "torch not installed"
+    with open(args.out, "w") as fh:
+        fh.write(PREAMBLE.format(
+            python=platform.python_version(), warp=wp.__version__, cpus=os.cpu_count(), torch=torch_info,
+            repeats=args.repeats,
+        ))  # fmt: skip
+        fh.write(table(rates))
+        fh.write("\n## Requirements from the foundation issue (same run)\n\n" + "\n".join(checks(rates)) + "\n")
+        fh.write(NOTES)
+    print(table(rates))
+    print("\n".join(checks(rates)))
+
+
+PREAMBLE = """# Performance
+
+Regenerate with `python bench/perf_table.py` (pytest-benchmark suites: `pytest bench --benchmark-only`).
+
+Workload: 2048x2048 RGBA float32 texture, 1920x1080 samples, 1.5 texels per pixel (λ ≈ 0.585), wrap
+repeat. Patterns: `axis` (screen-aligned), `rotated` (smooth, 20°), `random` (uniform uv). Numbers
+are Msamples/s (median of {repeats} runs after a warm-up); in brackets, texsim on two threads divided
+by that row (> 1: texsim is faster). Python {python}, warp {warp}, {cpus} CPUs, {torch}. The
+machine is shared: compare ratios within this table only.
+
+texsim's lookups are textureGrad (trilinear: derivatives in, λ computed per sample, levels picked
+by GL's rules) and textureLod(0) for bilinear; Warp's builtin and NumPy trilinear get the λ as a
+constant. cv2.remap and torch grid_sample have no mip-mapped lookup, so they appear under bilinear only.
+
+"""
+
+NOTES = """
+## Notes
+
+* Warp runs one CPU launch on one thread; texsim splits each launch into one tile per core
+  (`sampling._launch.parallel_launch`), which Warp allows because a CPU launch releases the GIL.
+* The rotated and random patterns are memory-latency bound on a row-major texture: each sample
+  touches new cache lines.
+"""
+
+
+if __name__ == "__main__":
+    main()
