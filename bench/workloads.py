@@ -118,7 +118,9 @@ def numpy_bilinear_level(level: np.ndarray, uv: np.ndarray) -> np.ndarray:
     j0 = y0.astype(np.int64) % h
     i1 = (i0 + 1) % w
     j1 = (j0 + 1) % h
-    return (1 - a) * (1 - b) * level[j0, i0] + a * (1 - b) * level[j0, i1] + (1 - a) * b * level[j1, i0] + a * b * level[j1, i1]
+    top = (1 - a) * level[j0, i0] + a * level[j0, i1]
+    bottom = (1 - a) * level[j1, i0] + a * level[j1, i1]
+    return (1 - b) * top + b * bottom
 
 
 def numpy_impl(filter_name: str, pat: str):

@@ -11,6 +11,7 @@ import functools
 from types import SimpleNamespace
 
 import warp as wp
+
 from sampling.kernels.texel import vector_types
 
 # GL's MAX_TEXTURE_LOD_BIAS as Mesa reports it; the spec requires at least 2.

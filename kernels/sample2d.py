@@ -9,9 +9,9 @@ selects mip levels and filters. Only the code of the configured filters is compi
 import functools
 
 import warp as wp
+
 from sampling.kernels.lod import make_lod_funcs
 from sampling.kernels.texel import make_texel_funcs, vector_types
-
 from sampling.sampler import Filter, Wrap
 
 

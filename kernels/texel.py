@@ -6,11 +6,10 @@ pair of wrap modes; every 2D and cube kernel composes these, so the addressing r
 Float32 care: ``u·W − 1/2`` loses sub-texel bits once ``|u·W|`` is large. Periodic modes first
 reduce ``s`` to (−period, period) (``s − floor(s)`` is exact for |s| >= 1, and smaller ``s`` is left
 alone, since ``1 + s`` would round away its low bits), clamping modes clamp ``s`` to [−2, 2] (every
-texel index beyond that clamps to the same edge or border texel), and the product with the level
-size is split into a high part that is exact and a small low part, so the fraction α carries the
-error of one rounding instead of the error of ``u·W``'s rounding (see docs/conventions.md).
+texel index beyond that clamps to the same edge or border texel), and ``s·size − 1/2`` is formed in
+float64, where it is exact, so the fraction α carries one rounding to ``F`` instead of the error of
+``u·W``'s float32 rounding (see docs/conventions.md).
 """
-
 
 import functools
 from types import SimpleNamespace
@@ -18,10 +17,6 @@ from types import SimpleNamespace
 import warp as wp
 
 from sampling.sampler import Wrap
-
-# fh = floor(f·SPLIT)/SPLIT keeps at most 11 significant bits of f (|f| < 2), so fh·size is exact in
-# float32 for sizes up to 8192 texels.
-SPLIT = 1024.0
 
 
 def vector_types(F: type) -> tuple[type, type]:
@@ -125,24 +120,17 @@ def make_reduce_func(F: type, wrap: Wrap):
 def make_coord_func(F: type):
     """``texel_coord(f, size, half) -> (i, alpha)`` with i + alpha = f·size − half, 0 <= alpha < 1.
 
-    ``half`` is 0.5 for LINEAR (GL's u − 1/2) and 0 for NEAREST. ``f`` must be reduced (|f| <= 2).
+    ``half`` is 0.5 for LINEAR (GL's u − 1/2) and 0 for NEAREST; ``f`` must be reduced (|f| <= 2).
+    The product is formed in float64 whatever ``F`` is: a float32 ``f`` times an integer size below
+    2^24 is exact there, so i is exact and alpha is rounded once, to ``F``. On the CPU (scalar code)
+    this costs the same as float32 arithmetic and less than a float32 two-product.
     """
 
     @wp.func
     def texel_coord(f: F, size: int, half: F):
-        fh = wp.floor(f * F(SPLIT)) / F(SPLIT)
-        fl = f - fh
-        a = fh * F(size) - half  # exact: fh has few bits, size is an integer
-        b = fl * F(size)  # small: |fl| < 1/SPLIT
-        i = int(wp.floor(a + b))
-        alpha = (a - F(i)) + b
-        if alpha < F(0.0):
-            i -= 1
-            alpha += F(1.0)
-        if alpha >= F(1.0):
-            i += 1
-            alpha -= F(1.0)
-        return i, alpha
+        x = wp.float64(f) * wp.float64(size) - wp.float64(half)
+        fx = wp.floor(x)
+        return int(fx), F(x - fx)
 
     return texel_coord
 
