@@ -33,11 +33,16 @@ def coordinate_array(
         raise TypeError(f"{name}: expected real numbers, got dtype bool")
     if last_dim is not None and (arr.ndim == 0 or arr.shape[-1] != last_dim):
         raise ValueError(f"{name}: expected shape (..., {last_dim}), got {arr.shape}")
-    # min and max propagate NaN and expose ±inf without allocating a mask the size of the input
-    if finite and arr.size and np.issubdtype(arr.dtype, np.floating) and not np.isfinite([arr.min(), arr.max()]).all():
-        bad = int(np.size(arr) - np.count_nonzero(np.isfinite(arr)))
-        raise ValueError(f"{name}: contains {bad} non-finite value(s) (NaN or inf)")
-    return np.asarray(arr, dtype=dtype, order="C")  # ascontiguousarray would make 0-d arrays 1-d
+    with np.errstate(over="ignore"):  # values beyond dtype's range become inf, rejected below
+        out = np.asarray(arr, dtype=dtype, order="C")  # ascontiguousarray would make 0-d arrays 1-d
+    # Checked after the conversion: a finite float64 beyond float32's range (1e39) becomes inf there.
+    # min and max propagate NaN and expose ±inf without allocating a mask the size of the input.
+    if finite and out.size and not np.isfinite([out.min(), out.max()]).all():
+        bad = int(np.size(out) - np.count_nonzero(np.isfinite(out)))
+        raise ValueError(
+            f"{name}: contains {bad} non-finite value(s) (NaN or inf, or beyond the {np.dtype(dtype).name} range)"
+        )
+    return out
 
 
 def matching_shape(arr: np.ndarray, name: str, shape: tuple[int, ...], other: str) -> None:
