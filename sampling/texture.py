@@ -55,8 +55,9 @@ def to_linear_float(data: object, name: str, color_space: str | None) -> np.ndar
         values = data.astype(np.float64) / _NORMALIZED[data.dtype]
     else:
         values = data.astype(np.float64)
-        if not np.isfinite(values).all():
-            raise ValueError(f"{name}: contains non-finite texel values (NaN or inf)")
+        # float32 is the storage: a finite float64 beyond its range (1e39) would become inf there
+        if not (np.isfinite(values).all() and np.abs(values).max() <= np.finfo(np.float32).max):
+            raise ValueError(f"{name}: contains non-finite texel values (NaN or inf, or beyond the float32 range)")
     if color_space == "srgb":
         colour = values.shape[2] if values.shape[2] <= 2 else 3
         values[..., :colour] = srgb_to_linear(values[..., :colour])
@@ -113,7 +114,9 @@ class Texture:
 
         Raises:
             FileNotFoundError: naming the file when it does not exist.
-            ValueError: naming the file when it is not a readable image.
+            ValueError: naming the file when it is not a readable image or its pixels are not a
+                usable texture (shape, channels, non-finite values).
+            TypeError: naming the file when its pixel dtype is not supported.
         """
         import imageio.v3 as iio
 
@@ -125,7 +128,10 @@ class Texture:
         except Exception as exc:  # imageio raises many types for unreadable files
             raise ValueError(f"path: cannot read {path} as an image: {exc}") from exc
         kwargs.setdefault("name", os.path.basename(path))
-        return cls(data, color_space=color_space, **kwargs)
+        try:
+            return cls(data, color_space=color_space, **kwargs)
+        except (TypeError, ValueError) as exc:  # e.g. 5 channels, an animation's frame axis, NaN texels
+            raise type(exc)(f"path: {path} is not a usable texture: {exc}") from exc
 
     @property
     def width(self) -> int:
