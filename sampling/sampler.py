@@ -99,7 +99,10 @@ class Sampler:
         set_(self, "mag_filter", mag)
         set_(self, "wrap_u", parse_enum(Wrap, self.wrap_u, "wrap_u"))
         set_(self, "wrap_v", parse_enum(Wrap, self.wrap_v, "wrap_v"))
-        border = tuple(float(c) for c in self.border_color)
+        try:
+            border = tuple(float(c) for c in self.border_color)
+        except (TypeError, ValueError):  # not iterable, or items that are not numbers
+            border = ()
         if len(border) != 4 or not all(math.isfinite(c) for c in border):
             raise ValueError(f"border_color: expected 4 finite floats (RGBA), got {self.border_color!r}")
         set_(self, "border_color", border)
