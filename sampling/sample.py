@@ -50,6 +50,7 @@ def levels_needed(sampler: Sampler, lam_max: float, q: int) -> int:
     f = sampler.min_filter
     if not f.uses_mipmaps or not lam_max > 0.0:
         return 1
+    lam_max = min(lam_max, q + 1.0)  # an infinite max_lod (allowed, as in GL) must not reach int()
     if f.blends_levels:
         if lam_max >= q:
             return q + 1

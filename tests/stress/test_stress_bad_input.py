@@ -69,3 +69,28 @@ def test_files_that_are_not_textures_name_the_file(tmp_path):
     iio.imwrite(tmp_path / "anim.gif", np.zeros((3, 8, 8, 3), np.uint8))  # frames: 4-D pixels
     with pytest.raises(ValueError, match=r"anim.gif is not a usable texture: data: expected shape"):
         Texture.from_file(tmp_path / "anim.gif")
+
+
+@pytest.mark.parametrize("border", ["abcd", None, (1, 2, 3, "x"), 5.0])
+def test_border_color_that_is_not_numbers_names_the_argument(border):
+    with pytest.raises(ValueError, match="^border_color: expected 4 finite floats"):
+        Sampler(border_color=border)
+
+
+@pytest.mark.parametrize("min_filter", ["nearest_mipmap_nearest", "linear_mipmap_nearest", "linear_mipmap_linear"])
+@pytest.mark.parametrize("min_lod,max_lod", [(np.inf, np.inf), (-np.inf, np.inf), (-np.inf, -np.inf)])
+def test_infinite_lod_clamps_give_the_defined_level(min_filter, min_lod, max_lod):
+    """GL accepts any float for TEXTURE_MIN/MAX_LOD: ±inf clamps λ to the last level / magnification."""
+    rng = np.random.default_rng(2)
+    levels = [rng.random((h, w, 1)).astype(np.float32) for w, h in sampling.mipmap.level_sizes(8, 8)]
+    tex = Texture(levels[0], mip_levels=levels[1:])
+    s = Sampler(min_filter=min_filter, mag_filter="nearest", min_lod=min_lod, max_lod=max_lod)
+    got, st = sampling.sample(tex, s, np.array([[0.3, 0.6]]), lod=2.0, stats=True)
+    if min_lod == np.inf:  # λ = +inf: minification on the last level (1x1)
+        assert st.lod[0] == np.inf
+        np.testing.assert_allclose(got[0], levels[-1][0, 0], rtol=1e-6)
+    elif max_lod == np.inf:
+        assert st.lod[0] == 2.0
+    else:  # λ = −inf: magnification, NEAREST on level 0 at texel (2, 4)
+        assert st.lod[0] == -np.inf
+        assert got[0, 0] == levels[0][4, 2, 0]
