@@ -33,9 +33,15 @@ def make_lod_funcs(F: type) -> SimpleNamespace:
 
     @wp.func
     def rho(dx: V2, dy: V2, size: V2) -> F:
-        ax = wp.cw_mul(dx, size)
-        ay = wp.cw_mul(dy, size)
-        return wp.sqrt(wp.max(wp.dot(ax, ax), wp.dot(ay, ay)))
+        # The squares are formed in float64 whatever F is: in float32 they overflow once a scaled
+        # derivative passes ~1.8e19 and underflow below ~1e-19 (λ would become ±inf, i.e. max_lod
+        # or min_lod, instead of log2 ρ). Squares of float32 values neither overflow nor underflow
+        # in float64, so ρ is rounded once, to F (one scalar op more on the CPU; see docs/stability.md).
+        ax0 = wp.float64(dx[0]) * wp.float64(size[0])
+        ax1 = wp.float64(dx[1]) * wp.float64(size[1])
+        ay0 = wp.float64(dy[0]) * wp.float64(size[0])
+        ay1 = wp.float64(dy[1]) * wp.float64(size[1])
+        return F(wp.sqrt(wp.max(ax0 * ax0 + ax1 * ax1, ay0 * ay0 + ay1 * ay1)))
 
     @wp.func
     def lod_base(r: F) -> F:
