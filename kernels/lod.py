@@ -61,7 +61,9 @@ def make_lod_funcs(F: type) -> SimpleNamespace:
     @wp.func
     def nearest_level(lam: F, q: int) -> int:
         # λ is finite and > 0 here (minification); capping it at q + 1 keeps the conversion defined
-        # whatever max_lod is.
-        return wp.clamp(int(wp.ceil(wp.min(lam, F(q + 1)) + F(0.5))) - 1, 0, q)
+        # whatever max_lod is. ceil(λ + 1/2) − 1 is evaluated as ceil(λ − 1/2), the same in exact
+        # arithmetic: λ − 1/2 is exact in float32 for 1/4 <= λ < 2^23, but λ + 1/2 rounds when it
+        # crosses a power of two (1.5 + 1 ulp + 0.5 ties to 2.0), which picked level 1 instead of 2.
+        return wp.clamp(int(wp.ceil(wp.min(lam, F(q + 1)) - F(0.5))), 0, q)
 
     return SimpleNamespace(rho=rho, lod_base=lod_base, clamp_lod=clamp_lod, nearest_level=nearest_level)
