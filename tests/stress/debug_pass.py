@@ -1,0 +1,111 @@
+"""Run texsim's kernels on hostile inputs with Warp's debug mode (array bounds asserted); run by test_stress_debug.
+
+Usage: ``python debug_pass.py oob N [release]`` (a tiny kernel reading a[i + N] of a 4-element
+array) or ``python debug_pass.py suite``. Must be a fresh process: ``wp.config.mode`` applies to
+modules compiled after it is set, and the debug kernels get their own cache directory so they
+never mix with the release kernels of other tests. An out-of-bounds index aborts the process
+(Warp's ``assert`` in array.h), so a zero exit status with the final line printed means no kernel
+read or wrote out of bounds. Two limits of Warp 1.19 found here: indices in [−n, 0) are wrapped
+Python-style (``a[-1]`` is the last element, in release and debug alike, not an error), and debug
+kernels crash (SIGSEGV) when launched from two threads at once, so the suite runs with
+``TEXSIM_THREADS=1``.
+"""
+
+import os
+import sys
+import tempfile
+
+import numpy as np
+import warp as wp
+
+wp.config.mode = "release" if sys.argv[-1] == "release" else "debug"
+wp.config.kernel_cache_dir = os.path.join(tempfile.gettempdir(), f"texsim-warp-debug-{os.getuid()}")
+wp.config.quiet = True
+
+
+def oob(offset: int) -> None:
+    """A deliberate read at a[i + offset] of a 4-element array: offset 1 (or -5) is out of bounds."""
+
+    @wp.kernel(enable_backward=False, module="unique")
+    def read_shifted(a: wp.array(dtype=float), out: wp.array(dtype=float), off: int):
+        i = wp.tid()
+        out[i] = a[i + off]
+
+    a = wp.array(np.arange(4, dtype=np.float32), dtype=float)
+    out = wp.zeros(4, dtype=float)
+    wp.launch(read_shifted, dim=4, inputs=[a, out, offset])
+    wp.synchronize()
+    print("OOB-RESULT", out.numpy().tolist())
+
+
+def suite() -> None:
+    import sampling
+    from sampling import Sampler, Texture
+    from sampling.kernels.sample2d import sample_kernel
+    from sampling.mipmap import level_sizes
+    from sampling.sampler import Filter, Wrap
+
+    rng = np.random.default_rng(0)
+    configs = [  # every wrap mode on each axis at least once, every level-selection path
+        ("linear_mipmap_linear", "linear", "repeat", "clamp_to_border"),
+        ("linear_mipmap_linear", "linear", "mirrored_repeat", "mirror_clamp_to_edge"),
+        ("linear_mipmap_linear", "linear", "clamp_to_edge", "clamp_to_border"),
+        ("nearest_mipmap_nearest", "nearest", "clamp_to_border", "repeat"),
+        ("linear_mipmap_nearest", "linear", "mirror_clamp_to_edge", "mirrored_repeat"),
+    ]
+    n = 10_000  # more than one tile: both threads, non-zero start offsets
+    big = np.float32(3.4e38)
+    uv = rng.uniform(-3, 4, (n, 2)).astype(np.float32)
+    uv[:2000] *= 10.0 ** rng.integers(0, 8, (2000, 1))  # |uv| up to 4e7
+    uv[2000:2100] = rng.choice([-big, big, 0.0, 1.0, -1.0, 0.5], (100, 2))
+    uv[2100:2200] = np.nextafter(np.float32(rng.integers(-4, 5, (100, 2))), np.float32(0))  # just below integers
+    lam = rng.uniform(-5, 20, n).astype(np.float32)
+    lam[:300] = rng.choice([-1e38, 1e38, 0.0, 0.5, np.nextafter(np.float32(0.5), 1), 1000.0], 300)
+    dmag = 10.0 ** rng.integers(-45, 38, (n, 1)).astype(np.float64)
+    dx = (rng.normal(size=(n, 2)) * dmag).astype(np.float32)
+    dy = (rng.normal(size=(n, 2)) * dmag).astype(np.float32)
+    dx[:100] = 0.0
+    dy[:100] = 0.0
+    count = 0
+    for w, h in ((1, 1), (1, 7), (7, 1), (37, 23)):
+        levels = [rng.random((lh, lw, 3)).astype(np.float32) for lw, lh in level_sizes(w, h)]
+        tex = Texture(levels[0], mip_levels=levels[1:])
+        for min_f, mag_f, wu, wv in configs:
+            for bias, lo, hi in ((0.0, -1000.0, 1000.0), (1000.0, 0.0, 3.5), (-1000.0, -np.inf, np.inf)):
+                s = Sampler(min_filter=min_f, mag_filter=mag_f, wrap_u=wu, wrap_v=wv, lod_bias=bias,
+                            min_lod=lo, max_lod=hi, border_color=(1, 2, 3, 4))  # fmt: skip
+                c1, _ = sampling.sample(tex, s, uv, lod=lam, stats=True)
+                c2, _ = sampling.sample(tex, s, uv, dx, dy, stats=True)
+                assert np.isfinite(c1).all() and np.isfinite(c2).all(), (w, h, min_f, wu, wv)
+                count += 2
+        c3 = sampling.sample(tex, Sampler(wrap_v="clamp_to_border"), uv, lod=lam, precision="float64")
+        assert np.isfinite(c3).all()
+        # Below the Python boundary: NaN / inf coordinates and λ straight into the kernels.
+        st = tex.mipmaps().storage(len(levels), "float32", "cpu")
+        bad_uv = wp.array(np.array([[np.nan, np.inf], [-np.inf, 1e38], [np.nan, np.nan]], np.float32), dtype=wp.vec2f)
+        bad_lam = wp.array(np.array([np.nan, np.inf, -np.inf], np.float32), dtype=wp.float32)
+        for min_f, mag_f, wu, wv in configs:
+            k = sample_kernel(Filter[min_f.upper()], Filter[mag_f.upper()], Wrap[wu.upper()], Wrap[wv.upper()],
+                              "float32", True)  # fmt: skip
+            out = wp.array(np.full((3, 4), np.nan, np.float32), dtype=wp.vec4f)
+            stats = [wp.zeros(3, dtype=t) for t in (wp.float32, wp.int32, wp.int32)]
+            wp.launch(k, dim=3, inputs=[st.texels, st.levels, len(levels) - 1, bad_uv, bad_lam, 1,
+                                        wp.vec4f(0, -1000, 1000, 0), wp.vec4f(0, 0, 0, 0), out, *stats, 0])  # fmt: skip
+            wp.synchronize()
+            assert np.isfinite(out.numpy()).all()
+            count += 1
+    from sampling import stress
+
+    for case in stress.stress_cases():
+        if case.name in ("grazing/89.99deg", "derivatives/1e-45", "large_uv/mirrored_repeat/1e+07", "sizes/1x7/linear_mipmap_linear"):
+            stress.run_case(case)
+            count += 1
+    print(f"DEBUG PASS OK: {count} launches checked, mode={wp.config.mode}")
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    if sys.argv[1] == "oob":
+        oob(int(sys.argv[2]))
+    else:
+        suite()
