@@ -96,8 +96,10 @@ def suite() -> None:
             count += 1
     from sampling import stress
 
+    picked = ("grazing/89.99deg", "derivatives/1e-45", "large_uv/mirrored_repeat/1e+07",
+              "sizes/1x7/linear_mipmap_linear")
     for case in stress.stress_cases():
-        if case.name in ("grazing/89.99deg", "derivatives/1e-45", "large_uv/mirrored_repeat/1e+07", "sizes/1x7/linear_mipmap_linear"):
+        if case.name in picked:
             stress.run_case(case)
             count += 1
     print(f"DEBUG PASS OK: {count} launches checked, mode={wp.config.mode}")
