@@ -283,8 +283,38 @@ def stress_cases() -> list[StressCase]:
                                 _lod_case("linear_mipmap_linear", kw)))  # fmt: skip
     for w, h in ((1, 1), (1, 7), (7, 1), (1, 1000), (1000, 1)):
         for f in ("linear_mipmap_linear", "nearest_mipmap_nearest"):
-            cases.append(StressCase(f"sizes/{w}x{h}/{f}", "sizes", f"{w}x{h} texture, λ ∈ [−2, q + 2], {f}",
+            cases.append(StressCase(f"sizes/{w}x{h}/{f}", "sizes", f"{w}x{h} texture, λ ∈ [−2, 12], {f}",
                                     "ulp", _bound_for(f), _size_case(w, h, f, (-2.0, 12.0))))  # fmt: skip
     cases.append(StressCase("sizes/last_level", "sizes", "λ ∈ [q, q + 1000]: the 1x1 level", "ulp",
                             TRILINEAR_ULP, _size_case(37, 23, "linear_mipmap_linear", (5.0, 1005.0))))  # fmt: skip
     return cases
+
+
+# ---- reports -----------------------------------------------------------------------------------
+
+
+def to_records(results: Sequence[StressResult]) -> list[dict]:
+    """Plain dicts (JSON-ready) of ``results``."""
+    return [
+        {"name": r.name, "group": r.group, "description": r.description, "unit": r.unit, "bound": r.bound,
+         "max_error": r.max_error, "passed": r.passed, "samples": r.samples, **r.extra}
+        for r in results
+    ]  # fmt: skip
+
+
+def to_markdown(results: Sequence[StressResult]) -> str:
+    """A Markdown table per group: case, max float32-vs-float64 error, bound, unit, verdict."""
+    lines = []
+    for group in dict.fromkeys(r.group for r in results):
+        rows = [r for r in results if r.group == group]
+        extra = sorted({k for r in rows for k in r.extra})
+        lines += [f"### {group}", "", "| case | what | max error | bound | unit | " + " | ".join(extra)
+                  + (" | " if extra else "") + "ok |",
+                  "|---" * (6 + len(extra)) + "|"]  # fmt: skip
+        for r in rows:
+            cells = [r.name.split("/", 1)[-1], r.description, f"{r.max_error:.3g}", f"{r.bound:.3g}", r.unit]
+            cells += [f"{r.extra[k]:.3g}" if k in r.extra else "" for k in extra]
+            cells.append("yes" if r.passed else "**NO**")
+            lines.append("| " + " | ".join(cells) + " |")
+        lines.append("")
+    return "\n".join(lines)

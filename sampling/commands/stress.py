@@ -1,0 +1,64 @@
+"""``texsim stress``: run the numerical stress suite and write its float32-vs-float64 error table."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+
+FORMATS = ("markdown", "json")
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """Register ``texsim stress``."""
+    p = sub.add_parser("stress", help="measure float32 against float64 on the stress cases (docs/stability.md)")
+    p.add_argument("--out", metavar="FILE", help="write the table to FILE (default: stdout)")
+    p.add_argument("--format", choices=FORMATS, help="markdown or json (default: from FILE's extension, else markdown)")
+    p.add_argument("--group", action="append", metavar="GROUP",
+                   help="run only this group (repeatable): grazing, derivatives, large_uv, lod, sizes")  # fmt: skip
+    p.set_defaults(run=run)
+
+
+def _write_atomically(path: str, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file in the same folder: never half-written."""
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix=".texsim-stress-", dir=folder)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the suite; exit status 0 when every case is within its bound, 1 otherwise, 2 on bad arguments."""
+    from sampling import stress
+    from sampling._warp import init_warp
+
+    fmt = args.format or ("json" if args.out and args.out.lower().endswith(".json") else "markdown")
+    groups = sorted({c.group for c in stress.stress_cases()})
+    for g in args.group or ():
+        if g not in groups:
+            print(f"texsim: error: --group: unknown group {g!r}; valid: {', '.join(groups)}", file=sys.stderr)
+            return 2
+    if args.out and not os.path.isdir(os.path.dirname(os.path.abspath(args.out))):
+        print(f"texsim: error: --out: no such folder for {args.out}", file=sys.stderr)
+        return 2
+    init_warp()
+    results = stress.run_suite(groups=args.group)
+    if fmt == "json":
+        text = json.dumps(stress.to_records(results), indent=2) + "\n"
+    else:
+        text = stress.to_markdown(results)
+    if args.out:
+        _write_atomically(args.out, text)
+    else:
+        sys.stdout.write(text)
+    failed = [r.name for r in results if not r.passed]
+    if failed:
+        print(f"texsim stress: {len(failed)} case(s) over their bound: {', '.join(failed)}", file=sys.stderr)
+    return 1 if failed else 0
