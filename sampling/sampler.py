@@ -8,7 +8,10 @@ from __future__ import annotations
 
 import enum
 import math
+import numbers
 from dataclasses import dataclass
+
+import numpy as np
 
 
 class Filter(enum.IntEnum):
@@ -108,7 +111,8 @@ class Sampler:
         set_(self, "border_color", border)
         for name in ("lod_bias", "min_lod", "max_lod", "max_anisotropy"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
+            # numbers.Real: NumPy scalars (np.float32(1.0), np.int64(2)) are numbers too; bools are not
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real) or math.isnan(value):
                 raise ValueError(f"{name}: expected a number, got {value!r}")
             set_(self, name, float(value))
         if not math.isfinite(self.lod_bias):

@@ -94,3 +94,12 @@ def test_infinite_lod_clamps_give_the_defined_level(min_filter, min_lod, max_lod
     else:  # λ = −inf: magnification, NEAREST on level 0 at texel (2, 4)
         assert st.lod[0] == -np.inf
         assert got[0, 0] == levels[0][4, 2, 0]
+
+
+def test_numpy_scalars_are_numbers_but_bools_are_not():
+    s = Sampler(lod_bias=np.float32(1.5), min_lod=np.int64(-2), max_lod=np.float64(7), max_anisotropy=np.int32(4))
+    assert (s.lod_bias, s.min_lod, s.max_lod, s.max_anisotropy) == (1.5, -2.0, 7.0, 4.0)
+    assert all(type(v) is float for v in (s.lod_bias, s.min_lod, s.max_lod, s.max_anisotropy))
+    for bad in (True, np.bool_(True), None, "1", np.float32("nan")):
+        with pytest.raises(ValueError, match="^lod_bias: expected a number"):
+            Sampler(lod_bias=bad)
