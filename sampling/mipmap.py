@@ -118,6 +118,12 @@ class MipChain:
     def __init__(self, level0: np.ndarray, filter: str = "box", explicit: Sequence[np.ndarray] = ()):
         if filter not in MIP_FILTERS:
             raise ValueError(f"filter: expected one of {MIP_FILTERS}, got {filter!r}")
+        # Normally built by Texture.mipmaps(), which has validated the data; checked here for direct use.
+        if not isinstance(level0, np.ndarray) or level0.dtype != np.float32:
+            got = getattr(level0, "dtype", type(level0).__name__)
+            raise TypeError(f"level0: expected a float32 NumPy array (H, W, C), got {got}")
+        if level0.ndim != 3 or 0 in level0.shape or level0.shape[2] > 4:
+            raise ValueError(f"level0: expected a non-empty shape (H, W, C) with C in 1..4, got {level0.shape}")
         self.filter = filter
         h, w = level0.shape[:2]
         self.sizes = level_sizes(w, h)
@@ -144,6 +150,8 @@ class MipChain:
 
     def level(self, k: int) -> np.ndarray:
         """Level ``k`` as float32 (h, w, C), building it (and its parents) if needed."""
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
+            raise TypeError(f"k: expected an integer level, got {k!r}")
         if not 0 <= k < self.num_levels:
             raise ValueError(f"k: level {k} outside 0..{self.num_levels - 1}")
         self.ensure(k)
@@ -164,6 +172,8 @@ class MipChain:
         """Levels 0..num_levels−1 packed on ``device`` in ``precision``, cached until more are built."""
         import warp as wp
 
+        if precision not in ("float32", "float64"):
+            raise ValueError(f"precision: expected 'float32' or 'float64', got {precision!r}")
         num_levels = max(1, min(num_levels, self.num_levels))
         key = (precision, str(device))
         cached = self._storage.get(key)

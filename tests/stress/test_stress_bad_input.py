@@ -103,3 +103,18 @@ def test_numpy_scalars_are_numbers_but_bools_are_not():
     for bad in (True, np.bool_(True), None, "1", np.float32("nan")):
         with pytest.raises(ValueError, match="^lod_bias: expected a number"):
             Sampler(lod_bias=bad)
+
+
+def test_mipchain_arguments():
+    chain = TEX.mipmaps()
+    for k, exc in ((1.5, TypeError), ("a", TypeError), (True, TypeError), (-1, ValueError), (99, ValueError)):
+        with pytest.raises(exc, match="^k: "):
+            chain.level(k)
+    assert chain.level(np.int64(1)).shape == (4, 4, 2)
+    with pytest.raises(ValueError, match="^precision: "):
+        chain.storage(2, "float16", "cpu")
+    bad_levels = [([[1.0]], TypeError), (np.zeros((4, 4)), TypeError), (np.zeros((4, 4), np.float32), ValueError),
+                  (np.zeros((0, 4, 1), np.float32), ValueError), (np.zeros((4, 4, 5), np.float32), ValueError)]
+    for bad, exc in bad_levels:
+        with pytest.raises(exc, match="^level0: "):
+            sampling.MipChain(bad)
