@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sampling._validate import positive_int
+
 Signal = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
@@ -31,15 +33,24 @@ class Procedural:
 
     def raster(self, width: int, height: int | None = None) -> np.ndarray:
         """Point-sample the signal at texel centres: float32 array (H, W, C)."""
-        height = width if height is None else height
+        width = positive_int(width, "width")
+        height = width if height is None else positive_int(height, "height")
         u = (np.arange(width) + 0.5) / width
         v = (np.arange(height) + 0.5) / height
         uu, vv = np.meshgrid(u, v)
         return self.signal(uu, vv).astype(np.float32)
 
 
+def _finite(value: object, name: str) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) or not np.isfinite(value):
+        raise ValueError(f"{name}: expected a finite number, got {value!r}")
+
+
 def checkerboard(checks: int = 8, low: float = 0.0, high: float = 1.0) -> Procedural:
     """A checkerboard of ``checks`` x ``checks`` squares per unit square, grey (1 channel)."""
+    checks = positive_int(checks, "checks")
+    _finite(low, "low")
+    _finite(high, "high")
 
     def f(u: np.ndarray, v: np.ndarray) -> np.ndarray:
         parity = (np.floor(u * checks) + np.floor(v * checks)) % 2
@@ -54,6 +65,7 @@ def zone_plate(k: float = 256.0) -> Procedural:
     Its local frequency is k r cycles per unit, so it aliases wherever k r exceeds half the
     sampling rate. The unit square is tiled periodically (r taken within the tile).
     """
+    _finite(k, "k")
 
     def f(u: np.ndarray, v: np.ndarray) -> np.ndarray:
         du = u - np.floor(u) - 0.5
@@ -65,6 +77,10 @@ def zone_plate(k: float = 256.0) -> Procedural:
 
 def noise(seed: int = 0, octaves: int = 6, channels: int = 3) -> Procedural:
     """Seeded periodic value noise: a sum of random-phase cosines, continuous and band-limited."""
+    octaves = positive_int(octaves, "octaves")  # 0 octaves would divide by a zero norm
+    channels = positive_int(channels, "channels")
+    if channels > 4:
+        raise ValueError(f"channels: expected 1..4, got {channels}")
     rng = np.random.default_rng(seed)
     terms = []
     for o in range(octaves):

@@ -118,3 +118,25 @@ def test_mipchain_arguments():
     for bad, exc in bad_levels:
         with pytest.raises(exc, match="^level0: "):
             sampling.MipChain(bad)
+
+
+@pytest.mark.parametrize(
+    "make,match",
+    [
+        (lambda p: p.checkerboard().raster(0), "^width: "),
+        (lambda p: p.checkerboard().raster(-3), "^width: "),
+        (lambda p: p.checkerboard().raster(2.5), "^width: "),
+        (lambda p: p.checkerboard().raster(4, 0), "^height: "),
+        (lambda p: p.checkerboard(checks=0), "^checks: "),
+        (lambda p: p.checkerboard(high=float("inf")), "^high: "),
+        (lambda p: p.zone_plate(k=float("nan")), "^k: "),
+        (lambda p: p.noise(octaves=0), "^octaves: "),
+        (lambda p: p.noise(channels=0), "^channels: "),
+        (lambda p: p.noise(channels=5), "^channels: "),
+    ],
+)
+def test_procedural_arguments(make, match):
+    from sampling import procedural
+
+    with pytest.raises(ValueError, match=match):
+        make(procedural)
