@@ -143,7 +143,13 @@ def sample(
         raise ValueError("duv_dx, duv_dy: give both derivatives or neither")
     if duv_dx is not None and lod is not None:
         raise ValueError("lod: give either lod or the derivatives duv_dx/duv_dy, not both")
+    if not isinstance(stats, (bool, np.bool_)):
+        raise TypeError(f"stats: expected True or False, got {stats!r}")
     init_warp()
+    try:
+        wp.get_device(device)
+    except (ValueError, RuntimeError) as exc:  # Warp's message does not say which argument
+        raise ValueError(f"device: {exc}") from None
     dtype = np.float32 if precision == "float32" else np.float64
     uv = _validate.coordinate_array(uv, "uv", last_dim=2, dtype=dtype)
     shape = uv.shape[:-1]

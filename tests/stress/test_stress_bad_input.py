@@ -140,3 +140,16 @@ def test_procedural_arguments(make, match):
 
     with pytest.raises(ValueError, match=match):
         make(procedural)
+
+
+def test_sample_stats_and_device_are_named():
+    with pytest.raises(TypeError, match="^stats: "):
+        sampling.sample(TEX, Sampler(), UV, stats="yes")
+    with pytest.raises(ValueError, match="^device: "):
+        sampling.sample(TEX, Sampler(), UV, device="gpu7")
+
+
+@pytest.mark.parametrize("levels", [5, np.zeros((3, 4, 4)), "abc"])
+def test_mip_levels_must_be_a_list_of_arrays(levels):
+    with pytest.raises(TypeError, match="^mip_levels: "):
+        Texture(np.zeros((8, 8)), mip_levels=levels)
