@@ -93,6 +93,8 @@ class Texture:
         self.mip_filter = mip_filter
         explicit = []
         if mip_levels is not None:
+            if isinstance(mip_levels, (np.ndarray, str, bytes)) or not isinstance(mip_levels, Sequence):
+                raise TypeError(f"mip_levels: expected a list of arrays (levels 1..n), got {type(mip_levels).__name__}")
             sizes = level_sizes(self.width, self.height)
             if len(mip_levels) > len(sizes) - 1:
                 raise ValueError(f"mip_levels: {len(mip_levels)} levels given, the chain has {len(sizes) - 1}")
