@@ -1,0 +1,1 @@
+"""Scenes, cameras and ray differentials: per-pixel texture footprints from real geometry."""

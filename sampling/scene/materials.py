@@ -1,0 +1,226 @@
+"""Materials, backgrounds, and the shader registries that turn ray buffers into colours.
+
+A shader is a function ``shade(request: ShadeRequest) -> ShadeResult`` registered per material kind
+(``register_material_shader``) or background kind (``register_background_shader``). The renderer calls
+it once per material on screen, with only that material's pixels, so a material that is not visible
+costs nothing. ``mirror`` and ``diffuse`` (and the ``environment`` background) start with flat
+fallback shaders; the cube-map module registers the real lookups over them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from sampling.scene import _checks
+
+if TYPE_CHECKING:
+    from sampling.scene.scene import Scene
+    from sampling.scene.trace import RayBuffers
+
+MIRROR_FALLBACK_GREY = 0.8
+"""Until a mirror shader is registered, a mirror pixel is flat ``tint * MIRROR_FALLBACK_GREY``."""
+
+
+@dataclass(frozen=True)
+class Textured:
+    """A surface coloured by a texture lookup: ``sample(texture, sampler, uv, duv_dx, duv_dy)``.
+
+    Attributes:
+        texture: a ``sampling.Texture``.
+        sampler: a ``sampling.Sampler`` (``texsim render --filter`` overrides its filter fields).
+    """
+
+    texture: Any
+    sampler: Any
+    kind: str = field(default="textured", init=False)
+
+
+@dataclass(frozen=True)
+class Mirror:
+    """A perfect mirror reflecting the environment along R = I - 2 (N.I) N (linear RGB ``tint``)."""
+
+    tint: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    kind: str = field(default="mirror", init=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "tint", _checks.color("tint", self.tint))
+
+
+@dataclass(frozen=True)
+class Diffuse:
+    """A Lambertian surface lit by the environment's irradiance: E(N) albedo / pi (fallback: albedo)."""
+
+    albedo: tuple[float, float, float] = (0.8, 0.8, 0.8)
+    kind: str = field(default="diffuse", init=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "albedo", _checks.color("albedo", self.albedo))
+
+
+Material = Textured | Mirror | Diffuse
+
+
+@dataclass(frozen=True)
+class Environment:
+    """The distant environment that mirrors reflect and diffuse surfaces are lit by.
+
+    Attributes:
+        source: ``"sky"`` (the procedural sky) or an image file path (HDR / EXR / equirectangular).
+        intensity: a scale on the radiance.
+        fallback_color: the flat linear RGB it shows as a background until an environment shader
+            is registered.
+    """
+
+    source: str = "sky"
+    intensity: float = 1.0
+    fallback_color: tuple[float, float, float] = (0.55, 0.7, 0.9)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.source, str) or not self.source:
+            raise TypeError(f"source: expected 'sky' or a file path, got {self.source!r}")
+        object.__setattr__(self, "intensity", _checks.number("intensity", self.intensity))
+        object.__setattr__(self, "fallback_color", _checks.color("fallback_color", self.fallback_color))
+
+
+@dataclass(frozen=True)
+class ColorBackground:
+    """Pixels that hit nothing show this flat linear RGB colour."""
+
+    color: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    kind: str = field(default="color", init=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "color", _checks.color("color", self.color))
+
+
+@dataclass(frozen=True)
+class EnvironmentBackground:
+    """Pixels that hit nothing show the scene's environment along their ray direction."""
+
+    kind: str = field(default="environment", init=False)
+
+
+Background = ColorBackground | EnvironmentBackground
+
+
+@dataclass
+class ShadeRequest:
+    """What a shader gets: one material (or the background) and the flat indices of its pixels.
+
+    Attributes:
+        material: the material (or background) object.
+        name: its name in the scene (``"background"`` for the background).
+        scene: the scene being rendered.
+        pixels: flat pixel indices (row-major), int64 (n,).
+        rays: the full ray buffers; ``request.buffer("uv")`` gives the rows of these pixels.
+        sampler_overrides: ``Sampler`` field values that replace the material's (from ``--filter``).
+        precision: "float32" or "float64".
+    """
+
+    material: Any
+    name: str
+    scene: Scene
+    pixels: np.ndarray
+    rays: RayBuffers
+    sampler_overrides: dict[str, Any]
+    precision: str = "float32"
+
+    def buffer(self, name: str) -> np.ndarray:
+        """The named ray buffer (e.g. "uv", "duv_dx", "reflected") at this request's pixels."""
+        return getattr(self.rays, name).reshape(-1, *getattr(self.rays, name).shape[2:])[self.pixels]
+
+
+@dataclass
+class ShadeResult:
+    """A shader's output for its pixels.
+
+    Attributes:
+        color: linear RGB, float32 (n, 3).
+        lod: λ of each lookup (n,), or None when no filtered lookup was made.
+        texels: texels read per pixel (n,), or None.
+        probes: probes per pixel (n,), or None.
+        stats: the sampler's own statistics object, if any (e.g. ``SampleStats``).
+    """
+
+    color: np.ndarray
+    lod: np.ndarray | None = None
+    texels: np.ndarray | None = None
+    probes: np.ndarray | None = None
+    stats: Any = None
+
+
+Shader = Callable[[ShadeRequest], ShadeResult]
+
+MATERIAL_SHADERS: dict[str, Shader] = {}
+BACKGROUND_SHADERS: dict[str, Shader] = {}
+
+
+def register_material_shader(kind: str, shader: Shader) -> None:
+    """Make ``shader`` shade every material of ``kind`` ("textured", "mirror", "diffuse", ...)."""
+    MATERIAL_SHADERS[kind] = shader
+
+
+def register_background_shader(kind: str, shader: Shader) -> None:
+    """Make ``shader`` shade the background of ``kind`` ("color", "environment")."""
+    BACKGROUND_SHADERS[kind] = shader
+
+
+def _flat(request: ShadeRequest, rgb: tuple[float, float, float] | np.ndarray) -> ShadeResult:
+    return ShadeResult(np.broadcast_to(np.asarray(rgb, np.float32), (request.pixels.size, 3)).copy())
+
+
+def _shade_textured(request: ShadeRequest) -> ShadeResult:
+    import sampling
+
+    material: Textured = request.material
+    sampler = dataclasses.replace(material.sampler, **request.sampler_overrides)
+    color, stats = sampling.sample(
+        material.texture,
+        sampler,
+        request.buffer("uv"),
+        request.buffer("duv_dx"),
+        request.buffer("duv_dy"),
+        stats=True,
+        precision=request.precision,
+    )
+    rgb = to_rgb(np.asarray(color, np.float32))
+    return ShadeResult(rgb, lod=stats.lod, texels=stats.texels, probes=stats.probes, stats=stats)
+
+
+def to_rgb(color: np.ndarray) -> np.ndarray:
+    """(n, C) -> (n, 3): grey is replicated, two channels get blue 0, alpha is dropped."""
+    c = color.shape[-1]
+    if c == 1:
+        return np.repeat(color, 3, axis=-1)
+    if c == 2:
+        return np.concatenate([color, np.zeros_like(color[..., :1])], axis=-1)
+    return color[..., :3].copy()
+
+
+def _shade_mirror_fallback(request: ShadeRequest) -> ShadeResult:
+    return _flat(request, np.asarray(request.material.tint) * MIRROR_FALLBACK_GREY)
+
+
+def _shade_diffuse_fallback(request: ShadeRequest) -> ShadeResult:
+    return _flat(request, request.material.albedo)
+
+
+def _shade_color_background(request: ShadeRequest) -> ShadeResult:
+    return _flat(request, request.material.color)
+
+
+def _shade_environment_fallback(request: ShadeRequest) -> ShadeResult:
+    env = request.scene.environment
+    return _flat(request, np.asarray(env.fallback_color) * env.intensity)
+
+
+register_material_shader("textured", _shade_textured)
+register_material_shader("mirror", _shade_mirror_fallback)
+register_material_shader("diffuse", _shade_diffuse_fallback)
+register_background_shader("color", _shade_color_background)
+register_background_shader("environment", _shade_environment_fallback)

@@ -1,0 +1,51 @@
+"""The Scene: a camera, primitives, named materials, an environment and a background."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+from sampling.scene.camera import Camera
+from sampling.scene.materials import Background, ColorBackground, EnvironmentBackground, Environment, Material
+from sampling.scene.primitives import Primitive
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Everything one render needs.
+
+    Attributes:
+        camera: the pinhole camera (its resolution is the default render size).
+        primitives: the surfaces; a primitive's id in the render buffers is its index here.
+        materials: name -> material; every primitive's ``material`` names one.
+        environment: what mirrors reflect and diffuse surfaces are lit by (None: no environment).
+        background: what pixels that hit nothing show.
+        name: a label for reports (the embedded scene's name or the file's stem).
+    """
+
+    camera: Camera
+    primitives: tuple[Primitive, ...]
+    materials: dict[str, Material]
+    environment: Environment | None = None
+    background: Background = field(default_factory=ColorBackground)
+    name: str = "scene"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "primitives", tuple(self.primitives))
+        for k, prim in enumerate(self.primitives):
+            if prim.material not in self.materials:
+                raise ValueError(
+                    f"primitives[{k}].material: unknown material {prim.material!r}; "
+                    f"defined: {sorted(self.materials)}"
+                )
+        if isinstance(self.background, EnvironmentBackground) and self.environment is None:
+            raise ValueError("background.kind: 'environment' needs an 'environment' section")
+
+    @property
+    def material_names(self) -> list[str]:
+        """Material names in material-id order (the ids in the render buffers)."""
+        return list(self.materials)
+
+    def with_resolution(self, width: int, height: int) -> Scene:
+        """The same scene rendered at ``width`` x ``height``."""
+        return dataclasses.replace(self, camera=self.camera.with_resolution(width, height))

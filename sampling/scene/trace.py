@@ -1,0 +1,119 @@
+"""Primary-ray casting: packs a scene for ``sampling.kernels.raycast`` and returns its buffers."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+import warp as wp
+
+from sampling._warp import init_warp
+from sampling.kernels import raycast
+from sampling.scene.primitives import pack_primitives
+from sampling.scene.scene import Scene
+
+_DTYPES = {"float32": np.float32, "float64": np.float64}
+_WP_SCALARS = {"float32": wp.float32, "float64": wp.float64}
+
+
+@dataclass
+class RayBuffers:
+    """Per-pixel results of the ray-casting pass, arrays of shape (H, W, ...).
+
+    Derivatives are per pixel along x (right) and y (image rows, downward). Pixels that hit nothing
+    have ``prim_id`` = ``material_id`` = -1, ``t`` = inf and zeros in every surface buffer; their
+    ``direction`` and its derivatives are set (environment lookups use them).
+
+    Attributes:
+        prim_id: index into ``scene.primitives`` (int32).
+        material_id: index into ``scene.material_names`` (int32).
+        t: distance along the unit ray to the hit.
+        position: hit point P (world).
+        normal: unit surface normal at P, turned to face the ray.
+        uv, duv_dx, duv_dy: texture coordinates and their screen derivatives.
+        direction, ddir_dx, ddir_dy: unit primary ray direction I and its derivatives.
+        reflected, drefl_dx, drefl_dy: mirror direction R = I - 2 (N.I) N and its derivatives.
+    """
+
+    prim_id: np.ndarray
+    material_id: np.ndarray
+    t: np.ndarray
+    position: np.ndarray
+    normal: np.ndarray
+    uv: np.ndarray
+    duv_dx: np.ndarray
+    duv_dy: np.ndarray
+    direction: np.ndarray
+    ddir_dx: np.ndarray
+    ddir_dy: np.ndarray
+    reflected: np.ndarray
+    drefl_dx: np.ndarray
+    drefl_dy: np.ndarray
+
+    @property
+    def hit(self) -> np.ndarray:
+        """Boolean (H, W): the pixel's ray hit a primitive."""
+        return self.prim_id >= 0
+
+
+_WIDTHS = {"prim_id": 0, "material_id": 0, "t": 0, "uv": 2, "duv_dx": 2, "duv_dy": 2}
+
+
+def cast_rays(
+    scene: Scene, *, derivatives: str = "exact", precision: str = "float32", device: str | None = None
+) -> RayBuffers:
+    """Cast one primary ray per pixel of ``scene.camera`` and return the hit and differential buffers.
+
+    Args:
+        scene: the scene (its camera's resolution is the image size).
+        derivatives: "exact" (ray differentials), "coarse" or "fine" (2x2-quad differences).
+        precision: "float32" or "float64" kernel arithmetic.
+        device: a Warp device ("cpu", "cuda:0"); None for Warp's default.
+    """
+    if derivatives not in raycast.DERIVATIVE_MODES:
+        raise ValueError(f"derivatives: {derivatives!r} is not one of {raycast.DERIVATIVE_MODES}")
+    if precision not in _DTYPES:
+        raise ValueError(f"precision: {precision!r} is not one of {tuple(_DTYPES)}")
+    init_warp()
+    device = wp.get_device(device)
+    dtype = _DTYPES[precision]
+    scalar = _WP_SCALARS[precision]
+    cam = scene.camera
+    width, height = cam.resolution
+    n = width * height
+    rs, ds = cam.pixel_steps()
+    _, _, forward = cam.basis()
+    kinds, params = pack_primitives(list(scene.primitives))
+    material_index = {name: k for k, name in enumerate(scene.materials)}
+    prim_material = np.array([material_index[p.material] for p in scene.primitives], dtype=np.int32)
+    n_prims = len(scene.primitives)
+    if n_prims == 0:  # Warp arrays can't be empty and still be indexed safely: pad, never read.
+        kinds, params, prim_material = np.zeros(1, np.int32), np.zeros((1, raycast.PARAM_WIDTH)), np.zeros(1, np.int32)
+
+    outputs = {}
+    for f in fields(RayBuffers):
+        width_k = _WIDTHS.get(f.name, 3)
+        if f.name in ("prim_id", "material_id"):
+            outputs[f.name] = wp.full(n, -2, dtype=wp.int32, device=device)
+        else:
+            shape = (n, width_k) if width_k else n
+            poison = np.full(shape, np.nan, dtype=dtype)
+            vec = wp.types.vector(width_k, scalar) if width_k else scalar
+            outputs[f.name] = wp.array(poison, dtype=vec, device=device)
+
+    vec3 = wp.types.vector(3, scalar)
+    kernel = raycast.raycast_kernel(derivatives, precision)
+    inputs = [
+        vec3(*cam.position), vec3(*forward), vec3(*rs), vec3(*ds),
+        scalar(width / 2.0), scalar(height / 2.0), width, n,
+        wp.array(kinds, dtype=wp.int32, device=device),
+        wp.array(params.astype(dtype), dtype=scalar, device=device),
+        wp.array(prim_material, dtype=wp.int32, device=device),
+        n_prims,
+    ] + [outputs[f.name] for f in fields(RayBuffers)]
+    wp.launch(kernel, dim=n, inputs=[*inputs, 0], device=device)
+    arrays = {}
+    for name, arr in outputs.items():
+        a = arr.numpy()
+        arrays[name] = a.reshape(height, width, *a.shape[1:])
+    return RayBuffers(**arrays)
