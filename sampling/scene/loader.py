@@ -1,0 +1,271 @@
+"""Scene files: JSON (or TOML, where the standard library has ``tomllib``) to a validated ``Scene``.
+
+Every error is a ``SceneError`` whose message starts with the file and the key path, e.g.
+``my.json: primitives[1].radius: must be > 0, got 0.0``. The schema is in docs/scenes.md.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import re
+from collections.abc import Callable, Mapping
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from sampling.scene.camera import Camera
+from sampling.scene.materials import (
+    ColorBackground,
+    Diffuse,
+    Environment,
+    EnvironmentBackground,
+    Mirror,
+    Textured,
+)
+from sampling.scene.primitives import PRIMITIVE_TYPES, UVMapping
+from sampling.scene.scene import Scene
+
+EMBEDDED_SCENES = ("plane", "spheres", "default")
+"""Scenes shipped with texsim (package data ``sampling/scene/data/NAME.json``)."""
+
+
+class SceneError(ValueError):
+    """A scene that can't be loaded; ``key`` is the offending key path, ``file`` the scene file."""
+
+    def __init__(self, message: str, *, key: str = "", file: str = "") -> None:
+        self.key, self.file = key, file
+        where = ": ".join(p for p in (file, key) if p)
+        super().__init__(f"{where}: {message}" if where else message)
+
+
+_TOP_KEYS = {"name", "camera", "textures", "materials", "primitives", "environment", "background"}
+_CAMERA_KEYS = {"position", "look_at", "up", "fov_y", "resolution"}
+_UV_KEYS = {"scale", "rotation", "offset"}
+_PRIMITIVE_KEYS = {
+    "plane": {"point", "normal", "tangent"},
+    "quad": {"corner", "edge_u", "edge_v"},
+    "sphere": {"center", "radius", "pole", "meridian"},
+}
+_PRIMITIVE_REQUIRED = {"plane": {"point", "normal"}, "quad": {"corner", "edge_u", "edge_v"},
+                       "sphere": {"center", "radius"}}
+# A constructor message "field: what" (see sampling.scene._checks) names a sub-key.
+_FIELD_PREFIX = re.compile(r"^([A-Za-z_][\w\[\]]*): (.*)$", re.DOTALL)
+_MATERIAL_KEYS = {"textured": {"texture", "sampler"}, "mirror": {"tint"}, "diffuse": {"albedo"}}
+_ENVIRONMENT_KEYS = {"source", "intensity", "fallback_color"}
+_BACKGROUND_KEYS = {"color": {"color"}, "environment": set()}
+_DEFAULT_PROCEDURAL_SIZE = (512, 512)
+
+
+class _Context:
+    """Where we are in the file: turns a field error into a SceneError naming the full key."""
+
+    def __init__(self, file: str, base_dir: Path) -> None:
+        self.file, self.base_dir = file, base_dir
+
+    def error(self, key: str, message: str) -> SceneError:
+        return SceneError(message, key=key, file=self.file)
+
+    def table(self, key: str, value: Any, allowed: set[str], required: set[str] = frozenset()) -> dict:
+        if not isinstance(value, Mapping):
+            raise self.error(key, f"expected a table/object, got {type(value).__name__}")
+        for k in value:
+            if k not in allowed:
+                raise self.error(f"{key}.{k}" if key else k, f"unknown key; valid keys: {sorted(allowed)}")
+        for k in sorted(required):
+            if k not in value:
+                raise self.error(f"{key}.{k}" if key else k, "missing required key")
+        return dict(value)
+
+    def build(self, key: str, factory: Callable[..., Any], **kwargs: Any) -> Any:
+        """Call a constructor whose ValueError/TypeError messages start with the field name."""
+        try:
+            return factory(**kwargs)
+        except (ValueError, TypeError) as exc:
+            message = str(exc)
+            field = _FIELD_PREFIX.match(message)
+            if field:
+                sub = field.group(1)
+                raise self.error(f"{key}.{sub}" if key else sub, field.group(2)) from None
+            raise self.error(key, message) from None
+
+    def kind(self, key: str, value: Mapping, kinds: Mapping[str, Any]) -> str:
+        kind = value.get("kind")
+        if kind not in kinds:
+            raise self.error(f"{key}.kind", f"expected one of {sorted(kinds)}, got {kind!r}")
+        return kind
+
+
+def load_scene(source: str | Path | Mapping[str, Any], *, base_dir: str | Path | None = None) -> Scene:
+    """Load a scene: an embedded name (``plane``, ``spheres``, ``default``), a .json/.toml file, or a dict.
+
+    Relative texture and environment paths are resolved against the scene file's folder (or
+    ``base_dir`` for a dict).
+
+    Raises:
+        SceneError: the file is missing or malformed, or a key is unknown, missing or invalid.
+    """
+    if isinstance(source, Mapping):
+        return _parse(source, _Context("<scene>", Path(base_dir or ".")), default_name="scene")
+    text_source = str(source)
+    if text_source in EMBEDDED_SCENES:
+        text = resources.files("sampling.scene").joinpath("data", f"{text_source}.json").read_text()
+        data = _decode(text, ".json", text_source)
+        return _parse(data, _Context(text_source, Path(base_dir or ".")), default_name=text_source)
+    path = Path(source)
+    if not path.is_file():
+        hint = f" (embedded scenes: {', '.join(EMBEDDED_SCENES)})" if path.suffix == "" else ""
+        raise SceneError(f"scene file not found{hint}", file=str(path))
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SceneError(f"can't read: {exc}", file=str(path)) from None
+    data = _decode(text, path.suffix.lower(), str(path))
+    return _parse(data, _Context(str(path), Path(base_dir) if base_dir else path.parent), default_name=path.stem)
+
+
+def _decode(text: str, suffix: str, file: str) -> Any:
+    if suffix == ".toml":
+        try:
+            import tomllib
+        except ModuleNotFoundError:  # Python 3.10
+            raise SceneError("TOML scenes need Python >= 3.11 (tomllib); use JSON", file=file) from None
+        try:
+            return tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise SceneError(f"invalid TOML: {exc}", file=file) from None
+    if suffix not in (".json", ""):
+        raise SceneError(f"unknown scene format {suffix!r}; use .json or .toml", file=file)
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise SceneError(f"invalid JSON: {exc}", file=file) from None
+
+
+def _parse(data: Any, ctx: _Context, default_name: str) -> Scene:
+    top = ctx.table("", data, _TOP_KEYS, required={"camera", "primitives", "materials"})
+    camera = ctx.build("camera", Camera, **ctx.table("camera", top["camera"], _CAMERA_KEYS, {"position", "look_at"}))
+    textures_spec = top.get("textures", {})
+    ctx.table("textures", textures_spec, set(textures_spec) if isinstance(textures_spec, Mapping) else set())
+    textures: dict[str, Any] = {}  # built once per name, only when a material uses it
+    materials_spec = ctx.table("materials", top["materials"], set(top["materials"]) if isinstance(
+        top["materials"], Mapping) else set())
+    materials = {}
+    for name, spec in materials_spec.items():
+        materials[name] = _material(ctx, f"materials.{name}", spec, textures_spec, textures)
+    prims_spec = top["primitives"]
+    if not isinstance(prims_spec, list):
+        raise ctx.error("primitives", f"expected a list, got {type(prims_spec).__name__}")
+    primitives = [_primitive(ctx, f"primitives[{k}]", spec, materials) for k, spec in enumerate(prims_spec)]
+    environment = None
+    if "environment" in top:
+        environment = _environment(ctx, top["environment"])
+    background = ColorBackground()
+    if "background" in top:
+        bg = top["background"]
+        ctx.table("background", bg, {"kind"} | set().union(*_BACKGROUND_KEYS.values()))
+        kind = ctx.kind("background", bg, _BACKGROUND_KEYS)
+        ctx.table("background", bg, {"kind"} | _BACKGROUND_KEYS[kind])
+        if kind == "color":
+            background = ctx.build("background", ColorBackground, color=bg.get("color", (0.0, 0.0, 0.0)))
+        else:
+            if environment is None:
+                raise ctx.error("background.kind", "'environment' needs an 'environment' section")
+            background = EnvironmentBackground()
+    name = top.get("name", default_name)
+    if not isinstance(name, str):
+        raise ctx.error("name", f"expected a string, got {type(name).__name__}")
+    return ctx.build("", Scene, camera=camera, primitives=primitives, materials=materials,
+                     environment=environment, background=background, name=name)
+
+
+def _material(ctx: _Context, key: str, spec: Any, textures_spec: Mapping, textures: dict) -> Any:
+    ctx.table(key, spec, {"kind"} | set().union(*_MATERIAL_KEYS.values()))
+    kind = ctx.kind(key, spec, _MATERIAL_KEYS)
+    fields = ctx.table(key, spec, {"kind"} | _MATERIAL_KEYS[kind], required={"texture"} if kind == "textured" else set())
+    fields.pop("kind")
+    if kind == "mirror":
+        return ctx.build(key, Mirror, **fields)
+    if kind == "diffuse":
+        return ctx.build(key, Diffuse, **fields)
+    tex_name = fields["texture"]
+    if not isinstance(tex_name, str) or tex_name not in textures_spec:
+        raise ctx.error(f"{key}.texture", f"unknown texture {tex_name!r}; defined: {sorted(textures_spec)}")
+    if tex_name not in textures:
+        textures[tex_name] = _texture(ctx, f"textures.{tex_name}", textures_spec[tex_name])
+    return Textured(textures[tex_name], _sampler(ctx, f"{key}.sampler", fields.get("sampler", {})))
+
+
+def _sampler(ctx: _Context, key: str, spec: Any) -> Any:
+    from sampling import Sampler
+
+    allowed = {f.name for f in dataclasses.fields(Sampler)}
+    fields = ctx.table(key, spec, allowed)
+    for name, value in fields.items():
+        if isinstance(value, list):  # JSON has no tuples (border_color)
+            fields[name] = tuple(value)
+    return ctx.build(key, Sampler, **fields)
+
+
+def _texture(ctx: _Context, key: str, spec: Any) -> Any:
+    from sampling import Texture
+    from sampling.procedural import PROCEDURALS, procedural
+
+    ctx.table(key, spec, {"path", "color_space", "procedural", "params", "size"})
+    if ("path" in spec) == ("procedural" in spec):
+        raise ctx.error(key, "give exactly one of 'path' or 'procedural'")
+    if "path" in spec:
+        fields = ctx.table(key, spec, {"path", "color_space"})
+        if not isinstance(fields["path"], str):
+            raise ctx.error(f"{key}.path", f"expected a string, got {type(fields['path']).__name__}")
+        path = (ctx.base_dir / fields["path"]).resolve()
+        if not path.is_file():
+            raise ctx.error(f"{key}.path", f"texture file not found: {path}")
+        kwargs = {"color_space": fields["color_space"]} if "color_space" in fields else {}
+        try:
+            return Texture.from_file(path, **kwargs)
+        except (OSError, ValueError, TypeError) as exc:
+            raise ctx.error(f"{key}.path", f"can't load texture {path}: {exc}") from None
+    fields = ctx.table(key, spec, {"procedural", "params", "size"})
+    name = fields["procedural"]
+    if name not in PROCEDURALS:
+        raise ctx.error(f"{key}.procedural", f"unknown procedural texture {name!r}; valid: {sorted(PROCEDURALS)}")
+    params = fields.get("params", {})
+    if not isinstance(params, Mapping):
+        raise ctx.error(f"{key}.params", f"expected a table/object, got {type(params).__name__}")
+    size = fields.get("size", _DEFAULT_PROCEDURAL_SIZE)
+    if isinstance(size, int) and not isinstance(size, bool):
+        size = (size, size)
+    if (not isinstance(size, (list, tuple)) or len(size) != 2
+            or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 1 for s in size)):
+        raise ctx.error(f"{key}.size", f"expected [width, height] of positive integers, got {size!r}")
+    try:
+        raster = procedural(name, **params).raster(size[0], size[1])
+    except TypeError as exc:
+        raise ctx.error(f"{key}.params", str(exc)) from None
+    return ctx.build(key, Texture, data=raster, color_space="linear")
+
+
+def _primitive(ctx: _Context, key: str, spec: Any, materials: Mapping[str, Any]) -> Any:
+    ctx.table(key, spec, {"kind", "material", "uv"} | set().union(*_PRIMITIVE_KEYS.values()))
+    kind = ctx.kind(key, spec, PRIMITIVE_TYPES)
+    fields = ctx.table(key, spec, {"kind", "material", "uv"} | _PRIMITIVE_KEYS[kind],
+                       required={"material"} | _PRIMITIVE_REQUIRED[kind])
+    fields.pop("kind")
+    if fields["material"] not in materials:
+        raise ctx.error(f"{key}.material", f"unknown material {fields['material']!r}; defined: {sorted(materials)}")
+    if "uv" in fields:
+        uv = ctx.table(f"{key}.uv", fields["uv"], _UV_KEYS)
+        fields["uv"] = ctx.build(f"{key}.uv", UVMapping, **uv)
+    return ctx.build(key, PRIMITIVE_TYPES[kind], **fields)
+
+
+def _environment(ctx: _Context, spec: Any) -> Environment:
+    fields = ctx.table("environment", spec, _ENVIRONMENT_KEYS, required={"source"})
+    source = fields["source"]
+    if isinstance(source, str) and source != "sky":
+        path = (ctx.base_dir / source).resolve()
+        if not path.is_file():
+            raise ctx.error("environment.source", f"environment file not found: {path}")
+        fields["source"] = str(path)
+    return ctx.build("environment", Environment, **fields)
