@@ -120,6 +120,7 @@ class ShadeRequest:
         rays: the full ray buffers; ``request.buffer("uv")`` gives the rows of these pixels.
         sampler_overrides: ``Sampler`` field values that replace the material's (from ``--filter``).
         precision: "float32" or "float64".
+        device: the Warp device of the render.
     """
 
     material: Any
@@ -129,6 +130,7 @@ class ShadeRequest:
     rays: RayBuffers
     sampler_overrides: dict[str, Any]
     precision: str = "float32"
+    device: str | None = "cpu"
 
     def buffer(self, name: str) -> np.ndarray:
         """The named ray buffer (e.g. "uv", "duv_dx", "reflected") at this request's pixels."""
@@ -187,6 +189,7 @@ def _shade_textured(request: ShadeRequest) -> ShadeResult:
         request.buffer("duv_dy"),
         stats=True,
         precision=request.precision,
+        device=request.device,
     )
     rgb = to_rgb(np.asarray(color, np.float32))
     return ShadeResult(rgb, lod=stats.lod, texels=stats.texels, probes=stats.probes, stats=stats)

@@ -7,6 +7,8 @@ from dataclasses import dataclass, fields
 import numpy as np
 import warp as wp
 
+from sampling._buffers import from_warp, output_array, to_warp
+from sampling._launch import parallel_launch
 from sampling._warp import init_warp
 from sampling.kernels import raycast
 from sampling.scene.primitives import pack_primitives
@@ -90,30 +92,28 @@ def cast_rays(
     if n_prims == 0:  # Warp arrays can't be empty and still be indexed safely: pad, never read.
         kinds, params, prim_material = np.zeros(1, np.int32), np.zeros((1, raycast.PARAM_WIDTH)), np.zeros(1, np.int32)
 
-    outputs = {}
-    for f in fields(RayBuffers):
-        width_k = _WIDTHS.get(f.name, 3)
-        if f.name in ("prim_id", "material_id"):
-            outputs[f.name] = wp.full(n, -2, dtype=wp.int32, device=device)
-        else:
-            shape = (n, width_k) if width_k else n
-            poison = np.full(shape, np.nan, dtype=dtype)
-            vec = wp.types.vector(width_k, scalar) if width_k else scalar
-            outputs[f.name] = wp.array(poison, dtype=vec, device=device)
-
-    vec3 = wp.types.vector(3, scalar)
     kernel = raycast.raycast_kernel(derivatives, precision)
+    vec3 = wp.types.vector(3, scalar)
+    host: dict[str, np.ndarray] = {}
+    outputs = []
+    for f in fields(RayBuffers):
+        k = _WIDTHS.get(f.name, 3)
+        is_int = f.name in ("prim_id", "material_id")
+        host[f.name] = output_array((n, k) if k else (n,), np.int32 if is_int else dtype)
+        outputs.append(to_warp(host[f.name], wp.int32 if is_int else (wp.types.vector(k, scalar) if k else scalar),
+                               device))
     inputs = [
         vec3(*cam.position), vec3(*forward), vec3(*rs), vec3(*ds),
         scalar(width / 2.0), scalar(height / 2.0), width, n,
-        wp.array(kinds, dtype=wp.int32, device=device),
-        wp.array(params.astype(dtype), dtype=scalar, device=device),
-        wp.array(prim_material, dtype=wp.int32, device=device),
+        to_warp(kinds, wp.int32, device),
+        to_warp(np.ascontiguousarray(params, dtype=dtype), scalar, device),
+        to_warp(prim_material, wp.int32, device),
         n_prims,
-    ] + [outputs[f.name] for f in fields(RayBuffers)]
-    wp.launch(kernel, dim=n, inputs=[*inputs, 0], device=device)
+        *outputs,
+    ]  # fmt: skip
+    parallel_launch(kernel, n, inputs, device)
     arrays = {}
-    for name, arr in outputs.items():
-        a = arr.numpy()
-        arrays[name] = a.reshape(height, width, *a.shape[1:])
+    for f, warr in zip(fields(RayBuffers), outputs, strict=True):
+        a = from_warp(warr, host[f.name])
+        arrays[f.name] = a.reshape(height, width, *a.shape[1:])
     return RayBuffers(**arrays)

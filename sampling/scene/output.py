@@ -1,0 +1,74 @@
+"""Writing rendered images: sRGB PNG, float EXR or NPY, all or nothing (no partial files)."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from sampling.texture import linear_to_srgb
+
+IMAGE_FORMATS = (".png", ".exr", ".npy")
+
+
+def check_output_path(path: str | os.PathLike) -> Path:
+    """Validate an output path before any work: known extension, existing writable folder.
+
+    Raises:
+        ValueError: naming ``out`` and what is wrong.
+    """
+    p = Path(path)
+    if p.suffix.lower() not in IMAGE_FORMATS:
+        raise ValueError(f"out: {str(p)!r}: unknown image format {p.suffix!r}; use one of {', '.join(IMAGE_FORMATS)}")
+    folder = p.parent if str(p.parent) else Path(".")
+    if not folder.is_dir():
+        raise ValueError(f"out: folder {str(folder)!r} does not exist")
+    if not os.access(folder, os.W_OK):
+        raise ValueError(f"out: folder {str(folder)!r} is not writable")
+    if p.is_dir():
+        raise ValueError(f"out: {str(p)!r} is a folder")
+    return p
+
+
+def srgb8(image: np.ndarray) -> np.ndarray:
+    """Linear RGB float -> 8-bit sRGB (clamped to [0, 1], rounded to nearest)."""
+    return np.round(linear_to_srgb(image) * 255.0).astype(np.uint8)
+
+
+def write_image(path: str | os.PathLike, image: np.ndarray) -> Path:
+    """Write linear RGB ``image`` (H, W, 3): .png as 8-bit sRGB, .exr and .npy as linear float32.
+
+    The file is written to a temporary name in the same folder and renamed into place, so a failure
+    leaves no file (and never a partial one) at ``path``.
+    """
+    p = check_output_path(path)
+    ext = p.suffix.lower()
+    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=ext, dir=p.parent if str(p.parent) else ".")
+    os.close(fd)
+    try:
+        data = np.ascontiguousarray(image, dtype=np.float32)
+        if ext == ".png":
+            import imageio.v3 as iio
+
+            iio.imwrite(tmp, srgb8(data), extension=".png")
+        elif ext == ".npy":
+            np.save(tmp, data)
+        else:
+            _write_exr(tmp, data)
+        os.replace(tmp, p)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return p
+
+
+def _write_exr(path: str, image: np.ndarray) -> None:
+    try:
+        import OpenEXR
+    except ModuleNotFoundError:
+        raise ValueError("out: writing .exr needs the 'openexr' package (pip install openexr)") from None
+    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    with OpenEXR.File(header, {"RGB": image}) as f:
+        f.write(path)

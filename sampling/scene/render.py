@@ -1,0 +1,214 @@
+"""Render orchestration: ray casting, then one shader call per material on screen, then the background."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sampling.scene.loader import load_scene
+from sampling.scene.materials import BACKGROUND_SHADERS, MATERIAL_SHADERS, ShadeRequest, ShadeResult
+from sampling.scene.scene import Scene
+from sampling.scene.trace import RayBuffers, cast_rays
+
+_MIP_FILTERS = ("nearest_mipmap_nearest", "linear_mipmap_nearest", "nearest_mipmap_linear", "linear_mipmap_linear")
+
+
+def sampler_overrides(filter: str | Mapping[str, Any] | None) -> dict[str, Any]:
+    """``Sampler`` fields for a filter name, validated.
+
+    Names: ``nearest``, ``bilinear`` (= ``linear``), ``trilinear`` (= ``linear_mipmap_linear``), the
+    four GL ``*_mipmap_*`` names, ``aniso<N>`` (trilinear with ``max_anisotropy`` N); any other name
+    is taken as a ``min_filter`` (e.g. ``ewa``, ``sat`` where the sampler knows them). The mag filter
+    is ``nearest`` for filters whose texel filter is nearest, else ``linear``. A mapping is taken as
+    ``Sampler`` fields as they are.
+
+    Raises:
+        ValueError: naming ``filter`` for a name or field the sampler rejects.
+    """
+    from sampling import Sampler
+
+    if filter is None:
+        return {}
+    if isinstance(filter, Mapping):
+        fields = dict(filter)
+    elif not isinstance(filter, str):
+        raise TypeError(f"filter: expected a filter name, got {type(filter).__name__}")
+    else:
+        name = filter.strip().lower()
+        aliases = {"bilinear": "linear", "trilinear": "linear_mipmap_linear"}
+        name = aliases.get(name, name)
+        fields: dict[str, Any] = {}
+        if name.startswith("aniso"):
+            degree = name[len("aniso"):]
+            if not degree.isdigit() or int(degree) < 1:
+                raise ValueError(f"filter: {filter!r}: expected aniso<N> with N >= 1, e.g. aniso16")
+            fields = {"min_filter": "linear_mipmap_linear", "mag_filter": "linear", "max_anisotropy": float(degree)}
+        else:
+            mag = "nearest" if name == "nearest" or name.startswith("nearest_") else "linear"
+            fields = {"min_filter": name, "mag_filter": mag}
+    try:
+        Sampler(**fields)
+    except (ValueError, TypeError) as exc:
+        raise ValueError(f"filter: {filter!r}: {exc}") from None
+    return fields
+
+
+@dataclass
+class RenderResult:
+    """A rendered image with every per-pixel buffer that produced it.
+
+    Attributes:
+        image: linear RGB, float32 (H, W, 3).
+        rays: the ray-casting buffers (uv, duv_dx, duv_dy, hit ids, normals, reflected directions...).
+        lod: λ of each pixel's texture lookup, float32 (H, W); NaN where no filtered lookup ran.
+        texels: texels read per pixel, int32 (H, W); 0 where no lookup ran (flat shaders).
+        probes: filter probes per pixel, int32 (H, W); 0 where no lookup ran.
+        scene: the scene rendered (at the rendered resolution).
+        shaded: material name (or "background") -> number of pixels it shaded.
+        stats: material name -> the shader's own statistics (e.g. ``SampleStats``), where it gave one.
+        timings: seconds per stage ("raycast", "shade:<material>", "background", "total").
+        derivatives: the derivative mode used.
+    """
+
+    image: np.ndarray
+    rays: RayBuffers
+    lod: np.ndarray
+    texels: np.ndarray
+    probes: np.ndarray
+    scene: Scene
+    shaded: dict[str, int] = field(default_factory=dict)
+    stats: dict[str, Any] = field(default_factory=dict)
+    timings: dict[str, float] = field(default_factory=dict)
+    derivatives: str = "exact"
+
+    @property
+    def uv(self) -> np.ndarray:
+        """Texture coordinates (H, W, 2)."""
+        return self.rays.uv
+
+    @property
+    def duv_dx(self) -> np.ndarray:
+        """∂uv/∂x (H, W, 2)."""
+        return self.rays.duv_dx
+
+    @property
+    def duv_dy(self) -> np.ndarray:
+        """∂uv/∂y (H, W, 2)."""
+        return self.rays.duv_dy
+
+    @property
+    def prim_id(self) -> np.ndarray:
+        """Primitive index per pixel, -1 where the ray hit nothing (H, W)."""
+        return self.rays.prim_id
+
+    @property
+    def material_id(self) -> np.ndarray:
+        """Material index (into ``scene.material_names``) per pixel, -1 for the background (H, W)."""
+        return self.rays.material_id
+
+
+def resolve_scene(scene: Scene | str | Path | Mapping[str, Any]) -> Scene:
+    """A ``Scene`` as it is, or loaded from an embedded name, a file path or a dict."""
+    return scene if isinstance(scene, Scene) else load_scene(scene)
+
+
+def render(
+    scene: Scene | str | Path | Mapping[str, Any],
+    *,
+    filter: str | Mapping[str, Any] | None = None,
+    size: tuple[int, int] | None = None,
+    derivatives: str = "exact",
+    precision: str = "float32",
+    device: str | None = "cpu",
+    progress: bool = False,
+) -> RenderResult:
+    """Render a scene: cast the primary rays, shade each material on screen, fill the background.
+
+    Args:
+        scene: a ``Scene``, an embedded scene name, a scene file path or a scene dict.
+        filter: overrides the filter of every textured material (see :func:`sampler_overrides`).
+        size: (width, height) instead of the camera's resolution (same vertical field of view).
+        derivatives: "exact" (ray differentials), "coarse" or "fine" (GPU 2x2-quad differences).
+        precision: "float32" or "float64" for the ray casting and the texture kernels.
+        device: Warp device ("cpu" or "cuda:0").
+        progress: show a progress bar (on stderr) when rendering takes over a second.
+
+    Returns:
+        A :class:`RenderResult`. Only the materials some pixel shows are shaded, each over only its
+        own pixels; pixels that hit nothing do no texture work.
+    """
+    from tqdm import tqdm
+
+    t_start = time.perf_counter()
+    scene = resolve_scene(scene)
+    overrides = sampler_overrides(filter)
+    if size is not None:
+        if len(size) != 2 or not all(isinstance(s, (int, np.integer)) and s >= 1 for s in size):
+            raise ValueError(f"size: expected (width, height) of positive integers, got {size!r}")
+        scene = scene.with_resolution(int(size[0]), int(size[1]))
+    width, height = scene.camera.resolution
+    names = scene.material_names
+    timings: dict[str, float] = {}
+    with tqdm(total=1, desc=f"render {scene.name}", unit="stage", delay=1.0, disable=not progress,
+              leave=False) as bar:
+        t0 = time.perf_counter()
+        rays = cast_rays(scene, derivatives=derivatives, precision=precision, device=device)
+        timings["raycast"] = time.perf_counter() - t0
+        flat_material = rays.material_id.reshape(-1)
+        on_screen = [int(m) for m in np.unique(flat_material) if m >= 0]
+        bar.total = 1 + len(on_screen) + 1
+        bar.update(1)
+
+        n = width * height
+        image = np.zeros((n, 3), np.float32)
+        lod = np.full(n, np.nan, np.float32)
+        texels = np.zeros(n, np.int32)
+        probes = np.zeros(n, np.int32)
+        shaded: dict[str, int] = {}
+        stats: dict[str, Any] = {}
+
+        def run(shaders: Mapping[str, Any], material: Any, name: str, pixels: np.ndarray) -> None:
+            t = time.perf_counter()
+            bar.set_postfix_str(name, refresh=False)
+            shader = shaders[material.kind]
+            request = ShadeRequest(material, name, scene, pixels, rays, overrides, precision, device)
+            result: ShadeResult = shader(request)
+            image[pixels] = np.asarray(result.color, np.float32).reshape(pixels.size, 3)
+            if result.lod is not None:
+                lod[pixels] = np.asarray(result.lod).reshape(-1)
+            if result.texels is not None:
+                texels[pixels] = np.asarray(result.texels).reshape(-1)
+            if result.probes is not None:
+                probes[pixels] = np.asarray(result.probes).reshape(-1)
+            if result.stats is not None:
+                stats[name] = result.stats
+            shaded[name] = int(pixels.size)
+            timings[f"shade:{name}"] = time.perf_counter() - t
+            bar.update(1)
+
+        for m in on_screen:
+            name = names[m]
+            run(MATERIAL_SHADERS, scene.materials[name], name, np.flatnonzero(flat_material == m))
+        misses = np.flatnonzero(rays.prim_id.reshape(-1) < 0)
+        if misses.size:
+            run(BACKGROUND_SHADERS, scene.background, "background", misses)
+        else:
+            bar.update(1)
+    timings["total"] = time.perf_counter() - t_start
+    return RenderResult(
+        image=image.reshape(height, width, 3),
+        rays=rays,
+        lod=lod.reshape(height, width),
+        texels=texels.reshape(height, width),
+        probes=probes.reshape(height, width),
+        scene=scene,
+        shaded=shaded,
+        stats=stats,
+        timings=timings,
+        derivatives=derivatives,
+    )
