@@ -1,0 +1,84 @@
+"""``texsim render``: render a scene to an image file."""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+from pathlib import Path
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """Register ``texsim render``."""
+    p = sub.add_parser(
+        "render",
+        help="render a scene (embedded or from a file) to an image",
+        description="Render a scene with exact ray differentials and write the image. "
+        "Embedded scenes: plane, spheres, default.",
+    )
+    p.add_argument("--scene", default="default", metavar="NAME|FILE",
+                   help="embedded scene name or a .json/.toml scene file (default: default)")
+    p.add_argument("--filter", default=None, metavar="FILTER",
+                   help="override every textured material's filter: nearest, bilinear, trilinear, "
+                   "the GL *_mipmap_* names, aniso<N>, ...")
+    p.add_argument("--size", default=None, metavar="WxH", help="image size (default: the scene camera's)")
+    p.add_argument("--out", default="render.png", metavar="FILE",
+                   help="output image: .png (8-bit sRGB), .exr or .npy (linear float32); default render.png")
+    p.add_argument("--derivatives", default="exact", choices=("exact", "coarse", "fine"),
+                   help="exact ray differentials, or GPU-style 2x2-quad differences (coarse/fine)")
+    p.add_argument("--precision", default="float32", choices=("float32", "float64"))
+    p.add_argument("--device", default="cpu", help="Warp device: cpu or cuda:0")
+    p.set_defaults(run=run)
+
+
+def parse_size(text: str | None) -> tuple[int, int] | None:
+    """``"640x480"`` -> (640, 480); None stays None.
+
+    Raises:
+        UsageError: naming --size.
+    """
+    from sampling.cli import UsageError
+
+    if text is None:
+        return None
+    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
+    if not m or int(m.group(1)) < 1 or int(m.group(2)) < 1:
+        raise UsageError(f"--size: expected WxH with positive integers (e.g. 640x480), got {text!r}")
+    return int(m.group(1)), int(m.group(2))
+
+
+def run(args: argparse.Namespace) -> int:
+    """Validate every argument and the scene, render, then write the image (nothing on failure)."""
+    from sampling.cli import UsageError
+    from sampling.scene import SceneError, load_scene, render, sampler_overrides, write_image
+    from sampling.scene.output import check_output_path
+
+    size = parse_size(args.size)
+    try:
+        out = check_output_path(args.out)
+    except ValueError as exc:
+        raise UsageError(f"--{exc}") from None
+    try:
+        sampler_overrides(args.filter)
+    except ValueError as exc:
+        raise UsageError(f"--{exc}") from None
+    if args.device != "cpu":
+        import warp as wp
+
+        from sampling._warp import init_warp
+
+        init_warp()
+        if args.device not in {d.alias for d in wp.get_devices()}:
+            raise UsageError(f"--device: {args.device!r} is not available; have {[d.alias for d in wp.get_devices()]}")
+    try:
+        scene = load_scene(args.scene)
+    except SceneError as exc:
+        raise UsageError(f"--scene: {exc}") from None
+    result = render(scene, filter=args.filter, size=size, derivatives=args.derivatives,
+                    precision=args.precision, device=args.device, progress=sys.stderr.isatty())
+    write_image(out, result.image)
+    h, w = result.image.shape[:2]
+    textured = sum(n for name, n in result.shaded.items() if name in result.stats)
+    print(f"wrote {Path(out)} ({w}x{h}, scene {result.scene.name}, {result.timings['total']:.2f} s; "
+          f"{textured} textured pixels of {w * h})")
+    return 0
