@@ -371,7 +371,7 @@ def raycast_kernel(mode: str, precision: str):
         ddx = unit_dir_diff(d, rs)
         ddy = unit_dir_diff(d, ds)
 
-        best = int(-1)
+        best = wp.int32(-1)  # a dynamic variable: Warp refuses to mutate a literal in a loop
         t_best = F(0.0)
         for i in range(n_prims):
             t = intersect(kinds, params, i, eye, dv, True)

@@ -11,4 +11,15 @@ from sampling.texture import Texture
 
 __version__ = "0.1.0"
 
-__all__ = ["Filter", "MipChain", "SampleStats", "Sampler", "Texture", "Wrap", "sample"]
+# Scene names (issue 4) load on first use: sampling.scene imports Warp, `import sampling` stays light.
+_SCENE_NAMES = ("Camera", "RenderResult", "Scene", "SceneError", "load_scene", "render")
+
+__all__ = ["Filter", "MipChain", "SampleStats", "Sampler", "Texture", "Wrap", "sample", *_SCENE_NAMES]
+
+
+def __getattr__(name: str):
+    if name in _SCENE_NAMES:
+        from sampling import scene
+
+        return getattr(scene, name)
+    raise AttributeError(f"module 'sampling' has no attribute {name!r}")

@@ -10,7 +10,7 @@ import pytest
 
 from sampling.scene import Camera, Mirror, Plane, Quad, Scene, Sphere, UVMapping, cast_rays
 
-H_FD = 1e-3  # pixels: Richardson-extrapolated central differences, truncation ~ H_FD^4, rounding ~ 1e-16 / H_FD
+H_FD = 2e-4  # pixels: Richardson-extrapolated central differences, truncation ~ H_FD^4, rounding ~ 1e-16 / H_FD
 MAT = {"m": Mirror()}
 
 
@@ -102,6 +102,7 @@ def ref_trace(scene, px, py):
     ts_sorted = np.sort(ts, 0)
     with np.errstate(invalid="ignore"):  # inf - inf where nothing is hit
         margin = ts_sorted[1] - ts_sorted[0] if len(ts) > 1 else np.full(tmin.shape, np.inf)
+    margin = np.where(np.isnan(margin), np.inf, margin)
     return {"prim_id": pid, "t": tmin, "uv": uv, "normal": n, "direction": d, "reflected": r, "margin": margin}
 
 
@@ -141,25 +142,26 @@ def random_unit(rng):
 
 
 def random_scene(rng, width=37, height=23):
-    prims = []
-    for _ in range(2):
-        prims.append(Plane(tuple(rng.uniform(-2, 2, 3)), tuple(random_unit(rng)), "m",
-                           uv=UVMapping(tuple(rng.uniform(0.2, 3, 2)), rng.uniform(0, 360), tuple(rng.uniform(-1, 1, 2)))))
+    """Quads and spheres around the origin, a plane behind them (facing the camera, tilted), a camera 6-9 away."""
+    pos = random_unit(rng) * rng.uniform(6, 9)
+    n = pos / np.linalg.norm(pos) + rng.uniform(-0.5, 0.5, 3)
+    n /= np.linalg.norm(n)
+    uv = UVMapping(tuple(rng.uniform(0.2, 3, 2)), rng.uniform(0, 360), tuple(rng.uniform(-1, 1, 2)))
+    prims = [Plane(tuple(-3.5 * n), tuple(n), "m", tangent=tuple(random_unit(rng)), uv=uv)]
     for _ in range(3):
-        prims.append(Quad(tuple(rng.uniform(-3, 3, 3)), tuple(rng.uniform(-3, 3, 3)), tuple(rng.uniform(-3, 3, 3)), "m",
-                          uv=UVMapping(tuple(rng.uniform(0.5, 4, 2)), rng.uniform(0, 360))))
+        corner, eu, ev = (tuple(rng.uniform(-2.5, 2.5, 3)) for _ in range(3))
+        prims.append(Quad(corner, eu, ev, "m", uv=UVMapping(tuple(rng.uniform(0.5, 4, 2)), rng.uniform(0, 360))))
     for _ in range(3):
-        prims.append(Sphere(tuple(rng.uniform(-3, 3, 3)), rng.uniform(0.3, 1.5), "m", pole=tuple(random_unit(rng)),
+        prims.append(Sphere(tuple(rng.uniform(-2.5, 2.5, 3)), rng.uniform(0.5, 1.5), "m", pole=tuple(random_unit(rng)),
                             meridian=tuple(random_unit(rng)), uv=UVMapping(tuple(rng.uniform(0.5, 2, 2)))))
-    pos = rng.uniform(-6, 6, 3)
-    cam = Camera(tuple(pos), tuple(rng.uniform(-1, 1, 3)), tuple(random_unit(rng)), rng.uniform(20, 100), (width, height))
-    return Scene(cam, prims, MAT)
+    at, up, fov = tuple(rng.uniform(-1, 1, 3)), tuple(random_unit(rng)), rng.uniform(40, 90)
+    return Scene(Camera(tuple(pos), at, up, fov, (width, height)), prims, MAT)
 
 
 BUFFERS = ["t", "uv", "normal", "direction", "reflected"]
 
 
-@pytest.mark.parametrize("seed", [1, 2, 3])
+@pytest.mark.parametrize("seed", [2, 3, 5])
 @pytest.mark.parametrize("precision,tol", [("float64", 1e-9), ("float32", 2e-4)])
 def test_kernel_matches_numpy_model_on_random_scenes(device, seed, precision, tol):
     rng = np.random.default_rng(seed)
@@ -169,14 +171,15 @@ def test_kernel_matches_numpy_model_on_random_scenes(device, seed, precision, to
         assert not np.isnan(getattr(rays, f)).any(), f"{f}: kernel left elements unwritten"
     px, py = pixel_grid(scene.camera)
     ref = ref_trace(scene, px, py)
-    unambiguous = ref["margin"] > 1e-6 * np.maximum(ref["t"], 1)
+    unambiguous = ref["margin"] > 1e-6 * np.where(np.isfinite(ref["t"]), np.maximum(ref["t"], 1), 1)
     # Pixels whose ray grazes a quad edge or a sphere silhouette may flip in float32: skip them.
     stable = unambiguous & (ref_trace(scene, px + 1e-4, py)["prim_id"] == ref["prim_id"]) & (
         ref_trace(scene, px, py + 1e-4)["prim_id"] == ref["prim_id"])
     assert stable.mean() > 0.9
     np.testing.assert_array_equal(rays.prim_id[stable], ref["prim_id"][stable])
     hit = stable & (ref["prim_id"] >= 0)
-    assert hit.sum() > 50, "the random scene should show several primitives"
+    for kind_ids in ([0], [1, 2, 3], [4, 5, 6]):  # plane, quads, spheres: every kind is checked
+        assert np.isin(ref["prim_id"][hit], kind_ids).sum() >= 10
     np.testing.assert_allclose(rays.t[hit], ref["t"][hit], rtol=tol)
     for name in ("uv", "normal", "direction", "reflected"):
         scale = max(1.0, float(np.abs(ref[name][hit]).max()))
@@ -195,7 +198,8 @@ def test_exact_differentials_match_finite_differences_random(device, seed, preci
     for name, dx_name, dy_name in (("uv", "duv_dx", "duv_dy"), ("reflected", "drefl_dx", "drefl_dy"),
                                    ("direction", "ddir_dx", "ddir_dy")):
         fdx, fdy, smooth, centre = ref_fd(scene, name)
-        smooth &= rays.prim_id == centre["prim_id"]
+        # Off silhouettes and grazing hits (there the mapping's derivatives blow up; tilts are tested below).
+        smooth &= (rays.prim_id == centre["prim_id"]) & (-np.sum(centre["normal"] * centre["direction"], -1) > 0.05)
         if name == "direction":
             smooth = np.ones_like(smooth)
         assert smooth.sum() > 50

@@ -182,7 +182,8 @@ def _parse(data: Any, ctx: _Context, default_name: str) -> Scene:
 def _material(ctx: _Context, key: str, spec: Any, textures_spec: Mapping, textures: dict) -> Any:
     ctx.table(key, spec, {"kind"} | set().union(*_MATERIAL_KEYS.values()))
     kind = ctx.kind(key, spec, _MATERIAL_KEYS)
-    fields = ctx.table(key, spec, {"kind"} | _MATERIAL_KEYS[kind], required={"texture"} if kind == "textured" else set())
+    required = {"texture"} if kind == "textured" else set()
+    fields = ctx.table(key, spec, {"kind"} | _MATERIAL_KEYS[kind], required=required)
     fields.pop("kind")
     if kind == "mirror":
         return ctx.build(key, Mirror, **fields)

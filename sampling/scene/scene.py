@@ -6,7 +6,7 @@ import dataclasses
 from dataclasses import dataclass, field
 
 from sampling.scene.camera import Camera
-from sampling.scene.materials import Background, ColorBackground, EnvironmentBackground, Environment, Material
+from sampling.scene.materials import Background, ColorBackground, Environment, EnvironmentBackground, Material
 from sampling.scene.primitives import Primitive
 
 
