@@ -14,11 +14,14 @@ from sampling.scene import EMBEDDED_SCENES, Camera, SceneError, Textured, load_s
 MINIMAL = {
     "camera": {"position": [0, 1, 3], "look_at": [0, 0, 0], "fov_y": 50, "resolution": [16, 12]},
     "textures": {"checker": {"procedural": "checkerboard", "params": {"checks": 4}, "size": [32, 32]}},
-    "materials": {"floor": {"kind": "textured", "texture": "checker", "sampler": {"wrap_u": "clamp_to_edge"}},
-                  "chrome": {"kind": "mirror"}},
-    "primitives": [{"kind": "plane", "point": [0, 0, 0], "normal": [0, 1, 0], "material": "floor",
-                    "uv": {"scale": [0.5, 0.5]}},
-                   {"kind": "sphere", "center": [0, 1, 0], "radius": 0.5, "material": "chrome"}],
+    "materials": {
+        "floor": {"kind": "textured", "texture": "checker", "sampler": {"wrap_u": "clamp_to_edge"}},
+        "chrome": {"kind": "mirror"},
+    },
+    "primitives": [
+        {"kind": "plane", "point": [0, 0, 0], "normal": [0, 1, 0], "material": "floor", "uv": {"scale": [0.5, 0.5]}},
+        {"kind": "sphere", "center": [0, 1, 0], "radius": 0.5, "material": "chrome"},
+    ],
     "background": {"kind": "color", "color": [0.1, 0.2, 0.3]},
 }
 
@@ -136,8 +139,11 @@ BAD = [
     (edited(["materials", "floor", "texture"], "wood"), "materials.floor.texture", "unknown texture"),
     (edited(["materials", "floor", "tint"], [1, 1, 1]), "materials.floor.tint", "unknown key"),
     (edited(["materials", "floor", "sampler", "wrap_w"], "repeat"), "materials.floor.sampler.wrap_w", "unknown key"),
-    (edited(["materials", "floor", "sampler", "min_filter"], "cubic"), "materials.floor.sampler.min_filter",
-     "unknown value"),
+    (
+        edited(["materials", "floor", "sampler", "min_filter"], "cubic"),
+        "materials.floor.sampler.min_filter",
+        "unknown value",
+    ),
     (edited(["materials", "chrome", "tint"], [1, -1, 1]), "materials.chrome.tint", ">= 0"),
     (edited(["textures", "checker", "procedural"], "plaid"), "textures.checker.procedural", "unknown procedural"),
     (edited(["textures", "checker", "params"], {"squares": 3}), "textures.checker.params", "squares"),
@@ -243,8 +249,7 @@ def bad_scene_file(tmp_path, data):
         (lambda t: ["--scene", bad_scene_file(t, edited(["camera", "fov_y"], 0))], "camera.fov_y"),
         (lambda t: ["--scene", bad_scene_file(t, edited(["camera", "up"], [0, -1, -3]))], "camera.up"),
         (lambda t: ["--scene", bad_scene_file(t, edited(["primitives", 0, "colour"], 1))], "primitives[0].colour"),
-        (lambda t: ["--scene", bad_scene_file(t, edited(["textures", "checker"], {"path": "gone.png"}))],
-         "gone.png"),
+        (lambda t: ["--scene", bad_scene_file(t, edited(["textures", "checker"], {"path": "gone.png"}))], "gone.png"),
         (lambda t: ["--scene", str(t / "missing.json")], "missing.json"),
         (lambda t: ["--scene", "planes"], "planes"),
         (lambda t: ["--size", "64"], "--size"),

@@ -152,8 +152,16 @@ def random_scene(rng, width=37, height=23):
         corner, eu, ev = (tuple(rng.uniform(-2.5, 2.5, 3)) for _ in range(3))
         prims.append(Quad(corner, eu, ev, "m", uv=UVMapping(tuple(rng.uniform(0.5, 4, 2)), rng.uniform(0, 360))))
     for _ in range(3):
-        prims.append(Sphere(tuple(rng.uniform(-2.5, 2.5, 3)), rng.uniform(0.5, 1.5), "m", pole=tuple(random_unit(rng)),
-                            meridian=tuple(random_unit(rng)), uv=UVMapping(tuple(rng.uniform(0.5, 2, 2)))))
+        prims.append(
+            Sphere(
+                tuple(rng.uniform(-2.5, 2.5, 3)),
+                rng.uniform(0.5, 1.5),
+                "m",
+                pole=tuple(random_unit(rng)),
+                meridian=tuple(random_unit(rng)),
+                uv=UVMapping(tuple(rng.uniform(0.5, 2, 2))),
+            )
+        )
     at, up, fov = tuple(rng.uniform(-1, 1, 3)), tuple(random_unit(rng)), rng.uniform(40, 90)
     return Scene(Camera(tuple(pos), at, up, fov, (width, height)), prims, MAT)
 
@@ -173,8 +181,11 @@ def test_kernel_matches_numpy_model_on_random_scenes(device, seed, precision, to
     ref = ref_trace(scene, px, py)
     unambiguous = ref["margin"] > 1e-6 * np.where(np.isfinite(ref["t"]), np.maximum(ref["t"], 1), 1)
     # Pixels whose ray grazes a quad edge or a sphere silhouette may flip in float32: skip them.
-    stable = unambiguous & (ref_trace(scene, px + 1e-4, py)["prim_id"] == ref["prim_id"]) & (
-        ref_trace(scene, px, py + 1e-4)["prim_id"] == ref["prim_id"])
+    stable = (
+        unambiguous
+        & (ref_trace(scene, px + 1e-4, py)["prim_id"] == ref["prim_id"])
+        & (ref_trace(scene, px, py + 1e-4)["prim_id"] == ref["prim_id"])
+    )
     assert stable.mean() > 0.9
     np.testing.assert_array_equal(rays.prim_id[stable], ref["prim_id"][stable])
     hit = stable & (ref["prim_id"] >= 0)
@@ -195,8 +206,11 @@ def test_exact_differentials_match_finite_differences_random(device, seed, preci
     rng = np.random.default_rng(seed)
     scene = random_scene(rng, 29, 31)
     rays = cast_rays(scene, precision=precision, device=device)
-    for name, dx_name, dy_name in (("uv", "duv_dx", "duv_dy"), ("reflected", "drefl_dx", "drefl_dy"),
-                                   ("direction", "ddir_dx", "ddir_dy")):
+    for name, dx_name, dy_name in (
+        ("uv", "duv_dx", "duv_dy"),
+        ("reflected", "drefl_dx", "drefl_dy"),
+        ("direction", "ddir_dx", "ddir_dy"),
+    ):
         fdx, fdy, smooth, centre = ref_fd(scene, name)
         # Off silhouettes and grazing hits (there the mapping's derivatives blow up; tilts are tested below).
         smooth &= (rays.prim_id == centre["prim_id"]) & (-np.sum(centre["normal"] * centre["direction"], -1) > 0.05)
@@ -230,8 +244,10 @@ def test_plane_differentials_at_every_tilt(device, tilt, precision, tol):
 
 @pytest.mark.parametrize("precision,tol", [("float64", 1e-6), ("float32", 1e-3)])
 def test_sphere_differentials(device, precision, tol):
-    spheres = [Sphere((0, 0, 0), 1.0, "m", pole=(0.2, 1, 0.1), uv=UVMapping((3, 2), 15)),
-               Sphere((1.6, 0.3, -1), 0.5, "m")]
+    spheres = [
+        Sphere((0, 0, 0), 1.0, "m", pole=(0.2, 1, 0.1), uv=UVMapping((3, 2), 15)),
+        Sphere((1.6, 0.3, -1), 0.5, "m"),
+    ]
     scene = Scene(Camera((0.3, 0.4, 4), (0.2, 0, 0), (0, 1, 0), 45, (33, 27)), spheres, MAT)
     rays = cast_rays(scene, precision=precision, device=device)
     for name, dx_name, dy_name in (("uv", "duv_dx", "duv_dy"), ("reflected", "drefl_dx", "drefl_dy")):
@@ -267,8 +283,11 @@ def test_quad_derivative_modes(device, mode):
     q = ref_ids.reshape(11, 2, 15, 2).transpose(0, 2, 1, 3).reshape(11, 15, 4)
     same = (q == q[..., :1]).all(-1) & (q[..., 0] >= 0)
     mask = np.repeat(np.repeat(same, 2, 0), 2, 1)
-    for name, (dxn, dyn) in (("uv", ("duv_dx", "duv_dy")), ("reflected", ("drefl_dx", "drefl_dy")),
-                             ("direction", ("ddir_dx", "ddir_dy"))):
+    for name, (dxn, dyn) in (
+        ("uv", ("duv_dx", "duv_dy")),
+        ("reflected", ("drefl_dx", "drefl_dy")),
+        ("direction", ("ddir_dx", "ddir_dy")),
+    ):
         rdx, rdy = quad_reference(scene, name, mode)
         if name == "uv":
             mask &= np.all(np.abs(rdx) < 0.5, -1) & np.all(np.abs(rdy) < 0.5, -1)

@@ -130,8 +130,9 @@ def test_fallback_shaders_and_registry_hook():
     res = render(scene)
     chrome, clay = res.rays.material_id == 0, res.rays.material_id == 1
     assert chrome.any() and clay.any()
-    np.testing.assert_allclose(res.image[chrome], np.broadcast_to(np.float32([1, 0.5, 0.25]) * MIRROR_FALLBACK_GREY,
-                                                                  (chrome.sum(), 3)))
+    np.testing.assert_allclose(
+        res.image[chrome], np.broadcast_to(np.float32([1, 0.5, 0.25]) * MIRROR_FALLBACK_GREY, (chrome.sum(), 3))
+    )
     np.testing.assert_allclose(res.image[clay], np.broadcast_to(np.float32([0.2, 0.4, 0.6]), (clay.sum(), 3)))
 
     seen = {}
@@ -153,13 +154,16 @@ def test_fallback_shaders_and_registry_hook():
     assert (res2.lod[chrome] == 2.5).all() and np.isnan(res2.lod[clay]).all()
 
 
-@pytest.mark.parametrize("name,fields", [
-    ("nearest", {"min_filter": "nearest", "mag_filter": "nearest"}),
-    ("bilinear", {"min_filter": "linear", "mag_filter": "linear"}),
-    ("trilinear", {"min_filter": "linear_mipmap_linear", "mag_filter": "linear"}),
-    ("nearest_mipmap_linear", {"min_filter": "nearest_mipmap_linear", "mag_filter": "nearest"}),
-    ("aniso8", {"min_filter": "linear_mipmap_linear", "mag_filter": "linear", "max_anisotropy": 8.0}),
-])
+@pytest.mark.parametrize(
+    "name,fields",
+    [
+        ("nearest", {"min_filter": "nearest", "mag_filter": "nearest"}),
+        ("bilinear", {"min_filter": "linear", "mag_filter": "linear"}),
+        ("trilinear", {"min_filter": "linear_mipmap_linear", "mag_filter": "linear"}),
+        ("nearest_mipmap_linear", {"min_filter": "nearest_mipmap_linear", "mag_filter": "nearest"}),
+        ("aniso8", {"min_filter": "linear_mipmap_linear", "mag_filter": "linear", "max_anisotropy": 8.0}),
+    ],
+)
 def test_filter_names(name, fields):
     assert sampler_overrides(name) == fields
 

@@ -16,16 +16,32 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         description="Render a scene with exact ray differentials and write the image. "
         "Embedded scenes: plane, spheres, default.",
     )
-    p.add_argument("--scene", default="default", metavar="NAME|FILE",
-                   help="embedded scene name or a .json/.toml scene file (default: default)")
-    p.add_argument("--filter", default=None, metavar="FILTER",
-                   help="override every textured material's filter: nearest, bilinear, trilinear, "
-                   "the GL *_mipmap_* names, aniso<N>, ...")
+    p.add_argument(
+        "--scene",
+        default="default",
+        metavar="NAME|FILE",
+        help="embedded scene name or a .json/.toml scene file (default: default)",
+    )
+    p.add_argument(
+        "--filter",
+        default=None,
+        metavar="FILTER",
+        help="override every textured material's filter: nearest, bilinear, trilinear, "
+        "the GL *_mipmap_* names, aniso<N>, ...",
+    )
     p.add_argument("--size", default=None, metavar="WxH", help="image size (default: the scene camera's)")
-    p.add_argument("--out", default="render.png", metavar="FILE",
-                   help="output image: .png (8-bit sRGB), .exr or .npy (linear float32); default render.png")
-    p.add_argument("--derivatives", default="exact", choices=("exact", "coarse", "fine"),
-                   help="exact ray differentials, or GPU-style 2x2-quad differences (coarse/fine)")
+    p.add_argument(
+        "--out",
+        default="render.png",
+        metavar="FILE",
+        help="output image: .png (8-bit sRGB), .exr or .npy (linear float32); default render.png",
+    )
+    p.add_argument(
+        "--derivatives",
+        default="exact",
+        choices=("exact", "coarse", "fine"),
+        help="exact ray differentials, or GPU-style 2x2-quad differences (coarse/fine)",
+    )
     p.add_argument("--precision", default="float32", choices=("float32", "float64"))
     p.add_argument("--device", default="cpu", help="Warp device: cpu or cuda:0")
     p.set_defaults(run=run)
@@ -74,11 +90,20 @@ def run(args: argparse.Namespace) -> int:
         scene = load_scene(args.scene)
     except SceneError as exc:
         raise UsageError(f"--scene: {exc}") from None
-    result = render(scene, filter=args.filter, size=size, derivatives=args.derivatives,
-                    precision=args.precision, device=args.device, progress=sys.stderr.isatty())
+    result = render(
+        scene,
+        filter=args.filter,
+        size=size,
+        derivatives=args.derivatives,
+        precision=args.precision,
+        device=args.device,
+        progress=sys.stderr.isatty(),
+    )
     write_image(out, result.image)
     h, w = result.image.shape[:2]
     textured = sum(n for name, n in result.shaded.items() if name in result.stats)
-    print(f"wrote {Path(out)} ({w}x{h}, scene {result.scene.name}, {result.timings['total']:.2f} s; "
-          f"{textured} textured pixels of {w * h})")
+    print(
+        f"wrote {Path(out)} ({w}x{h}, scene {result.scene.name}, {result.timings['total']:.2f} s; "
+        f"{textured} textured pixels of {w * h})"
+    )
     return 0

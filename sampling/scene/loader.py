@@ -47,8 +47,11 @@ _PRIMITIVE_KEYS = {
     "quad": {"corner", "edge_u", "edge_v"},
     "sphere": {"center", "radius", "pole", "meridian"},
 }
-_PRIMITIVE_REQUIRED = {"plane": {"point", "normal"}, "quad": {"corner", "edge_u", "edge_v"},
-                       "sphere": {"center", "radius"}}
+_PRIMITIVE_REQUIRED = {
+    "plane": {"point", "normal"},
+    "quad": {"corner", "edge_u", "edge_v"},
+    "sphere": {"center", "radius"},
+}
 # A constructor message "field: what" (see sampling.scene._checks) names a sub-key.
 _FIELD_PREFIX = re.compile(r"^([A-Za-z_][\w\[\]]*): (.*)$", re.DOTALL)
 _MATERIAL_KEYS = {"textured": {"texture", "sampler"}, "mirror": {"tint"}, "diffuse": {"albedo"}}
@@ -148,8 +151,9 @@ def _parse(data: Any, ctx: _Context, default_name: str) -> Scene:
     textures_spec = top.get("textures", {})
     ctx.table("textures", textures_spec, set(textures_spec) if isinstance(textures_spec, Mapping) else set())
     textures: dict[str, Any] = {}  # built once per name, only when a material uses it
-    materials_spec = ctx.table("materials", top["materials"], set(top["materials"]) if isinstance(
-        top["materials"], Mapping) else set())
+    materials_spec = ctx.table(
+        "materials", top["materials"], set(top["materials"]) if isinstance(top["materials"], Mapping) else set()
+    )
     materials = {}
     for name, spec in materials_spec.items():
         materials[name] = _material(ctx, f"materials.{name}", spec, textures_spec, textures)
@@ -175,8 +179,16 @@ def _parse(data: Any, ctx: _Context, default_name: str) -> Scene:
     name = top.get("name", default_name)
     if not isinstance(name, str):
         raise ctx.error("name", f"expected a string, got {type(name).__name__}")
-    return ctx.build("", Scene, camera=camera, primitives=primitives, materials=materials,
-                     environment=environment, background=background, name=name)
+    return ctx.build(
+        "",
+        Scene,
+        camera=camera,
+        primitives=primitives,
+        materials=materials,
+        environment=environment,
+        background=background,
+        name=name,
+    )
 
 
 def _material(ctx: _Context, key: str, spec: Any, textures_spec: Mapping, textures: dict) -> Any:
@@ -237,8 +249,11 @@ def _texture(ctx: _Context, key: str, spec: Any) -> Any:
     size = fields.get("size", _DEFAULT_PROCEDURAL_SIZE)
     if isinstance(size, int) and not isinstance(size, bool):
         size = (size, size)
-    if (not isinstance(size, (list, tuple)) or len(size) != 2
-            or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 1 for s in size)):
+    if (
+        not isinstance(size, (list, tuple))
+        or len(size) != 2
+        or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 1 for s in size)
+    ):
         raise ctx.error(f"{key}.size", f"expected [width, height] of positive integers, got {size!r}")
     try:
         raster = procedural(name, **params).raster(size[0], size[1])
@@ -250,8 +265,9 @@ def _texture(ctx: _Context, key: str, spec: Any) -> Any:
 def _primitive(ctx: _Context, key: str, spec: Any, materials: Mapping[str, Any]) -> Any:
     ctx.table(key, spec, {"kind", "material", "uv"} | set().union(*_PRIMITIVE_KEYS.values()))
     kind = ctx.kind(key, spec, PRIMITIVE_TYPES)
-    fields = ctx.table(key, spec, {"kind", "material", "uv"} | _PRIMITIVE_KEYS[kind],
-                       required={"material"} | _PRIMITIVE_REQUIRED[kind])
+    fields = ctx.table(
+        key, spec, {"kind", "material", "uv"} | _PRIMITIVE_KEYS[kind], required={"material"} | _PRIMITIVE_REQUIRED[kind]
+    )
     fields.pop("kind")
     if fields["material"] not in materials:
         raise ctx.error(f"{key}.material", f"unknown material {fields['material']!r}; defined: {sorted(materials)}")

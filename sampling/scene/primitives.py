@@ -1,6 +1,6 @@
 """Scene primitives: each packs itself into one parameter row for the ray-casting kernel.
 
-A new kind needs a dataclass here with ``KIND`` (its id in ``sampling.kernels.raycast``) and
+A new kind needs a dataclass here with ``KIND`` (its id in ``sampling.kernels.surfaces``) and
 ``pack()``, its ``@wp.func`` pieces in the kernel module, and an entry in ``PRIMITIVE_TYPES`` (the
 name a scene file uses); the other kinds are untouched.
 """
@@ -13,7 +13,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from sampling.kernels import raycast
+from sampling.kernels import surfaces
 from sampling.scene import _checks
 
 
@@ -48,7 +48,7 @@ class UVMapping:
 
 
 def _row(*parts: np.ndarray | float, uv: UVMapping) -> np.ndarray:
-    row = np.zeros(raycast.PARAM_WIDTH)
+    row = np.zeros(surfaces.PARAM_WIDTH)
     flat = np.concatenate([np.atleast_1d(np.asarray(p, dtype=np.float64)) for p in parts])
     row[: flat.size] = flat
     row[10:16] = uv.matrix().ravel()
@@ -67,7 +67,7 @@ class Plane:
     onto the plane, by default world x, or world z when the normal is along x) and B = N x T.
     """
 
-    KIND: ClassVar[int] = raycast.PLANE
+    KIND: ClassVar[int] = surfaces.PLANE
     point: tuple[float, float, float]
     normal: tuple[float, float, float]
     material: str
@@ -104,7 +104,7 @@ class Plane:
 class Quad:
     """A parallelogram {corner + a edge_u + b edge_v : 0 <= a, b <= 1}, normal edge_u x edge_v."""
 
-    KIND: ClassVar[int] = raycast.QUAD
+    KIND: ClassVar[int] = surfaces.QUAD
     corner: tuple[float, float, float]
     edge_u: tuple[float, float, float]
     edge_v: tuple[float, float, float]
@@ -135,7 +135,7 @@ class Sphere:
     equirectangular image).
     """
 
-    KIND: ClassVar[int] = raycast.SPHERE
+    KIND: ClassVar[int] = surfaces.SPHERE
     center: tuple[float, float, float]
     radius: float
     material: str
@@ -170,5 +170,5 @@ PRIMITIVE_TYPES: dict[str, type] = {"plane": Plane, "quad": Quad, "sphere": Sphe
 def pack_primitives(primitives: list[Primitive]) -> tuple[np.ndarray, np.ndarray]:
     """(kinds int32 (n,), params float64 (n, PARAM_WIDTH)) for the kernel."""
     kinds = np.array([p.KIND for p in primitives], dtype=np.int32)
-    params = np.array([p.pack() for p in primitives], dtype=np.float64).reshape(-1, raycast.PARAM_WIDTH)
+    params = np.array([p.pack() for p in primitives], dtype=np.float64).reshape(-1, surfaces.PARAM_WIDTH)
     return kinds, params

@@ -44,7 +44,7 @@ def sampler_overrides(filter: str | Mapping[str, Any] | None) -> dict[str, Any]:
         name = aliases.get(name, name)
         fields: dict[str, Any] = {}
         if name.startswith("aniso"):
-            degree = name[len("aniso"):]
+            degree = name[len("aniso") :]
             if not degree.isdigit() or int(degree) < 1:
                 raise ValueError(f"filter: {filter!r}: expected aniso<N> with N >= 1, e.g. aniso16")
             fields = {"min_filter": "linear_mipmap_linear", "mag_filter": "linear", "max_anisotropy": float(degree)}
@@ -154,8 +154,7 @@ def render(
     width, height = scene.camera.resolution
     names = scene.material_names
     timings: dict[str, float] = {}
-    with tqdm(total=1, desc=f"render {scene.name}", unit="stage", delay=1.0, disable=not progress,
-              leave=False) as bar:
+    with tqdm(total=1, desc=f"render {scene.name}", unit="stage", delay=1.0, disable=not progress, leave=False) as bar:
         t0 = time.perf_counter()
         rays = cast_rays(scene, derivatives=derivatives, precision=precision, device=device)
         timings["raycast"] = time.perf_counter() - t0

@@ -35,8 +35,7 @@ class Scene:
         for k, prim in enumerate(self.primitives):
             if prim.material not in self.materials:
                 raise ValueError(
-                    f"primitives[{k}].material: unknown material {prim.material!r}; "
-                    f"defined: {sorted(self.materials)}"
+                    f"primitives[{k}].material: unknown material {prim.material!r}; defined: {sorted(self.materials)}"
                 )
         if isinstance(self.background, EnvironmentBackground) and self.environment is None:
             raise ValueError("background.kind: 'environment' needs an 'environment' section")

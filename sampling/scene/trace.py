@@ -100,8 +100,9 @@ def cast_rays(
         k = _WIDTHS.get(f.name, 3)
         is_int = f.name in ("prim_id", "material_id")
         host[f.name] = output_array((n, k) if k else (n,), np.int32 if is_int else dtype)
-        outputs.append(to_warp(host[f.name], wp.int32 if is_int else (wp.types.vector(k, scalar) if k else scalar),
-                               device))
+        outputs.append(
+            to_warp(host[f.name], wp.int32 if is_int else (wp.types.vector(k, scalar) if k else scalar), device)
+        )
     inputs = [
         vec3(*cam.position), vec3(*forward), vec3(*rs), vec3(*ds),
         scalar(width / 2.0), scalar(height / 2.0), width, n,
