@@ -36,8 +36,10 @@ def raycast_kernel(mode: str, precision: str):
     Arguments, in order: eye, forward, rs, ds (vec3: camera position, view direction, world step
     of one pixel right and one pixel down on the image plane at distance 1), half_w, half_h (W/2,
     H/2), width, n_pixels, kinds (int32 per primitive), params (F, (n, PARAM_WIDTH)), prim_material
-    (int32), n_prims; outputs per pixel: prim_id, material_id, t, position, normal, uv, duv_dx,
-    duv_dy, direction, ddir_dx, ddir_dy, reflected, drefl_dx, drefl_dy; and the tile start index.
+    (int32), n_prims, points (vec2 image positions, read only when use_points != 0: then ray k goes
+    through points[k] instead of pixel k's centre), use_points; outputs per ray: prim_id,
+    material_id, t, position, normal, uv, duv_dx, duv_dy, direction, ddir_dx, ddir_dy, reflected,
+    drefl_dx, drefl_dy; and the tile start index.
     """
     if mode not in DERIVATIVE_MODES:
         raise ValueError(f"mode: {mode!r} is not one of {DERIVATIVE_MODES}")
@@ -155,6 +157,8 @@ def raycast_kernel(mode: str, precision: str):
         params: wp.array2d(dtype=F),
         prim_material: wp.array(dtype=wp.int32),
         n_prims: int,
+        points: wp.array(dtype=vec2),
+        use_points: int,
         prim_id: wp.array(dtype=wp.int32),
         material_id: wp.array(dtype=wp.int32),
         t_out: wp.array(dtype=F),
@@ -178,6 +182,10 @@ def raycast_kernel(mode: str, precision: str):
         yi = pix / width
         px = F(xi) + F(0.5)
         py = F(yi) + F(0.5)
+        if use_points != 0:
+            # Rays through given sub-pixel positions (supersampled ground truth); exact mode only.
+            px = points[pix][0]
+            py = points[pix][1]
         d = ray_dir(forward, rs, ds, half_w, half_h, px, py)
         dv = wp.normalize(d)
         ddx = unit_dir_diff(d, rs)

@@ -357,3 +357,26 @@ def test_camera_matrices():
     p = cam.projection_matrix(0.1, 100)
     clip = p @ np.array([0, 0, -0.1, 1])
     assert clip[2] / clip[3] == pytest.approx(-1.0)
+
+
+@pytest.mark.parametrize("precision,tol", [("float64", 1e-9), ("float32", 2e-4)])
+def test_rays_through_sub_pixel_points(device, precision, tol):
+    from sampling.scene import cast_rays_at
+
+    scene = random_scene(np.random.default_rng(11), 20, 16)
+    rng = np.random.default_rng(12)
+    pts = rng.uniform(0, 1, (7, 9, 2)) * [20, 16]
+    rays = cast_rays_at(scene, pts, precision=precision, device=device)
+    assert rays.uv.shape == (7, 9, 2) and not np.isnan(rays.uv).any()
+    ref = ref_trace(scene, pts[..., 0], pts[..., 1])
+    ok = (ref["prim_id"] == rays.prim_id) & (ref["prim_id"] >= 0)
+    assert ok.mean() > 0.9
+    np.testing.assert_allclose(rays.uv[ok], ref["uv"][ok], atol=tol * max(1, np.abs(ref["uv"][ok]).max()))
+    # At pixel centres the points mode equals the grid.
+    grid = cast_rays(scene, precision=precision, device=device)
+    px, py = pixel_grid(scene.camera)
+    centres = cast_rays_at(scene, np.stack([px, py], -1), precision=precision, device=device)
+    np.testing.assert_array_equal(centres.uv, grid.uv)
+    np.testing.assert_array_equal(centres.duv_dx, grid.duv_dx)
+    with pytest.raises(ValueError, match="points"):
+        cast_rays_at(scene, np.full((3, 2), np.nan))

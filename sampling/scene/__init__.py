@@ -27,7 +27,7 @@ from sampling.scene.output import IMAGE_FORMATS, write_image
 from sampling.scene.primitives import PRIMITIVE_TYPES, Plane, Quad, Sphere, UVMapping
 from sampling.scene.render import RenderResult, render, sampler_overrides
 from sampling.scene.scene import Scene
-from sampling.scene.trace import RayBuffers, cast_rays
+from sampling.scene.trace import RayBuffers, cast_rays, cast_rays_at
 
 __all__ = [
     "BACKGROUND_SHADERS",
@@ -54,6 +54,7 @@ __all__ = [
     "Textured",
     "UVMapping",
     "cast_rays",
+    "cast_rays_at",
     "load_scene",
     "register_background_shader",
     "register_material_shader",

@@ -20,7 +20,7 @@ _WP_SCALARS = {"float32": wp.float32, "float64": wp.float64}
 
 @dataclass
 class RayBuffers:
-    """Per-pixel results of the ray-casting pass, arrays of shape (H, W, ...).
+    """Per-pixel results of the ray-casting pass, arrays of shape (H, W, ...) (or the points' shape).
 
     Derivatives are per pixel along x (right) and y (image rows, downward). Pixels that hit nothing
     have ``prim_id`` = ``material_id`` = -1, ``t`` = inf and zeros in every surface buffer; their
@@ -72,6 +72,37 @@ def cast_rays(
         precision: "float32" or "float64" kernel arithmetic.
         device: a Warp device ("cpu", "cuda:0"); None for Warp's default.
     """
+    width, height = scene.camera.resolution
+    return _trace(scene, None, (height, width), derivatives, precision, device)
+
+
+def cast_rays_at(
+    scene: Scene, points: np.ndarray, *, precision: str = "float64", device: str | None = None
+) -> RayBuffers:
+    """Cast rays through arbitrary image positions: the exact pixel -> surface mapping.
+
+    For a supersampled ground truth: stratified sub-pixel samples need the mapping itself, not its
+    linearisation.
+
+    Args:
+        scene: the scene (its camera's resolution fixes the pixel grid).
+        points: float array (..., 2) of image positions (x right, y down, in pixels; pixel (i, j)
+            spans [i, i+1) x [j, j+1), its centre at (i + 1/2, j + 1/2)). Must be finite.
+        precision: "float64" (default) or "float32".
+        device: a Warp device.
+
+    Returns:
+        ``RayBuffers`` of shape ``points.shape[:-1]`` (exact ray differentials per one-pixel step).
+    """
+    from sampling._validate import coordinate_array
+
+    pts = coordinate_array(points, "points", last_dim=2, dtype=_DTYPES.get(precision, np.float64))
+    return _trace(scene, pts, pts.shape[:-1], "exact", precision, device)
+
+
+def _trace(
+    scene: Scene, points: np.ndarray | None, shape: tuple, derivatives: str, precision: str, device: str | None
+) -> RayBuffers:
     if derivatives not in raycast.DERIVATIVE_MODES:
         raise ValueError(f"derivatives: {derivatives!r} is not one of {raycast.DERIVATIVE_MODES}")
     if precision not in _DTYPES:
@@ -82,7 +113,7 @@ def cast_rays(
     scalar = _WP_SCALARS[precision]
     cam = scene.camera
     width, height = cam.resolution
-    n = width * height
+    n = int(np.prod(shape))
     rs, ds = cam.pixel_steps()
     _, _, forward = cam.basis()
     kinds, params = pack_primitives(list(scene.primitives))
@@ -91,6 +122,8 @@ def cast_rays(
     n_prims = len(scene.primitives)
     if n_prims == 0:  # Warp arrays can't be empty and still be indexed safely: pad, never read.
         kinds, params, prim_material = np.zeros(1, np.int32), np.zeros((1, raycast.PARAM_WIDTH)), np.zeros(1, np.int32)
+    vec2 = wp.types.vector(2, scalar)
+    pts = np.zeros((1, 2), dtype) if points is None else np.ascontiguousarray(points.reshape(-1, 2), dtype=dtype)
 
     kernel = raycast.raycast_kernel(derivatives, precision)
     vec3 = wp.types.vector(3, scalar)
@@ -110,11 +143,12 @@ def cast_rays(
         to_warp(np.ascontiguousarray(params, dtype=dtype), scalar, device),
         to_warp(prim_material, wp.int32, device),
         n_prims,
+        to_warp(pts, vec2, device), int(points is not None),
         *outputs,
     ]  # fmt: skip
     parallel_launch(kernel, n, inputs, device)
     arrays = {}
     for f, warr in zip(fields(RayBuffers), outputs, strict=True):
         a = from_warp(warr, host[f.name])
-        arrays[f.name] = a.reshape(height, width, *a.shape[1:])
+        arrays[f.name] = a.reshape(*shape, *a.shape[1:])
     return RayBuffers(**arrays)
