@@ -22,6 +22,7 @@ Derivative modes:
 import functools
 
 import warp as wp
+
 from sampling.kernels.surfaces import PARAM_WIDTH, PLANE, QUAD, SCALARS, SPHERE, primitive_kinds
 
 __all__ = ["DERIVATIVE_MODES", "PARAM_WIDTH", "PLANE", "QUAD", "SPHERE", "raycast_kernel"]
