@@ -23,11 +23,14 @@ class Procedural:
         name: "checkerboard", "zoneplate" or "noise".
         signal: f(u, v) -> values of shape u.shape + (C,), float64, defined for all real u, v.
         channels: number of channels C.
+        box_mean: where known in closed form, the mean of the signal over axis-aligned uv rectangles
+            ``box_mean(u0, u1, v0, v1)`` -> shape u0.shape + (C,) (the exact box-filtered value).
     """
 
     name: str
     signal: Signal
     channels: int
+    box_mean: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None
 
     def raster(self, width: int, height: int | None = None) -> np.ndarray:
         """Point-sample the signal at texel centres: float32 array (H, W, C)."""
@@ -45,7 +48,29 @@ def checkerboard(checks: int = 8, low: float = 0.0, high: float = 1.0) -> Proced
         parity = (np.floor(u * checks) + np.floor(v * checks)) % 2
         return (low + (high - low) * parity)[..., None]
 
-    return Procedural("checkerboard", f, 1)
+    def box_mean(u0: np.ndarray, u1: np.ndarray, v0: np.ndarray, v1: np.ndarray) -> np.ndarray:
+        parity = 0.5 - 0.5 * _square_wave_mean(u0, u1, checks) * _square_wave_mean(v0, v1, checks)
+        return (low + (high - low) * parity)[..., None]
+
+    return Procedural("checkerboard", f, 1, box_mean)
+
+
+def _square_wave_mean(t0: np.ndarray, t1: np.ndarray, checks: int) -> np.ndarray:
+    """Mean of s(t) = (-1)^floor(checks t) over [t0, t1] (its value at t0 where t0 == t1).
+
+    The parity of a check is (1 - s(u) s(v)) / 2, and the integral of s is a triangle wave:
+    int_0^t s = g(checks t) / checks, g(y) = m for m = y mod 2 < 1, else 2 - m.
+    """
+    t0, t1 = np.asarray(t0, float), np.asarray(t1, float)
+
+    def g(y: np.ndarray) -> np.ndarray:
+        m = np.mod(y, 2.0)
+        return np.where(m < 1.0, m, 2.0 - m)
+
+    span = t1 - t0
+    point = np.where(np.mod(np.floor(t0 * checks), 2) == 0, 1.0, -1.0)
+    safe = np.where(span == 0, 1.0, span)
+    return np.where(span == 0, point, (g(checks * t1) - g(checks * t0)) / (checks * safe))
 
 
 def zone_plate(k: float = 256.0) -> Procedural:
