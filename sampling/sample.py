@@ -30,12 +30,14 @@ class SampleStats:
         probes: filter probes taken (1 for the GL filters; the anisotropic probe count N).
         texels: texel reads (1 per NEAREST probe and level, 4 per LINEAR).
         levels: mip levels read (1 or 2).
+        coarser: EWA only: levels by which the texel bound pushed the lookup coarser (else None).
     """
 
     lod: np.ndarray
     probes: np.ndarray
     texels: np.ndarray
     levels: np.ndarray
+    coarser: np.ndarray | None = None
 
 
 def clamped_bias(sampler: Sampler) -> float:
@@ -143,6 +145,12 @@ def sample(
     if duv_dx is not None and lod is not None:
         raise ValueError("lod: give either lod or the derivatives duv_dx/duv_dy, not both")
     init_warp()
+    from sampling.filtering import sample_footprint, uses_footprint_filter  # issue 3's filters
+
+    if uses_footprint_filter(sampler, duv_dx is not None):
+        return sample_footprint(
+            texture, sampler, uv, duv_dx, duv_dy, stats=stats, precision=precision, device=device
+        )
     dtype = np.float32 if precision == "float32" else np.float64
     uv = _validate.coordinate_array(uv, "uv", last_dim=2, dtype=dtype)
     shape = uv.shape[:-1]

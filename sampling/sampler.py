@@ -20,11 +20,13 @@ class Filter(enum.IntEnum):
     LINEAR_MIPMAP_NEAREST = 3
     NEAREST_MIPMAP_LINEAR = 4
     LINEAR_MIPMAP_LINEAR = 5
+    EWA = 6  # elliptical weighted average (issue 3, docs/filters.md); min_filter only
+    SAT = 7  # summed-area table box filter over level 0 (issue 3); min_filter only
 
     @property
     def uses_mipmaps(self) -> bool:
-        """True for the four ``*_mipmap_*`` filters."""
-        return self >= Filter.NEAREST_MIPMAP_NEAREST
+        """True for the four ``*_mipmap_*`` filters and EWA."""
+        return Filter.NEAREST_MIPMAP_NEAREST <= self <= Filter.LINEAR_MIPMAP_LINEAR or self == Filter.EWA
 
     @property
     def texel_filter_is_linear(self) -> bool:
@@ -45,6 +47,14 @@ class Wrap(enum.IntEnum):
     MIRRORED_REPEAT = 2
     CLAMP_TO_BORDER = 3
     MIRROR_CLAMP_TO_EDGE = 4
+
+
+class Anisotropy(enum.IntEnum):
+    """Anisotropic probe placement (docs/filters.md): ARB/GL, Vulkan, or along the ellipse's major axis."""
+
+    GL = 0
+    VULKAN = 1
+    ELLIPSE = 2
 
 
 def parse_enum(enum_type: type[enum.IntEnum], value: object, argument: str) -> enum.IntEnum:
@@ -78,6 +88,9 @@ class Sampler:
         min_lod: lower clamp of λ (GL's TEXTURE_MIN_LOD).
         max_lod: upper clamp of λ (GL's TEXTURE_MAX_LOD).
         max_anisotropy: EXT_texture_filter_anisotropic's maximum degree; 1 disables anisotropy.
+            For ``min_filter="ewa"`` it clamps the ellipse's eccentricity.
+        anisotropy: probe scheme when ``max_anisotropy`` > 1: ``"gl"``, ``"vulkan"`` or ``"ellipse"``.
+        ewa_max_texels: EWA's bound on texels visited per level; a lookup over it uses coarser levels.
     """
 
     min_filter: Filter | str = Filter.LINEAR_MIPMAP_LINEAR
@@ -89,6 +102,8 @@ class Sampler:
     min_lod: float = -1000.0
     max_lod: float = 1000.0
     max_anisotropy: float = 1.0
+    anisotropy: Anisotropy | str = Anisotropy.GL
+    ewa_max_texels: int = 4096
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -97,6 +112,9 @@ class Sampler:
         if mag not in (Filter.NEAREST, Filter.LINEAR):
             raise ValueError(f"mag_filter: must be 'nearest' or 'linear', got {mag.name.lower()!r}")
         set_(self, "mag_filter", mag)
+        set_(self, "anisotropy", parse_enum(Anisotropy, self.anisotropy, "anisotropy"))
+        if isinstance(self.ewa_max_texels, bool) or not isinstance(self.ewa_max_texels, int) or self.ewa_max_texels < 1:
+            raise ValueError(f"ewa_max_texels: expected an integer >= 1, got {self.ewa_max_texels!r}")
         set_(self, "wrap_u", parse_enum(Wrap, self.wrap_u, "wrap_u"))
         set_(self, "wrap_v", parse_enum(Wrap, self.wrap_v, "wrap_v"))
         border = tuple(float(c) for c in self.border_color)
