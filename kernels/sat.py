@@ -1,0 +1,186 @@
+"""Summed-area-table box filter (Crow 1984) over level 0, in float64.
+
+The table S (built in Python, sampling/filtering.py) holds S[j, i] = sum of texels [0, i) x [0, j)
+of one tile (level 0, or its mirrored 2W x 2H tile for the mirror modes). Interpolating S bilinearly
+between its integer corners is the exact integral of the piecewise-constant (box-reconstructed)
+texture from the origin, so the mean over any axis-aligned box [x0, x1] x [y0, y1] (texel units) is
+
+    (S(x1, y1) - S(x0, y1) - S(x1, y0) + S(x0, y0)) / ((x1 - x0) (y1 - y0)).
+
+Wrap modes extend S beyond the tile exactly, axis by axis, as a short linear combination of in-tile
+values (repeat: q S(n) + S(r); clamp_to_edge: S(x_c) + e (S(edge + 1) - S(edge)); mirror_clamp: the
+mirrored tile's repeat inside [-W, W] and the clamp beyond); clamp_to_border adds
+border * (the box's area outside the texture).
+
+The box is the bounding box of the pixel's footprint parallelogram: centre (u W, v H), half-widths
+h_u = (|du/dx| + |du/dy|) W / 2 and h_v = (|dv/dx| + |dv/dy|) H / 2, each at least 1/2 (one texel, so
+a magnified lookup is the box-of-box tent: bilinear filtering in the interior).
+"""
+
+
+import functools
+
+import warp as wp
+from sampling.kernels.sample2d import scalar_type
+from sampling.kernels.texel import vector_types
+
+from sampling.sampler import Wrap
+
+V4D = wp.vec4d
+
+
+@functools.cache
+def make_axis_terms(wrap: Wrap):
+    """``(K, terms)``: ``terms(x, n) -> (coef, pos)`` (vec4d each, K used) with
+    int_0^x g(ext(t)) dt = sum_k coef_k G(pos_k) for the tile's cumulative G and level size n.
+    """
+    zero = wp.float64(0.0)
+    if wrap in (Wrap.REPEAT, Wrap.MIRRORED_REPEAT):
+        tile = 2.0 if wrap == Wrap.MIRRORED_REPEAT else 1.0
+
+        @wp.func
+        def terms(x: wp.float64, n: int):
+            period = wp.float64(tile) * wp.float64(n)
+            q = wp.floor(x / period)
+            return V4D(q, wp.float64(1.0), zero, zero), V4D(period, x - q * period, zero, zero)
+
+        return 2, terms
+    if wrap == Wrap.CLAMP_TO_EDGE:
+
+        @wp.func
+        def terms(x: wp.float64, n: int):
+            xc = wp.clamp(x, zero, wp.float64(n))
+            e = x - xc
+            edge = wp.float64(0.0)
+            if x > zero:
+                edge = wp.float64(n - 1)
+            return V4D(wp.float64(1.0), e, -e, zero), V4D(xc, edge + wp.float64(1.0), edge, zero)
+
+        return 3, terms
+    if wrap == Wrap.MIRROR_CLAMP_TO_EDGE:
+
+        @wp.func
+        def terms(x: wp.float64, n: int):
+            fn = wp.float64(n)
+            xc = wp.clamp(x, -fn, fn)
+            e = x - xc
+            period = wp.float64(2.0) * fn
+            q = wp.floor(xc / period)
+            # both edges of [-W, W] hold texel W - 1, which the mirrored tile has at W - 1
+            return V4D(q, wp.float64(1.0), e, -e), V4D(period, xc - q * period, fn, fn - wp.float64(1.0))
+
+        return 4, terms
+
+    @wp.func
+    def terms(x: wp.float64, n: int):  # CLAMP_TO_BORDER: the part inside; the kernel adds the rest
+        return V4D(wp.float64(1.0), zero, zero, zero), V4D(wp.clamp(x, zero, wp.float64(n)), zero, zero, zero)
+
+    return 1, terms
+
+
+@functools.cache
+def sat_kernel(wrap_u: Wrap, wrap_v: Wrap, precision: str, with_stats: bool):
+    """The SAT lookup kernel.
+
+    Arguments, in order: table (vec4d, (Ht+1) x (Wt+1) row-major), width, height (level 0), uv, dx,
+    dy (N vec2), size (vec2), params (vec4, unused here: SAT has no LOD), border (vec4d), out (N
+    vec4), stats lam, probes, texels_read, levels_read (N; length 1 and unwritten without stats),
+    start index.
+    """
+    F = scalar_type(precision)
+    V2, V4 = vector_types(F)
+    f64 = wp.float64
+    ku, terms_u = make_axis_terms(wrap_u)
+    kv, terms_v = make_axis_terms(wrap_v)
+    tile_u = 2 if wrap_u in (Wrap.MIRRORED_REPEAT, Wrap.MIRROR_CLAMP_TO_EDGE) else 1
+    tile_v = 2 if wrap_v in (Wrap.MIRRORED_REPEAT, Wrap.MIRROR_CLAMP_TO_EDGE) else 1
+    border_u = wrap_u == Wrap.CLAMP_TO_BORDER
+    border_v = wrap_v == Wrap.CLAMP_TO_BORDER
+    period_u = {Wrap.REPEAT: 1.0, Wrap.MIRRORED_REPEAT: 2.0}.get(wrap_u, 0.0)
+    period_v = {Wrap.REPEAT: 1.0, Wrap.MIRRORED_REPEAT: 2.0}.get(wrap_v, 0.0)
+    reads = 4 * 4 * ku * kv
+
+    @wp.func
+    def table_at(table: wp.array(dtype=V4D), wt: int, ht: int, x: f64, y: f64) -> V4D:
+        i = wp.clamp(int(wp.floor(x)), 0, wt - 1)
+        j = wp.clamp(int(wp.floor(y)), 0, ht - 1)
+        fx = x - f64(i)
+        fy = y - f64(j)
+        row = wt + 1
+        s00 = table[j * row + i]
+        s10 = table[j * row + i + 1]
+        s01 = table[(j + 1) * row + i]
+        s11 = table[(j + 1) * row + i + 1]
+        one = f64(1.0)
+        return (one - fx) * (one - fy) * s00 + fx * (one - fy) * s10 + (one - fx) * fy * s01 + fx * fy * s11
+
+    @wp.func
+    def extended(table: wp.array(dtype=V4D), w: int, h: int, x: f64, y: f64, border: V4D) -> V4D:
+        cu, pu = terms_u(x, w)
+        cv, pv = terms_v(y, h)
+        total = V4D()
+        for a in range(wp.static(ku)):
+            for b in range(wp.static(kv)):
+                total += (cu[a] * cv[b]) * table_at(table, w * tile_u, h * tile_v, pu[a], pv[b])
+        if wp.static(border_u or border_v):
+            xin = x
+            yin = y
+            if wp.static(border_u):
+                xin = pu[0]
+            if wp.static(border_v):
+                yin = pv[0]
+            total += (x * y - xin * yin) * border
+        return total
+
+    @wp.kernel(enable_backward=False, module="unique")
+    def sample_sat(
+        table: wp.array(dtype=V4D),
+        width: int,
+        height: int,
+        uv: wp.array(dtype=V2),
+        duv_dx: wp.array(dtype=V2),
+        duv_dy: wp.array(dtype=V2),
+        size: V2,
+        params: V4,
+        border: V4D,
+        out: wp.array(dtype=V4),
+        st_lod: wp.array(dtype=F),
+        st_probes: wp.array(dtype=wp.int32),
+        st_texels: wp.array(dtype=wp.int32),
+        st_levels: wp.array(dtype=wp.int32),
+        start: int,
+    ):
+        tid = wp.tid() + start
+        s = f64(uv[tid][0])
+        t = f64(uv[tid][1])
+        if wp.static(period_u > 0.0):  # whole periods change nothing: keep the coordinates small
+            s = s - f64(period_u) * wp.floor(s / f64(period_u))
+        if wp.static(period_v > 0.0):
+            t = t - f64(period_v) * wp.floor(t / f64(period_v))
+        dx = duv_dx[tid]
+        dy = duv_dy[tid]
+        fw = f64(width)
+        fh = f64(height)
+        hu = wp.max(f64(0.5) * (wp.abs(f64(dx[0])) + wp.abs(f64(dy[0]))) * fw, f64(0.5))
+        hv = wp.max(f64(0.5) * (wp.abs(f64(dx[1])) + wp.abs(f64(dy[1]))) * fh, f64(0.5))
+        cx = s * fw
+        cy = t * fh
+        x0 = cx - hu
+        x1 = cx + hu
+        y0 = cy - hv
+        y1 = cy + hv
+        total = (
+            extended(table, width, height, x1, y1, border)
+            - extended(table, width, height, x0, y1, border)
+            - extended(table, width, height, x1, y0, border)
+            + extended(table, width, height, x0, y0, border)
+        )
+        mean = total / ((x1 - x0) * (y1 - y0))
+        out[tid] = V4(F(mean[0]), F(mean[1]), F(mean[2]), F(mean[3]))
+        if wp.static(with_stats):
+            st_lod[tid] = F(0.0)
+            st_probes[tid] = 1
+            st_texels[tid] = reads
+            st_levels[tid] = 1
+
+    return sample_sat
