@@ -106,15 +106,15 @@ def aniso_kernel(
         dx = duv_dx[tid]
         dy = duv_dy[tid]
         lam = lod.clamp_lod(lod.lod_base(lod.rho(dx, dy, size)), params[0], params[1], params[2])
-        n = int(1)
+        n = int(1)  # noqa: UP018 - Warp: a mutable local, not a constant
         d = V2(F(0.0), F(0.0))
         if lam > F(0.0):
             n, rho_n, d = probe_plan(dx, dy, size, params[3])
             if n > 1:
                 lam = lod.clamp_lod(lod.lod_base(rho_n), params[0], params[1], params[2])
         c = V4()
-        texels_read = int(0)
-        levels_read = int(0)
+        texels_read = int(0)  # noqa: UP018 - Warp: a mutable local, not a constant
+        levels_read = int(0)  # noqa: UP018 - Warp: a mutable local, not a constant
         inv = F(1.0) / F(n + 1)
         for i in range(1, n + 1):
             offset = F(i) * inv - F(0.5)

@@ -92,7 +92,7 @@ def make_ewa_funcs(F: type, wrap_u: Wrap, wrap_v: Wrap):
             t1 = wp.min(t1, int(wp.floor(ct + r)))
         total = V4()
         weights = F(0.0)
-        read = int(0)
+        read = int(0)  # noqa: UP018 - Warp: a mutable local, not a constant
         for jt in range(t0, t1 + 1):
             dt = F(jt) - ct
             jj = wrap_j(jt, lvl[2])
@@ -157,7 +157,7 @@ def ewa_kernel(wrap_u: Wrap, wrap_v: Wrap, precision: str, with_stats: bool):
         if lam < F(q):
             d = int(wp.floor(lam))
             f = lam - F(d)
-        pushed = int(0)
+        pushed = int(0)  # noqa: UP018 - Warp: a mutable local, not a constant
         while d < q:
             s0, s1, t0, t1, cs, ct, A, B, C, count = ewa_box(levels[d], p[0], p[1], a, b)
             if count <= F(max_texels):
@@ -167,7 +167,7 @@ def ewa_kernel(wrap_u: Wrap, wrap_v: Wrap, precision: str, with_stats: bool):
         if d >= q:
             f = F(0.0)
         c, n = ewa_level(texels, levels[d], p[0], p[1], a, b, border, max_texels)
-        nl = int(1)
+        nl = int(1)  # noqa: UP018 - Warp: a mutable local, not a constant
         if f > F(0.0):
             c2, n2 = ewa_level(texels, levels[d + 1], p[0], p[1], a, b, border, max_texels)
             c = (F(1.0) - f) * c + f * c2

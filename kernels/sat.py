@@ -31,8 +31,10 @@ V4D = wp.vec4d
 
 @functools.cache
 def make_axis_terms(wrap: Wrap):
-    """``(K, terms)``: ``terms(x, n) -> (coef, pos)`` (vec4d each, K used) with
-    int_0^x g(ext(t)) dt = sum_k coef_k G(pos_k) for the tile's cumulative G and level size n.
+    """The per-axis extension of a tile's cumulative sum G beyond the tile, for one wrap mode.
+
+    Returns ``(K, terms)``: ``terms(x, n) -> (coef, pos)`` (vec4d each, K entries used) with
+    int_0^x g(ext(t)) dt = sum_k coef_k G(pos_k), n the level-0 size along the axis.
     """
     zero = wp.float64(0.0)
     if wrap in (Wrap.REPEAT, Wrap.MIRRORED_REPEAT):
