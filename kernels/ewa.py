@@ -14,8 +14,8 @@ is the weighted mean. The weight is evaluated here, in the kernel.
 
 Work bound: when the ellipse's bounding box at level d holds more than ``max_texels`` texels, d
 (and d + 1) move one level coarser until it fits; ``coarser`` counts those steps. At the last level
-the box is clipped to a square of ``max_texels`` around the centre (the weights still normalise), so
-the bound is never exceeded.
+the box is clipped to a square of floor(sqrt(max_texels))^2 texels around the texel nearest the centre
+(the weights still normalise), so the bound is never exceeded.
 """
 
 
@@ -84,12 +84,14 @@ def make_ewa_funcs(F: type, wrap_u: Wrap, wrap_v: Wrap):
     @wp.func
     def ewa_level(texels: wp.array(dtype=V4), lvl: wp.vec3i, s: F, t: F, a: V2, b: V2, border: V4, max_texels: int):
         s0, s1, t0, t1, cs, ct, A, B, C, count = ewa_box(lvl, s, t, a, b)
-        if count > F(max_texels):  # only at the last level: clip to a square of max_texels
-            r = F(0.5) * wp.sqrt(F(max_texels))
-            s0 = wp.max(s0, int(wp.ceil(cs - r)))
-            s1 = wp.min(s1, int(wp.floor(cs + r)))
-            t0 = wp.max(t0, int(wp.ceil(ct - r)))
-            t1 = wp.min(t1, int(wp.floor(ct + r)))
+        if count > F(max_texels):  # only at the last level: clip to a square of at most max_texels
+            side = int(wp.floor(wp.sqrt(F(max_texels))))
+            ns = int(wp.floor(cs + F(0.5))) - (side - 1) / 2  # keeps the nearest texel, weight > 0
+            nt = int(wp.floor(ct + F(0.5))) - (side - 1) / 2
+            s0 = wp.max(s0, ns)
+            s1 = wp.min(s1, ns + side - 1)
+            t0 = wp.max(t0, nt)
+            t1 = wp.min(t1, nt + side - 1)
         total = V4()
         weights = F(0.0)
         read = int(0)  # noqa: UP018 - Warp: a mutable local, not a constant
@@ -157,13 +159,16 @@ def ewa_kernel(wrap_u: Wrap, wrap_v: Wrap, precision: str, with_stats: bool):
         if lam < F(q):
             d = int(wp.floor(lam))
             f = lam - F(d)
-        pushed = int(0)  # noqa: UP018 - Warp: a mutable local, not a constant
-        while d < q:
-            s0, s1, t0, t1, cs, ct, A, B, C, count = ewa_box(levels[d], p[0], p[1], a, b)
-            if count <= F(max_texels):
-                break
-            d += 1
-            pushed += 1
+        first = d
+        searching = bool(True)  # noqa: UP018 - Warp: a mutable local, not a constant
+        for k in range(first, q):
+            if searching:
+                s0, s1, t0, t1, cs, ct, A, B, C, count = ewa_box(levels[k], p[0], p[1], a, b)
+                if count > F(max_texels):
+                    d = k + 1
+                else:
+                    searching = False
+        pushed = d - first
         if d >= q:
             f = F(0.0)
         c, n = ewa_level(texels, levels[d], p[0], p[1], a, b, border, max_texels)
