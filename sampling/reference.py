@@ -132,7 +132,7 @@ def _strata(uv_fn, shape, pixel_filter, texel_size, samples, samples_per_texel) 
     return np.maximum(samples, np.ceil(samples_per_texel * n)).astype(np.int64)
 
 
-def _estimate(evaluate, uv_fn, pixels, nxy, pixel_filter, replicates, rng):
+def _estimate(evaluate_xy, pixels, nxy, pixel_filter, replicates, rng):
     """Per-replicate estimates for pixels (P, 2) [x, y] sharing one stratum count nxy: (R, P, C)."""
     nx, ny = int(nxy[0]), int(nxy[1])
     start, width = _support(pixel_filter)
@@ -151,7 +151,7 @@ def _estimate(evaluate, uv_fn, pixels, nxy, pixel_filter, replicates, rng):
             oy = (gy + jy) / ny * width + start
             x = p[:, 0:1] + ox
             y = p[:, 1:2] + oy
-            f = evaluate(uv_fn(x.ravel(), y.ravel()).reshape(-1, 2)).reshape(len(p), per_pixel, -1)
+            f = evaluate_xy(x.ravel(), y.ravel()).reshape(len(p), per_pixel, -1)
             if pixel_filter == "box":
                 chunks.append(f.mean(axis=1))
             else:
@@ -224,19 +224,46 @@ def reference(
         def evaluate(uv):
             return bilinear_level0(level0, uv, wrap, border_color)
 
-    rng = np.random.default_rng(seed)
-    hgt, wid = shape
     nxy = _strata(uv_fn, shape, pixel_filter, texel_size, samples, samples_per_texel)
+    return integrate(
+        lambda x, y: evaluate(uv_fn(x, y).reshape(-1, 2)), nxy, pixel_filter=pixel_filter, replicates=replicates,
+        target_error=target_error, max_rounds=max_rounds, seed=seed,
+    )
+
+
+def integrate(
+    evaluate_xy: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    strata: np.ndarray,
+    *,
+    pixel_filter: str = "box",
+    replicates: int = 4,
+    target_error: float | None = None,
+    max_rounds: int = 3,
+    seed: int = 0,
+) -> Reference:
+    """The integrator under :func:`reference`, for any signal of screen position (e.g. a whole scene).
+
+    Args:
+        evaluate_xy: f(x, y) -> (N, C) float64 values at N screen positions (flat float64 arrays).
+        strata: (H, W, 2) int strata per axis (nx, ny) for each pixel (the image's shape is its shape).
+        pixel_filter: "box" or "gaussian", as for :func:`reference`.
+        replicates: independent jitterings (>= 2) for the standard error.
+        target_error: if given, double the strata of pixels above it, round by round.
+        max_rounds: most refinement rounds.
+        seed: RNG seed of the jitter.
+    """
+    rng = np.random.default_rng(seed)
+    hgt, wid = strata.shape[:2]
     ys, xs = np.meshgrid(np.arange(hgt), np.arange(wid), indexing="ij")
     corners = np.stack([xs, ys], axis=-1).reshape(-1, 2).astype(float)
-    flat_n = nxy.reshape(-1, 2)
+    flat_n = strata.reshape(-1, 2).astype(np.int64).copy()
     image = stderr = None
     todo = np.arange(hgt * wid)
     for _round in range(max_rounds + 1):
         keys, inverse = np.unique(flat_n[todo], axis=0, return_inverse=True)
         for k, key in enumerate(keys):
             idx = todo[inverse.ravel() == k]
-            est = _estimate(evaluate, uv_fn, corners[idx], key, pixel_filter, replicates, rng)
+            est = _estimate(evaluate_xy, corners[idx], key, pixel_filter, replicates, rng)
             if image is None:
                 image = np.full((hgt * wid, est.shape[-1]), np.nan)
                 stderr = np.full(hgt * wid, np.nan)
