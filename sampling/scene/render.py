@@ -126,6 +126,7 @@ def render(
     precision: str = "float32",
     device: str | None = "cpu",
     progress: bool = False,
+    rays: RayBuffers | None = None,
 ) -> RenderResult:
     """Render a scene: cast the primary rays, shade each material on screen, fill the background.
 
@@ -137,6 +138,8 @@ def render(
         precision: "float32" or "float64" for the ray casting and the texture kernels.
         device: Warp device ("cpu" or "cuda:0").
         progress: show a progress bar (on stderr) when rendering takes over a second.
+        rays: shade these ray buffers (e.g. from :func:`cast_rays_at` at sub-pixel positions, any
+            shape) instead of casting one ray per pixel; the image then has their shape.
 
     Returns:
         A :class:`RenderResult`. Only the materials some pixel shows are shaded, each over only its
@@ -151,19 +154,20 @@ def render(
         if len(size) != 2 or not all(isinstance(s, (int, np.integer)) and s >= 1 for s in size):
             raise ValueError(f"size: expected (width, height) of positive integers, got {size!r}")
         scene = scene.with_resolution(int(size[0]), int(size[1]))
-    width, height = scene.camera.resolution
     names = scene.material_names
     timings: dict[str, float] = {}
     with tqdm(total=1, desc=f"render {scene.name}", unit="stage", delay=1.0, disable=not progress, leave=False) as bar:
         t0 = time.perf_counter()
-        rays = cast_rays(scene, derivatives=derivatives, precision=precision, device=device)
+        if rays is None:
+            rays = cast_rays(scene, derivatives=derivatives, precision=precision, device=device)
         timings["raycast"] = time.perf_counter() - t0
+        shape = rays.prim_id.shape
         flat_material = rays.material_id.reshape(-1)
         on_screen = [int(m) for m in np.unique(flat_material) if m >= 0]
         bar.total = 1 + len(on_screen) + 1
         bar.update(1)
 
-        n = width * height
+        n = rays.prim_id.size
         image = np.zeros((n, 3), np.float32)
         lod = np.full(n, np.nan, np.float32)
         texels = np.zeros(n, np.int32)
@@ -200,11 +204,11 @@ def render(
             bar.update(1)
     timings["total"] = time.perf_counter() - t_start
     return RenderResult(
-        image=image.reshape(height, width, 3),
+        image=image.reshape(*shape, 3),
         rays=rays,
-        lod=lod.reshape(height, width),
-        texels=texels.reshape(height, width),
-        probes=probes.reshape(height, width),
+        lod=lod.reshape(shape),
+        texels=texels.reshape(shape),
+        probes=probes.reshape(shape),
         scene=scene,
         shaded=shaded,
         stats=stats,

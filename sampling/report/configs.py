@@ -1,0 +1,108 @@
+"""Filter configurations a comparison report runs: a small record per configuration.
+
+Every configuration is a name plus the ``Sampler`` fields it sets; which ones exist depends on
+what the installed texsim supports (anisotropy schemes, EWA, SAT, profiles), so the list is built
+by asking the ``Sampler`` rather than hard-coding it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+from sampling.sampler import Filter, Sampler
+
+GL_FILTERS = {
+    "nearest": {"min_filter": "nearest", "mag_filter": "nearest"},
+    "bilinear": {"min_filter": "linear", "mag_filter": "linear"},
+    "nearest_mipmap_nearest": {"min_filter": "nearest_mipmap_nearest", "mag_filter": "nearest"},
+    "linear_mipmap_nearest": {"min_filter": "linear_mipmap_nearest", "mag_filter": "linear"},
+    "nearest_mipmap_linear": {"min_filter": "nearest_mipmap_linear", "mag_filter": "nearest"},
+    "trilinear": {"min_filter": "linear_mipmap_linear", "mag_filter": "linear"},
+}
+ANISO_DEGREES = (2, 4, 8, 16)
+
+
+@dataclass(frozen=True)
+class FilterConfig:
+    """One filter configuration of a report.
+
+    Attributes:
+        name: unique, URL- and file-name-safe (``trilinear``, ``aniso16-gl``, ``ewa``, ...).
+        family: ``gl``, ``aniso``, ``ewa``, ``sat``, ``cube`` or ``profile``: groups rows and colours.
+        sampler: ``Sampler`` fields of the textured (and mirror) lookups.
+        seamless: cube-map seamless filtering for mirror pixels.
+        description: one line for the table.
+    """
+
+    name: str
+    family: str
+    sampler: dict[str, Any] = field(default_factory=dict)
+    seamless: bool = True
+    description: str = ""
+
+    def make_sampler(self, **base: Any) -> Sampler:
+        """A ``Sampler`` with ``base`` fields overridden by this configuration's."""
+        return Sampler(**{**base, **self.sampler})
+
+
+def _sampler_fields() -> set[str]:
+    return {f.name for f in dataclasses.fields(Sampler)}
+
+
+def available_configs() -> list[FilterConfig]:
+    """Every configuration this installation can run, in report order."""
+    configs = [FilterConfig(n, "gl", s, description=f"GL {s['min_filter'].upper()}") for n, s in GL_FILTERS.items()]
+    fields = _sampler_fields()
+    trilinear = GL_FILTERS["trilinear"]
+    schemes = ("gl", "vulkan", "ellipse") if "anisotropy" in fields else ("gl",)
+    for scheme in schemes:
+        for n in ANISO_DEGREES:
+            s = {**trilinear, "max_anisotropy": float(n)}
+            if "anisotropy" in fields:
+                s["anisotropy"] = scheme
+            configs.append(FilterConfig(f"aniso{n}-{scheme}", "aniso", s, description=f"{n}x anisotropic, {scheme} probes"))
+    for special in ("ewa", "sat"):
+        if special.upper() in Filter.__members__:
+            s = {"min_filter": special, "mag_filter": "linear"}
+            if special == "ewa":
+                s["max_anisotropy"] = 16.0
+            configs.append(FilterConfig(special, special, s, description={"ewa": "elliptical weighted average (Gaussian)",
+                                                                          "sat": "summed-area table box"}[special]))
+    configs.append(FilterConfig("trilinear-seams", "cube", trilinear, seamless=False,
+                                description="trilinear, cube map without seamless filtering"))
+    if "profile" in fields:
+        from sampling.profiles import PROFILES  # noqa: PLC0415 - only where profiles exist
+
+        for name in PROFILES:
+            if name != "spec":
+                configs.append(FilterConfig(f"profile-{name}", "profile", {**trilinear, "profile": name},
+                                            description=f"trilinear as the {name} profile approximates it"))
+    return configs
+
+
+def select_configs(spec: str | None) -> list[FilterConfig]:
+    """Configurations named by a comma-separated list (``all`` or None: every one).
+
+    Names may be given exactly or as a family (``aniso``, ``gl``, ``profile``) or prefix (``aniso16``).
+
+    Raises:
+        ValueError: naming the unknown entry and listing the valid names.
+    """
+    configs = available_configs()
+    if spec is None or spec.strip().lower() == "all":
+        return configs
+    chosen: list[FilterConfig] = []
+    for raw in spec.split(","):
+        item = raw.strip().lower()
+        if not item:
+            continue
+        matches = [c for c in configs if c.name == item or c.family == item or c.name.startswith(item + "-")]
+        if not matches:
+            names = ", ".join(c.name for c in configs)
+            raise ValueError(f"--filters: unknown filter {raw.strip()!r}; valid: all, {names}")
+        chosen += [c for c in matches if c not in chosen]
+    if not chosen:
+        raise ValueError("--filters: no filter named")
+    return chosen
