@@ -47,11 +47,16 @@ def positive_int(name: str, value: object) -> int:
     return int(value)
 
 
+def fmt(v: object) -> str:
+    """A vector for an error message: ``[0, 1, 0.5]`` (no NumPy scalar reprs)."""
+    return "[" + ", ".join(f"{float(c):g}" for c in np.ravel(v)) + "]"
+
+
 def nonzero_vector(name: str, value: object) -> np.ndarray:
     """A finite non-zero 3-vector as float64."""
     v = np.asarray(vector(name, value), dtype=np.float64)
     if not np.linalg.norm(v) > 0.0:
-        raise ValueError(f"{name}: must be a non-zero vector, got {tuple(v)}")
+        raise ValueError(f"{name}: must be a non-zero vector, got {fmt(v)}")
     return v
 
 

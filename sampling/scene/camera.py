@@ -53,7 +53,7 @@ class Camera:
             raise ValueError("look_at: must differ from position (the view direction is undefined)")
         f = view / np.linalg.norm(view)
         if np.linalg.norm(np.cross(f, up / np.linalg.norm(up))) < _PARALLEL_TOLERANCE:
-            raise ValueError(f"up: {tuple(up)} is parallel to the view direction {tuple(f)}")
+            raise ValueError(f"up: {_checks.fmt(up)} is parallel to the view direction {_checks.fmt(f)}")
         object.__setattr__(self, "position", position)
         object.__setattr__(self, "look_at", look_at)
         object.__setattr__(self, "up", tuple(float(c) for c in up))

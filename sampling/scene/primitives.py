@@ -81,7 +81,7 @@ class Plane:
         if self.tangent is not None:
             t = _checks.nonzero_vector("tangent", self.tangent)
             if np.linalg.norm(t - n * (t @ n)) < 1e-9 * np.linalg.norm(t):
-                raise ValueError(f"tangent: {tuple(t)} is parallel to the normal")
+                raise ValueError(f"tangent: {_checks.fmt(t)} is parallel to the normal")
             object.__setattr__(self, "tangent", tuple(t))
 
     def axes(self) -> tuple[np.ndarray, np.ndarray]:
@@ -116,7 +116,7 @@ class Quad:
         eu = _checks.nonzero_vector("edge_u", self.edge_u)
         ev = _checks.nonzero_vector("edge_v", self.edge_v)
         if np.linalg.norm(np.cross(eu, ev)) <= 1e-9 * np.linalg.norm(eu) * np.linalg.norm(ev):
-            raise ValueError(f"edge_v: {tuple(ev)} is parallel to edge_u {tuple(eu)} (degenerate quad)")
+            raise ValueError(f"edge_v: {_checks.fmt(ev)} is parallel to edge_u {_checks.fmt(eu)} (degenerate quad)")
         object.__setattr__(self, "edge_u", tuple(eu))
         object.__setattr__(self, "edge_v", tuple(ev))
 
@@ -149,7 +149,7 @@ class Sphere:
         pole = _unit(_checks.nonzero_vector("pole", self.pole))
         m = _checks.nonzero_vector("meridian", self.meridian)
         if np.linalg.norm(m - pole * (m @ pole)) < 1e-9 * np.linalg.norm(m):
-            raise ValueError(f"meridian: {tuple(m)} is parallel to the pole")
+            raise ValueError(f"meridian: {_checks.fmt(m)} is parallel to the pole")
         object.__setattr__(self, "pole", tuple(pole))
         object.__setattr__(self, "meridian", tuple(m))
 
