@@ -380,3 +380,12 @@ def test_rays_through_sub_pixel_points(device, precision, tol):
     np.testing.assert_array_equal(centres.duv_dx, grid.duv_dx)
     with pytest.raises(ValueError, match="points"):
         cast_rays_at(scene, np.full((3, 2), np.nan))
+
+
+def test_camera_inside_a_sphere_sees_its_inner_side(device):
+    scene = Scene(Camera((0.1, 0.2, 0.3), (0, 0, -1), (0, 1, 0), 60, (9, 7)), [Sphere((0.1, 0.2, 0.3), 2.0, "m")], MAT)
+    rays = cast_rays(scene, precision="float64", device=device)
+    assert (rays.prim_id == 0).all()
+    np.testing.assert_allclose(rays.t, 2.0, rtol=1e-12)
+    np.testing.assert_allclose(rays.normal, -rays.direction, atol=1e-12)  # flipped to face the ray
+    np.testing.assert_allclose(rays.reflected, -rays.direction, atol=1e-12)  # straight back at the centre

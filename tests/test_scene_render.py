@@ -195,3 +195,14 @@ def test_render_arguments():
     assert res.image.shape == (10, 20, 3) and res.image.dtype == np.float32
     assert res.rays.uv.dtype == np.float64 and res.scene.camera.resolution == (20, 10)
     assert res.timings["total"] >= res.timings["raycast"] > 0
+
+
+def test_progress_bar_and_cli_help(capsys):
+    from sampling.cli import main
+
+    render("plane", size=(8, 6), progress=True)
+    with pytest.raises(SystemExit) as info:
+        main(["render", "--help"])
+    assert info.value.code == 0
+    out = capsys.readouterr().out
+    assert "--scene" in out and "--derivatives" in out
