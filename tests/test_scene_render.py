@@ -206,3 +206,16 @@ def test_progress_bar_and_cli_help(capsys):
     assert info.value.code == 0
     out = capsys.readouterr().out
     assert "--scene" in out and "--derivatives" in out
+
+
+def test_shade_request_buffers_for_any_ray_shape():
+    from sampling.scene import ShadeRequest, cast_rays_at
+
+    scene = load_scene("spheres").with_resolution(16, 12)
+    pts = np.random.default_rng(3).uniform(0, 1, (5, 4, 3, 2)) * [16, 12]
+    rays = cast_rays_at(scene, pts)
+    pixels = np.flatnonzero(rays.prim_id.reshape(-1) >= 0)
+    req = ShadeRequest(None, "x", scene, pixels, rays, {})
+    np.testing.assert_array_equal(req.buffer("uv"), rays.uv.reshape(-1, 2)[pixels])
+    np.testing.assert_array_equal(req.buffer("t"), rays.t.reshape(-1)[pixels])
+    np.testing.assert_array_equal(req.buffer("drefl_dx"), rays.drefl_dx.reshape(-1, 3)[pixels])

@@ -134,7 +134,9 @@ class ShadeRequest:
 
     def buffer(self, name: str) -> np.ndarray:
         """The named ray buffer (e.g. "uv", "duv_dx", "reflected") at this request's pixels."""
-        return getattr(self.rays, name).reshape(-1, *getattr(self.rays, name).shape[2:])[self.pixels]
+        arr = getattr(self.rays, name)
+        lead = self.rays.prim_id.ndim  # (H, W) for a render, any shape for rays cast through points
+        return arr.reshape(-1, *arr.shape[lead:])[self.pixels]
 
 
 @dataclass
