@@ -191,6 +191,8 @@ def test_render_arguments():
         render("plane", size=(0, 4))
     with pytest.raises(ValueError, match="filter"):
         render("plane", filter="bicubic")
+    with pytest.raises(ValueError, match="filter"):
+        render("plane", filter="aniso4-diagonal")
     res = render(load_scene("default"), size=(20, 10), precision="float64")
     assert res.image.shape == (10, 20, 3) and res.image.dtype == np.float32
     assert res.rays.uv.dtype == np.float64 and res.scene.camera.resolution == (20, 10)

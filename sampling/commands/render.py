@@ -27,7 +27,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         default=None,
         metavar="FILTER",
         help="override every textured material's filter: nearest, bilinear, trilinear, "
-        "the GL *_mipmap_* names, aniso<N>, ...",
+        "the GL *_mipmap_* names, aniso<N>[-vulkan|-ellipse], ewa, sat",
     )
     p.add_argument("--size", default=None, metavar="WxH", help="image size (default: the scene camera's)")
     p.add_argument(

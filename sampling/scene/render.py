@@ -22,7 +22,8 @@ def sampler_overrides(filter: str | Mapping[str, Any] | None) -> dict[str, Any]:
     """``Sampler`` fields for a filter name, validated.
 
     Names: ``nearest``, ``bilinear`` (= ``linear``), ``trilinear`` (= ``linear_mipmap_linear``), the
-    four GL ``*_mipmap_*`` names, ``aniso<N>`` (trilinear with ``max_anisotropy`` N); any other name
+    four GL ``*_mipmap_*`` names, ``aniso<N>`` (trilinear with ``max_anisotropy`` N; ``aniso<N>-vulkan``
+    or ``aniso<N>-ellipse`` pick the sampler's ``anisotropy`` scheme, default gl); any other name
     is taken as a ``min_filter`` (e.g. ``ewa``, ``sat`` where the sampler knows them). The mag filter
     is ``nearest`` for filters whose texel filter is nearest, else ``linear``. A mapping is taken as
     ``Sampler`` fields as they are.
@@ -44,10 +45,12 @@ def sampler_overrides(filter: str | Mapping[str, Any] | None) -> dict[str, Any]:
         name = aliases.get(name, name)
         fields: dict[str, Any] = {}
         if name.startswith("aniso"):
-            degree = name[len("aniso") :]
+            degree, _, scheme = name[len("aniso") :].partition("-")
             if not degree.isdigit() or int(degree) < 1:
-                raise ValueError(f"filter: {filter!r}: expected aniso<N> with N >= 1, e.g. aniso16")
+                raise ValueError(f"filter: {filter!r}: expected aniso<N>[-gl|-vulkan|-ellipse], N >= 1, e.g. aniso16")
             fields = {"min_filter": "linear_mipmap_linear", "mag_filter": "linear", "max_anisotropy": float(degree)}
+            if scheme:
+                fields["anisotropy"] = scheme
         else:
             mag = "nearest" if name == "nearest" or name.startswith("nearest_") else "linear"
             fields = {"min_filter": name, "mag_filter": mag}
