@@ -135,7 +135,8 @@ class ShadeRequest:
     def buffer(self, name: str) -> np.ndarray:
         """The named ray buffer (e.g. "uv", "duv_dx", "reflected") at this request's pixels."""
         arr = getattr(self.rays, name)
-        return arr.reshape(-1, *arr.shape[self.rays.prim_id.ndim :])[self.pixels]
+        lead = self.rays.prim_id.ndim  # (H, W) for a render, any shape for rays cast through points
+        return arr.reshape(-1, *arr.shape[lead:])[self.pixels]
 
 
 @dataclass
