@@ -12,7 +12,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register ``texsim compare``."""
     p = sub.add_parser("compare", help="compare every filter against a supersampled ground truth (HTML/JSON report)")
     p.add_argument("--scene", default="default", help="default, plane, spheres, or a scene file (JSON/TOML)")
-    p.add_argument("--texture", default=None, help="an image file replacing the textures of the scene's textured materials")
+    p.add_argument(
+        "--texture", default=None, help="an image file replacing the textures of the scene's textured materials"
+    )
     p.add_argument("--filters", default="all", help="comma-separated filter names or families, or 'all'")
     p.add_argument("--size", default="192x128", help="image size WxH (default 192x128)")
     p.add_argument("--repeats", type=int, default=3, help="timed renders per filter after a warm-up (median)")
@@ -74,8 +76,9 @@ def prepare(args: argparse.Namespace):
     try:
         wp.get_device(args.device)
     except Exception:
-        raise UsageError(f"--device: no such Warp device {args.device!r}; available: "
-                         f"{', '.join(d.alias for d in wp.get_devices())}") from None  # fmt: skip
+        raise UsageError(
+            f"--device: no such Warp device {args.device!r}; available: {', '.join(d.alias for d in wp.get_devices())}"
+        ) from None
     check_out_dir(args.out)
     try:
         scene = resolve_scene(args.scene)
@@ -88,8 +91,10 @@ def prepare(args: argparse.Namespace):
             texture = Texture.from_file(args.texture)
         except (OSError, ValueError) as exc:
             raise UsageError(f"--texture: {exc}") from None
-        materials = {name: dataclasses.replace(m, texture=texture) if isinstance(m, Textured) else m
-                     for name, m in scene.materials.items()}  # fmt: skip
+        materials = {
+            name: dataclasses.replace(m, texture=texture) if isinstance(m, Textured) else m
+            for name, m in scene.materials.items()
+        }
         scene = dataclasses.replace(scene, materials=materials)
     return scene.with_resolution(*size), configs
 
@@ -98,8 +103,10 @@ def print_table(report: dict) -> None:
     """A compact results table on stdout."""
     print(f"{'filter':22s} {'time ms':>9s} {'texels/px':>9s} {'RMSE':>8s} {'PSNR':>7s} {'SSIM':>6s} {'FLIP':>6s}")
     for r in report["results"]:
-        print(f"{r['name']:22s} {r['time_s'] * 1e3:9.2f} {r['texels_per_pixel']:9.1f} {r['rmse']:8.4f} "
-              f"{r['psnr'] if isinstance(r['psnr'], str) else round(r['psnr'], 2):>7} {r['ssim']:6.3f} {r['flip']:6.3f}")  # fmt: skip
+        print(
+            f"{r['name']:22s} {r['time_s'] * 1e3:9.2f} {r['texels_per_pixel']:9.1f} {r['rmse']:8.4f} "
+            f"{r['psnr'] if isinstance(r['psnr'], str) else round(r['psnr'], 2):>7} {r['ssim']:6.3f} {r['flip']:6.3f}"
+        )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -119,8 +126,14 @@ def run(args: argparse.Namespace) -> int:
             seen.append(label)
             bar.set_postfix_str(label)
 
-        cmp = run_comparison(scene, configs, repeats=args.repeats, device=args.device,
-                             truth_max_strata=args.truth_strata, progress=progress)  # fmt: skip
+        cmp = run_comparison(
+            scene,
+            configs,
+            repeats=args.repeats,
+            device=args.device,
+            truth_max_strata=args.truth_strata,
+            progress=progress,
+        )
         bar.update(1)
         report = write_report(cmp, args.out)
     print_table(report)

@@ -62,23 +62,46 @@ def available_configs() -> list[FilterConfig]:
             s = {**trilinear, "max_anisotropy": float(n)}
             if "anisotropy" in fields:
                 s["anisotropy"] = scheme
-            configs.append(FilterConfig(f"aniso{n}-{scheme}", "aniso", s, description=f"{n}x anisotropic, {scheme} probes"))
+            configs.append(
+                FilterConfig(f"aniso{n}-{scheme}", "aniso", s, description=f"{n}x anisotropic, {scheme} probes")
+            )
     for special in ("ewa", "sat"):
         if special.upper() in Filter.__members__:
             s = {"min_filter": special, "mag_filter": "linear"}
             if special == "ewa":
                 s["max_anisotropy"] = 16.0
-            configs.append(FilterConfig(special, special, s, description={"ewa": "elliptical weighted average (Gaussian)",
-                                                                          "sat": "summed-area table box"}[special]))
-    configs.append(FilterConfig("trilinear-seams", "cube", trilinear, seamless=False,
-                                description="trilinear, cube map without seamless filtering"))
+            configs.append(
+                FilterConfig(
+                    special,
+                    special,
+                    s,
+                    description={"ewa": "elliptical weighted average (Gaussian)", "sat": "summed-area table box"}[
+                        special
+                    ],
+                )
+            )
+    configs.append(
+        FilterConfig(
+            "trilinear-seams",
+            "cube",
+            trilinear,
+            seamless=False,
+            description="trilinear, cube map without seamless filtering",
+        )
+    )
     if "profile" in fields:
         from sampling.profiles import PROFILES  # noqa: PLC0415 - only where profiles exist
 
         for name in PROFILES:
             if name != "spec":
-                configs.append(FilterConfig(f"profile-{name}", "profile", {**trilinear, "profile": name},
-                                            description=f"trilinear as the {name} profile approximates it"))
+                configs.append(
+                    FilterConfig(
+                        f"profile-{name}",
+                        "profile",
+                        {**trilinear, "profile": name},
+                        description=f"trilinear as the {name} profile approximates it",
+                    )
+                )
     return configs
 
 

@@ -31,7 +31,8 @@ def _fmt(v, digits: int = 4) -> str:
 
 def _figure(src: str, caption: str, width: int | None = None) -> str:
     w = f' width="{width}"' if width else ""
-    return f'<figure><img src="{html.escape(src)}"{w} alt="{html.escape(caption)}"><figcaption>{html.escape(caption)}</figcaption></figure>'
+    cap = html.escape(caption)
+    return f'<figure><img src="{html.escape(src)}"{w} alt="{cap}"><figcaption>{cap}</figcaption></figure>'
 
 
 def write_index(path: str, report: dict, pictures: dict) -> None:
@@ -47,16 +48,24 @@ def write_index(path: str, report: dict, pictures: dict) -> None:
     pareto = set(report.get("pareto_front", []))
     width = report["settings"]["width"]
     shown = max(160, min(320, width * 2))
-    parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>texsim report: {html.escape(report['scene'])}</title>",
-             f"<style>{STYLE}</style></head><body>",
-             f"<h1>texsim filter comparison: {html.escape(report['scene'])}</h1>",
-             f"<p class='sub'>{width}x{report['settings']['height']} pixels, device {html.escape(report['device'])}, "
-             f"{report['settings']['repeats']} timed repeats, texsim {html.escape(report['versions']['texsim'])}, "
-             f"warp {html.escape(report['versions']['warp'])}</p>"]  # fmt: skip
+    parts = [
+        "<!doctype html><html><head><meta charset='utf-8'>",
+        f"<title>texsim report: {html.escape(report['scene'])}</title>",
+        f"<style>{STYLE}</style></head><body>",
+        f"<h1>texsim filter comparison: {html.escape(report['scene'])}</h1>",
+        f"<p class='sub'>{width}x{report['settings']['height']} pixels, device {html.escape(report['device'])}, "
+        f"{report['settings']['repeats']} timed repeats, texsim {html.escape(report['versions']['texsim'])}, "
+        f"warp {html.escape(report['versions']['warp'])}</p>",
+    ]
     truth = report["truth"]
     parts.append("<h2>Ground truth</h2><div class='grid'>")
-    parts.append(_figure(pictures["truth"], f"truth ({truth['pixel_filter']} pixel filter, "
-                                           f"{truth['samples_per_pixel']} samples/pixel)", shown))  # fmt: skip
+    parts.append(
+        _figure(
+            pictures["truth"],
+            f"truth ({truth['pixel_filter']} pixel filter, {truth['samples_per_pixel']} samples/pixel)",
+            shown,
+        )
+    )
     if "truth_gaussian" in pictures:
         parts.append(_figure(pictures["truth_gaussian"], "truth (Gaussian pixel filter)", shown))
     parts.append(_figure(pictures["truth_stderr"], f"truth standard error (max {truth['stderr_max']:.2g})", shown))
@@ -66,14 +75,26 @@ def write_index(path: str, report: dict, pictures: dict) -> None:
     parts.append(_figure(pictures["plot"], "median texture time per frame against RMSE; dashed: Pareto front"))
 
     parts.append("<h2>Results</h2><table><tr>")
-    cols = [("name", "filter"), ("family", "family"), ("time_s", "time (s)"), ("compile_s", "compile (s)"),
-            ("texels_per_pixel", "texels/px"), ("probes_per_pixel", "probes/px"), ("rmse", "RMSE"),
-            ("rmse_gaussian", "RMSE (Gaussian truth)"), ("psnr", "PSNR (dB)"), ("ssim", "SSIM"), ("flip", "FLIP")]
+    cols = [
+        ("name", "filter"),
+        ("family", "family"),
+        ("time_s", "time (s)"),
+        ("compile_s", "compile (s)"),
+        ("texels_per_pixel", "texels/px"),
+        ("probes_per_pixel", "probes/px"),
+        ("rmse", "RMSE"),
+        ("rmse_gaussian", "RMSE (Gaussian truth)"),
+        ("psnr", "PSNR (dB)"),
+        ("ssim", "SSIM"),
+        ("flip", "FLIP"),
+    ]
     parts += [f"<th>{html.escape(c[1])}</th>" for c in cols] + ["</tr>"]
     for r in results:
         cls = " class='pareto'" if r["name"] in pareto else ""
         cells = "".join(
-            f"<td class='num'>{_fmt(r.get(k))}</td>" if isinstance(r.get(k), (int, float)) else f"<td>{_fmt(r.get(k, ''))}</td>"
+            f"<td class='num'>{_fmt(r.get(k))}</td>"
+            if isinstance(r.get(k), (int, float))
+            else f"<td>{_fmt(r.get(k, ''))}</td>"
             for k, _ in cols
         )
         parts.append(f"<tr{cls}>{cells}</tr>")
@@ -82,7 +103,9 @@ def write_index(path: str, report: dict, pictures: dict) -> None:
     parts.append("<h2>Images</h2>")
     for r in results:
         pics = pictures[r["name"]]
-        parts.append(f"<h3 id='{html.escape(r['name'])}'>{html.escape(r['name'])}: {html.escape(r.get('description', ''))}</h3>")
+        parts.append(
+            f"<h3 id='{html.escape(r['name'])}'>{html.escape(r['name'])}: {html.escape(r.get('description', ''))}</h3>"
+        )
         parts.append("<div class='grid'>")
         parts.append(_figure(pics["image"], f"{r['name']} (RMSE {_fmt(r['rmse'])})", shown))
         parts.append(_figure(pics["error"], "|error| heatmap", shown))

@@ -91,20 +91,27 @@ def skipped_work(base) -> dict[str, str]:
             notes[f"material {name}"] = "not on screen: no lookups, nothing built"
         elif isinstance(m, Textured):
             chain = m.texture.mipmaps()
-            notes[f"mip levels of {name}"] = (f"{chain.built} of {chain.num_levels} built; "
-                                              f"levels {chain.built}..{chain.num_levels - 1} were never read")  # fmt: skip
+            notes[f"mip levels of {name}"] = (
+                f"{chain.built} of {chain.num_levels} built; "
+                f"levels {chain.built}..{chain.num_levels - 1} were never read"
+            )
     for key, value in getattr(base, "skipped", {}).items():
         notes[key] = value
     return notes
 
 
 def versions() -> dict[str, str]:
+    """Versions of texsim and what it runs on, for the report."""
     import warp as wp
 
     import sampling
 
-    return {"texsim": sampling.__version__, "warp": wp.__version__, "numpy": np.__version__,
-            "python": platform.python_version()}  # fmt: skip
+    return {
+        "texsim": sampling.__version__,
+        "warp": wp.__version__,
+        "numpy": np.__version__,
+        "python": platform.python_version(),
+    }
 
 
 def run_comparison(
@@ -153,18 +160,33 @@ def run_comparison(
         flip_mean, _ = metrics.flip(image, tv)
         worked = result.texels > 0
         numbers = {
-            "name": config.name, "family": config.family, "description": config.description,
-            "sampler": {k: (v if isinstance(v, (int, float, str, bool)) else str(v)) for k, v in config.sampler.items()},
+            "name": config.name,
+            "family": config.family,
+            "description": config.description,
+            "sampler": {
+                k: (v if isinstance(v, (int, float, str, bool)) else str(v)) for k, v in config.sampler.items()
+            },
             "seamless": config.seamless,
-            "time_s": t_med, "compile_s": t_compile,
+            "time_s": t_med,
+            "compile_s": t_compile,
             "texels_per_pixel": float(result.texels[worked].mean()) if worked.any() else 0.0,
             "probes_per_pixel": float(result.probes[worked].mean()) if worked.any() else 0.0,
-            "rmse": metrics.rmse(image, tv, mask), "psnr": metrics.psnr(image, tv, mask),
-            "ssim": metrics.ssim(image, tv), "flip": flip_mean,
+            "rmse": metrics.rmse(image, tv, mask),
+            "psnr": metrics.psnr(image, tv, mask),
+            "ssim": metrics.ssim(image, tv),
+            "flip": flip_mean,
             "rmse_gaussian": metrics.rmse(image, truth_g.reference.image, mask),
-        }  # fmt: skip
-        runs.append(ConfigRun(config, image, result.lod, result.texels, result.probes, numbers,
-                              np.abs(image - tv).mean(axis=-1)))  # fmt: skip
-    settings = {"width": int(base.image.shape[1]), "height": int(base.image.shape[0]), "repeats": repeats,
-                "truth_seconds": truth_s, "truth_max_strata": truth_max_strata}  # fmt: skip
+        }
+        runs.append(
+            ConfigRun(
+                config, image, result.lod, result.texels, result.probes, numbers, np.abs(image - tv).mean(axis=-1)
+            )
+        )
+    settings = {
+        "width": int(base.image.shape[1]),
+        "height": int(base.image.shape[0]),
+        "repeats": repeats,
+        "truth_seconds": truth_s,
+        "truth_max_strata": truth_max_strata,
+    }
     return Comparison(scene.name, settings, truth, truth_g, runs, skipped_work(base), versions(), device, base)

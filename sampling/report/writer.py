@@ -79,8 +79,14 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
         name = r.config.name
         rgb = images.to_srgb8(r.image)
         worked = r.texels > 0
-        pics = {"image": rel(name), "error": rel(f"{name}_error"), "lod": rel(f"{name}_lod"),
-                "texels": rel(f"{name}_texels"), "probes": rel(f"{name}_probes"), "crops": []}  # fmt: skip
+        pics = {
+            "image": rel(name),
+            "error": rel(f"{name}_error"),
+            "lod": rel(f"{name}_lod"),
+            "texels": rel(f"{name}_texels"),
+            "probes": rel(f"{name}_probes"),
+            "crops": [],
+        }
         put(name, rgb)
         put(f"{name}_error", images.false_colour(r.error_map, 0.0, max_err, "inferno"))
         put(f"{name}_lod", images.false_colour(r.lod, lod_lo, lod_hi, "viridis", mask=np.isfinite(r.lod)))
@@ -90,7 +96,7 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
             put(f"{name}_crop{k}", images.zoom(rgb, box, CROP_SCALE))
             pics["crops"].append((rel(f"{name}_crop{k}"), f"{label}, {CROP_SCALE}x"))
         pictures[name] = pics
-    for k, (box, label) in enumerate(boxes):
+    for k, (box, _label) in enumerate(boxes):
         put(f"truth_crop{k}", images.zoom(images.to_srgb8(truth.image), box, CROP_SCALE))
 
     rows = [r.numbers for r in cmp.runs]
