@@ -36,7 +36,7 @@ from .procedural import Procedural
 UVFunction = Callable[[np.ndarray, np.ndarray], np.ndarray]
 GAUSSIAN_ALPHA = 2.0
 WRAPS = ("repeat", "clamp_to_edge", "mirrored_repeat", "clamp_to_border", "mirror_clamp_to_edge")
-_CHUNK_SAMPLES = 1 << 21  # samples evaluated per NumPy batch: bounds memory (~100 MB of temporaries)
+_CHUNK_SAMPLES = 1 << 18  # samples per batch: bounds memory (a scene truth holds ~260 B of ray buffers per sample)
 
 
 @dataclass(frozen=True)

@@ -57,6 +57,9 @@ def footprint_strata(base, samples: int, samples_per_texel: float, support: floa
         ext[sel, 1] = np.linalg.norm(dy[sel] * size, axis=1)
     n = np.maximum(samples, np.ceil(samples_per_texel * support * np.nan_to_num(ext)))
     capped = int(np.count_nonzero((n > max_strata).any(axis=1)))
+    # Round up to quarter-octave steps: pixels sharing a count are integrated in one batch, and
+    # a few dozen batches cost far less than one per distinct count.
+    n = np.ceil(2.0 ** (np.ceil(np.log2(n) * 4.0) / 4.0))
     return np.minimum(n, max_strata).astype(np.int64).reshape(h, w, 2), capped
 
 
@@ -67,7 +70,7 @@ def scene_truth(
     samples: int = 16,
     samples_per_texel: float = 2.0,
     max_strata: int = 96,
-    replicates: int = 4,
+    replicates: int = 2,
     device: str | None = "cpu",
     seed: int = 0,
 ) -> SceneTruth:
