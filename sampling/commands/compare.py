@@ -16,7 +16,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--texture", default=None, help="an image file replacing the textures of the scene's textured materials"
     )
     p.add_argument("--filters", default="all", help="comma-separated filter names or families, or 'all'")
-    p.add_argument("--size", default="192x128", help="image size WxH (default 192x128)")
+    p.add_argument("--size", default="160x112", help="image size WxH (default 160x112)")
     p.add_argument("--repeats", type=int, default=3, help="timed renders per filter after a warm-up (median)")
     p.add_argument("--device", default="cpu", help="Warp device: cpu or cuda:0")
     p.add_argument("--out", default="report", help="output folder (default ./report)")
