@@ -142,3 +142,35 @@ def test_bad_arguments_name_the_argument():
         reference(tex, uv_fn, (0, 2))
     with pytest.raises(ValueError, match="source"):
         reference(np.zeros((2, 2, 2, 2)), uv_fn, (2, 2))
+
+
+def _rmse(a, b):
+    return float(np.sqrt(np.mean((a - b) ** 2)))
+
+
+@pytest.mark.parametrize("name", ["checkerboard", "zoneplate"])
+def test_filter_errors_on_a_grazing_plane(name):
+    """Each filter is closest to the truth whose pixel filter it approximates (issue 3's ordering)."""
+    from sampling import Sampler, Texture, sample
+    from sampling.procedural import zone_plate
+
+    plane = TiltedPlane(width=64, height=64, near_angle=80, far_angle=85)
+    raster = (checkerboard(8) if name == "checkerboard" else zone_plate(128)).raster(256)
+    box = reference(raster, plane.uv, (64, 64), pixel_filter="box", samples=32)
+    gauss = reference(raster, plane.uv, (64, 64), pixel_filter="gaussian", samples=32)
+    x, y = plane.pixel_centres()
+    uv, (gx, gy) = plane.uv(x, y), plane.derivatives(x, y)
+    tex = Texture(raster)
+    filters = {
+        "trilinear": Sampler(),
+        "aniso4": Sampler(max_anisotropy=4),
+        "aniso16": Sampler(max_anisotropy=16),
+        "ewa": Sampler(min_filter="ewa", max_anisotropy=16),
+    }
+    images = {k: sample(tex, s, uv, gx, gy) for k, s in filters.items()}
+    e_box = {k: _rmse(v, box.image) for k, v in images.items()}
+    e_gauss = {k: _rmse(v, gauss.image) for k, v in images.items()}
+    assert e_box["aniso16"] < e_box["aniso4"] < e_box["trilinear"], e_box
+    assert e_gauss["ewa"] < e_gauss["aniso16"] and e_gauss["ewa"] < e_gauss["trilinear"], e_gauss
+    assert np.sqrt(np.mean(box.stderr**2)) < min(e_box.values()) / 10
+    assert np.sqrt(np.mean(gauss.stderr**2)) < min(e_gauss.values()) / 10
