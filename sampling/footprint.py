@@ -74,18 +74,7 @@ def _level0_size(texture) -> tuple[int, int]:
     return width, height
 
 
-def _as_derivative(name: str, value, shape: tuple[int, ...] | None) -> np.ndarray:
-    arr = np.asarray(value)
-    if arr.dtype.kind not in "fiu":
-        raise TypeError(f"{name}: expected a real numeric array, got dtype {arr.dtype}")
-    if arr.ndim < 1 or arr.shape[-1] != 2:
-        raise ValueError(f"{name}: expected shape (..., 2), got {arr.shape}")
-    if shape is not None and arr.shape != shape:
-        raise ValueError(f"{name}: shape {arr.shape} does not match duv_dx's {shape}")
-    return arr
-
-
-def footprint(texture, duv_dx, duv_dy, *, precision: str = "float32") -> Footprint:
+def footprint(texture, duv_dx, duv_dy, *, precision: str = "float32", device: str | None = "cpu") -> Footprint:
     """Compute the texel-space footprint of each lookup (see the module docstring for the formulas).
 
     Args:
@@ -93,6 +82,7 @@ def footprint(texture, duv_dx, duv_dy, *, precision: str = "float32") -> Footpri
         duv_dx: (..., 2) derivatives of (u, v) with respect to screen x, normalised units.
         duv_dy: (..., 2) derivatives with respect to screen y, same shape.
         precision: "float32" (as the filters compute it) or "float64".
+        device: Warp device, "cpu" (default) or "cuda:0".
 
     Returns:
         A :class:`Footprint` of NumPy arrays in the requested precision.
@@ -103,45 +93,38 @@ def footprint(texture, duv_dx, duv_dy, *, precision: str = "float32") -> Footpri
     """
     import warp as wp
 
-    from ._warp import init_warp
-    from .kernels.footprint import footprint_kernel
+    from sampling import _validate
+    from sampling._buffers import from_warp, to_warp
+    from sampling._launch import parallel_launch
+    from sampling._warp import init_warp
+    from sampling.kernels.footprint import footprint_kernel
 
     width, height = _level0_size(texture)
-    gx = _as_derivative("duv_dx", duv_dx, None)
-    gy = _as_derivative("duv_dy", duv_dy, gx.shape)
-    if precision not in ("float32", "float64"):
-        raise ValueError(f"precision: expected 'float32' or 'float64', got {precision!r}")
+    _validate.choice(precision, "precision", ("float32", "float64"))
+    np_f = np.float32 if precision == "float32" else np.float64
+    # Non-finite derivatives are allowed here: they give the documented invalid footprint.
+    gx = _validate.coordinate_array(duv_dx, "duv_dx", last_dim=2, dtype=np_f, finite=False)
+    gy = _validate.coordinate_array(duv_dy, "duv_dy", last_dim=2, dtype=np_f, finite=False)
+    _validate.matching_shape(gy, "duv_dy", gx.shape, "duv_dx")
     init_warp()
     F = wp.float32 if precision == "float32" else wp.float64
-    np_f = np.float32 if precision == "float32" else np.float64
     V2 = wp.types.vector(2, F)
     batch = gx.shape[:-1]
     n = int(np.prod(batch, dtype=np.int64))
-    gx_w = wp.array(np.ascontiguousarray(gx.reshape(n, 2), dtype=np_f), dtype=V2)
-    gy_w = wp.array(np.ascontiguousarray(gy.reshape(n, 2), dtype=np_f), dtype=V2)
-    outs = {name: wp.array(np.full((n, 2), np.nan, np_f), dtype=V2) for name in _FIELDS_V2}
-    outs.update({name: wp.array(np.full(n, np.nan, np_f), dtype=F) for name in _FIELDS_F})
-    outs["valid"] = wp.array(np.full(n, -1, np.int32), dtype=wp.int32)
+    # Poisoned outputs: NaN (or -1) left anywhere means the kernel missed an element.
+    host = {name: np.full((n, 2), np.nan, np_f) for name in _FIELDS_V2}
+    host.update({name: np.full(n, np.nan, np_f) for name in _FIELDS_F})
+    host["valid"] = np.full(n, -1, np.int32)
     order = ("dx", "dy", "px", "py", "major", "minor", "direction", "anisotropy", "area", "valid")
+    types = {name: V2 if name in _FIELDS_V2 else (wp.int32 if name == "valid" else F) for name in order}
     if n:
-        _launch(footprint_kernel(F), n, [gx_w, gy_w, F(width), F(height)] + [outs[k] for k in order])
-    result = {}
-    for name in order:
-        arr = outs[name].numpy()
-        result[name] = arr.reshape(batch + arr.shape[1:])
-    if n and (np.any(result["valid"] < 0) or np.isnan(result["major"]).any()):
-        raise RuntimeError("footprint kernel left outputs unwritten")  # poison check: a kernel bug
+        outs = {name: to_warp(host[name], types[name], device) for name in order}
+        inputs = [to_warp(gx.reshape(n, 2), V2, device), to_warp(gy.reshape(n, 2), V2, device), F(width), F(height)]
+        parallel_launch(footprint_kernel(F), n, inputs + [outs[k] for k in order], device)
+        for name in order:
+            from_warp(outs[name], host[name])
+    result = {name: host[name].reshape(batch + host[name].shape[1:]) for name in order}
+    if n and (np.any(result["valid"] < 0) or np.isnan(result["major"]).any() or np.isnan(result["dx"]).any()):
+        raise RuntimeError("footprint kernel left outputs unwritten")  # a kernel bug, never user input
     result["valid"] = result["valid"].astype(bool)
     return Footprint(**result)
-
-
-def _launch(kernel, n: int, inputs: list) -> None:
-    """Launch over ``n`` items on both cores (the kernel's last argument is the tile start)."""
-    try:
-        from ._launch import parallel_launch
-    except ImportError:  # TEMPORARY until the foundation's _launch lands on main
-        import warp as wp
-
-        wp.launch(kernel, n, inputs + [0])
-        return
-    parallel_launch(kernel, n, inputs)

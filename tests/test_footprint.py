@@ -19,14 +19,14 @@ def _numpy_reference(W, H, gx, gy):
 
 @pytest.mark.parametrize("precision", ["float32", "float64"])
 @pytest.mark.parametrize("size", [(1, 1), (37, 23), (256, 256)])
-def test_matches_svd_reference(precision, size):
+def test_matches_svd_reference(precision, size, device):
     rng = np.random.default_rng(size[0] * 1000 + size[1])
     W, H = size
     n = 2000
     scale = 10.0 ** rng.uniform(-4, 1, size=(n, 1))
     gx = rng.normal(size=(n, 2)) * scale
     gy = rng.normal(size=(n, 2)) * scale
-    fp = footprint((W, H), gx, gy, precision=precision)
+    fp = footprint((W, H), gx, gy, precision=precision, device=device)
     J, major, minor, u0 = _numpy_reference(W, H, gx, gy)
     tol = TOL[precision]
     np.testing.assert_allclose(fp.dx, J[..., :, 0], **tol)
