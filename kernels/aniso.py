@@ -19,11 +19,11 @@ plain GL lookup at λ, bit for bit.
 import functools
 
 import warp as wp
+
 from sampling.kernels.footprint import footprint_funcs
 from sampling.kernels.lod import make_lod_funcs
 from sampling.kernels.sample2d import make_gl_filter, scalar_type
 from sampling.kernels.texel import vector_types
-
 from sampling.sampler import Anisotropy, Filter, Wrap
 
 

@@ -22,11 +22,11 @@ the box is clipped to a square of floor(sqrt(max_texels))^2 texels around the te
 import functools
 
 import warp as wp
+
 from sampling.kernels.footprint import footprint_funcs
 from sampling.kernels.lod import make_lod_funcs
 from sampling.kernels.sample2d import scalar_type
 from sampling.kernels.texel import make_coord_func, make_reduce_func, make_texel_funcs, make_wrap_func, vector_types
-
 from sampling.sampler import Wrap
 
 EWA_ALPHA = 2.0

@@ -21,9 +21,9 @@ a magnified lookup is the box-of-box tent: bilinear filtering in the interior).
 import functools
 
 import warp as wp
+
 from sampling.kernels.sample2d import scalar_type
 from sampling.kernels.texel import vector_types
-
 from sampling.sampler import Wrap
 
 V4D = wp.vec4d
