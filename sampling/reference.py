@@ -97,10 +97,7 @@ def bilinear_level0(level0: np.ndarray, uv: np.ndarray, wrap=("repeat", "repeat"
 
 def _level0(source) -> np.ndarray:
     """Level 0 of a Texture (or an (H, W[, C]) array) as linear float64 (H, W, C)."""
-    data = getattr(source, "linear_level0", None)
-    if data is None:
-        data = getattr(source, "data", source)
-    arr = np.asarray(data, dtype=np.float64)
+    arr = np.asarray(getattr(source, "data", source), dtype=np.float64)  # Texture.data: linear level 0
     if arr.ndim == 2:
         arr = arr[..., None]
     if arr.ndim != 3 or arr.size == 0:
