@@ -88,12 +88,12 @@ def throughput_table(size) -> str:
     return "\n".join(rows)
 
 
-def error_table(n: int) -> str:
+def error_table(n: int, rotation: float = 0.0) -> str:
     import sampling
     from sampling.procedural import checkerboard, zone_plate
     from sampling.reference import TiltedPlane, reference
 
-    plane = TiltedPlane(width=n, height=n, tile=2.0 * 64 / n)  # the 64x64 test's footprints, in texels
+    plane = TiltedPlane(width=n, height=n, tile=2.0 * 64 / n, rotation=rotation)  # the 64x64 test's footprints
     x, y = plane.pixel_centres()
     uv, (gx, gy) = plane.uv(x, y), plane.derivatives(x, y)
     out = []
@@ -101,8 +101,8 @@ def error_table(n: int) -> str:
         raster = proc.raster(256)
         truths = {pf: reference(raster, plane.uv, (n, n), pixel_filter=pf, samples=32) for pf in ("box", "gaussian")}
         se = {pf: float(np.sqrt(np.mean(t.stderr**2))) for pf, t in truths.items()}
-        out.append(f"\n{label}, {n}x{n} pixels, truth RMS standard error: box {se['box']:.1e}, "
-                   f"gaussian {se['gaussian']:.1e}\n")  # fmt: skip
+        out.append(f"\n{label}, {n}x{n} pixels, texture rotated {rotation:g}°, truth RMS standard error: "
+                   f"box {se['box']:.1e}, gaussian {se['gaussian']:.1e}\n")  # fmt: skip
         out.append("| filter | RMSE vs box truth | RMSE vs Gaussian truth | texels/pixel |\n|---|---|---|---|")
         tex = sampling.Texture(raster)
         for name, kw in FILTERS.items():
@@ -116,14 +116,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--size", default="480x270", help="screen size WxH for the throughput table")
     parser.add_argument("--errors", type=int, default=0, help="also the error table on an NxN plane")
+    parser.add_argument("--rotation", type=float, default=0.0, help="texture rotation on the plane, degrees")
+    parser.add_argument("--no-throughput", action="store_true", help="skip the throughput table")
     args = parser.parse_args()
     w, h = (int(v) for v in args.size.split("x"))
     from sampling._warp import init_warp
 
     init_warp()
-    print(throughput_table((w, h)))
+    if not args.no_throughput:
+        print(throughput_table((w, h)))
     if args.errors:
-        print(error_table(args.errors))
+        print(error_table(args.errors, args.rotation))
 
 
 if __name__ == "__main__":

@@ -258,9 +258,10 @@ class TiltedPlane:
 
     A pinhole camera at height 1 over the plane y = -1 looks down so that, along the centre column,
     the angle between the view ray and the plane's normal goes from ``near_angle`` (bottom row) to
-    ``far_angle`` (top row), degrees. uv = (p_x, p_z) / tile + offset, p the hit point; the texture
-    repeats every ``tile`` world units. Screen x grows right, y grows down, pixel (i, j) covers
-    [i, i+1) x [j, j+1).
+    ``far_angle`` (top row), degrees. uv = R(rotation) (p_x, p_z) / tile + offset, p the hit point,
+    R a rotation of the texture on the plane by ``rotation`` degrees (0: footprints aligned with the
+    texture's axes); the texture repeats every ``tile`` world units. Screen x grows right, y grows
+    down, pixel (i, j) covers [i, i+1) x [j, j+1).
     """
 
     width: int = 64
@@ -269,6 +270,11 @@ class TiltedPlane:
     far_angle: float = 85.0
     tile: float = 2.0
     offset: tuple[float, float] = (0.0, 0.0)
+    rotation: float = 0.0
+
+    def _to_uv(self, px: np.ndarray, pz: np.ndarray) -> np.ndarray:
+        c, s = np.cos(np.radians(self.rotation)), np.sin(np.radians(self.rotation))
+        return np.stack([c * px - s * pz, s * px + c * pz], axis=-1) / self.tile
 
     def _rays(self, x: np.ndarray, y: np.ndarray):
         lo, hi = np.radians(90.0 - self.far_angle), np.radians(90.0 - self.near_angle)
@@ -286,7 +292,7 @@ class TiltedPlane:
         """Exact uv at screen positions: x.shape + (2,)."""
         d, _, _ = self._rays(x, y)
         p = d / -d[..., 1:2]
-        return np.stack([p[..., 0], p[..., 2]], axis=-1) / self.tile + np.asarray(self.offset)
+        return self._to_uv(p[..., 0], p[..., 2]) + np.asarray(self.offset)
 
     def derivatives(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Exact (duv_dx, duv_dy) at screen positions (analytic derivative of :meth:`uv`)."""
@@ -295,7 +301,7 @@ class TiltedPlane:
         for dd in (dd_dx, dd_dy):
             # p = -d / d_y  =>  dp = -dd / d_y + d * dd_y / d_y^2
             dp = -dd / d[..., 1:2] + d * dd[1] / d[..., 1:2] ** 2
-            out.append(np.stack([dp[..., 0], dp[..., 2]], axis=-1) / self.tile)
+            out.append(self._to_uv(dp[..., 0], dp[..., 2]))
         return out[0], out[1]
 
     def pixel_centres(self) -> tuple[np.ndarray, np.ndarray]:

@@ -70,6 +70,21 @@ def test_linear_ramp_box_mean_is_the_centre_value():
     np.testing.assert_allclose(ref.image[..., 0], expected, atol=1e-4)
 
 
+@pytest.mark.parametrize("rotation", [0.0, 30.0])
+def test_tilted_plane_derivatives_match_finite_differences(rotation):
+    plane = TiltedPlane(width=32, height=32, rotation=rotation)
+    x, y = plane.pixel_centres()
+    gx, gy = plane.derivatives(x, y)
+    h = 1e-5
+    fx = (plane.uv(x + h, y) - plane.uv(x - h, y)) / (2 * h)
+    fy = (plane.uv(x, y + h) - plane.uv(x, y - h)) / (2 * h)
+    np.testing.assert_allclose(gx, fx, rtol=1e-6, atol=1e-9 * np.abs(gy).max())
+    np.testing.assert_allclose(gy, fy, rtol=1e-6, atol=1e-9 * np.abs(gy).max())
+    fp = footprint((256, 256), gx, gy, precision="float64")
+    angle = np.degrees(np.arctan2(fp.direction[..., 1], fp.direction[..., 0])) % 180
+    assert np.all(np.abs(angle - (90 + rotation) % 180) < 10)  # major axis: the plane's depth direction
+
+
 def test_sample_counts_follow_the_footprint():
     plane = TiltedPlane(width=16, height=16)
     tex = checkerboard(8).raster(256)
