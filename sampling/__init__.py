@@ -4,9 +4,11 @@ GPU texture filtering (mipmaps, LOD selection, trilinear and anisotropic taps, c
 irradiance maps) modelled exactly, per pixel, in NVIDIA Warp kernels.
 """
 
+from sampling.footprint import Footprint, footprint
 from sampling.mipmap import MipChain
+from sampling.reference import Reference, TiltedPlane  # the function: sampling.reference.reference
 from sampling.sample import SampleStats, sample
-from sampling.sampler import Filter, Sampler, Wrap
+from sampling.sampler import Anisotropy, Filter, Sampler, Wrap
 from sampling.texture import Texture
 
 __version__ = "0.1.0"
@@ -14,7 +16,10 @@ __version__ = "0.1.0"
 # Scene names (issue 4) load on first use: sampling.scene imports Warp, `import sampling` stays light.
 _SCENE_NAMES = ("Camera", "RenderResult", "Scene", "SceneError", "load_scene", "render")
 
-__all__ = ["Filter", "MipChain", "SampleStats", "Sampler", "Texture", "Wrap", "sample", *_SCENE_NAMES]
+__all__ = [
+    "Anisotropy", "Filter", "Footprint", "MipChain", "Reference", "SampleStats", "Sampler", "Texture",
+    "TiltedPlane", "Wrap", "footprint", "sample", *_SCENE_NAMES,
+]  # fmt: skip
 
 
 def __getattr__(name: str):
