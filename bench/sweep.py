@@ -12,7 +12,6 @@ grows with the work and what it buys.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import os
 import sys
@@ -22,18 +21,12 @@ from tqdm import tqdm
 from sampling import Texture
 from sampling.procedural import checkerboard
 from sampling.report import run_comparison, select_configs
-from sampling.scene.materials import Textured
 from sampling.scene.render import resolve_scene
 
 
 def with_texture_size(scene, size: int):
     """The scene with every textured material on a size x size checkerboard."""
-    tex = Texture(checkerboard(checks=8).raster(size, size), name=f"checker{size}")
-    mats = dict(scene.materials)
-    for k, m in mats.items():
-        if isinstance(m, Textured):
-            mats[k] = dataclasses.replace(m, texture=tex)
-    return dataclasses.replace(scene, materials=mats)
+    return scene.with_texture(Texture(checkerboard(checks=8).raster(size, size), name=f"checker{size}"))
 
 
 def sweep(scene_name: str, sizes, textures, filters: str, repeats: int) -> list[dict]:

@@ -45,6 +45,14 @@ class Scene:
         """Material names in material-id order (the ids in the render buffers)."""
         return list(self.materials)
 
+    def with_texture(self, texture) -> Scene:
+        """The same scene with ``texture`` on every textured material (samplers unchanged)."""
+        from sampling.scene.materials import Textured
+
+        mats = {k: dataclasses.replace(m, texture=texture) if isinstance(m, Textured) else m
+                for k, m in self.materials.items()}  # fmt: skip
+        return dataclasses.replace(self, materials=mats)
+
     def with_resolution(self, width: int, height: int) -> Scene:
         """The same scene rendered at ``width`` x ``height``."""
         return dataclasses.replace(self, camera=self.camera.with_resolution(width, height))
