@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import os
 import sys
 
@@ -56,7 +55,6 @@ def prepare(args: argparse.Namespace):
     from sampling.cli import UsageError
     from sampling.report import select_configs
     from sampling.scene import SceneError
-    from sampling.scene.materials import Textured
     from sampling.scene.render import resolve_scene
 
     size = parse_size(args.size)
@@ -91,11 +89,7 @@ def prepare(args: argparse.Namespace):
             texture = Texture.from_file(args.texture)
         except (OSError, ValueError) as exc:
             raise UsageError(f"--texture: {exc}") from None
-        materials = {
-            name: dataclasses.replace(m, texture=texture) if isinstance(m, Textured) else m
-            for name, m in scene.materials.items()
-        }
-        scene = dataclasses.replace(scene, materials=materials)
+        scene = scene.with_texture(texture)
     return scene.with_resolution(*size), configs
 
 
