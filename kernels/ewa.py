@@ -64,10 +64,23 @@ def make_ewa_funcs(F: type, wrap_u: Wrap, wrap_v: Wrap):
         a1 = a[1] * F(h)
         b0 = b[0] * F(w)
         b1 = b[1] * F(h)
+        # Axes longer than `limit` level texels are scaled down (same shape): the box is clipped to
+        # max_texels around the centre anyway, where the weights are flat to within (side/limit)^2,
+        # and float32 squares of 1e19+ texels would overflow (A = inf, inv_f = 0, weights NaN).
+        m = wp.max(wp.max(wp.abs(a0), wp.abs(a1)), wp.max(wp.abs(b0), wp.abs(b1)))
+        if m > limit:
+            k = limit / m
+            a0 = a0 * k
+            a1 = a1 * k
+            b0 = b0 * k
+            b1 = b1 * k
         A = a1 * a1 + b1 * b1 + F(1.0)
         B = F(-2.0) * (a0 * a1 + b0 * b1)
         C = a0 * a0 + b0 * b0 + F(1.0)
-        inv_f = F(1.0) / (A * C - F(0.25) * B * B)
+        # AC − B²/4 by Lagrange's identity: the direct difference cancels catastrophically in float32
+        # for large ellipses (|a| ~ 1e4 texels: both terms ~1e16), giving F <= 0 and 0/0 colours.
+        cross = a0 * b1 - a1 * b0
+        inv_f = F(1.0) / (cross * cross + a0 * a0 + a1 * a1 + b0 * b0 + b1 * b1 + F(1.0))
         A = A * inv_f
         B = B * inv_f
         C = C * inv_f
