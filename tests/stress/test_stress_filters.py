@@ -32,3 +32,22 @@ def test_ewa_stays_finite_for_huge_footprints(magnitude):
     assert c32.min() >= data.min() - 1e-6 and c32.max() <= data.max() + 1e-6
     # the clipped box at the last level sums up to 4096 weights: (K − 1)·u relative, docs/stability.md
     np.testing.assert_allclose(c32, c64, rtol=0, atol=4096 * 2.0**-24)
+
+
+@pytest.mark.parametrize("scheme", ["gl", "vulkan", "ellipse"])
+@pytest.mark.parametrize("magnitude", [1e-30, 1e-20, 1.0, 1e10, 1e18, 1e20, 1e30])
+def test_aniso_probe_count_and_lambda_match_float64(scheme, magnitude):
+    """Float32 squares in the probe plan overflowed past ~1e19 texels: N = 16 and λ' = max_lod."""
+    rng = np.random.default_rng(int(np.log10(magnitude)) + 100)
+    tex = Texture(rng.random((64, 64)).astype(np.float32))
+    n = 200
+    dx, dy = footprints(rng, n, magnitude)
+    dy[:50] = dx[:50] / 4  # parallel: a line
+    uv = rng.random((n, 2)).astype(np.float32)
+    s = Sampler(max_anisotropy=16.0, anisotropy=scheme)
+    c32, st32 = sampling.sample(tex, s, uv, dx, dy, stats=True)
+    c64, st64 = sampling.sample(tex, s, uv, dx, dy, stats=True, precision="float64")
+    assert np.isfinite(c32).all()
+    near_integer = np.abs(st64.lod - np.round(st64.lod)) < 1e-4  # ratios can round to the next N there
+    assert (st32.probes[~near_integer] == st64.probes[~near_integer]).mean() > 0.95
+    np.testing.assert_allclose(st32.lod, st64.lod, rtol=1e-5, atol=1e-5)
