@@ -105,8 +105,11 @@ def make_ewa_funcs(F: type, wrap_u: Wrap, wrap_v: Wrap):
             s1 = wp.min(s1, ns + side - 1)
             t0 = wp.max(t0, nt)
             t1 = wp.min(t1, nt + side - 1)
-        total = V4()
-        weights = F(0.0)
+        # The sums run in float64 whatever F is: up to max_texels (4096) float32 additions would
+        # drift by up to (K − 1)·u (3.6e-6 relative measured on a constant texture, where the issue
+        # allows 1e-6); one rounding to F at the end instead. Scalar CPU code: no extra cost to speak of.
+        total = wp.vec4d()
+        weights = wp.float64(0.0)
         read = int(0)  # noqa: UP018 - Warp: a mutable local, not a constant
         for jt in range(t0, t1 + 1):
             dt = F(jt) - ct
@@ -115,11 +118,15 @@ def make_ewa_funcs(F: type, wrap_u: Wrap, wrap_v: Wrap):
                 ds = F(it) - cs
                 r2 = A * ds * ds + B * ds * dt + C * dt * dt
                 if r2 < F(1.0):
-                    wgt = wp.exp(-alpha * r2) - F(edge)
-                    total += wgt * tx.fetch(texels, lvl, wrap_i(it, lvl[1]), jj, border)
+                    wgt = wp.float64(wp.exp(-alpha * r2) - F(edge))
+                    texel = tx.fetch(texels, lvl, wrap_i(it, lvl[1]), jj, border)
+                    total += wgt * wp.vec4d(
+                        wp.float64(texel[0]), wp.float64(texel[1]), wp.float64(texel[2]), wp.float64(texel[3])
+                    )
                     weights += wgt
                     read += 1
-        return total / weights, read
+        mean = total / weights
+        return V4(F(mean[0]), F(mean[1]), F(mean[2]), F(mean[3])), read
 
     return ewa_box, ewa_level
 

@@ -51,3 +51,15 @@ def test_aniso_probe_count_and_lambda_match_float64(scheme, magnitude):
     near_integer = np.abs(st64.lod - np.round(st64.lod)) < 1e-4  # ratios can round to the next N there
     assert (st32.probes[~near_integer] == st64.probes[~near_integer]).mean() > 0.95
     np.testing.assert_allclose(st32.lod, st64.lod, rtol=1e-5, atol=1e-5)
+
+
+@pytest.mark.parametrize("magnitude", [1e-3, 0.1, 1.0, 10.0, 1e3])
+def test_ewa_constant_texture_within_1e6_relative(magnitude):
+    """Up to 4096 float32 weight sums drifted by 3.6e-6 relative; the issue allows 1e-6 for many-tap filters."""
+    c0 = np.float32(0.7)
+    tex = Texture(np.full((64, 64), c0, np.float32))
+    rng = np.random.default_rng(9)
+    dx, dy = footprints(rng, 500, magnitude)
+    uv = rng.uniform(-2, 3, (500, 2)).astype(np.float32)
+    got = sampling.sample(tex, Sampler(min_filter="ewa", max_anisotropy=16.0), uv, dx, dy)
+    np.testing.assert_allclose(got, c0, rtol=1e-6, atol=0)
