@@ -67,11 +67,13 @@ class StressCase:
 
     Attributes:
         name: unique identifier (``group/...``).
-        group: "grazing", "derivatives", "large_uv", "lod" or "sizes".
+        group: "grazing", "derivatives", "large_uv", "lod", "sizes", "aniso", "ewa" or "sat".
         description: what the case pushes, in a few words.
         unit: one of :data:`UNITS`; ``"lod_ulp"`` measures λbase, the others the colour.
         bound: the largest error allowed, in ``unit``.
-        build: returns the inputs (seeded: the same every call).
+        build: returns the inputs (seeded: the same every call), for the float32-vs-float64 runner.
+        measure: instead of ``build``, a custom measurement returning (max error in ``unit``,
+            samples, extra columns), e.g. against an exact reference.
     """
 
     name: str
@@ -79,7 +81,8 @@ class StressCase:
     description: str
     unit: str
     bound: float
-    build: Callable[[], StressInputs]
+    build: Callable[[], StressInputs] | None
+    measure: Callable[[], tuple[float, int, dict[str, float]]] | None = None
 
 
 @dataclass
@@ -118,6 +121,9 @@ def _colours(inp: StressInputs, precision: str, uv: np.ndarray | None = None) ->
 
 def run_case(case: StressCase, device: str = "cpu") -> StressResult:
     """Evaluate ``case`` in float32 and float64 and measure the largest difference."""
+    if case.measure is not None:
+        err, samples, extra = case.measure()
+        return StressResult(case.name, case.group, case.description, case.unit, case.bound, err, samples, extra)
     inp = case.build()
     extra: dict[str, float] = {}
     if case.unit == "lod_ulp":
@@ -287,7 +293,9 @@ def stress_cases() -> list[StressCase]:
                                     "ulp", _bound_for(f), _size_case(w, h, f, (-2.0, 12.0))))  # fmt: skip
     cases.append(StressCase("sizes/last_level", "sizes", "λ ∈ [q, q + 1000]: the 1x1 level", "ulp",
                             TRILINEAR_ULP, _size_case(37, 23, "linear_mipmap_linear", (5.0, 1005.0))))  # fmt: skip
-    return cases
+    from sampling.stress_filters import filter_cases  # issue 3's filters: anisotropic, EWA, SAT
+
+    return cases + filter_cases()
 
 
 # ---- reports -----------------------------------------------------------------------------------

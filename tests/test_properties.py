@@ -162,3 +162,54 @@ def test_repeat_is_periodic_within_the_float32_bound(seed, k, min_filter):
     # a bilinear level is Lipschitz with constant 2·range per texel along each axis: 2 axes
     tol = BOUND_ULP * 2 * np.spacing(np.float32(1.0)) + 4 * delta * max(w, h)
     assert (np.abs(a - b) <= tol).all()
+
+
+# ---- issue 3's footprint filters (anisotropic, EWA, SAT): always with derivatives ------------------
+
+FOOTPRINT = [("aniso", "gl"), ("aniso", "vulkan"), ("aniso", "ellipse"), ("ewa", "gl"), ("sat", "gl")]
+
+
+@st.composite
+def footprint_samplers(draw, border=None):
+    kind, scheme = draw(st.sampled_from(FOOTPRINT))
+    wrap = draw(st.sampled_from(["repeat", "clamp_to_border"]))
+    if border is None:
+        border = tuple(draw(floats32(-10, 10)) for _ in range(4))
+    common = {"wrap_u": wrap, "wrap_v": wrap, "border_color": border, "lod_bias": draw(floats32(-20, 20)),
+              "max_anisotropy": float(draw(st.sampled_from([1, 2, 4.5, 16])))}  # fmt: skip
+    if kind == "aniso":
+        common["max_anisotropy"] = max(common["max_anisotropy"], 2.0)
+        return Sampler(anisotropy=scheme, **common)
+    return Sampler(min_filter=kind, **common)
+
+
+@st.composite
+def footprint_lookups(draw):
+    n = draw(st.integers(1, 30))
+    uv = np.array(draw(st.lists(floats32(-100, 100), min_size=2 * n, max_size=2 * n)), np.float32).reshape(n, 2)
+    d = np.array(draw(st.lists(floats32(-1e30, 1e30), min_size=4 * n, max_size=4 * n)), np.float32).reshape(2, n, 2)
+    if draw(st.booleans()):  # degenerate: a line, or a point
+        d[1] = d[0] * np.float32(draw(floats32(-2, 2)))
+    return uv, d[0], d[1]
+
+
+@SETTINGS
+@given(tex=textures(), sampler=footprint_samplers(), look=footprint_lookups())
+def test_footprint_filters_finite_and_within_the_texel_range(tex, sampler, look):
+    uv, dx, dy = look
+    got, stats = sampling.sample(tex, sampler, uv, dx, dy, stats=True)
+    assert np.isfinite(got).all()
+    assert (stats.probes >= 1).all() and (stats.texels >= 1).all()
+    lo, hi = texel_range(tex, sampler)
+    tol = BOUND_ULP * float(np.spacing(np.float32(max(abs(lo), abs(hi)))))
+    assert got.min() >= lo - tol and got.max() <= hi + tol, (got.min(), got.max(), lo, hi)
+
+
+@SETTINGS
+@given(value=floats32(-1e30, 1e30), data=st.data())
+def test_footprint_filters_constant_texture(value, data):
+    tex = data.draw(textures(constant=value))
+    sampler = data.draw(footprint_samplers(border=(value,) * 4))
+    uv, dx, dy = data.draw(footprint_lookups())
+    got = sampling.sample(tex, sampler, uv, dx, dy)
+    np.testing.assert_allclose(got, np.float32(value), rtol=1e-6, atol=0)
