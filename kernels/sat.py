@@ -167,6 +167,13 @@ def sat_kernel(wrap_u: Wrap, wrap_v: Wrap, precision: str, with_stats: bool):
         hv = wp.max(f64(0.5) * (wp.abs(f64(dx[1])) + wp.abs(f64(dy[1]))) * fh, f64(0.5))
         cx = s * fw
         cy = t * fh
+        # Clamping modes: every box wholly beyond the texture (and its mirror) reads the same edge or
+        # border, so the centre is clamped there; otherwise x1 − x0 is lost to rounding once
+        # |u·W| / hu > 2^53 (|u| ~ 1e20) and the mean is 0/0.
+        if wp.static(period_u == 0.0):
+            cx = wp.clamp(cx, -(f64(2.0) * fw + hu + f64(1.0)), f64(2.0) * fw + hu + f64(1.0))
+        if wp.static(period_v == 0.0):
+            cy = wp.clamp(cy, -(f64(2.0) * fh + hv + f64(1.0)), f64(2.0) * fh + hv + f64(1.0))
         x0 = cx - hu
         x1 = cx + hu
         y0 = cy - hv

@@ -63,3 +63,19 @@ def test_ewa_constant_texture_within_1e6_relative(magnitude):
     uv = rng.uniform(-2, 3, (500, 2)).astype(np.float32)
     got = sampling.sample(tex, Sampler(min_filter="ewa", max_anisotropy=16.0), uv, dx, dy)
     np.testing.assert_allclose(got, c0, rtol=1e-6, atol=0)
+
+
+@pytest.mark.parametrize("wrap", ["clamp_to_edge", "clamp_to_border", "mirror_clamp_to_edge", "repeat", "mirrored_repeat"])
+def test_sat_far_outside_the_texture(wrap):
+    """|u·W| / box width > 2^53 lost the box width in float64 (0/0 = NaN) for the clamping modes."""
+    rng = np.random.default_rng(11)
+    tex = Texture(rng.random((8, 8, 2)).astype(np.float32))
+    s = Sampler(min_filter="sat", wrap_u=wrap, wrap_v="clamp_to_edge", border_color=(0.25, 0.5, 0, 0))
+    far = np.array([3.4e38, -3.4e38, 1e20, -1e20, 1e7], np.float32)
+    uv = np.stack([far, np.full(5, 0.4, np.float32)], -1)
+    d = np.tile(np.array([[0.1, 0.0]], np.float32), (5, 1))
+    got = sampling.sample(tex, s, uv, d, d[:, ::-1].copy())
+    assert np.isfinite(got).all()
+    if wrap in ("clamp_to_edge", "clamp_to_border", "mirror_clamp_to_edge"):  # same as just beyond the edge
+        near = np.stack([np.sign(far) * 10, np.full(5, 0.4)], -1).astype(np.float32)
+        np.testing.assert_allclose(got, sampling.sample(tex, s, near, d, d[:, ::-1].copy()), rtol=0, atol=1e-6)
