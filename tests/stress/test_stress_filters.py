@@ -65,7 +65,10 @@ def test_ewa_constant_texture_within_1e6_relative(magnitude):
     np.testing.assert_allclose(got, c0, rtol=1e-6, atol=0)
 
 
-@pytest.mark.parametrize("wrap", ["clamp_to_edge", "clamp_to_border", "mirror_clamp_to_edge", "repeat", "mirrored_repeat"])
+WRAPS = ["clamp_to_edge", "clamp_to_border", "mirror_clamp_to_edge", "repeat", "mirrored_repeat"]
+
+
+@pytest.mark.parametrize("wrap", WRAPS)
 def test_sat_far_outside_the_texture(wrap):
     """|u·W| / box width > 2^53 lost the box width in float64 (0/0 = NaN) for the clamping modes."""
     rng = np.random.default_rng(11)
