@@ -63,3 +63,18 @@ def positive_int(value: object, name: str) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
         raise ValueError(f"{name}: expected an integer >= 1, got {value!r}")
     return int(value)
+
+
+def texel_scaled(arr: np.ndarray, name: str, size: int) -> None:
+    """Check that derivatives ``arr`` stay finite in texel units (× ``size``) in ``arr``'s precision.
+
+    Kernels scale derivatives by the texture size in their own precision; past the float32 range
+    (|d|·size > 3.4e38) the footprint filters would see inf − inf.
+    """
+    if arr.size and np.issubdtype(arr.dtype, np.floating):
+        limit = float(np.finfo(arr.dtype).max) / size
+        worst = float(np.abs([arr.min(), arr.max()]).max())
+        if worst > limit:
+            raise ValueError(
+                f"{name}: |derivative| {worst:g} times the texture size {size} exceeds the {arr.dtype} range"
+            )

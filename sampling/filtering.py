@@ -47,6 +47,8 @@ def sample_footprint(texture, sampler: Sampler, uv, duv_dx, duv_dy, *, stats: bo
     dy = _validate.coordinate_array(duv_dy, "duv_dy", last_dim=2, dtype=dtype)
     _validate.matching_shape(dx, "duv_dx", uv.shape, "uv")
     _validate.matching_shape(dy, "duv_dy", uv.shape, "uv")
+    _validate.texel_scaled(dx, "duv_dx", max(texture.width, texture.height))
+    _validate.texel_scaled(dy, "duv_dy", max(texture.width, texture.height))
     F = scalar_type(precision)
     V2, V4 = wp.types.vector(2, F), wp.types.vector(4, F)
     chain = texture.mipmaps()

@@ -74,6 +74,8 @@ def lod_base_array(
         dy = _validate.coordinate_array(duv_dy, "duv_dy", last_dim=2, dtype=dtype)
         _validate.matching_shape(dx, "duv_dx", uv_shape + (2,), "uv")
         _validate.matching_shape(dy, "duv_dy", uv_shape + (2,), "uv")
+        _validate.texel_scaled(dx, "duv_dx", max(texture.width, texture.height))
+        _validate.texel_scaled(dy, "duv_dy", max(texture.width, texture.height))
         n = dx.size // 2
         vec2 = wp.types.vector(2, wp.float32 if dtype == np.float32 else wp.float64)
         out = output_array((n,), dtype)

@@ -153,3 +153,17 @@ def test_sample_stats_and_device_are_named():
 def test_mip_levels_must_be_a_list_of_arrays(levels):
     with pytest.raises(TypeError, match="^mip_levels: "):
         Texture(np.zeros((8, 8)), mip_levels=levels)
+
+
+@pytest.mark.parametrize("sampler", [Sampler(), Sampler(max_anisotropy=16.0), Sampler(min_filter="ewa"),
+                                     Sampler(min_filter="sat")])  # fmt: skip
+def test_derivatives_beyond_float32_in_texel_units_are_rejected(sampler):
+    """|d|·size > FLT_MAX: the footprint filters saw inf − inf (NaN colours); rejected at the boundary."""
+    tex = Texture(np.zeros((23, 37)))
+    d = np.array([[1e37, 0.0]], np.float32)  # 1e37 · 37 texels > 3.4e38
+    with pytest.raises(ValueError, match="^duv_dx: .*exceeds the float32 range"):
+        sampling.sample(tex, sampler, [[0.5, 0.5]], d, np.zeros((1, 2), np.float32))
+    ok = np.array([[3.4e38 / 37 * 0.99, 0.0]], np.float32)
+    assert np.isfinite(sampling.sample(tex, sampler, [[0.5, 0.5]], ok, ok[:, ::-1].copy())).all()
+    got = sampling.sample(tex, sampler, [[0.5, 0.5]], d, np.zeros((1, 2)), precision="float64")
+    assert np.isfinite(got).all()

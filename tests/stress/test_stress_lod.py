@@ -35,9 +35,12 @@ def test_lambda_from_extreme_derivatives_matches_float64_gl(magnitude):
 
 
 def test_rho_beyond_float32_gives_max_lod_and_the_last_level():
-    """Documented defined result: ρ >= 2^128 rounds to inf in float32, so λ = max_lod; the colour is the last level."""
+    """Documented defined result: ρ >= 2^128 rounds to inf in float32, so λ = max_lod; the colour is the last level.
+
+    (Each component times the size stays below FLT_MAX, or the boundary rejects it; ρ = √2·that does not.)
+    """
     tex, levels = random_levels(2, 64, 64)
-    d = np.array([[3e38, 3e38]], np.float32)
+    d = np.array([[3.3e38 / 64, 3.3e38 / 64]], np.float32)
     c, st = sampling.sample(tex, Sampler(max_lod=50.0), [[0.3, 0.3]], d, d, stats=True)
     assert st.lod[0] == 50.0
     np.testing.assert_allclose(c[0], levels[-1][0, 0], rtol=1e-6)
