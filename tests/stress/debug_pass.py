@@ -61,7 +61,7 @@ def suite() -> None:
     uv[2100:2200] = np.nextafter(np.float32(rng.integers(-4, 5, (100, 2))), np.float32(0))  # just below integers
     lam = rng.uniform(-5, 20, n).astype(np.float32)
     lam[:300] = rng.choice([-1e38, 1e38, 0.0, 0.5, np.nextafter(np.float32(0.5), 1), 1000.0], 300)
-    dmag = 10.0 ** rng.integers(-45, 38, (n, 1)).astype(np.float64)
+    dmag = 10.0 ** rng.integers(-45, 36, (n, 1)).astype(np.float64)  # |d|·size must stay below FLT_MAX
     dx = (rng.normal(size=(n, 2)) * dmag).astype(np.float32)
     dy = (rng.normal(size=(n, 2)) * dmag).astype(np.float32)
     dx[:100] = 0.0
@@ -94,10 +94,35 @@ def suite() -> None:
             wp.synchronize()
             assert np.isfinite(out.numpy()).all()
             count += 1
+    # Issue 3's footprint filters: every wrap mode once, derivatives from 0 and lines to 1e30.
+    footprint = [
+        Sampler(max_anisotropy=16.0, wrap_u="repeat", wrap_v="clamp_to_border"),
+        Sampler(max_anisotropy=8.0, anisotropy="ellipse", wrap_u="mirrored_repeat", wrap_v="mirror_clamp_to_edge"),
+        Sampler(min_filter="ewa", max_anisotropy=16.0, wrap_u="clamp_to_edge", wrap_v="clamp_to_border"),
+        Sampler(min_filter="sat", wrap_u="mirror_clamp_to_edge", wrap_v="repeat"),
+    ]
+    fdx = dx[:3000].copy()
+    fdy = dy[:3000].copy()
+    fdy[100:400] = fdx[100:400] * np.float32(0.5)  # parallel: zero-area lines
+    dmax = np.float32(1e30)
+    fdx[400:500] = rng.choice([-dmax, dmax, 0.0], (100, 2))
+    for w, h in ((1, 1), (1, 7), (37, 23)):
+        levels = [rng.random((lh, lw, 2)).astype(np.float32) for lw, lh in level_sizes(w, h)]
+        tex = Texture(levels[0], mip_levels=levels[1:])
+        for s in footprint:
+            c = sampling.sample(tex, s, uv[:3000], fdx, fdy)
+            assert np.isfinite(c).all(), (w, h, s)
+            count += 1
     from sampling import stress
 
-    picked = ("grazing/89.99deg", "derivatives/1e-45", "large_uv/mirrored_repeat/1e+07",
-              "sizes/1x7/linear_mipmap_linear")
+    picked = (
+        "aniso/gl/ecc=inf",
+        "ewa/larger_than_texture/1e+06",
+        "grazing/89.99deg",
+        "derivatives/1e-45",
+        "large_uv/mirrored_repeat/1e+07",
+        "sizes/1x7/linear_mipmap_linear",
+    )
     for case in stress.stress_cases():
         if case.name in picked:
             stress.run_case(case)
