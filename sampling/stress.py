@@ -323,6 +323,6 @@ def to_markdown(results: Sequence[StressResult]) -> str:
             cells = [r.name.split("/", 1)[-1], r.description, f"{r.max_error:.3g}", f"{r.bound:.3g}", r.unit]
             cells += [f"{r.extra[k]:.3g}" if k in r.extra else "" for k in extra]
             cells.append("yes" if r.passed else "**NO**")
-            lines.append("| " + " | ".join(cells) + " |")
+            lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
         lines.append("")
     return "\n".join(lines)

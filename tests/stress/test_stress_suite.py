@@ -48,3 +48,10 @@ def test_input_rounding_grows_with_uv_but_kernel_error_does_not():
             by_mag[float(c.name.rsplit("/", 1)[1])] = r
     assert by_mag[1e4].extra["input_q8"] > 10 * by_mag[1e2].extra["input_q8"]
     assert max(r.max_error for r in by_mag.values()) <= stress.BILINEAR_ULP
+
+
+@pytest.mark.parametrize("group,guard", [("aniso", 100.0), ("ewa", 100.0)])
+def test_footprint_filters_stay_near_their_measured_error(group, guard):
+    """The derived footprint bounds are worst cases (10^3-10^4 ulp); measured today <= 36 ulp. Guard regressions."""
+    worst = max(stress.run_case(c).max_error for c in CASES if c.group == group)
+    assert worst <= guard
