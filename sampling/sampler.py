@@ -116,8 +116,10 @@ class Sampler:
             raise ValueError(f"mag_filter: must be 'nearest' or 'linear', got {mag.name.lower()!r}")
         set_(self, "mag_filter", mag)
         set_(self, "anisotropy", parse_enum(Anisotropy, self.anisotropy, "anisotropy"))
-        if isinstance(self.ewa_max_texels, bool) or not isinstance(self.ewa_max_texels, int) or self.ewa_max_texels < 1:
+        ewa = self.ewa_max_texels
+        if isinstance(ewa, (bool, np.bool_)) or not isinstance(ewa, (int, np.integer)) or ewa < 1:
             raise ValueError(f"ewa_max_texels: expected an integer >= 1, got {self.ewa_max_texels!r}")
+        set_(self, "ewa_max_texels", int(ewa))
         set_(self, "wrap_u", parse_enum(Wrap, self.wrap_u, "wrap_u"))
         set_(self, "wrap_v", parse_enum(Wrap, self.wrap_v, "wrap_v"))
         try:

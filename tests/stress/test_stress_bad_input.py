@@ -100,6 +100,10 @@ def test_numpy_scalars_are_numbers_but_bools_are_not():
     s = Sampler(lod_bias=np.float32(1.5), min_lod=np.int64(-2), max_lod=np.float64(7), max_anisotropy=np.int32(4))
     assert (s.lod_bias, s.min_lod, s.max_lod, s.max_anisotropy) == (1.5, -2.0, 7.0, 4.0)
     assert all(type(v) is float for v in (s.lod_bias, s.min_lod, s.max_lod, s.max_anisotropy))
+    e = Sampler(ewa_max_texels=np.int64(16)).ewa_max_texels
+    assert e == 16 and type(e) is int
+    with pytest.raises(ValueError, match="^ewa_max_texels: "):
+        Sampler(ewa_max_texels=np.bool_(True))
     for bad in (True, np.bool_(True), None, "1", np.float32("nan")):
         with pytest.raises(ValueError, match="^lod_bias: expected a number"):
             Sampler(lod_bias=bad)
