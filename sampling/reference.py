@@ -299,6 +299,21 @@ class TiltedPlane:
     offset: tuple[float, float] = (0.0, 0.0)
     rotation: float = 0.0
 
+    def __post_init__(self) -> None:
+        for name in ("width", "height"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+                raise ValueError(f"{name}: expected an integer >= 1, got {value!r}")
+        if not 0.0 <= self.near_angle < self.far_angle < 90.0:  # 90°: the horizon, rays never hit
+            raise ValueError(
+                "near_angle, far_angle: expected 0 <= near_angle < far_angle < 90, "
+                f"got {self.near_angle}, {self.far_angle}"
+            )
+        if not (np.isfinite(self.tile) and self.tile > 0):
+            raise ValueError(f"tile: expected a finite number > 0, got {self.tile!r}")
+        if not (np.isfinite(self.rotation) and np.isfinite(self.offset).all() and len(self.offset) == 2):
+            raise ValueError(f"rotation, offset: expected finite values, got {self.rotation!r}, {self.offset!r}")
+
     def _to_uv(self, px: np.ndarray, pz: np.ndarray) -> np.ndarray:
         c, s = np.cos(np.radians(self.rotation)), np.sin(np.radians(self.rotation))
         return np.stack([c * px - s * pz, s * px + c * pz], axis=-1) / self.tile

@@ -171,3 +171,13 @@ def test_derivatives_beyond_float32_in_texel_units_are_rejected(sampler):
     assert np.isfinite(sampling.sample(tex, sampler, [[0.5, 0.5]], ok, ok[:, ::-1].copy())).all()
     got = sampling.sample(tex, sampler, [[0.5, 0.5]], d, np.zeros((1, 2)), precision="float64")
     assert np.isfinite(got).all()
+
+
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [({"width": 0}, "^width: "), ({"height": 2.5}, "^height: "), ({"near_angle": 85, "far_angle": 80}, "^near_angle"),
+     ({"far_angle": 90}, "^near_angle"), ({"tile": 0.0}, "^tile: "), ({"rotation": float("nan")}, "^rotation")],
+)  # fmt: skip
+def test_tilted_plane_arguments(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        sampling.TiltedPlane(**kwargs)
