@@ -175,7 +175,9 @@ def _bound_for(min_filter: str) -> float:
     return BILINEAR_ULP
 
 
-def _grazing(theta_deg: float, n: int = 4096, size: int = 256) -> Callable[[], StressInputs]:
+def _grazing(
+    theta_deg: float, n: int = 4096, size: int = 256, sampler: Sampler | None = None
+) -> Callable[[], StressInputs]:
     """A plane tilted by θ seen orthographically: the v footprint stretches by 1/cos θ.
 
     Each sample gets a random in-plane rotation φ and pixel scale p ∈ 2^[−12, 2] (texture units),
@@ -191,7 +193,7 @@ def _grazing(theta_deg: float, n: int = 4096, size: int = 256) -> Callable[[], S
         dx = np.stack([c * p, s * p], axis=-1).astype(np.float32)
         dy = np.stack([-s * stretch, c * stretch], axis=-1).astype(np.float32)
         uv = rng.uniform(-2, 3, (n, 2)).astype(np.float32)
-        return StressInputs(_random_texture(1, size, size), Sampler(), uv, dx, dy)
+        return StressInputs(_random_texture(1, size, size), sampler or Sampler(), uv, dx, dy)
 
     return build
 

@@ -25,6 +25,7 @@ from sampling.stress import (
     TRILINEAR_ULP,
     StressCase,
     StressInputs,
+    _grazing,
     _random_texture,
     _ulp,
 )
@@ -34,7 +35,9 @@ SIZE = 128
 ECCENTRICITIES = (1.0, 16.0, 1e3, 1e6, 1e12, math.inf)
 
 
-def _footprint_bound(sampler: Sampler, uv_extent: float, d_extent: float, level_size: int) -> float:
+def _footprint_bound(
+    sampler: Sampler, uv_extent: float, d_extent: float, level_size: int, size: int = SIZE
+) -> float:
     """The float32 bound in ulp(S) (S < 1) of one footprint case (docs/stability.md).
 
     Sum rounding: the mean of N <= max_anisotropy probes adds N − 1 roundings to each probe's
@@ -49,7 +52,7 @@ def _footprint_bound(sampler: Sampler, uv_extent: float, d_extent: float, level_
         sums = sampler.max_anisotropy
     delta = 2 * _ulp(uv_extent + d_extent)
     moved = 0.0 if level_size <= 1 else 4 * delta * level_size
-    q = len(level_sizes(SIZE, SIZE)) - 1
+    q = len(level_sizes(size, size)) - 1
     return TRILINEAR_ULP + sums + (moved + 2 * _ulp(q)) / _ulp(0.99999)
 
 
@@ -57,7 +60,7 @@ def _footprints(kind: str, n: int, rng: np.random.Generator, value: float) -> tu
     """Derivatives (normalised units) of the named footprint family, float32."""
     phi = rng.uniform(0, 2 * np.pi, n)
     c, s = np.cos(phi), np.sin(phi)
-    if kind == "eccentricity":  # major 2^[-8, -2] texels·size... minor = major / e
+    if kind == "eccentricity":  # major 2^[-1, 5] level-0 texels, minor = major / e (0 for e = inf)
         major = 2.0 ** rng.uniform(-1, 5, n) / SIZE
         minor = np.zeros(n) if math.isinf(value) else major / value
         dx = np.stack([c * major, s * major], -1)
@@ -134,6 +137,14 @@ def filter_cases() -> list[StressCase]:
                                     "ulp", _footprint_bound(s, 1.0, major, SIZE),
                                     _footprint_case(s, "eccentricity", e)))  # fmt: skip
     ewa = Sampler(min_filter="ewa", max_anisotropy=16.0)
+    for name, s in (("aniso16", Sampler(max_anisotropy=16.0)), ("ewa", ewa)):
+        group = "aniso" if name == "aniso16" else "ewa"
+        for theta in (80.0, 89.0, 89.99):
+            # the grazing builder's pixels: p ∈ 2^[−12, 2] texels of a 256² texture, stretched 1/cos θ
+            d_extent = 4.0 / 256 / math.cos(math.radians(theta))
+            bound = _footprint_bound(s, 3.0, d_extent, 256, size=256)
+            cases.append(StressCase(f"{group}/grazing/{name}/{theta:g}deg", group, f"plane tilted {theta:g}°, {name}",
+                                    "ulp", bound, _grazing(theta, 1500, 256, s)))  # fmt: skip
     for e in ECCENTRICITIES:
         cases.append(StressCase(f"ewa/ecc={e:g}", "ewa", f"EWA (max_anisotropy 16), major/minor = {e:g}",
                                 "ulp", _footprint_bound(ewa, 1.0, major, SIZE),

@@ -50,8 +50,9 @@ def test_input_rounding_grows_with_uv_but_kernel_error_does_not():
     assert max(r.max_error for r in by_mag.values()) <= stress.BILINEAR_ULP
 
 
-@pytest.mark.parametrize("group,guard", [("aniso", 100.0), ("ewa", 100.0)])
+@pytest.mark.parametrize("group,guard", [("aniso", 500.0), ("ewa", 100.0)])
 def test_footprint_filters_stay_near_their_measured_error(group, guard):
-    """The derived footprint bounds are worst cases (10^3-10^4 ulp); measured today <= 36 ulp. Guard regressions."""
+    """The derived footprint bounds are worst cases (10^3-10^5 ulp); measured today <= 250 ulp (aniso at
+    grazing angles: probes spread along a long d) and <= 25 ulp (EWA). Guard regressions at 2-4x that."""
     worst = max(stress.run_case(c).max_error for c in CASES if c.group == group)
     assert worst <= guard
