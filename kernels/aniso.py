@@ -56,12 +56,13 @@ def aniso_kernel(
         """(N, ρ' whose log2 is λ', probe axis d in uv units)."""
         ax = wp.cw_mul(dx, size)
         ay = wp.cw_mul(dy, size)
-        # Squares in float64, as lod.rho forms them: float32 squares overflow past ~1.8e19 texels
-        # (N = maxAniso and λ' = max_lod instead of log2(Pmax / N)) and underflow below ~1e-19.
-        ax0 = wp.float64(ax[0])
-        ax1 = wp.float64(ax[1])
-        ay0 = wp.float64(ay[0])
-        ay1 = wp.float64(ay[1])
+        # Products and squares in float64, exactly as lod.rho forms them: float32 squares overflow
+        # past ~1.8e19 texels (N = maxAniso and λ' = max_lod instead of log2(Pmax / N)) and underflow
+        # below ~1e-19.
+        ax0 = wp.float64(dx[0]) * wp.float64(size[0])
+        ax1 = wp.float64(dx[1]) * wp.float64(size[1])
+        ay0 = wp.float64(dy[0]) * wp.float64(size[0])
+        ay1 = wp.float64(dy[1]) * wp.float64(size[1])
         lx = ax0 * ax0 + ax1 * ax1
         ly = ay0 * ay0 + ay1 * ay1
         pmax = F(wp.sqrt(wp.max(lx, ly)))
