@@ -1,0 +1,224 @@
+"""Cube-map kernels: GL 4.6 Table 8.19 face selection, face coordinates and seamless texel addressing.
+
+Conventions (docs/cubemaps.md): faces are numbered in GL order 0..5 = +X, -X, +Y, -Y, +Z, -Z. The
+major axis is the component of largest magnitude; ties go to z over y over x (the Vulkan spec's
+recommendation). A component's sign is read with ``>= 0`` so -0.0 selects the positive face.
+
+Table 8.19 (ma is the signed major-axis component):
+
+    face  sc   tc   ma
+    +X   -rz  -ry   rx
+    -X   +rz  -ry   rx
+    +Y   +rx  +rz   ry
+    -Y   +rx  -rz   ry
+    +Z   +rx  -ry   rz
+    -Z   -rx  -ry   rz
+
+s = (sc/|ma| + 1)/2, t = (tc/|ma| + 1)/2. Every function below is linear in the vector it is
+given (except the face choice), so the same ``face_axes`` also maps direction derivatives.
+"""
+
+
+import functools
+from typing import Any
+
+import warp as wp
+
+
+@functools.cache
+def cube_funcs(F: Any) -> Any:
+    """The cube-map ``@wp.func`` pieces for scalar type ``F`` (wp.float32 or wp.float64).
+
+    Returned as a namespace so kernels of either precision compose the same source.
+    """
+    vec3 = wp.types.vector(3, F)
+    vec2 = wp.types.vector(2, F)
+
+    @wp.func
+    def cube_face(d: vec3) -> int:
+        """Face index of direction d (ties z over y over x); -1 for the zero vector."""
+        ax = wp.abs(d[0])
+        ay = wp.abs(d[1])
+        az = wp.abs(d[2])
+        if az >= ay and az >= ax:
+            if az == F(0.0):
+                return -1
+            if d[2] >= F(0.0):
+                return 4
+            return 5
+        if ay >= ax:
+            if d[1] >= F(0.0):
+                return 2
+            return 3
+        if d[0] >= F(0.0):
+            return 0
+        return 1
+
+    @wp.func
+    def face_axes(face: int, v: vec3) -> vec3:
+        """(sc, tc, ma) of vector v on ``face`` per Table 8.19 (linear in v; ma keeps its sign)."""
+        if face == 0:
+            return vec3(-v[2], -v[1], v[0])
+        if face == 1:
+            return vec3(v[2], -v[1], v[0])
+        if face == 2:
+            return vec3(v[0], v[2], v[1])
+        if face == 3:
+            return vec3(v[0], -v[2], v[1])
+        if face == 4:
+            return vec3(v[0], -v[1], v[2])
+        return vec3(-v[0], -v[1], v[2])
+
+    @wp.func
+    def face_direction(face: int, sc: F, tc: F, ma: F) -> vec3:
+        """Inverse of face_axes: the vector whose (sc, tc, ma) on ``face`` are the given ones."""
+        if face == 0:
+            return vec3(ma, -tc, -sc)
+        if face == 1:
+            return vec3(ma, -tc, sc)
+        if face == 2:
+            return vec3(sc, ma, tc)
+        if face == 3:
+            return vec3(sc, ma, -tc)
+        if face == 4:
+            return vec3(sc, -tc, ma)
+        return vec3(-sc, -tc, ma)
+
+    @wp.func
+    def face_st(face: int, d: vec3):
+        """(s, t, |ma|) of direction d on its face (d must not be the zero vector)."""
+        a = face_axes(face, d)
+        ama = wp.abs(a[2])
+        return (a[0] / ama + F(1.0)) * F(0.5), (a[1] / ama + F(1.0)) * F(0.5), ama
+
+    @wp.func
+    def face_st_derivative(face: int, d: vec3, dd: vec3) -> vec2:
+        """(ds, dt) for a direction change dd at d, using |ma| (GL 4.6 eq. 8.12, its absolute value).
+
+        ds = (|ma| dsc - sc d|ma|) / (2 ma^2) with d|ma| = sign(ma) dma; with dma instead of d|ma|
+        the derivative is wrong on the negative faces.
+        """
+        a = face_axes(face, d)
+        da = face_axes(face, dd)
+        ama = wp.abs(a[2])
+        dama = wp.where(a[2] < F(0.0), -da[2], da[2])
+        inv = F(0.5) / (a[2] * a[2])
+        return vec2((ama * da[0] - a[0] * dama) * inv, (ama * da[1] - a[1] * dama) * inv)
+
+    @wp.func
+    def face_direction_int(face: int, sc: int, tc: int, size: int) -> wp.vec3i:
+        """Integer face_direction with ma = +-size (the face's sign)."""
+        if face == 0:
+            return wp.vec3i(size, -tc, -sc)
+        if face == 1:
+            return wp.vec3i(-size, -tc, sc)
+        if face == 2:
+            return wp.vec3i(sc, size, tc)
+        if face == 3:
+            return wp.vec3i(sc, -size, -tc)
+        if face == 4:
+            return wp.vec3i(sc, -tc, size)
+        return wp.vec3i(-sc, -tc, -size)
+
+    @wp.func
+    def face_axes_int(face: int, v: wp.vec3i) -> wp.vec3i:
+        """Integer face_axes (same table)."""
+        if face == 0:
+            return wp.vec3i(-v[2], -v[1], v[0])
+        if face == 1:
+            return wp.vec3i(v[2], -v[1], v[0])
+        if face == 2:
+            return wp.vec3i(v[0], v[2], v[1])
+        if face == 3:
+            return wp.vec3i(v[0], -v[2], v[1])
+        if face == 4:
+            return wp.vec3i(v[0], -v[1], v[2])
+        return wp.vec3i(-v[0], -v[1], v[2])
+
+    @wp.func
+    def seamless_address(face: int, i: int, j: int, size: int) -> wp.vec3i:
+        """Map texel (i, j), at most one texel off ``face`` in one axis, to (face', i', j') across the edge.
+
+        Works in doubled integer coordinates X = 2i + 1 - S (the texel centre's sc times S), so the
+        mapping is exact: the off-face component becomes the new major axis, the old major axis
+        (+-S) lands on the new face's edge texel, the shared coordinate passes through unchanged.
+        """
+        X = 2 * i + 1 - size
+        Y = 2 * j + 1 - size
+        v = face_direction_int(face, X, Y, size)
+        nf = int(0)
+        if wp.abs(v[0]) > size:
+            nf = 0
+            if v[0] < 0:
+                nf = 1
+        elif wp.abs(v[1]) > size:
+            nf = 2
+            if v[1] < 0:
+                nf = 3
+        else:
+            nf = 4
+            if v[2] < 0:
+                nf = 5
+        a = face_axes_int(nf, v)
+        lim = size - 1
+        Xn = wp.clamp(a[0], -lim, lim)
+        Yn = wp.clamp(a[1], -lim, lim)
+        return wp.vec3i(nf, (Xn + lim) // 2, (Yn + lim) // 2)
+
+    class _Funcs:
+        pass
+
+    ns = _Funcs()
+    ns.vec3 = vec3
+    ns.vec2 = vec2
+    ns.cube_face = cube_face
+    ns.face_axes = face_axes
+    ns.face_direction = face_direction
+    ns.face_st = face_st
+    ns.face_st_derivative = face_st_derivative
+    ns.seamless_address = seamless_address
+    return ns
+
+
+@functools.cache
+def face_coords_kernel(F: Any) -> Any:
+    """Kernel: per direction, face index (-1 for zero), s and t (0 for zero) and (ds, dt) per derivative."""
+    fn = cube_funcs(F)
+    vec3 = fn.vec3
+    vec2 = wp.types.vector(2, F)
+
+    @wp.kernel(enable_backward=False, module="unique")
+    def face_coords(
+        dirs: wp.array(dtype=vec3),
+        ddx: wp.array(dtype=vec3),
+        faces: wp.array(dtype=int),
+        st: wp.array(dtype=vec2),
+        dst_dx: wp.array(dtype=vec2),
+    ):
+        k = wp.tid()
+        d = dirs[k]
+        f = fn.cube_face(d)
+        faces[k] = f
+        if f < 0:
+            st[k] = vec2(F(0.0), F(0.0))
+            dst_dx[k] = vec2(F(0.0), F(0.0))
+            return
+        s, t, ama = fn.face_st(f, d)
+        st[k] = vec2(s, t)
+        dst_dx[k] = fn.face_st_derivative(f, d, ddx[k])
+
+    return face_coords
+
+
+@functools.cache
+def seamless_kernel() -> Any:
+    """Kernel exposing seamless_address for tests: (face, i, j, size) -> (face', i', j')."""
+    fn = cube_funcs(wp.float32)
+
+    @wp.kernel(enable_backward=False, module="unique")
+    def seamless(src: wp.array(dtype=wp.vec3i), size: int, dst: wp.array(dtype=wp.vec3i)):
+        k = wp.tid()
+        a = src[k]
+        dst[k] = fn.seamless_address(a[0], a[1], a[2], size)
+
+    return seamless
