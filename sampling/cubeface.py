@@ -11,6 +11,43 @@ import numpy as np
 FACE_NAMES = ("+X", "-X", "+Y", "-Y", "+Z", "-Z")
 
 
+# Table 8.19 inverted: face -> (major axis, its sign, (axis of sc, sign), (axis of tc, sign)).
+_FACE_AXES = (
+    (0, 1.0, (2, -1.0), (1, -1.0)),
+    (0, -1.0, (2, 1.0), (1, -1.0)),
+    (1, 1.0, (0, 1.0), (2, 1.0)),
+    (1, -1.0, (0, 1.0), (2, -1.0)),
+    (2, 1.0, (0, 1.0), (1, -1.0)),
+    (2, -1.0, (0, -1.0), (1, -1.0)),
+)
+
+
+def face_st_to_direction(face: int, s: np.ndarray, t: np.ndarray, normalize: bool = True) -> np.ndarray:
+    """Direction of face coordinates (s, t) on ``face`` (float64, s.shape + (3,)); |ma| = 1 unnormalised."""
+    ax, sign, (ia, sa), (ib, sb) = _FACE_AXES[face]
+    s, t = np.broadcast_arrays(np.asarray(s, np.float64), np.asarray(t, np.float64))
+    r = np.empty(s.shape + (3,))
+    r[..., ax] = sign
+    r[..., ia] = sa * (2.0 * s - 1.0)
+    r[..., ib] = sb * (2.0 * t - 1.0)
+    return r / np.linalg.norm(r, axis=-1, keepdims=True) if normalize else r
+
+
+def face_st_axes(face: int) -> tuple[np.ndarray, np.ndarray]:
+    """∂r/∂s and ∂r/∂t of the unnormalised face_st_to_direction on ``face`` (constant vectors)."""
+    _, _, (ia, sa), (ib, sb) = _FACE_AXES[face]
+    ds, dt = np.zeros(3), np.zeros(3)
+    ds[ia], dt[ib] = 2.0 * sa, 2.0 * sb
+    return ds, dt
+
+
+def cube_texel_directions(size: int) -> np.ndarray:
+    """Unit directions of every texel centre, (6, S, S, 3) float64: [f, j, i] at s=(i+½)/S, t=(j+½)/S."""
+    c = (np.arange(size) + 0.5) / size
+    s, t = np.meshgrid(c, c)
+    return np.stack([face_st_to_direction(f, s, t) for f in range(6)])
+
+
 def check_directions(value: object, name: str, dtype: type = np.float64) -> np.ndarray:
     """Directions of shape (..., 3), finite (ValueError naming ``name`` otherwise)."""
     if isinstance(value, (str, bytes)) or value is None:

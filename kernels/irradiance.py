@@ -1,0 +1,177 @@
+"""Diffuse irradiance kernels: brute-force cosine convolution and order-2 spherical harmonics.
+
+Brute force (the definition): E(n) = Σ_texels max(0, d·n)·L(d)·Ω(d) over every environment texel,
+d its centre direction and Ω its exact solid angle. Work ∝ environment texels × normals.
+
+SH (Ramamoorthi & Hanrahan 2001): L_lm = Σ L(d)·Y_lm(d)·Ω(d) for the 9 real harmonics l ≤ 2, then
+
+    E(n) = c1 L22 (x² − y²) + c3 L20 z² + c4 L00 − c5 L20
+           + 2 c1 (L2−2 xy + L21 xz + L2−1 yz) + 2 c2 (L11 x + L1−1 y + L10 z)
+
+with c1 = 0.429043, c2 = 0.511664, c3 = 0.743125, c4 = 0.886227, c5 = 0.247708. Coefficients are
+stored in the order l² + l + m: L00, L1−1, L10, L11, L2−2, L2−1, L20, L21, L22.
+"""
+
+import functools
+from typing import Any
+
+import warp as wp
+
+# Real SH normalisation constants (l ≤ 2), as in Ramamoorthi & Hanrahan 2001, eq. 3.
+Y00 = 0.282095
+Y1 = 0.488603
+Y2 = 1.092548
+Y20 = 0.315392
+Y22 = 0.546274
+C1 = 0.429043
+C2 = 0.511664
+C3 = 0.743125
+C4 = 0.886227
+C5 = 0.247708
+
+
+@functools.cache
+def brute_kernel(F: Any) -> Any:
+    """E(n) for each normal by summing over every environment texel.
+
+    Arguments: radiance (N vec4), dir_omega (N vec4: unit direction xyz, solid angle w), N,
+    normals (M vec3, unit), out (M vec4; alpha carries Σ max(0, d·n)Ω, π for a full sphere), start.
+    """
+    V3 = wp.types.vector(3, F)
+    V4 = wp.types.vector(4, F)
+
+    @wp.kernel(enable_backward=False, module="unique")
+    def irradiance_brute(
+        radiance: wp.array(dtype=V4),
+        dir_omega: wp.array(dtype=V4),
+        count: int,
+        normals: wp.array(dtype=V3),
+        out: wp.array(dtype=V4),
+        start: int,
+    ):
+        k = wp.tid() + start
+        n = normals[k]
+        acc = V4(F(0.0), F(0.0), F(0.0), F(0.0))
+        for e in range(count):
+            q = dir_omega[e]
+            c = q[0] * n[0] + q[1] * n[1] + q[2] * n[2]
+            if c > F(0.0):
+                w = c * q[3]
+                L = radiance[e]
+                acc = acc + V4(w * L[0], w * L[1], w * L[2], w)
+        out[k] = acc
+
+    return irradiance_brute
+
+
+@functools.cache
+def sh_funcs(F: Any) -> Any:
+    """``sh_basis(d) -> (9 values)`` as a pair of vectors (the first 4, the last 5 as vec4 + scalar)."""
+    V3 = wp.types.vector(3, F)
+    V4 = wp.types.vector(4, F)
+
+    @wp.func
+    def sh_basis(d: V3):
+        x = d[0]
+        y = d[1]
+        z = d[2]
+        a = V4(F(Y00), F(Y1) * y, F(Y1) * z, F(Y1) * x)
+        b = V4(F(Y2) * x * y, F(Y2) * y * z, F(Y20) * (F(3.0) * z * z - F(1.0)), F(Y2) * x * z)
+        return a, b, F(Y22) * (x * x - y * y)
+
+    return sh_basis
+
+
+@functools.cache
+def sh_project_kernel(F: Any) -> Any:
+    """Partial SH projections: thread r sums row r (``width`` texels) into partials[9r .. 9r+8].
+
+    Per-row partials (summed in float64 by the caller) keep the reduction deterministic and
+    accurate without atomics. Arguments: radiance (N vec4), dir_omega (N vec4), width,
+    partials (9·rows vec4), start.
+    """
+    V3 = wp.types.vector(3, F)
+    V4 = wp.types.vector(4, F)
+    sh_basis = sh_funcs(F)
+
+    @wp.kernel(enable_backward=False, module="unique")
+    def sh_project(
+        radiance: wp.array(dtype=V4),
+        dir_omega: wp.array(dtype=V4),
+        width: int,
+        partials: wp.array(dtype=V4),
+        start: int,
+    ):
+        r = wp.tid() + start
+        z = V4(F(0.0), F(0.0), F(0.0), F(0.0))
+        p0 = z
+        p1 = z
+        p2 = z
+        p3 = z
+        p4 = z
+        p5 = z
+        p6 = z
+        p7 = z
+        p8 = z
+        for i in range(width):
+            e = r * width + i
+            q = dir_omega[e]
+            L = radiance[e] * q[3]
+            a, b, c = sh_basis(V3(q[0], q[1], q[2]))
+            p0 = p0 + a[0] * L
+            p1 = p1 + a[1] * L
+            p2 = p2 + a[2] * L
+            p3 = p3 + a[3] * L
+            p4 = p4 + b[0] * L
+            p5 = p5 + b[1] * L
+            p6 = p6 + b[2] * L
+            p7 = p7 + b[3] * L
+            p8 = p8 + c * L
+        o = 9 * r
+        partials[o + 0] = p0
+        partials[o + 1] = p1
+        partials[o + 2] = p2
+        partials[o + 3] = p3
+        partials[o + 4] = p4
+        partials[o + 5] = p5
+        partials[o + 6] = p6
+        partials[o + 7] = p7
+        partials[o + 8] = p8
+
+    return sh_project
+
+
+@functools.cache
+def sh_irradiance_funcs(F: Any) -> Any:
+    """``sh_irradiance(coeffs, n) -> vec4``: the closed form above for one unit normal."""
+    V3 = wp.types.vector(3, F)
+    V4 = wp.types.vector(4, F)
+
+    @wp.func
+    def sh_irradiance(L: wp.array(dtype=V4), n: V3) -> V4:
+        x = n[0]
+        y = n[1]
+        z = n[2]
+        c1 = F(C1)
+        c2 = F(C2)
+        e = (c1 * (x * x - y * y)) * L[8] + (F(C3) * z * z - F(C5)) * L[6] + F(C4) * L[0]
+        e = e + (F(2.0) * c1) * (x * y * L[4] + x * z * L[7] + y * z * L[5])
+        e = e + (F(2.0) * c2) * (x * L[3] + y * L[1] + z * L[2])
+        return e
+
+    return sh_irradiance
+
+
+@functools.cache
+def sh_eval_kernel(F: Any) -> Any:
+    """E(n) per normal from 9 coefficients. Arguments: coeffs (9 vec4), normals (M vec3), out, start."""
+    V3 = wp.types.vector(3, F)
+    V4 = wp.types.vector(4, F)
+    sh_irradiance = sh_irradiance_funcs(F)
+
+    @wp.kernel(enable_backward=False, module="unique")
+    def sh_eval(coeffs: wp.array(dtype=V4), normals: wp.array(dtype=V3), out: wp.array(dtype=V4), start: int):
+        k = wp.tid() + start
+        out[k] = sh_irradiance(coeffs, normals[k])
+
+    return sh_eval

@@ -1,0 +1,160 @@
+"""Spherical environment parameterisations: latitude-longitude and sphere maps, and texel solid angles.
+
+Conventions (docs/cubemaps.md):
+
+* Lat-long (equirectangular) image (H, W): u = 1/2 + atan2(x, −z)/(2π), v = acos(y/|d|)/π, so row 0
+  is the zenith (+Y), the image centre looks along −Z (GL's default view direction) and u grows
+  toward +X. Inverse: θ = πv, φ = 2π(u − 1/2), d = (sin θ sin φ, cos θ, −sin θ cos φ).
+* Sphere map (GL_SPHERE_MAP): m = 2·sqrt(rx² + ry² + (rz + 1)²), s = rx/m + 1/2, t = ry/m + 1/2 for the
+  unit direction r; the centre is +Z, the whole rim is −Z. The inverse (disc point p = (2s−1, 2t−1),
+  pz = sqrt(1 − |p|²)) is r = (2·pz·px, 2·pz·py, 2·pz² − 1). The map is Lambert's azimuthal equal-area
+  projection: dΩ = 4 dA on the unit disc, so every texel inside the disc has the same solid angle.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+TWO_PI = 2.0 * np.pi
+
+
+# --- lat-long -------------------------------------------------------------------------------------------
+
+
+def latlong_to_direction(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Unit direction (float64, u.shape + (3,)) of lat-long coordinates (u, v)."""
+    theta = np.pi * np.asarray(v, np.float64)
+    phi = TWO_PI * (np.asarray(u, np.float64) - 0.5)
+    st = np.sin(theta)
+    return np.stack([st * np.sin(phi), np.cos(theta), -st * np.cos(phi)], -1)
+
+
+def direction_to_latlong(
+    d: np.ndarray, dd: tuple[np.ndarray, ...] = ()
+) -> tuple[np.ndarray, list[np.ndarray]]:
+    """(u, v) of directions d (..., 3) and the (du, dv) each derivative in ``dd`` causes.
+
+    The derivative is the analytic one (atan2's, not a difference), so it stays small across the
+    u = 0/1 seam; at the poles, where u is singular, du is 0 and dv is the angular rate |dd⊥|/π.
+    """
+    d = np.asarray(d, np.float64)
+    x, y, z = d[..., 0], d[..., 1], d[..., 2]
+    r2 = x * x + z * z
+    n = np.sqrt(r2 + y * y)
+    u = 0.5 + np.arctan2(x, -z) / TWO_PI
+    v = np.arccos(np.clip(y / np.where(n > 0, n, 1.0), -1.0, 1.0)) / np.pi
+    derivs = []
+    safe_r2 = np.where(r2 > 0, r2, 1.0)
+    safe_n2 = np.where(n > 0, n * n, 1.0)
+    for g in dd:
+        g = np.asarray(g, np.float64)
+        du = np.where(r2 > 0, (-z * g[..., 0] + x * g[..., 2]) / safe_r2, 0.0) / TWO_PI
+        # dθ = (y (d·g)/|d|² − gy) / sqrt(x² + z²)
+        dot = np.sum(d * g, -1)
+        perp = np.linalg.norm(g - d * (dot / safe_n2)[..., None], axis=-1) / np.where(n > 0, n, 1.0)
+        dv = np.where(r2 > 0, (y * dot / safe_n2 - g[..., 1]) / np.sqrt(safe_r2), perp) / np.pi
+        derivs.append(np.stack([du, dv], -1))
+    return np.stack([u, v], -1), derivs
+
+
+# --- sphere map -----------------------------------------------------------------------------------------
+
+
+def sphere_to_direction(s: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Unit direction of sphere-map coordinates (points outside the disc are pushed onto the rim)."""
+    px = 2.0 * np.asarray(s, np.float64) - 1.0
+    py = 2.0 * np.asarray(t, np.float64) - 1.0
+    rho2 = px * px + py * py
+    scale = np.where(rho2 > 1.0, 1.0 / np.sqrt(np.where(rho2 > 0, rho2, 1.0)), 1.0)
+    px, py = px * scale, py * scale
+    pz = np.sqrt(np.maximum(0.0, 1.0 - px * px - py * py))
+    return np.stack([2 * pz * px, 2 * pz * py, 2 * pz * pz - 1.0], -1)
+
+
+def direction_to_sphere(
+    d: np.ndarray, dd: tuple[np.ndarray, ...] = ()
+) -> tuple[np.ndarray, list[np.ndarray]]:
+    """(s, t) of directions d (..., 3) and the (ds, dt) each derivative in ``dd`` causes.
+
+    With k = sqrt(2(1 + uz)) for the unit direction u: s = ux/(2k) + 1/2, t = uy/(2k) + 1/2, and
+    ds = dux/(2k) − ux·duz/(2k³) (likewise t). The antipode of the centre (u = −Z, m = 0) maps to
+    (1, 1/2), a point of the rim, with zero derivatives.
+    """
+    d = np.asarray(d, np.float64)
+    n = np.linalg.norm(d, axis=-1)
+    safe_n = np.where(n > 0, n, 1.0)
+    u = d / safe_n[..., None]
+    k = np.sqrt(np.maximum(0.0, 2.0 * (1.0 + u[..., 2])))
+    ok = k > 1e-12
+    sk = np.where(ok, k, 1.0)
+    st = np.stack([np.where(ok, u[..., 0] / (2 * sk) + 0.5, 1.0), np.where(ok, u[..., 1] / (2 * sk) + 0.5, 0.5)], -1)
+    derivs = []
+    for g in dd:
+        g = np.asarray(g, np.float64)
+        du = (g - u * np.sum(u * g, -1)[..., None]) / safe_n[..., None]
+        ds = du[..., 0] / (2 * sk) - u[..., 0] * du[..., 2] / (2 * sk**3)
+        dt = du[..., 1] / (2 * sk) - u[..., 1] * du[..., 2] / (2 * sk**3)
+        derivs.append(np.where(ok[..., None], np.stack([ds, dt], -1), 0.0))
+    return st, derivs
+
+
+# --- texel solid angles ---------------------------------------------------------------------------------
+
+
+def _cube_area(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    return np.arctan2(x * y, np.sqrt(x * x + y * y + 1.0))
+
+
+def _disc_quadrant_area(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Signed area of the unit disc inside [0, x] x [0, y] (exact)."""
+    sx, sy = np.sign(x), np.sign(y)
+    xm, ym = np.minimum(np.abs(x), 1.0), np.minimum(np.abs(y), 1.0)
+    xc = np.minimum(np.sqrt(np.maximum(0.0, 1.0 - ym * ym)), xm)  # up to xc the disc is taller than ym
+
+    def prim(a: np.ndarray) -> np.ndarray:  # ∫0^a sqrt(1 − x²) dx
+        return 0.5 * (a * np.sqrt(np.maximum(0.0, 1.0 - a * a)) + np.arcsin(a))
+
+    return sx * sy * (ym * xc + prim(xm) - prim(xc))
+
+
+def texel_solid_angles(size: int | tuple[int, int], kind: str = "cube") -> np.ndarray:
+    """Exact solid angle (steradians, float64) of every texel of an environment map.
+
+    Args:
+        size: cube face size S, sphere-map size S, or lat-long (W, H) (an int H means W = 2H).
+        kind: ``"cube"`` → (6, S, S): Ω = A(x0,y0) − A(x0,y1) − A(x1,y0) + A(x1,y1) with
+            A(x, y) = atan2(xy, sqrt(x² + y² + 1)) over the texel's face-coordinate square;
+            ``"latlong"`` → (H, W): Ω = (2π/W)(cos θj − cos θj+1); ``"sphere"`` → (S, S): 4 × the
+            area of the texel inside the unit disc (0 outside). Each map sums to 4π.
+    """
+    if kind == "cube":
+        s = int(size)
+        e = 2.0 * np.arange(s + 1) / s - 1.0
+        x0, x1 = e[None, :-1], e[None, 1:]
+        y0, y1 = e[:-1, None], e[1:, None]
+        face = _cube_area(x0, y0) - _cube_area(x0, y1) - _cube_area(x1, y0) + _cube_area(x1, y1)
+        return np.broadcast_to(face, (6, s, s)).copy()
+    if kind == "latlong":
+        w, h = (2 * int(size), int(size)) if np.isscalar(size) else (int(size[0]), int(size[1]))
+        c = np.cos(np.pi * np.arange(h + 1) / h)
+        return np.broadcast_to(((c[:-1] - c[1:]) * (TWO_PI / w))[:, None], (h, w)).copy()
+    if kind == "sphere":
+        s = int(size)
+        e = 2.0 * np.arange(s + 1) / s - 1.0
+        x0, x1 = e[None, :-1], e[None, 1:]
+        y0, y1 = e[:-1, None], e[1:, None]
+        q = _disc_quadrant_area
+        return 4.0 * (q(x1, y1) - q(x0, y1) - q(x1, y0) + q(x0, y0))
+    raise ValueError(f"kind: expected one of 'cube', 'latlong', 'sphere', got {kind!r}")
+
+
+def solid_angle_ratio(omega: np.ndarray, min_fraction: float = 0.0) -> float:
+    """Max/min texel solid angle over the texels with Ω > min_fraction·max(Ω).
+
+    ``min_fraction=0`` counts every texel that covers any direction; for a sphere map the rim texels
+    the disc only grazes make that ratio meaningless, and ``min_fraction=0.999`` (fully covered
+    texels) shows the map is equal-area (ratio 1).
+    """
+    o = np.asarray(omega)
+    o = o[o > min_fraction * o.max()]
+    return float(o.max() / o.min())
