@@ -13,21 +13,26 @@ stored in the order l² + l + m: L00, L1−1, L10, L11, L2−2, L2−1, L20, L21
 """
 
 import functools
+import math
 from typing import Any
 
 import warp as wp
 
-# Real SH normalisation constants (l ≤ 2), as in Ramamoorthi & Hanrahan 2001, eq. 3.
-Y00 = 0.282095
-Y1 = 0.488603
-Y2 = 1.092548
-Y20 = 0.315392
-Y22 = 0.546274
-C1 = 0.429043
-C2 = 0.511664
-C3 = 0.743125
-C4 = 0.886227
-C5 = 0.247708
+# Real SH normalisation constants (l <= 2), Ramamoorthi & Hanrahan 2001 eq. 3, in closed form (the
+# paper prints them to 6 digits: 0.282095, 0.488603, 1.092548, 0.315392, 0.546274).
+Y00 = 0.5 / math.sqrt(math.pi)
+Y1 = math.sqrt(3.0 / (4.0 * math.pi))
+Y2 = 0.5 * math.sqrt(15.0 / math.pi)
+Y20 = 0.25 * math.sqrt(5.0 / math.pi)
+Y22 = 0.25 * math.sqrt(15.0 / math.pi)
+# Clamped-cosine convolution Â0 = π, Â1 = 2π/3, Â2 = π/4 folded into the basis (eq. 13): the
+# paper's 0.429043, 0.511664, 0.743125, 0.886227, 0.247708, exact to float64 here so that a
+# constant environment gives π·L to rounding, not to the 6th digit.
+C1 = (math.pi / 4.0) * Y22
+C2 = (math.pi / 3.0) * Y1  # the formula's 2·c2 is Â1·Y1
+C3 = (math.pi / 4.0) * 3.0 * Y20
+C4 = math.pi * Y00
+C5 = (math.pi / 4.0) * Y20
 
 
 @functools.cache

@@ -61,13 +61,15 @@ def _unit_normals(normals: object) -> tuple[np.ndarray, np.ndarray]:
 def _launch_per_normal(kernel, normals: np.ndarray, inputs: list, F, device) -> np.ndarray:
     import warp as wp
 
+    from sampling._buffers import from_warp, output_array, to_warp
     from sampling._launch import parallel_launch
 
     dt = np.float32 if F == wp.float32 else np.float64
-    out = wp.array(np.full((len(normals), 4), np.nan, dt), dtype=wp.types.vector(4, F), device=device)
+    out = output_array((len(normals), 4), dt)
+    w_out = to_warp(out, wp.types.vector(4, F), device)
     nrm = wp.array(normals.astype(dt), dtype=wp.types.vector(3, F), device=device)
-    parallel_launch(kernel, len(normals), [*inputs, nrm, out], device=device)
-    return out.numpy().astype(np.float64)
+    parallel_launch(kernel, len(normals), [*inputs, nrm, w_out], device=device)
+    return from_warp(w_out, out).astype(np.float64)
 
 
 def irradiance_brute(cube: object, normals: object, *, precision: str = "float32", device: str = "cpu") -> np.ndarray:
@@ -88,6 +90,7 @@ def sh9(cube: object, *, precision: str = "float64", device: str = "cpu") -> np.
     """The 9 SH coefficients (9, C) float64 of the environment's level 0, with exact texel solid angles."""
     import warp as wp
 
+    from sampling._buffers import from_warp, output_array, to_warp
     from sampling._launch import parallel_launch
     from sampling._warp import init_warp
     from sampling.kernels.irradiance import sh_project_kernel
@@ -99,9 +102,11 @@ def sh9(cube: object, *, precision: str = "float64", device: str = "cpu") -> np.
     rad, dir_omega = _env_arrays(faces, F, device)
     rows = 6 * s
     dt = np.float32 if F == wp.float32 else np.float64
-    partials = wp.array(np.full((9 * rows, 4), np.nan, dt), dtype=wp.types.vector(4, F), device=device)
-    parallel_launch(sh_project_kernel(F), rows, [rad, dir_omega, s, partials], device=device)
-    return partials.numpy().astype(np.float64).reshape(rows, 9, 4).sum(axis=0)[:, :c]
+    partials = output_array((9 * rows, 4), dt)
+    w_partials = to_warp(partials, wp.types.vector(4, F), device)
+    parallel_launch(sh_project_kernel(F), rows, [rad, dir_omega, s, w_partials], device=device)
+    from_warp(w_partials, partials)
+    return partials.astype(np.float64).reshape(rows, 9, 4).sum(axis=0)[:, :c]
 
 
 def sh_irradiance(coeffs: np.ndarray, normals: object, *, precision: str = "float64", device: str = "cpu") -> np.ndarray:

@@ -1,7 +1,8 @@
 """The embedded default environment: a procedural HDR sky (sun disc + glow over a sky gradient and ground).
 
-Radiance is linear RGB in arbitrary HDR units (the sun disc ~10⁴ times the sky's zenith), defined for
-every direction, so any map (cube, lat-long, sphere) can be rasterised from it with supersampling.
+Radiance is linear RGB in arbitrary HDR units (the sun disc ~2000 times the zenith sky, its irradiance
+about that of the rest of the sky), defined for every direction, so any map (cube, lat-long, sphere)
+can be rasterised from it with supersampling.
 """
 
 from __future__ import annotations
@@ -28,9 +29,9 @@ class Sky:
     """
 
     sun_direction: tuple[float, float, float] = (0.5, 0.6, -0.62)
-    sun_radiance: tuple[float, float, float] = (2.0e4, 1.8e4, 1.5e4)
-    sun_angular_radius: float = 0.02
-    glow: tuple[float, float, float] = (6.0, 4.5, 3.0)
+    sun_radiance: tuple[float, float, float] = (1000.0, 900.0, 750.0)
+    sun_angular_radius: float = 0.03
+    glow: tuple[float, float, float] = (3.0, 2.4, 1.6)
     glow_width: float = 0.12
     zenith: tuple[float, float, float] = (0.25, 0.45, 1.0)
     horizon: tuple[float, float, float] = (1.1, 1.1, 1.05)
@@ -56,19 +57,17 @@ class Sky:
 DEFAULT_SKY = Sky()
 
 
-def sky_faces(size: int = 64, sky: Sky = DEFAULT_SKY, supersample: int = 4) -> np.ndarray:
-    """The sky as cube faces (6, S, S, 3) float32, each texel the mean of supersample² point samples.
+def sky_cube(size: int = 64, sky: Sky = DEFAULT_SKY, supersample: int = 4):
+    """The sky as a CubeMap (6, S, S, 3), each texel the mean of supersample² point samples.
 
     Averaging over the texel (rather than point sampling its centre) keeps the sun's energy right at
     every resolution, which the irradiance comparisons depend on.
     """
-    from sampling.cubeface import face_st_to_direction
+    from sampling.cube import cube_from_function
 
-    n = size * supersample
-    c = (np.arange(n) + 0.5) / n
-    s, t = np.meshgrid(c, c)
-    faces = []
-    for f in range(6):
-        rad = sky.radiance(face_st_to_direction(f, s, t))
-        faces.append(rad.reshape(size, supersample, size, supersample, 3).mean(axis=(1, 3)))
-    return np.stack(faces).astype(np.float32)
+    return cube_from_function(sky.radiance, size, supersample, name="sky")
+
+
+def default_environment(size: int = 64):
+    """The embedded default environment: :data:`DEFAULT_SKY` as a size x size CubeMap."""
+    return sky_cube(size)
