@@ -146,7 +146,7 @@ def cube_funcs(F: Any) -> Any:
         X = 2 * i + 1 - size
         Y = 2 * j + 1 - size
         v = face_direction_int(face, X, Y, size)
-        nf = int(0)
+        nf = int(0)  # noqa: UP018 (Warp: a mutable int variable)
         if wp.abs(v[0]) > size:
             nf = 0
             if v[0] < 0:

@@ -37,7 +37,9 @@ def _face_list(faces: object, name: str) -> list[np.ndarray]:
     elif isinstance(faces, (list, tuple)):
         items = faces
     else:
-        raise TypeError(f"{name}: expected an array (6, S, S, C) or a sequence of six faces, got {type(faces).__name__}")
+        raise TypeError(
+            f"{name}: expected an array (6, S, S, C) or a sequence of six faces, got {type(faces).__name__}"
+        )
     if len(items) != 6:
         raise ValueError(f"{name}: a cube map needs 6 faces (+X, -X, +Y, -Y, +Z, -Z), got {len(items)}")
     out = []
@@ -54,7 +56,9 @@ def _face_list(faces: object, name: str) -> list[np.ndarray]:
         if face.shape != first:
             raise ValueError(f"{name}[{k}] ({FACE_NAMES[k]}): shape {face.shape} does not match face 0's {first}")
         if face.dtype != out[0].dtype:
-            raise ValueError(f"{name}[{k}] ({FACE_NAMES[k]}): dtype {face.dtype} does not match face 0's {out[0].dtype}")
+            raise ValueError(
+                f"{name}[{k}] ({FACE_NAMES[k]}): dtype {face.dtype} does not match face 0's {out[0].dtype}"
+            )
     return out
 
 

@@ -109,7 +109,9 @@ def sh9(cube: object, *, precision: str = "float64", device: str = "cpu") -> np.
     return partials.astype(np.float64).reshape(rows, 9, 4).sum(axis=0)[:, :c]
 
 
-def sh_irradiance(coeffs: np.ndarray, normals: object, *, precision: str = "float64", device: str = "cpu") -> np.ndarray:
+def sh_irradiance(
+    coeffs: np.ndarray, normals: object, *, precision: str = "float64", device: str = "cpu"
+) -> np.ndarray:
     """E(n) (..., C) float64 from SH coefficients (9, C) by the Ramamoorthi–Hanrahan closed form."""
     import warp as wp
 
@@ -144,6 +146,7 @@ def irradiance_map(
         method: ``"brute"`` (the definition; cost ∝ 6S² × 6·size²) or ``"sh"`` (9 coefficients,
             cost ∝ 6S² + 6·size²; within a few % of brute force, see docs/cubemaps.md).
         precision: kernel arithmetic (default float32 for brute force, float64 for SH).
+        device: Warp device.
     """
     from sampling.cube import CubeMap
 

@@ -84,3 +84,94 @@ def edge_and_corner_directions() -> np.ndarray:
             v[ax] = sgn
             dirs.append(tuple(v))
     return np.array(dirs, dtype=np.float64)
+
+
+# --- sampling -------------------------------------------------------------------------------------------
+
+
+def neighbour_texel(face: int, i: int, j: int, size: int) -> tuple[int, int, int]:
+    """The texel across the edge for a tap one texel off ``face``, found geometrically.
+
+    The off-face texel's centre is extended onto the face's plane, re-projected onto the cube and
+    the texel containing that point is taken (in float64 the point lands < 1/2 texel from the
+    neighbour's centre, so the floor is exact).
+    """
+    r = face_texel_direction(face, (i + 0.5) / size, (j + 0.5) / size)
+    f2, s2, t2 = face_st(r[None])
+    ii = min(int(np.floor(s2[0] * size)), size - 1)
+    jj = min(int(np.floor(t2[0] * size)), size - 1)
+    return int(f2[0]), ii, jj
+
+
+def cube_tap(level: np.ndarray, face: int, i: int, j: int, seamless: bool) -> np.ndarray:
+    """Texel (i, j) of ``face`` in level (6, S, S, C), i, j in [−1, S]: seamless or clamped."""
+    size = level.shape[1]
+
+    def across(f, i, j):
+        f2, i2, j2 = neighbour_texel(f, i, j, size)
+        return level[f2, j2, i2].astype(np.float64)
+
+    ci, cj = min(max(i, 0), size - 1), min(max(j, 0), size - 1)
+    if not seamless or (ci == i and cj == j):
+        return level[face, cj, ci].astype(np.float64)
+    if ci != i and cj != j:  # a corner: the mean of the three texels that exist
+        a = level[face, cj, ci].astype(np.float64)
+        return (a + across(face, i, cj) + across(face, ci, j)) / 3.0
+    return across(face, i, j)
+
+
+def cube_filter_level(level, face, s, t, linear, seamless):
+    size = level.shape[1]
+    u, v = s * size, t * size
+    if not linear:
+        return cube_tap(level, face, min(int(np.floor(u)), size - 1), min(int(np.floor(v)), size - 1), seamless)
+    i0, j0 = int(np.floor(u - 0.5)), int(np.floor(v - 0.5))
+    a, b = u - 0.5 - i0, v - 0.5 - j0
+    tap = lambda di, dj: cube_tap(level, face, i0 + di, j0 + dj, seamless)  # noqa: E731
+    return (1 - a) * (1 - b) * tap(0, 0) + a * (1 - b) * tap(1, 0) + (1 - a) * b * tap(0, 1) + a * b * tap(1, 1)
+
+
+def cube_levels(faces: np.ndarray) -> list[np.ndarray]:
+    """Level list [(6, S_k, S_k, C)] built per face with glref's area box filter."""
+    from glref import box_downsample
+
+    levels = [faces.astype(np.float64)]
+    while levels[-1].shape[1] > 1:
+        levels.append(np.stack([box_downsample(f) for f in levels[-1]]))
+    return levels
+
+
+def cube_lambda_base(directions, ddx, ddy, size):
+    """log2 ρ with ρ from the finite-difference ∂(s, t) (the derivative's definition) times S."""
+    gx = st_derivative_fd(directions, ddx) * size
+    gy = st_derivative_fd(directions, ddy) * size
+    with np.errstate(divide="ignore"):
+        return np.log2(np.maximum(np.hypot(gx[:, 0], gx[:, 1]), np.hypot(gy[:, 0], gy[:, 1])))
+
+
+def cube_sample(levels, directions, lam, min_filter, mag_filter, seamless):
+    """GL §8.14 on a cube: (N, C) for directions (N, 3) at final λ (N,)."""
+    q = len(levels) - 1
+    face, s, t = face_st(directions)
+    out = np.zeros((len(directions), levels[0].shape[-1]))
+    lin = lambda name: name.startswith("linear")  # noqa: E731
+    for n in range(len(directions)):
+        if face[n] < 0:
+            continue
+        f, lm = int(face[n]), float(lam[n])
+        if lm <= 0:
+            out[n] = cube_filter_level(levels[0], f, s[n], t[n], mag_filter == "linear", seamless)
+        elif "mipmap" not in min_filter:
+            out[n] = cube_filter_level(levels[0], f, s[n], t[n], lin(min_filter), seamless)
+        elif min_filter.endswith("mipmap_nearest"):
+            d = 0 if lm <= 0.5 else (int(np.ceil(lm + 0.5)) - 1 if lm <= q + 0.5 else q)
+            out[n] = cube_filter_level(levels[d], f, s[n], t[n], lin(min_filter), seamless)
+        elif lm >= q:
+            out[n] = cube_filter_level(levels[q], f, s[n], t[n], lin(min_filter), seamless)
+        else:
+            d1 = int(np.floor(lm))
+            fr = lm - d1
+            out[n] = (1 - fr) * cube_filter_level(levels[d1], f, s[n], t[n], lin(min_filter), seamless) + (
+                fr * cube_filter_level(levels[d1 + 1], f, s[n], t[n], lin(min_filter), seamless)
+            )
+    return out

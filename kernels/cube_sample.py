@@ -1,0 +1,241 @@
+"""Cube-map lookups: the cube-specific texel fetch (seamless or clamped) on the foundation's pieces.
+
+Reused from the foundation: ``texel_coord`` (GL texel coordinate and bilinear fraction, with its
+float32 care), ``rho`` / ``lod_base`` / ``clamp_lod`` / ``nearest_level`` (λ and §8.14.3 level
+selection). Cube-specific: face selection, ∂(s, t) from direction derivatives (kernels/cube.py), and
+the fetch below.
+
+Texel storage: the foundation's flat vec4 array; the level table has 6 entries per level, entry
+6k + f = (offset, S_k, S_k) of face f at level k.
+
+Seamless (ARB_seamless_cube_map, GL 4.6 §8.14.2.1): a bilinear tap that falls one texel off a face
+is read from the adjacent face (``seamless_address``); at a corner, where two indices are off, the
+missing texel is the mean of the three that exist. Not seamless: taps clamp to the face edge.
+
+The per-probe function ``cube_probe(texels, levels, q, face, s, t, lam)`` is where anisotropic
+schemes (issue 3) plug in: they call it N times at directions along the footprint's axis, each probe
+selecting its own face, so probes that cross an edge stay exact.
+"""
+
+import functools
+from typing import Any
+
+import warp as wp
+from sampling.kernels.cube import cube_funcs
+from sampling.kernels.lod import make_lod_funcs
+from sampling.kernels.texel import make_coord_func, vector_types
+
+from sampling.sampler import Filter
+
+
+@functools.cache
+def make_cube_fetch(F: Any, seamless: bool) -> Any:
+    """``cube_fetch(texels, levels, k, face, i, j) -> vec4`` for i, j in [−1, S] (clamped there first)."""
+    fn = cube_funcs(F)
+    V4 = vector_types(F)[1]
+
+    @wp.func
+    def read(texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, face: int, i: int, j: int) -> V4:
+        lvl = levels[6 * k + face]
+        return texels[lvl[0] + j * lvl[1] + i]
+
+    if not seamless:
+
+        @wp.func
+        def cube_fetch(
+            texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, face: int, i: int, j: int
+        ) -> V4:
+            size = levels[6 * k + face][1]
+            return read(texels, levels, k, face, wp.clamp(i, 0, size - 1), wp.clamp(j, 0, size - 1))
+
+        return cube_fetch
+
+    @wp.func
+    def across(texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, face: int, i: int, j: int) -> V4:
+        a = fn.seamless_address(face, i, j, levels[6 * k + face][1])
+        return read(texels, levels, k, a[0], a[1], a[2])
+
+    @wp.func
+    def cube_fetch(
+        texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, face: int, i: int, j: int
+    ) -> V4:
+        size = levels[6 * k + face][1]
+        ii = wp.clamp(i, -1, size)
+        jj = wp.clamp(j, -1, size)
+        ci = wp.clamp(ii, 0, size - 1)
+        cj = wp.clamp(jj, 0, size - 1)
+        off_i = ii != ci
+        off_j = jj != cj
+        if off_i and off_j:
+            t0 = read(texels, levels, k, face, ci, cj)
+            t1 = across(texels, levels, k, face, ii, cj)
+            t2 = across(texels, levels, k, face, ci, jj)
+            return (t0 + t1 + t2) * F(1.0 / 3.0)
+        if off_i or off_j:
+            return across(texels, levels, k, face, ii, jj)
+        return read(texels, levels, k, face, ii, jj)
+
+    return cube_fetch
+
+
+@functools.cache
+def make_cube_level_filter(F: Any, linear: bool, seamless: bool) -> Any:
+    """``level_filter(texels, levels, k, face, s, t) -> (color, texels_read)`` within level k of one face."""
+    fetch = make_cube_fetch(F, seamless)
+    texel_coord = make_coord_func(F)
+    V4 = vector_types(F)[1]
+
+    if linear:
+
+        @wp.func
+        def level_filter(
+            texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, face: int, s: F, t: F
+        ):
+            size = levels[6 * k + face][1]
+            i0, a = texel_coord(s, size, F(0.5))
+            j0, b = texel_coord(t, size, F(0.5))
+            one = F(1.0)
+            c = ((one - a) * (one - b)) * fetch(texels, levels, k, face, i0, j0)
+            c = c + (a * (one - b)) * fetch(texels, levels, k, face, i0 + 1, j0)
+            c = c + ((one - a) * b) * fetch(texels, levels, k, face, i0, j0 + 1)
+            c = c + (a * b) * fetch(texels, levels, k, face, i0 + 1, j0 + 1)
+            return c, 4
+
+    else:
+
+        @wp.func
+        def level_filter(
+            texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, face: int, s: F, t: F
+        ):
+            size = levels[6 * k + face][1]
+            i, a = texel_coord(s, size, F(0.0))
+            j, b = texel_coord(t, size, F(0.0))
+            # s = 1 gives i = S: the face's last texel (a cube face always clamps NEAREST to itself).
+            return fetch(texels, levels, k, face, wp.min(i, size - 1), wp.min(j, size - 1)), 1
+
+    return level_filter
+
+
+@functools.cache
+def make_cube_probe(F: Any, min_filter: Filter, mag_filter: Filter, seamless: bool) -> Any:
+    """``cube_probe(texels, levels, q, face, s, t, lam) -> (color, texels, levels_touched)``: one GL probe.
+
+    Magnification (λ <= 0) filters level 0 with ``mag_filter``; minification chooses and blends
+    levels as §8.14.3 (and the 2D path, kernels/sample2d.py) do.
+    """
+    lod = make_lod_funcs(F)
+    mag = make_cube_level_filter(F, mag_filter == Filter.LINEAR, seamless)
+    minf = make_cube_level_filter(F, min_filter.texel_filter_is_linear, seamless)
+    V4 = vector_types(F)[1]
+    blends = min_filter.blends_levels
+    mipmapped = min_filter.uses_mipmaps
+
+    @wp.func
+    def cube_probe(
+        texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), q: int, face: int, s: F, t: F, lam: F
+    ):
+        if lam <= F(0.0):
+            c, n = mag(texels, levels, 0, face, s, t)
+            return c, n, 1
+        if wp.static(blends):
+            if lam >= F(q):
+                c, n = minf(texels, levels, q, face, s, t)
+                return c, n, 1
+            d1 = int(wp.floor(lam))
+            f = lam - F(d1)
+            c1, n1 = minf(texels, levels, d1, face, s, t)
+            if f == F(0.0):
+                return c1, n1, 1
+            c2, n2 = minf(texels, levels, d1 + 1, face, s, t)
+            return (F(1.0) - f) * c1 + f * c2, n1 + n2, 2
+        d = int(0)  # noqa: UP018 (Warp: a mutable int variable)
+        if wp.static(mipmapped):
+            d = lod.nearest_level(lam, q)
+        c, n = minf(texels, levels, d, face, s, t)
+        return c, n, 1
+
+    return cube_probe
+
+
+@functools.cache
+def cube_lod_kernel(precision: str) -> Any:
+    """λbase per direction from its derivatives (the LOD pre-pass): ρ from S·∂(s, t), log2.
+
+    Arguments: dirs, ddx, ddy (N vec3), size (level-0 face size S), out (N scalar), start.
+    """
+    F = wp.float32 if precision == "float32" else wp.float64
+    fn = cube_funcs(F)
+    lod = make_lod_funcs(F)
+    V2 = fn.vec2
+
+    @wp.kernel(enable_backward=False, module="unique")
+    def cube_lod(
+        dirs: wp.array(dtype=fn.vec3),
+        ddx: wp.array(dtype=fn.vec3),
+        ddy: wp.array(dtype=fn.vec3),
+        size: int,
+        out: wp.array(dtype=F),
+        start: int,
+    ):
+        tid = wp.tid() + start
+        d = dirs[tid]
+        face = fn.cube_face(d)
+        if face < 0:
+            out[tid] = F(-wp.inf)
+            return
+        sz = V2(F(size), F(size))
+        gx = fn.face_st_derivative(face, d, ddx[tid])
+        gy = fn.face_st_derivative(face, d, ddy[tid])
+        out[tid] = lod.lod_base(lod.rho(gx, gy, sz))
+
+    return cube_lod
+
+
+@functools.cache
+def cube_sample_kernel(min_filter: Filter, mag_filter: Filter, seamless: bool, precision: str, with_stats: bool) -> Any:
+    """The cube lookup kernel of one configuration.
+
+    Arguments, in order: texels, levels (6 entries per level), q (last usable level), dirs (N vec3),
+    lod_base (λbase array), lod_stride (0 broadcasts lod_base[0]), lod_params (vec4: clamped bias,
+    min_lod, max_lod, unused), out (N vec4), stats arrays lam (N), texels_read (N int32),
+    levels_read (N int32) (length 1 and unwritten without stats), start. The zero direction
+    returns (0, 0, 0, 0) and reads nothing.
+    """
+    F = wp.float32 if precision == "float32" else wp.float64
+    fn = cube_funcs(F)
+    lod = make_lod_funcs(F)
+    V4 = vector_types(F)[1]
+    probe = make_cube_probe(F, min_filter, mag_filter, seamless)
+
+    @wp.kernel(enable_backward=False, module="unique")
+    def sample_cube(
+        texels: wp.array(dtype=V4),
+        levels: wp.array(dtype=wp.vec3i),
+        q: int,
+        dirs: wp.array(dtype=fn.vec3),
+        lod_base: wp.array(dtype=F),
+        lod_stride: int,
+        lod_params: V4,
+        out: wp.array(dtype=V4),
+        st_lod: wp.array(dtype=F),
+        st_texels: wp.array(dtype=wp.int32),
+        st_levels: wp.array(dtype=wp.int32),
+        start: int,
+    ):
+        tid = wp.tid() + start
+        lam = lod.clamp_lod(lod_base[tid * lod_stride], lod_params[0], lod_params[1], lod_params[2])
+        d = dirs[tid]
+        face = fn.cube_face(d)
+        c = V4(F(0.0), F(0.0), F(0.0), F(0.0))
+        n = int(0)  # noqa: UP018 (Warp: a mutable int variable)
+        nl = int(0)  # noqa: UP018 (Warp: a mutable int variable)
+        if face >= 0:
+            s, t, ama = fn.face_st(face, d)
+            c, n, nl = probe(texels, levels, q, face, s, t, lam)
+        out[tid] = c
+        if wp.static(with_stats):
+            st_lod[tid] = lam
+            st_texels[tid] = n
+            st_levels[tid] = nl
+
+    return sample_cube
