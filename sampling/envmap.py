@@ -144,7 +144,7 @@ def texel_solid_angles(size: int | tuple[int, int], kind: str = "cube") -> np.nd
         x0, x1 = e[None, :-1], e[None, 1:]
         y0, y1 = e[:-1, None], e[1:, None]
         q = _disc_quadrant_area
-        return 4.0 * (q(x1, y1) - q(x0, y1) - q(x1, y0) + q(x0, y0))
+        return np.maximum(0.0, 4.0 * (q(x1, y1) - q(x0, y1) - q(x1, y0) + q(x0, y0)))
     raise ValueError(f"kind: expected one of 'cube', 'latlong', 'sphere', got {kind!r}")
 
 
@@ -152,9 +152,134 @@ def solid_angle_ratio(omega: np.ndarray, min_fraction: float = 0.0) -> float:
     """Max/min texel solid angle over the texels with Ω > min_fraction·max(Ω).
 
     ``min_fraction=0`` counts every texel that covers any direction; for a sphere map the rim texels
-    the disc only grazes make that ratio meaningless, and ``min_fraction=0.999`` (fully covered
+    the disc only grazes make that ratio meaningless, and ``min_fraction=1 - 1e-9`` (fully covered
     texels) shows the map is equal-area (ratio 1).
     """
     o = np.asarray(omega)
     o = o[o > min_fraction * o.max()]
     return float(o.max() / o.min())
+
+
+# --- maps and lookups -----------------------------------------------------------------------------------
+
+
+def latlong_texel_footprints(width: int, height: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pixel-centre directions of a lat-long image (H, W, 3) and their change over one pixel in x and y."""
+    u = (np.arange(width) + 0.5) / width
+    v = (np.arange(height) + 0.5) / height
+    uu, vv = np.meshgrid(u, v)
+    theta, phi = np.pi * vv, TWO_PI * (uu - 0.5)
+    st, ct, sp, cp = np.sin(theta), np.cos(theta), np.sin(phi), np.cos(phi)
+    d = np.stack([st * sp, ct, -st * cp], -1)
+    d_du = TWO_PI * np.stack([st * cp, np.zeros_like(st), st * sp], -1)
+    d_dv = np.pi * np.stack([ct * sp, -st, -ct * cp], -1)
+    return d, d_du / width, d_dv / height
+
+
+class _EnvImage:
+    """An environment stored as one 2D texture (lat-long or sphere map), with its fixed wrap modes."""
+
+    wrap_u = "clamp_to_edge"
+    wrap_v = "clamp_to_edge"
+
+    def __init__(self, image: object, *, name: str = ""):
+        from sampling.hdrio import EXR_SUFFIXES, HDR_SUFFIXES, read_hdr
+        from sampling.texture import Texture
+
+        if isinstance(image, Texture):
+            self.texture = image
+        elif isinstance(image, np.ndarray):
+            self.texture = Texture(image, name=name)
+        else:
+            import os
+
+            if not isinstance(image, (str, os.PathLike)):
+                raise TypeError(f"image: expected an array, a Texture or a path, got {type(image).__name__}")
+            if os.path.splitext(os.fspath(image))[1].lower() in HDR_SUFFIXES + EXR_SUFFIXES:
+                self.texture = Texture(read_hdr(image), name=name or os.path.basename(os.fspath(image)))
+            else:
+                self.texture = Texture.from_file(image)
+        self.name = name or self.texture.name
+
+    def sampler_for(self, sampler: object):
+        """``sampler`` (default trilinear) with this map's wrap modes."""
+        import dataclasses
+
+        from sampling.sampler import Sampler
+
+        base = Sampler() if sampler is None else sampler
+        if not isinstance(base, Sampler):
+            raise TypeError(f"sampler: expected sampling.Sampler, got {type(base).__name__}")
+        return dataclasses.replace(base, wrap_u=self.wrap_u, wrap_v=self.wrap_v)
+
+
+class LatLongMap(_EnvImage):
+    """A latitude-longitude environment (H, W, C): u wraps (repeat), v clamps at the poles."""
+
+    wrap_u = "repeat"
+
+
+class SphereMap(_EnvImage):
+    """A GL sphere map (S, S, C); texels outside the unit disc are never the nearest to a direction."""
+
+
+def _sample_env(env: _EnvImage, project, sampler, direction, ddir_dx, ddir_dy, lod, stats, precision):
+    from sampling.cubeface import check_directions
+    from sampling.sample import sample
+
+    d = check_directions(direction, "direction")
+    if (ddir_dx is None) != (ddir_dy is None):
+        raise ValueError("ddir_dx, ddir_dy: give both derivatives or neither")
+    derivs = ()
+    if ddir_dx is not None:
+        derivs = (check_directions(ddir_dx, "ddir_dx"), check_directions(ddir_dy, "ddir_dy"))
+        for g, name in zip(derivs, ("ddir_dx", "ddir_dy"), strict=True):
+            if g.shape != d.shape:
+                raise ValueError(f"{name}: shape {g.shape} does not match direction's shape {d.shape}")
+    zero = ~np.any(d != 0, axis=-1)
+    uv, duv = project(np.where(zero[..., None], 1.0, d), derivs)
+    res = sample(env.texture, env.sampler_for(sampler), uv, *duv, lod=lod, stats=stats, precision=precision)
+    colours = res[0] if stats else res
+    colours[zero] = 0.0
+    return res
+
+
+def sample_latlong(
+    env: LatLongMap, sampler, direction, ddir_dx=None, ddir_dy=None, *, lod=None, stats=False, precision="float32"
+):
+    """Look up a lat-long map in ``direction`` (same arguments and results as :func:`sample_cube`).
+
+    The direction and its derivatives become (u, v) and ∂(u, v) analytically (``direction_to_latlong``),
+    then the 2D path filters, so every filter of :func:`sampling.sample` applies. The zero vector
+    returns zeros.
+    """
+    if not isinstance(env, LatLongMap):
+        raise TypeError(f"env: expected sampling.LatLongMap, got {type(env).__name__}")
+    return _sample_env(env, direction_to_latlong, sampler, direction, ddir_dx, ddir_dy, lod, stats, precision)
+
+
+def sample_sphere(
+    env: SphereMap, sampler, direction, ddir_dx=None, ddir_dy=None, *, lod=None, stats=False, precision="float32"
+):
+    """Look up a sphere map in ``direction`` (as :func:`sample_latlong`, through ``direction_to_sphere``)."""
+    if not isinstance(env, SphereMap):
+        raise TypeError(f"env: expected sampling.SphereMap, got {type(env).__name__}")
+    return _sample_env(env, direction_to_sphere, sampler, direction, ddir_dx, ddir_dy, lod, stats, precision)
+
+
+def sphere_map_from_cube(cube, size: int, *, sampler=None) -> SphereMap:
+    """Resample a CubeMap into a size x size sphere map (trilinear, one-texel footprints)."""
+    from sampling.sample_cube import sample_cube
+
+    c = (np.arange(size) + 0.5) / size
+    s, t = np.meshgrid(c, c)
+    h = 0.5 / size
+    d = sphere_to_direction(s, t)
+    dx = sphere_to_direction(s + h, t) - sphere_to_direction(s - h, t)
+    dy = sphere_to_direction(s, t + h) - sphere_to_direction(s, t - h)
+    return SphereMap(np.asarray(sample_cube(cube, sampler, d, dx, dy), np.float32), name=f"{cube.name}[sphere]")
+
+
+def latlong_from_cube(cube, width: int, height: int | None = None, *, sampler=None) -> LatLongMap:
+    """Resample a CubeMap into a lat-long map (height defaults to width/2)."""
+    return LatLongMap(cube.to_equirect(width, height, sampler=sampler), name=f"{cube.name}[latlong]")
