@@ -100,11 +100,16 @@ class CubeMap:
                 level_faces = _face_list(level, f"mip_levels[{k}]")
                 for f in range(6):
                     explicit[f].append(level_faces[f])
-        self.textures = [
-            Texture(items[f], color_space=color_space, mip_levels=explicit[f] or None, mip_filter=mip_filter,
-                    name=f"{name}{FACE_NAMES[f]}")
-            for f in range(6)
-        ]
+        self.textures = []
+        for f in range(6):
+            try:
+                tex = Texture(items[f], color_space=color_space, mip_levels=explicit[f] or None,
+                              mip_filter=mip_filter, name=f"{name}{FACE_NAMES[f]}")
+            except (TypeError, ValueError) as exc:
+                # Texture names its own arguments ("data", "mip_levels[k]"); say which face too.
+                msg = str(exc).replace("data:", "", 1).strip() if str(exc).startswith("data:") else str(exc)
+                raise type(exc)(f"faces[{f}] ({FACE_NAMES[f]}): {msg}") from exc
+            self.textures.append(tex)
         self.name = name
         self.faces = np.stack([t.data for t in self.textures])
         self._storage: dict[tuple, object] = {}
@@ -159,18 +164,31 @@ class CubeMap:
     # --- equirectangular conversion ---------------------------------------------------------------------
 
     @classmethod
-    def from_equirect(cls, image: object, size: int, *, sampler: object = None, name: str = "") -> CubeMap:
-        """Resample a lat-long image (H, W, C) (or a path to one) onto a size x size cube.
+    def from_equirect(
+        cls, image: object, size: int, *, sampler: object = None, supersample: int = 2, name: str = ""
+    ) -> CubeMap:
+        """Resample a lat-long image (H, W, C) (or a path to one, or a LatLongMap) onto a size x size cube.
 
-        Each cube texel is a trilinear lookup (``sampler``: default LINEAR_MIPMAP_LINEAR, u repeat,
-        v clamp) at its centre's (u, v), with the derivatives of one texel step, so a large panorama
-        is prefiltered instead of point-sampled. Conventions in :mod:`sampling.envmap`.
+        Each cube texel averages supersample² lookups (``sampler``: default trilinear, u repeat,
+        v clamp) whose level of detail comes from the minor axis of the sub-texel footprint's ellipse in the
+        panorama: the major axis grows as 1/sin θ toward the poles, and GL's isotropic ρ (the major
+        axis) would blur the polar caps by several levels. Conventions in :mod:`sampling.envmap`.
         """
-        from sampling.envmap import LatLongMap, sample_latlong
+        from sampling.envmap import LatLongMap, direction_to_latlong, sample_latlong
 
         env = image if isinstance(image, LatLongMap) else LatLongMap(image)
-        dirs, dx, dy = texel_footprints(size)
-        faces = sample_latlong(env, sampler, dirs, dx, dy)
+        tex = env.texture
+        n = size * supersample
+        dirs, dx, dy = texel_footprints(n)
+        _, (duv_x, duv_y) = direction_to_latlong(dirs, (dx, dy))
+        scale = np.array([tex.width, tex.height], np.float64)
+        jx, jy = duv_x * scale, duv_y * scale
+        a, b, c = np.sum(jx * jx, -1), np.sum(jy * jy, -1), np.sum(jx * jy, -1)
+        # minor semi-axis of the footprint ellipse: the smaller eigenvalue of JᵀJ
+        minor2 = (a + b) / 2 - np.sqrt(((a - b) / 2) ** 2 + c * c)
+        lod = 0.5 * np.log2(np.maximum(minor2, 1e-30))
+        values = sample_latlong(env, sampler, dirs, lod=lod, precision="float64")
+        faces = values.reshape(6, size, supersample, size, supersample, -1).mean(axis=(2, 4))
         return cls(faces.astype(np.float32), name=name or env.name)
 
     def to_equirect(self, width: int, height: int | None = None, *, sampler: object = None) -> np.ndarray:
