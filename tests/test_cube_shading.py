@@ -1,0 +1,70 @@
+import numpy as np
+import pytest
+
+from sampling.cube import CubeMap
+from sampling.envlight import EnvironmentLighting, reflect_eye_space
+from sampling.sky import sky_cube
+
+
+def test_reflect_eye_space_matches_the_glsl_formula():
+    rng = np.random.default_rng(0)
+    p = rng.normal(size=(50, 3))
+    n = rng.normal(size=(50, 3))
+    a = rng.normal(size=(3, 3))
+    q, _ = np.linalg.qr(a)
+    v_inv = np.eye(4)
+    v_inv[:3, :3] = q
+    v_inv[:3, 3] = (1, 2, 3)  # the translation must not matter
+    r = reflect_eye_space(p, n, v_inv)
+    i = p / np.linalg.norm(p, axis=1, keepdims=True)
+    nn = n / np.linalg.norm(n, axis=1, keepdims=True)
+    expect = np.einsum("ij,nj->ni", q, i - 2 * np.einsum("nj,nj->n", nn, i)[:, None] * nn)
+    np.testing.assert_allclose(r, expect, atol=1e-12)
+    with pytest.raises(ValueError, match="view_inverse"):
+        reflect_eye_space(p, n, np.eye(2))
+
+
+def test_irradiance_map_is_built_only_for_diffuse_pixels():
+    light = EnvironmentLighting(sky_cube(16, supersample=1), irradiance_size=4)
+    rng = np.random.default_rng(1)
+    r = rng.normal(size=(64, 3))
+    c = light.shade_mirror(r, r * 0.01, r[::-1] * 0.01)
+    assert c.shape == (64, 3) and np.isfinite(c).all()
+    assert not light.irradiance_built
+    out = light.shade_diffuse(r, (0.5, 0.5, 0.5))
+    assert light.irradiance_built and light.timings["irradiance_build"] > 0
+    assert out.shape == (64, 3) and (out > 0).all()
+
+
+def test_diffuse_constant_environment_returns_albedo_times_L():
+    L = np.array([2.0, 1.0, 0.5])
+    light = EnvironmentLighting(CubeMap(np.broadcast_to(L, (6, 8, 8, 3)).astype(np.float32)), irradiance_size=4)
+    n = np.random.default_rng(2).normal(size=(20, 3))
+    albedo = np.array([0.2, 0.5, 0.9])
+    np.testing.assert_allclose(light.shade_diffuse(n, albedo), np.broadcast_to(albedo * L, (20, 3)), rtol=1e-5)
+
+
+def test_mirror_lod_grows_with_the_differentials():
+    from sampling.sample_cube import sample_cube
+
+    cube = sky_cube(32, supersample=1)
+    light = EnvironmentLighting(cube)
+    r = np.array([[0.3, 0.2, -1.0]])
+    sharp = light.shade_mirror(r, np.zeros((1, 3)), np.zeros((1, 3)))
+    np.testing.assert_allclose(sharp, sample_cube(cube, None, r, lod=0.0))
+    blurred = light.shade_mirror(r, np.array([[0.5, 0, 0]]), np.array([[0, 0.5, 0]]))
+    np.testing.assert_allclose(blurred, sample_cube(cube, None, r, np.array([[0.5, 0, 0]]), np.array([[0, 0.5, 0]])))
+
+
+def test_bad_hook_arguments():
+    light = EnvironmentLighting(CubeMap(np.ones((6, 4, 4, 3), np.float32)), irradiance_size=2)
+    with pytest.raises(ValueError, match="albedo"):
+        light.shade_diffuse(np.ones((2, 3)), (1, 1))
+    with pytest.raises(ValueError, match="normals"):
+        light.shade_diffuse(np.array([[np.nan, 0, 1]]), (1, 1, 1))
+    with pytest.raises(ValueError, match="direction"):
+        light.shade_mirror(np.array([[np.nan, 0, 1]]))
+    with pytest.raises(TypeError, match="environment"):
+        EnvironmentLighting(np.ones((6, 4, 4, 3)))
+    with pytest.raises(ValueError, match="irradiance_method"):
+        EnvironmentLighting(irradiance_method="fast")
