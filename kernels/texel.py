@@ -6,11 +6,10 @@ pair of wrap modes; every 2D and cube kernel composes these, so the addressing r
 Float32 care: ``u·W − 1/2`` loses sub-texel bits once ``|u·W|`` is large. Periodic modes first
 reduce ``s`` to (−period, period) (``s − floor(s)`` is exact for |s| >= 1, and smaller ``s`` is left
 alone, since ``1 + s`` would round away its low bits), clamping modes clamp ``s`` to [−2, 2] (every
-texel index beyond that clamps to the same edge or border texel), and the product with the level
-size is split into a high part that is exact and a small low part, so the fraction α carries the
-error of one rounding instead of the error of ``u·W``'s rounding (see docs/conventions.md).
+texel index beyond that clamps to the same edge or border texel), and ``s·size − 1/2`` is formed in
+float64, where it is exact, so the fraction α carries one rounding to ``F`` instead of the error of
+``u·W``'s float32 rounding (see docs/conventions.md).
 """
-
 
 import functools
 from types import SimpleNamespace
@@ -18,10 +17,6 @@ from types import SimpleNamespace
 import warp as wp
 
 from sampling.sampler import Wrap
-
-# fh = floor(f·SPLIT)/SPLIT keeps at most 11 significant bits of f (|f| < 2), so fh·size is exact in
-# float32 for sizes up to 8192 texels.
-SPLIT = 1024.0
 
 
 def vector_types(F: type) -> tuple[type, type]:
@@ -125,24 +120,17 @@ def make_reduce_func(F: type, wrap: Wrap):
 def make_coord_func(F: type):
     """``texel_coord(f, size, half) -> (i, alpha)`` with i + alpha = f·size − half, 0 <= alpha < 1.
 
-    ``half`` is 0.5 for LINEAR (GL's u − 1/2) and 0 for NEAREST. ``f`` must be reduced (|f| <= 2).
+    ``half`` is 0.5 for LINEAR (GL's u − 1/2) and 0 for NEAREST; ``f`` must be reduced (|f| <= 2).
+    The product is formed in float64 whatever ``F`` is: a float32 ``f`` times an integer size below
+    2^24 is exact there, so i is exact and alpha is rounded once, to ``F``. On the CPU (scalar code)
+    this costs the same as float32 arithmetic and less than a float32 two-product.
     """
 
     @wp.func
     def texel_coord(f: F, size: int, half: F):
-        fh = wp.floor(f * F(SPLIT)) / F(SPLIT)
-        fl = f - fh
-        a = fh * F(size) - half  # exact: fh has few bits, size is an integer
-        b = fl * F(size)  # small: |fl| < 1/SPLIT
-        i = int(wp.floor(a + b))
-        alpha = (a - F(i)) + b
-        if alpha < F(0.0):
-            i -= 1
-            alpha += F(1.0)
-        if alpha >= F(1.0):
-            i += 1
-            alpha -= F(1.0)
-        return i, alpha
+        x = wp.float64(f) * wp.float64(size) - wp.float64(half)
+        fx = wp.floor(x)
+        return int(fx), F(x - fx)
 
     return texel_coord
 
@@ -153,8 +141,8 @@ def make_texel_funcs(F: type, wrap_u: Wrap, wrap_v: Wrap) -> SimpleNamespace:
 
     Returns a namespace with ``@wp.func`` members:
         fetch(texels, lvl, i, j, border) -> vec4: texel (i, j) of the level ``lvl = (offset, w, h)``,
-            or ``border`` when (i, j) is outside it (only CLAMP_TO_BORDER produces such indices; the
-            check also keeps every read in bounds whatever the input).
+            or ``border`` when (i, j) is outside it. (i, j) must come from this namespace's wrap
+            functions, which keep them in bounds for any integer input.
         nearest(texels, lvl, s, t, border) -> vec4: GL NEAREST within one level.
         bilinear(texels, lvl, s, t, border) -> vec4: GL LINEAR within one level.
     """
@@ -165,10 +153,19 @@ def make_texel_funcs(F: type, wrap_u: Wrap, wrap_v: Wrap) -> SimpleNamespace:
     reduce_t = make_reduce_func(F, wrap_v)
     texel_coord = make_coord_func(F)
 
+    # Only CLAMP_TO_BORDER's wrap yields indices outside the level (meaning "border"); every other
+    # wrap function maps any integer into [0, size − 1], so only border axes pay for the check.
+    border_u = wrap_u == Wrap.CLAMP_TO_BORDER
+    border_v = wrap_v == Wrap.CLAMP_TO_BORDER
+
     @wp.func
     def fetch(texels: wp.array(dtype=V4), lvl: wp.vec3i, i: int, j: int, border: V4) -> V4:
-        if i < 0 or j < 0 or i >= lvl[1] or j >= lvl[2]:
-            return border
+        if wp.static(border_u):
+            if i < 0 or i >= lvl[1]:
+                return border
+        if wp.static(border_v):
+            if j < 0 or j >= lvl[2]:
+                return border
         return texels[lvl[0] + j * lvl[1] + i]
 
     @wp.func
@@ -195,5 +192,6 @@ def make_texel_funcs(F: type, wrap_u: Wrap, wrap_v: Wrap) -> SimpleNamespace:
         return ((one - a) * (one - b)) * t00 + (a * (one - b)) * t10 + ((one - a) * b) * t01 + (a * b) * t11
 
     return SimpleNamespace(
-        V2=V2, V4=V4, fetch=fetch, nearest=nearest, bilinear=bilinear, texel_coord=texel_coord
+        V2=V2, V4=V4, fetch=fetch, nearest=nearest, bilinear=bilinear, texel_coord=texel_coord,
+        wrap_u=wrap_i, wrap_v=wrap_j, reduce_u=reduce_s, reduce_v=reduce_t,
     )
