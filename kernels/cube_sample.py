@@ -21,10 +21,10 @@ import functools
 from typing import Any
 
 import warp as wp
+
 from sampling.kernels.cube import cube_funcs
 from sampling.kernels.lod import make_lod_funcs
 from sampling.kernels.texel import make_coord_func, vector_types
-
 from sampling.sampler import Filter
 
 

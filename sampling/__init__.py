@@ -4,11 +4,20 @@ GPU texture filtering (mipmaps, LOD selection, trilinear and anisotropic taps, c
 irradiance maps) modelled exactly, per pixel, in NVIDIA Warp kernels.
 """
 
+from sampling.cube import CubeMap
+from sampling.envlight import EnvironmentLighting
+from sampling.envmap import LatLongMap, SphereMap, sample_latlong, sample_sphere, texel_solid_angles
+from sampling.irradiance import irradiance_map, sh9
 from sampling.mipmap import MipChain
 from sampling.sample import SampleStats, sample
+from sampling.sample_cube import sample_cube
 from sampling.sampler import Filter, Sampler, Wrap
 from sampling.texture import Texture
 
 __version__ = "0.1.0"
 
-__all__ = ["Filter", "MipChain", "SampleStats", "Sampler", "Texture", "Wrap", "sample"]
+__all__ = [
+    "CubeMap", "EnvironmentLighting", "Filter", "LatLongMap", "MipChain", "SampleStats", "Sampler", "SphereMap",
+    "Texture", "Wrap", "irradiance_map", "sample", "sample_cube", "sample_latlong", "sample_sphere", "sh9",
+    "texel_solid_angles",
+]  # fmt: skip

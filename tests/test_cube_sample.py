@@ -79,6 +79,7 @@ def test_edge_and_corner_directions(seamless):
 
 def test_seamless_address_matches_geometric_neighbour():
     import warp as wp
+
     from sampling.kernels.cube import seamless_kernel
 
     for size in (1, 2, 5, 8):

@@ -118,7 +118,8 @@ def test_env_lookups_zero_vector_and_bad_input():
     with pytest.raises(ValueError, match="direction"):
         sample_latlong(ll, None, np.array([[np.nan, 0, 1]]))
     with pytest.raises(ValueError, match="ddir_dx"):
-        sample_sphere(SphereMap(np.ones((8, 8, 3), np.float32)), None, np.ones((2, 3)), np.ones((1, 3)), np.ones((1, 3)))
+        sphere = SphereMap(np.ones((8, 8, 3), np.float32))
+        sample_sphere(sphere, None, np.ones((2, 3)), np.ones((1, 3)), np.ones((1, 3)))
     with pytest.raises(TypeError, match="env"):
         sample_sphere(ll, None, np.ones((1, 3)))
 
