@@ -198,8 +198,8 @@ def cube_sample_kernel(min_filter: Filter, mag_filter: Filter, seamless: bool, p
     Arguments, in order: texels, levels (6 entries per level), q (last usable level), dirs (N vec3),
     lod_base (λbase array), lod_stride (0 broadcasts lod_base[0]), lod_params (vec4: clamped bias,
     min_lod, max_lod, unused), out (N vec4), stats arrays lam (N), texels_read (N int32),
-    levels_read (N int32) (length 1 and unwritten without stats), start. The zero direction
-    returns (0, 0, 0, 0) and reads nothing.
+    levels_read (N int32) (length 1 and unwritten without stats), start. The zero direction (and,
+    for direct callers, one whose (s, t) is NaN) returns (0, 0, 0, 0) and reads nothing.
     """
     F = wp.float32 if precision == "float32" else wp.float64
     fn = cube_funcs(F)
@@ -231,7 +231,9 @@ def cube_sample_kernel(min_filter: Filter, mag_filter: Filter, seamless: bool, p
         nl = int(0)  # noqa: UP018 (Warp: a mutable int variable)
         if face >= 0:
             s, t, ama = fn.face_st(face, d)
-            c, n, nl = probe(texels, levels, q, face, s, t, lam)
+            # Non-finite directions are rejected at the boundary; here they read nothing either.
+            if wp.isfinite(s) and wp.isfinite(t):
+                c, n, nl = probe(texels, levels, q, face, s, t, lam)
         out[tid] = c
         if wp.static(with_stats):
             st_lod[tid] = lam

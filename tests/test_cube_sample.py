@@ -35,20 +35,44 @@ def random_dirs(rng, n):
 
 @pytest.mark.parametrize("min_filter", FILTERS)
 @pytest.mark.parametrize("seamless", [True, False])
-def test_grad_lookups_match_reference(device, min_filter, seamless):
+def test_grad_lookups_match_reference(device, min_filter, seamless, precision="float64"):
     rng = np.random.default_rng([FILTERS.index(min_filter), int(seamless)])
     cube, levels = distinct_cube(rng, 16)
     d = random_dirs(rng, 300)
     scale = np.linalg.norm(d, axis=1, keepdims=True) * 2.0 ** rng.uniform(-9, 1, size=(300, 1))
     ddx, ddy = rng.normal(size=d.shape) * scale, rng.normal(size=d.shape) * scale
     sampler = Sampler(min_filter=min_filter, mag_filter="linear" if "linear" in min_filter[:6] else "nearest")
-    got, st = sample_cube(cube, sampler, d, ddx, ddy, seamless=seamless, stats=True, precision="float64",
+    got, st = sample_cube(cube, sampler, d, ddx, ddy, seamless=seamless, stats=True, precision=precision,
                           device=device)
     lam = final_lambda(cube_lambda_base(d, ddx, ddy, 16), 0.0, -1000.0, 1000.0)
     np.testing.assert_allclose(st.lod, lam, atol=1e-5)
     ref = cube_sample(levels, d, st.lod.astype(np.float64), min_filter, sampler.mag_filter.name.lower(), seamless)
     np.testing.assert_allclose(got, ref, atol=1e-5)
     assert (lam > 0).any() and (lam <= 0).any()
+
+
+@pytest.mark.parametrize("min_filter", ["linear_mipmap_linear", "nearest_mipmap_nearest"])
+def test_grad_lookups_float32(device, min_filter):
+    test_grad_lookups_match_reference(device, min_filter, True, precision="float32")
+
+
+def test_kernel_reads_nothing_for_non_finite_directions():
+    """Direct kernel callers bypass the boundary check: a NaN direction still reads in bounds (zeros)."""
+    import warp as wp
+
+    from sampling.kernels.cube_sample import cube_sample_kernel
+    from sampling.sampler import Filter
+
+    cube = CubeMap(np.ones((6, 4, 4, 1), np.float32))
+    st = cube.storage(1, "float32", "cpu")
+    d = wp.array(np.array([[np.nan, 1, 0], [np.inf, 0, 0], [0, 0, 1]], np.float32), dtype=wp.vec3)
+    out = wp.array(np.full((3, 4), np.nan, np.float32), dtype=wp.vec4)
+    dummy = [wp.zeros(1, dtype=wp.float32), wp.zeros(1, dtype=wp.int32), wp.zeros(1, dtype=wp.int32)]
+    k = cube_sample_kernel(Filter.LINEAR, Filter.LINEAR, True, "float32", False)
+    wp.launch(k, 3, [st.texels, st.levels, 0, d, wp.zeros(1, dtype=wp.float32), 0, wp.vec4(0, -1000, 1000, 0),
+                     out, *dummy, 0])
+    np.testing.assert_array_equal(out.numpy()[0], 0)  # NaN: nothing read
+    np.testing.assert_allclose(out.numpy()[1:], [[1, 0, 0, 1]] * 2)  # inf: a face centre, in bounds (RGBA-padded)
 
 
 @pytest.mark.parametrize("precision", ["float32", "float64"])
