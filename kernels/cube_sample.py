@@ -91,14 +91,25 @@ def make_cube_level_filter(F: Any, linear: bool, seamless: bool) -> Any:
         def level_filter(
             texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, face: int, s: F, t: F
         ):
-            size = levels[6 * k + face][1]
+            lvl = levels[6 * k + face]
+            size = lvl[1]
             i0, a = texel_coord(s, size, F(0.5))
             j0, b = texel_coord(t, size, F(0.5))
             one = F(1.0)
-            c = ((one - a) * (one - b)) * fetch(texels, levels, k, face, i0, j0)
-            c = c + (a * (one - b)) * fetch(texels, levels, k, face, i0 + 1, j0)
-            c = c + ((one - a) * b) * fetch(texels, levels, k, face, i0, j0 + 1)
-            c = c + (a * b) * fetch(texels, levels, k, face, i0 + 1, j0 + 1)
+            w00 = (one - a) * (one - b)
+            w10 = a * (one - b)
+            w01 = (one - a) * b
+            w11 = a * b
+            if i0 >= 0 and j0 >= 0 and i0 + 1 < size and j0 + 1 < size:
+                # Inside the face (the common case): no edge logic, one table read.
+                o = lvl[0] + j0 * size + i0
+                c = w00 * texels[o] + w10 * texels[o + 1]
+                c = c + w01 * texels[o + size] + w11 * texels[o + size + 1]
+                return c, 4
+            c = w00 * fetch(texels, levels, k, face, i0, j0)
+            c = c + w10 * fetch(texels, levels, k, face, i0 + 1, j0)
+            c = c + w01 * fetch(texels, levels, k, face, i0, j0 + 1)
+            c = c + w11 * fetch(texels, levels, k, face, i0 + 1, j0 + 1)
             return c, 4
 
     else:
