@@ -16,8 +16,19 @@ from sampling.texture import Texture
 
 __version__ = "0.1.0"
 
+# Scene names (issue 4) load on first use: sampling.scene imports Warp, `import sampling` stays light.
+_SCENE_NAMES = ("Camera", "RenderResult", "Scene", "SceneError", "load_scene", "render")
+
 __all__ = [
     "CubeMap", "EnvironmentLighting", "Filter", "LatLongMap", "MipChain", "SampleStats", "Sampler", "SphereMap",
     "Texture", "Wrap", "irradiance_map", "sample", "sample_cube", "sample_latlong", "sample_sphere", "sh9",
-    "texel_solid_angles",
+    "texel_solid_angles", *_SCENE_NAMES,
 ]  # fmt: skip
+
+
+def __getattr__(name: str):
+    if name in _SCENE_NAMES:
+        from sampling import scene
+
+        return getattr(scene, name)
+    raise AttributeError(f"module 'sampling' has no attribute {name!r}")

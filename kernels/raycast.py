@@ -1,0 +1,292 @@
+"""Primary-ray casting with ray differentials: one kernel per (derivative mode, precision).
+
+Primitives are rows of a parameter array plus kind ids; each kind's ``@wp.func`` pieces live in
+``sampling.kernels.surfaces`` and the kernel dispatches over them in a statically unrolled loop.
+
+Derivative modes:
+  * ``exact``: Igehy 1999 ray differentials. A pinhole ray D(x, y) = d/|d| with
+    d = f + (x - W/2) rs + (y - H/2) ds has dD = (d.d dd - (d.dd) d) / |d|^3; at the hit P = O + t D
+    (O fixed) the transfer onto the tangent plane gives dt = -t (dD.N)/(D.N) and dP = t dD + dt D.
+    Texture coordinates and normals are differentiated along dP; the mirror direction
+    R = D - 2 (D.N) N has dR = dD - 2 [(D.N) dN + (dD.N + D.dN) N].
+  * ``coarse`` / ``fine``: GLSL dFdx/dFdy over 2x2 pixel quads. Each pixel re-casts the rays of the
+    quad pixels it needs against its own primitive (bounds ignored, as a rasteriser's helper
+    invocations extrapolate a triangle's attributes); a sphere ray that misses falls back to the
+    tangent plane at the pixel's own hit. Coarse uses the quad's top-left row and column for all
+    four pixels; fine uses the pixel's own row and column.
+"""
+
+
+# No `from __future__ import annotations`: Warp evaluates the closure-typed annotations (F, vec3).
+
+import functools
+
+import warp as wp
+
+from sampling.kernels.surfaces import PARAM_WIDTH, PLANE, QUAD, SCALARS, SPHERE, primitive_kinds
+
+__all__ = ["DERIVATIVE_MODES", "PARAM_WIDTH", "PLANE", "QUAD", "SPHERE", "raycast_kernel"]
+
+DERIVATIVE_MODES = ("exact", "coarse", "fine")
+
+
+@functools.cache
+def raycast_kernel(mode: str, precision: str):
+    """The primary-ray kernel for one derivative mode and precision (cached, one module each).
+
+    Arguments, in order: eye, forward, rs, ds (vec3: camera position, view direction, world step
+    of one pixel right and one pixel down on the image plane at distance 1), half_w, half_h (W/2,
+    H/2), width, n_pixels, kinds (int32 per primitive), params (F, (n, PARAM_WIDTH)), prim_material
+    (int32), n_prims, points (vec2 image positions, read only when use_points != 0: then ray k goes
+    through points[k] instead of pixel k's centre), use_points; outputs per ray: prim_id,
+    material_id, t, position, normal, uv, duv_dx, duv_dy, direction, ddir_dx, ddir_dy, reflected,
+    drefl_dx, drefl_dy; and the tile start index.
+    """
+    if mode not in DERIVATIVE_MODES:
+        raise ValueError(f"mode: {mode!r} is not one of {DERIVATIVE_MODES}")
+    if precision not in SCALARS:
+        raise ValueError(f"precision: {precision!r} is not one of {tuple(SCALARS)}")
+    F = SCALARS[precision]
+    vec2 = wp.types.vector(2, F)
+    vec3 = wp.types.vector(3, F)
+    kinds_funcs = primitive_kinds(precision)
+    n_kinds = len(kinds_funcs)
+    exact = mode == "exact"
+    coarse = mode == "coarse"
+
+    @wp.func
+    def ray_dir(forward: vec3, rs: vec3, ds: vec3, half_w: F, half_h: F, px: F, py: F) -> vec3:
+        return forward + (px - half_w) * rs + (py - half_h) * ds
+
+    @wp.func
+    def unit_dir_diff(d: vec3, dd: vec3) -> vec3:
+        dd2 = wp.dot(d, d)
+        return (dd2 * dd - wp.dot(d, dd) * d) / (dd2 * wp.sqrt(dd2))
+
+    @wp.func
+    def intersect(
+        kinds: wp.array(dtype=wp.int32), params: wp.array2d(dtype=F), i: int, o: vec3, d: vec3, clip: bool
+    ) -> F:
+        t = F(-1.0)
+        kind = kinds[i]
+        for k in range(wp.static(n_kinds)):
+            if kind == k:
+                t = wp.static(kinds_funcs[k].intersect)(params, i, o, d, clip)
+        return t
+
+    @wp.func
+    def normal(kinds: wp.array(dtype=wp.int32), params: wp.array2d(dtype=F), i: int, x: vec3) -> vec3:
+        n = vec3(F(0.0), F(0.0), F(0.0))
+        kind = kinds[i]
+        for k in range(wp.static(n_kinds)):
+            if kind == k:
+                n = wp.static(kinds_funcs[k].normal)(params, i, x)
+        return n
+
+    @wp.func
+    def normal_diff(kinds: wp.array(dtype=wp.int32), params: wp.array2d(dtype=F), i: int, x: vec3, dx: vec3) -> vec3:
+        dn = vec3(F(0.0), F(0.0), F(0.0))
+        kind = kinds[i]
+        for k in range(wp.static(n_kinds)):
+            if kind == k:
+                dn = wp.static(kinds_funcs[k].normal_diff)(params, i, x, dx)
+        return dn
+
+    @wp.func
+    def texcoord(kinds: wp.array(dtype=wp.int32), params: wp.array2d(dtype=F), i: int, x: vec3) -> vec2:
+        uv = vec2(F(0.0), F(0.0))
+        kind = kinds[i]
+        for k in range(wp.static(n_kinds)):
+            if kind == k:
+                uv = wp.static(kinds_funcs[k].texcoord)(params, i, x)
+        return uv
+
+    @wp.func
+    def texcoord_diff(kinds: wp.array(dtype=wp.int32), params: wp.array2d(dtype=F), i: int, x: vec3, dx: vec3) -> vec2:
+        duv = vec2(F(0.0), F(0.0))
+        kind = kinds[i]
+        for k in range(wp.static(n_kinds)):
+            if kind == k:
+                duv = wp.static(kinds_funcs[k].texcoord_diff)(params, i, x, dx)
+        return duv
+
+    @wp.func
+    def reflect(d: vec3, n: vec3) -> vec3:
+        return d - F(2.0) * wp.dot(d, n) * n
+
+    @wp.func
+    def helper_sample(
+        kinds: wp.array(dtype=wp.int32),
+        params: wp.array2d(dtype=F),
+        i: int,
+        eye: vec3,
+        forward: vec3,
+        rs: vec3,
+        ds: vec3,
+        half_w: F,
+        half_h: F,
+        px: F,
+        py: F,
+        hit_p: vec3,
+        hit_n: vec3,
+        t_hit: F,
+    ):
+        # A helper invocation's (uv, D, R) at pixel centre (px, py), extrapolated on primitive i.
+        dv = wp.normalize(ray_dir(forward, rs, ds, half_w, half_h, px, py))
+        t = intersect(kinds, params, i, eye, dv, False)
+        if not (t > F(0.0)):
+            t = wp.dot(hit_p - eye, hit_n) / wp.dot(dv, hit_n)
+            if not (t > F(0.0)) or not wp.isfinite(t):
+                t = t_hit
+        x = eye + t * dv
+        n = wp.normalize(normal(kinds, params, i, x))
+        if wp.dot(dv, n) > F(0.0):
+            n = -n
+        return texcoord(kinds, params, i, x), dv, reflect(dv, n)
+
+    @wp.kernel(enable_backward=False, module="unique")
+    def raycast(
+        eye: vec3,
+        forward: vec3,
+        rs: vec3,
+        ds: vec3,
+        half_w: F,
+        half_h: F,
+        width: int,
+        n_pixels: int,
+        kinds: wp.array(dtype=wp.int32),
+        params: wp.array2d(dtype=F),
+        prim_material: wp.array(dtype=wp.int32),
+        n_prims: int,
+        points: wp.array(dtype=vec2),
+        use_points: int,
+        prim_id: wp.array(dtype=wp.int32),
+        material_id: wp.array(dtype=wp.int32),
+        t_out: wp.array(dtype=F),
+        position: wp.array(dtype=vec3),
+        normal_out: wp.array(dtype=vec3),
+        uv: wp.array(dtype=vec2),
+        duv_dx: wp.array(dtype=vec2),
+        duv_dy: wp.array(dtype=vec2),
+        direction: wp.array(dtype=vec3),
+        ddir_dx: wp.array(dtype=vec3),
+        ddir_dy: wp.array(dtype=vec3),
+        reflected: wp.array(dtype=vec3),
+        drefl_dx: wp.array(dtype=vec3),
+        drefl_dy: wp.array(dtype=vec3),
+        start: int,
+    ):
+        pix = wp.tid() + start
+        if pix >= n_pixels:
+            return
+        xi = pix % width
+        yi = pix / width
+        px = F(xi) + F(0.5)
+        py = F(yi) + F(0.5)
+        if use_points != 0:
+            # Rays through given sub-pixel positions (supersampled ground truth); exact mode only.
+            px = points[pix][0]
+            py = points[pix][1]
+        d = ray_dir(forward, rs, ds, half_w, half_h, px, py)
+        dv = wp.normalize(d)
+        ddx = unit_dir_diff(d, rs)
+        ddy = unit_dir_diff(d, ds)
+
+        best = wp.int32(-1)  # a dynamic variable: Warp refuses to mutate a literal in a loop
+        t_best = F(0.0)
+        for i in range(n_prims):
+            t = intersect(kinds, params, i, eye, dv, True)
+            if t > F(0.0) and (best < 0 or t < t_best):
+                best = i
+                t_best = t
+
+        zero3 = vec3(F(0.0), F(0.0), F(0.0))
+        zero2 = vec2(F(0.0), F(0.0))
+        direction[pix] = dv
+        prim_id[pix] = best
+        if best < 0:
+            if wp.static(not exact):
+                # Helper pixels of a miss see the same miss: differences of the ray direction only.
+                x0 = F(xi - xi % 2) + F(0.5)
+                y0 = F(yi - yi % 2) + F(0.5)
+                ax = px
+                ay = py
+                if wp.static(coarse):
+                    ax = x0
+                    ay = y0
+                ddx = wp.normalize(ray_dir(forward, rs, ds, half_w, half_h, x0 + F(1.0), ay)) - wp.normalize(
+                    ray_dir(forward, rs, ds, half_w, half_h, x0, ay)
+                )
+                ddy = wp.normalize(ray_dir(forward, rs, ds, half_w, half_h, ax, y0 + F(1.0))) - wp.normalize(
+                    ray_dir(forward, rs, ds, half_w, half_h, ax, y0)
+                )
+            ddir_dx[pix] = ddx
+            ddir_dy[pix] = ddy
+            material_id[pix] = -1
+            t_out[pix] = F(wp.inf)
+            position[pix] = zero3
+            normal_out[pix] = zero3
+            uv[pix] = zero2
+            duv_dx[pix] = zero2
+            duv_dy[pix] = zero2
+            reflected[pix] = zero3
+            drefl_dx[pix] = zero3
+            drefl_dy[pix] = zero3
+            return
+
+        x = eye + t_best * dv
+        n = normal(kinds, params, best, x)
+        sign = F(1.0)
+        if wp.dot(dv, n) > F(0.0):
+            sign = F(-1.0)
+        n = sign * n
+        r = reflect(dv, n)
+        material_id[pix] = prim_material[best]
+        t_out[pix] = t_best
+        position[pix] = x
+        normal_out[pix] = n
+        uv[pix] = texcoord(kinds, params, best, x)
+        reflected[pix] = r
+
+        if wp.static(exact):
+            dn_dot = wp.dot(dv, n)
+            dtx = -t_best * wp.dot(ddx, n) / dn_dot
+            dty = -t_best * wp.dot(ddy, n) / dn_dot
+            dpx = t_best * ddx + dtx * dv
+            dpy = t_best * ddy + dty * dv
+            duv_dx[pix] = texcoord_diff(kinds, params, best, x, dpx)
+            duv_dy[pix] = texcoord_diff(kinds, params, best, x, dpy)
+            dnx = sign * normal_diff(kinds, params, best, x, dpx)
+            dny = sign * normal_diff(kinds, params, best, x, dpy)
+            ddir_dx[pix] = ddx
+            ddir_dy[pix] = ddy
+            drefl_dx[pix] = ddx - F(2.0) * (dn_dot * dnx + (wp.dot(ddx, n) + wp.dot(dv, dnx)) * n)
+            drefl_dy[pix] = ddy - F(2.0) * (dn_dot * dny + (wp.dot(ddy, n) + wp.dot(dv, dny)) * n)
+        else:
+            x0 = F(xi - xi % 2) + F(0.5)
+            y0 = F(yi - yi % 2) + F(0.5)
+            ax = px
+            ay = py
+            if wp.static(coarse):
+                ax = x0
+                ay = y0
+            uv_a, d_a, r_a = helper_sample(
+                kinds, params, best, eye, forward, rs, ds, half_w, half_h, x0, ay, x, n, t_best
+            )
+            uv_b, d_b, r_b = helper_sample(
+                kinds, params, best, eye, forward, rs, ds, half_w, half_h, x0 + F(1.0), ay, x, n, t_best
+            )
+            uv_c, d_c, r_c = helper_sample(
+                kinds, params, best, eye, forward, rs, ds, half_w, half_h, ax, y0, x, n, t_best
+            )
+            uv_d, d_d, r_d = helper_sample(
+                kinds, params, best, eye, forward, rs, ds, half_w, half_h, ax, y0 + F(1.0), x, n, t_best
+            )
+            duv_dx[pix] = uv_b - uv_a
+            duv_dy[pix] = uv_d - uv_c
+            ddir_dx[pix] = d_b - d_a
+            ddir_dy[pix] = d_d - d_c
+            drefl_dx[pix] = r_b - r_a
+            drefl_dy[pix] = r_d - r_c
+
+    return raycast
