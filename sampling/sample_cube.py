@@ -91,8 +91,8 @@ def sample_cube(
         TypeError: wrong argument types.
         ValueError: wrong shapes, non-finite directions/derivatives/lod (naming the argument), both
             lod and derivatives, only one derivative.
-        NotImplementedError: ``max_anisotropy > 1`` (anisotropic and EWA cube filtering come with
-            the footprint issue; the probe function they plug into is ``make_cube_probe``).
+        NotImplementedError: ``max_anisotropy > 1``, ``min_filter`` "ewa" or "sat" (the footprint
+            filters exist for 2D textures; for cube maps they plug into ``make_cube_probe``).
     """
     import warp as wp
 
@@ -103,8 +103,11 @@ def sample_cube(
     sampler = DEFAULT_CUBE_SAMPLER if sampler is None else sampler
     if not isinstance(sampler, Sampler):
         raise TypeError(f"sampler: expected sampling.Sampler, got {type(sampler).__name__}")
-    if sampler.max_anisotropy > 1.0:
-        raise NotImplementedError("sampler: max_anisotropy > 1 is not implemented for cube maps yet (issue 3)")
+    if sampler.max_anisotropy > 1.0 or sampler.min_filter in (Filter.EWA, Filter.SAT):
+        raise NotImplementedError(
+            "sampler: anisotropic, EWA and SAT filtering are not implemented for cube maps yet "
+            f"(got min_filter={sampler.min_filter.name.lower()!r}, max_anisotropy={sampler.max_anisotropy})"
+        )
     if not isinstance(seamless, (bool, np.bool_)):
         raise TypeError(f"seamless: expected a bool, got {type(seamless).__name__}")
     _validate.choice(precision, "precision", PRECISIONS)

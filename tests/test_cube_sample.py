@@ -220,5 +220,6 @@ def test_bad_types():
         sample_cube(np.ones((6, 4, 4, 1)), None, np.ones((1, 3)))
     with pytest.raises(TypeError, match="sampler"):
         sample_cube(cube, "linear", np.ones((1, 3)))
-    with pytest.raises(NotImplementedError, match="max_anisotropy"):
-        sample_cube(cube, Sampler(max_anisotropy=4), np.ones((1, 3)))
+    for sampler in (Sampler(max_anisotropy=4), Sampler(min_filter="ewa"), Sampler(min_filter="sat")):
+        with pytest.raises(NotImplementedError, match="cube maps"):
+            sample_cube(cube, sampler, np.ones((1, 3)))

@@ -68,3 +68,71 @@ def test_bad_hook_arguments():
         EnvironmentLighting(np.ones((6, 4, 4, 3)))
     with pytest.raises(ValueError, match="irradiance_method"):
         EnvironmentLighting(irradiance_method="fast")
+
+
+MIRROR_ONLY = {
+    "name": "mirror-only",
+    "camera": {"position": [0, 1, 3], "look_at": [0, 1, 0], "up": [0, 1, 0], "fov_y": 40, "resolution": [48, 32]},
+    "materials": {"chrome": {"kind": "mirror", "tint": [1, 1, 1]}},
+    "primitives": [{"kind": "sphere", "center": [0, 1, 0], "radius": 1, "material": "chrome"}],
+    "environment": {"source": "sky", "intensity": 2.0},
+    "background": {"kind": "environment"},
+}
+
+
+@pytest.fixture
+def fresh_lighting(monkeypatch):
+    import sampling.envshaders as es
+
+    monkeypatch.setattr(es, "_LIGHTING", {})
+    return es
+
+
+def test_scene_mirror_pixels_are_cube_lookups_and_no_irradiance_is_built(fresh_lighting):
+    from sampling.sample_cube import sample_cube
+    from sampling.scene import render
+
+    r = render(MIRROR_ONLY)
+    light = fresh_lighting._LIGHTING["sky"]
+    assert not light.irradiance_built  # no diffuse material on screen
+    mask = r.rays.prim_id == 0
+    assert mask.sum() > 100 and (~mask).sum() > 100
+    expect = 2.0 * sample_cube(light.environment, None, r.rays.reflected[mask], r.rays.drefl_dx[mask],
+                               r.rays.drefl_dy[mask])
+    np.testing.assert_allclose(r.image[mask], expect, rtol=1e-6)
+    sky = 2.0 * sample_cube(light.environment, None, r.rays.direction[~mask], r.rays.ddir_dx[~mask],
+                            r.rays.ddir_dy[~mask])
+    np.testing.assert_allclose(r.image[~mask], sky, rtol=1e-6)
+    assert (r.lod[mask] > -5).all() and (r.texels[mask] > 0).all()
+
+
+def test_scene_diffuse_pixels_read_the_irradiance_map(fresh_lighting):
+    from sampling.scene import render
+
+    r = render("spheres", size=(64, 48))
+    light = fresh_lighting._LIGHTING["sky"]
+    assert light.irradiance_built
+    clay = r.scene.materials["clay"]
+    mask = r.rays.material_id == r.scene.material_names.index("clay")
+    expect = light.shade_diffuse(r.rays.normal[mask], clay.albedo)
+    np.testing.assert_allclose(r.image[mask], expect, rtol=1e-6)
+
+
+def test_scene_footprint_filters_fall_back_to_trilinear_for_cube_lookups(fresh_lighting):
+    from sampling.scene import render
+
+    plain = render(MIRROR_ONLY)
+    with pytest.warns(UserWarning, match="cube maps"):
+        aniso = render(MIRROR_ONLY, filter="aniso16")
+    np.testing.assert_array_equal(aniso.image, plain.image)
+
+
+def test_scene_without_environment_keeps_the_fallback_shaders(fresh_lighting):
+    from sampling.scene import MIRROR_FALLBACK_GREY, render
+
+    scene = dict(MIRROR_ONLY, background={"kind": "color", "color": [0, 0, 0]})
+    del scene["environment"]
+    r = render(scene)
+    mask = r.rays.prim_id == 0
+    np.testing.assert_allclose(r.image[mask], MIRROR_FALLBACK_GREY)
+    assert not fresh_lighting._LIGHTING

@@ -6,6 +6,8 @@ returns the image with every per-pixel buffer. Scenes load from JSON/TOML (docs/
 name: ``plane``, ``spheres``, ``default``.
 """
 
+# The cube-map module registers the real mirror / diffuse / environment shaders over the fallbacks.
+import sampling.envshaders  # noqa: F401
 from sampling.scene.camera import Camera
 from sampling.scene.loader import EMBEDDED_SCENES, SceneError, load_scene
 from sampling.scene.materials import (

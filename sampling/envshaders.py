@@ -1,0 +1,130 @@
+"""The scene renderer's mirror, diffuse and environment-background shaders (issue 4's registry).
+
+Registered over the scene's flat fallbacks (``sampling.scene.materials``) when this module is
+imported (``sampling.scene`` imports it). Per pixel:
+
+* mirror: the environment cube map at the world-space reflected direction R, LOD from the ray
+  differentials ∂R/∂x, ∂R/∂y (``sample_cube``), times the mirror's tint;
+* diffuse: E(N)·albedo/π from the irradiance map, built the first time a diffuse pixel is shaded;
+* environment background: the cube map along the primary ray, LOD from its differentials.
+
+Everything is scaled by the environment's ``intensity``. One :class:`EnvironmentLighting` per
+environment source is kept (the sky or an equirectangular file resampled to a cube), so the cube
+and its irradiance map are built once per process. The ``--filter`` overrides apply to the cube
+lookups too, except the footprint filters (anisotropic, EWA, SAT), which cube maps do not have
+yet: those lookups use trilinear, with a warning.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import warnings
+
+import numpy as np
+
+from sampling.envlight import EnvironmentLighting
+from sampling.sample_cube import DEFAULT_CUBE_SAMPLER, sample_cube
+from sampling.sampler import Filter, Sampler
+
+_LIGHTING: dict[str, EnvironmentLighting] = {}
+_FALLBACKS: dict[str, object] = {}
+# Cube face size for an equirectangular file: a quarter of its width (one face spans 90°), bounded.
+MAX_FILE_CUBE_SIZE = 512
+
+
+def lighting_for(environment) -> EnvironmentLighting:
+    """The (cached) EnvironmentLighting of a scene ``Environment`` (source "sky" or an image path)."""
+    source = environment.source
+    light = _LIGHTING.get(source)
+    if light is None:
+        if source == "sky":
+            light = EnvironmentLighting()
+        else:
+            from sampling.cube import CubeMap
+            from sampling.envmap import LatLongMap
+
+            env = LatLongMap(source, name=os.path.basename(source))
+            size = int(2 ** np.round(np.log2(max(4.0, env.texture.width / 4))))
+            light = EnvironmentLighting(CubeMap.from_equirect(env, min(size, MAX_FILE_CUBE_SIZE)))
+        _LIGHTING[source] = light
+    return light
+
+
+def cube_sampler(overrides: dict) -> Sampler:
+    """The cube lookups' sampler: trilinear with the render's filter overrides (footprint filters → trilinear)."""
+    sampler = dataclasses.replace(DEFAULT_CUBE_SAMPLER, **overrides) if overrides else DEFAULT_CUBE_SAMPLER
+    if sampler.max_anisotropy > 1.0 or sampler.min_filter in (Filter.EWA, Filter.SAT):
+        warnings.warn(
+            "cube maps have no anisotropic/EWA/SAT filtering yet: mirror and background lookups use trilinear",
+            stacklevel=3,
+        )
+        sampler = dataclasses.replace(
+            sampler, min_filter=Filter.LINEAR_MIPMAP_LINEAR, mag_filter=Filter.LINEAR, max_anisotropy=1.0
+        )
+    return sampler
+
+
+def _lookup(request, direction: str, ddx: str, ddy: str, scale: np.ndarray):
+    from sampling.scene.materials import ShadeResult, to_rgb
+
+    light = lighting_for(request.scene.environment)
+    color, st = sample_cube(
+        light.environment,
+        cube_sampler(request.sampler_overrides),
+        request.buffer(direction),
+        request.buffer(ddx),
+        request.buffer(ddy),
+        stats=True,
+        seamless=light.seamless,
+        precision=request.precision,
+        device=request.device,
+    )
+    rgb = (to_rgb(np.asarray(color, np.float32)) * scale).astype(np.float32)
+    return ShadeResult(rgb, lod=st.lod, texels=st.texels, probes=st.probes, stats=st)
+
+
+def shade_mirror(request):
+    """Mirror pixels: environment at R with ∂R/∂x, ∂R/∂y, times tint and intensity."""
+    env = request.scene.environment
+    if env is None:
+        return _FALLBACKS["mirror"](request)
+    scale = np.asarray(request.material.tint, np.float32) * np.float32(env.intensity)
+    return _lookup(request, "reflected", "drefl_dx", "drefl_dy", scale)
+
+
+def shade_diffuse(request):
+    """Diffuse pixels: E(N)·albedo/π (the irradiance map is built on the first call)."""
+    from sampling.scene.materials import ShadeResult
+
+    env = request.scene.environment
+    if env is None:
+        return _FALLBACKS["diffuse"](request)
+    light = lighting_for(env)
+    rgb = light.shade_diffuse(request.buffer("normal"), request.material.albedo) * np.float32(env.intensity)
+    return ShadeResult(rgb.astype(np.float32))
+
+
+def shade_environment(request):
+    """Background pixels: the environment along the primary ray, LOD from its differentials."""
+    env = request.scene.environment
+    if env is None:
+        return _FALLBACKS["environment"](request)
+    return _lookup(request, "direction", "ddir_dx", "ddir_dy", np.float32(env.intensity))
+
+
+def register_scene_shaders() -> None:
+    """Register the three shaders over the scene's fallbacks (idempotent; the fallbacks are kept)."""
+    from sampling.scene import materials
+
+    for kind, registry in (("mirror", materials.MATERIAL_SHADERS), ("diffuse", materials.MATERIAL_SHADERS),
+                           ("environment", materials.BACKGROUND_SHADERS)):
+        current = registry.get(kind)
+        if current not in (shade_mirror, shade_diffuse, shade_environment):
+            _FALLBACKS[kind] = current
+    materials.register_material_shader("mirror", shade_mirror)
+    materials.register_material_shader("diffuse", shade_diffuse)
+    materials.register_background_shader("environment", shade_environment)
+
+
+register_scene_shaders()
