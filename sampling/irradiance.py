@@ -58,17 +58,43 @@ def _unit_normals(normals: object) -> tuple[np.ndarray, np.ndarray]:
     return n.reshape(-1, 3) / length.reshape(-1, 1), n.shape[:-1]
 
 
+def launch_heavy(kernel, n: int, inputs: list, device) -> None:
+    """Launch over ``n`` items split over every CPU thread, however small ``n`` is.
+
+    One item here is a whole sum over the environment (a normal, or a row of texels), so
+    ``parallel_launch``'s minimum of 4096 items per tile would leave the second core idle; tiles
+    and the start-index convention are the same as there.
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    import warp as wp
+
+    from sampling._launch import cpu_threads, parallel_launch
+
+    dev = wp.get_device(device)
+    tiles = min(cpu_threads(), n)
+    if dev.is_cuda or tiles <= 1:
+        parallel_launch(kernel, n, inputs, device)
+        return
+    bounds = [n * k // tiles for k in range(tiles + 1)]
+
+    def run(k: int) -> None:
+        wp.launch(kernel, dim=bounds[k + 1] - bounds[k], inputs=[*inputs, bounds[k]], device=dev)
+
+    with ThreadPoolExecutor(max_workers=tiles) as pool:
+        list(pool.map(run, range(tiles)))
+
+
 def _launch_per_normal(kernel, normals: np.ndarray, inputs: list, F, device) -> np.ndarray:
     import warp as wp
 
     from sampling._buffers import from_warp, output_array, to_warp
-    from sampling._launch import parallel_launch
 
     dt = np.float32 if F == wp.float32 else np.float64
     out = output_array((len(normals), 4), dt)
     w_out = to_warp(out, wp.types.vector(4, F), device)
     nrm = wp.array(normals.astype(dt), dtype=wp.types.vector(3, F), device=device)
-    parallel_launch(kernel, len(normals), [*inputs, nrm, w_out], device=device)
+    launch_heavy(kernel, len(normals), [*inputs, nrm, w_out], device)
     return from_warp(w_out, out).astype(np.float64)
 
 
@@ -91,7 +117,6 @@ def sh9(cube: object, *, precision: str = "float64", device: str = "cpu") -> np.
     import warp as wp
 
     from sampling._buffers import from_warp, output_array, to_warp
-    from sampling._launch import parallel_launch
     from sampling._warp import init_warp
     from sampling.kernels.irradiance import sh_project_kernel
 
@@ -104,7 +129,7 @@ def sh9(cube: object, *, precision: str = "float64", device: str = "cpu") -> np.
     dt = np.float32 if F == wp.float32 else np.float64
     partials = output_array((9 * rows, 4), dt)
     w_partials = to_warp(partials, wp.types.vector(4, F), device)
-    parallel_launch(sh_project_kernel(F), rows, [rad, dir_omega, s, w_partials], device=device)
+    launch_heavy(sh_project_kernel(F), rows, [rad, dir_omega, s, w_partials], device)
     from_warp(w_partials, partials)
     return partials.astype(np.float64).reshape(rows, 9, 4).sum(axis=0)[:, :c]
 
