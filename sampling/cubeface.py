@@ -49,20 +49,10 @@ def cube_texel_directions(size: int) -> np.ndarray:
 
 
 def check_directions(value: object, name: str, dtype: type = np.float64) -> np.ndarray:
-    """Directions of shape (..., 3), finite (ValueError naming ``name`` otherwise)."""
-    if isinstance(value, (str, bytes)) or value is None:
-        raise TypeError(f"{name}: expected an array of shape (..., 3), got {type(value).__name__}")
-    arr = np.asarray(value)
-    if arr.dtype == object or arr.dtype == np.bool_ or not np.issubdtype(arr.dtype, np.number):
-        raise TypeError(f"{name}: expected real numbers, got dtype {arr.dtype}")
-    if np.iscomplexobj(arr):
-        raise TypeError(f"{name}: expected real numbers, got dtype {arr.dtype}")
-    if arr.ndim == 0 or arr.shape[-1] != 3:
-        raise ValueError(f"{name}: expected shape (..., 3), got {arr.shape}")
-    if arr.size and not np.isfinite(arr).all():
-        bad = int(arr.size - np.count_nonzero(np.isfinite(arr)))
-        raise ValueError(f"{name}: contains {bad} non-finite value(s) (NaN or inf)")
-    return np.ascontiguousarray(arr, dtype=dtype)
+    """Directions of shape (..., 3), finite (the foundation's check, messages naming ``name``)."""
+    from sampling._validate import coordinate_array
+
+    return coordinate_array(value, name, last_dim=3, dtype=dtype)
 
 
 def cube_face_coords(
@@ -81,6 +71,7 @@ def cube_face_coords(
     """
     import warp as wp
 
+    from sampling import _validate
     from sampling._warp import init_warp
     from sampling.kernels.cube import face_coords_kernel
 
@@ -88,8 +79,7 @@ def cube_face_coords(
     dtype = np.float64 if precision == "float64" else np.float32
     d = check_directions(direction, "direction", dtype)
     dd = np.zeros_like(d) if ddir is None else check_directions(ddir, "ddir", dtype)
-    if dd.shape != d.shape:
-        raise ValueError(f"ddir: shape {dd.shape} does not match direction's shape {d.shape}")
+    _validate.matching_shape(dd, "ddir", d.shape, "direction")
     F = wp.float64 if precision == "float64" else wp.float32
     n = d.reshape(-1, 3).shape[0]
     v3, v2 = wp.types.vector(3, F), wp.types.vector(2, F)

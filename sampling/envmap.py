@@ -224,6 +224,7 @@ class SphereMap(_EnvImage):
 
 
 def _sample_env(env: _EnvImage, project, sampler, direction, ddir_dx, ddir_dy, lod, stats, precision):
+    from sampling import _validate
     from sampling.cubeface import check_directions
     from sampling.sample import sample
 
@@ -234,8 +235,7 @@ def _sample_env(env: _EnvImage, project, sampler, direction, ddir_dx, ddir_dy, l
     if ddir_dx is not None:
         derivs = (check_directions(ddir_dx, "ddir_dx"), check_directions(ddir_dy, "ddir_dy"))
         for g, name in zip(derivs, ("ddir_dx", "ddir_dy"), strict=True):
-            if g.shape != d.shape:
-                raise ValueError(f"{name}: shape {g.shape} does not match direction's shape {d.shape}")
+            _validate.matching_shape(g, name, d.shape, "direction")
     zero = ~np.any(d != 0, axis=-1)
     uv, duv = project(np.where(zero[..., None], 1.0, d), derivs)
     res = sample(env.texture, env.sampler_for(sampler), uv, *duv, lod=lod, stats=stats, precision=precision)
