@@ -42,7 +42,7 @@ def test_constant_environment_gives_pi_L(method):
     cube = CubeMap(np.broadcast_to(L, (6, 16, 16, 3)).astype(np.float32))
     irr = irradiance_map(cube, size=4, method=method, precision="float64")
     # SH is exact for a constant (L00 only); brute force carries the cube's midpoint-rule error.
-    tol = 1e-6 if method == "sh" else 2e-3  # SH: the map stores float32
+    tol = 1e-6 if method == "sh" else 5e-4  # SH: the map stores float32; brute: measured 1.7e-4
     np.testing.assert_allclose(irr.faces, np.broadcast_to(np.pi * L, irr.faces.shape), rtol=tol)
 
 
@@ -53,7 +53,7 @@ def test_upper_hemisphere_sky_gives_pi_L_one_plus_cos_over_two():
     n = fibonacci_normals(200)
     e = irradiance_brute(faces, n, precision="float64")[:, 0]
     expected = np.pi * L * (1 + n[:, 1]) / 2
-    np.testing.assert_allclose(e, expected, atol=5e-3 * np.pi * L)
+    np.testing.assert_allclose(e, expected, atol=1e-3 * np.pi * L)  # measured 1.3e-4
 
 
 def test_sh_projection_matches_numpy_reference():
