@@ -28,28 +28,16 @@ from sampling.sampler import Anisotropy, Filter, Wrap
 
 
 @functools.cache
-def aniso_kernel(
-    scheme: Anisotropy,
-    min_filter: Filter,
-    mag_filter: Filter,
-    wrap_u: Wrap,
-    wrap_v: Wrap,
-    precision: str,
-    with_stats: bool,
-):
-    """The anisotropic lookup kernel of one configuration.
+def make_probe_plan(scheme: Anisotropy, precision: str):
+    """``probe_plan(dx, dy, size, max_aniso) -> (N, ρ', d)`` of one scheme (shared with the cube kernel).
 
-    Arguments, in order: texels, levels, q (as for ``sample_kernel``), uv, dx, dy (N vec2, normalised
-    units), size (vec2: W, H of level 0), params (vec4: clamped bias, min_lod, max_lod,
-    max_anisotropy), border, out (N vec4), stats lam (N), probes, texels_read, levels_read (N int32;
-    length 1 and unwritten without stats), start index.
+    dx, dy are derivatives in normalised units, ``size`` scales them to level-0 texels; d is the
+    probe axis in the units of dx, dy and log2 ρ' is λ' before bias and clamps.
     """
     F = scalar_type(precision)
     RATIO_SLACK = 1e-5 if precision == "float32" else 1e-12
-    V2, V4 = vector_types(F)
-    lod = make_lod_funcs(F)
+    V2, _ = vector_types(F)
     (ellipse_axes,) = footprint_funcs(F)
-    gl_filter = make_gl_filter(F, min_filter, mag_filter, wrap_u, wrap_v)
 
     @wp.func
     def probe_plan(dx: V2, dy: V2, size: V2, max_aniso: F):
@@ -82,6 +70,32 @@ def aniso_kernel(
             n = wp.min(wp.ceil(pmax / pmin - slack), cap)
         n = wp.max(n, F(1.0))
         return int(n), pmax / n, d
+
+    return probe_plan
+
+
+@functools.cache
+def aniso_kernel(
+    scheme: Anisotropy,
+    min_filter: Filter,
+    mag_filter: Filter,
+    wrap_u: Wrap,
+    wrap_v: Wrap,
+    precision: str,
+    with_stats: bool,
+):
+    """The anisotropic lookup kernel of one configuration.
+
+    Arguments, in order: texels, levels, q (as for ``sample_kernel``), uv, dx, dy (N vec2, normalised
+    units), size (vec2: W, H of level 0), params (vec4: clamped bias, min_lod, max_lod,
+    max_anisotropy), border, out (N vec4), stats lam (N), probes, texels_read, levels_read (N int32;
+    length 1 and unwritten without stats), start index.
+    """
+    F = scalar_type(precision)
+    V2, V4 = vector_types(F)
+    lod = make_lod_funcs(F)
+    probe_plan = make_probe_plan(scheme, precision)
+    gl_filter = make_gl_filter(F, min_filter, mag_filter, wrap_u, wrap_v)
 
     @wp.kernel(enable_backward=False, module="unique")
     def sample_aniso(
