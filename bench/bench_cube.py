@@ -14,7 +14,7 @@ from sampling.sample_cube import sample_cube
 from sampling.sky import sky_cube
 
 N_LOOKUPS = 512 * 512
-FILTERS = {"bilinear": Sampler(min_filter="linear"), "trilinear": Sampler()}
+FILTERS = {"bilinear": Sampler(min_filter="linear"), "trilinear": Sampler(), "aniso16": Sampler(max_anisotropy=16)}
 
 
 @pytest.fixture(scope="module")
@@ -26,11 +26,9 @@ def lookup_workload():
     return cube, d, rng.normal(size=d.shape) * scale, rng.normal(size=d.shape) * scale
 
 
-@pytest.mark.parametrize("filter_name", [*FILTERS, "aniso16"])
+@pytest.mark.parametrize("filter_name", list(FILTERS))
 @pytest.mark.parametrize("seamless", [True, False])
 def test_cube_lookups(benchmark, lookup_workload, filter_name, seamless):
-    if filter_name == "aniso16":
-        pytest.skip("anisotropic cube filtering comes with the footprint issue (issue 3)")
     cube, d, dx, dy = lookup_workload
     sampler = FILTERS[filter_name]
     sample_cube(cube, sampler, d[:16], dx[:16], dy[:16], seamless=seamless)  # compile, build levels

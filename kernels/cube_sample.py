@@ -12,9 +12,9 @@ Seamless (ARB_seamless_cube_map, GL 4.6 §8.14.2.1): a bilinear tap that falls o
 is read from the adjacent face (``seamless_address``); at a corner, where two indices are off, the
 missing texel is the mean of the three that exist. Not seamless: taps clamp to the face edge.
 
-The per-probe function ``cube_probe(texels, levels, q, face, s, t, lam)`` is where anisotropic
-schemes (issue 3) plug in: they call it N times at directions along the footprint's axis, each probe
-selecting its own face, so probes that cross an edge stay exact.
+The per-probe function ``cube_probe(texels, levels, q, face, s, t, lam)`` is what the anisotropic
+kernel (``cube_aniso_kernel``, the 2D path's probe plan) calls N times along the footprint's axis,
+each probe re-selecting its face when it leaves the centre's; EWA would plug in the same way.
 """
 
 import functools
@@ -22,10 +22,11 @@ from typing import Any
 
 import warp as wp
 
+from sampling.kernels.aniso import make_probe_plan
 from sampling.kernels.cube import cube_funcs
 from sampling.kernels.lod import make_lod_funcs
 from sampling.kernels.texel import make_coord_func, vector_types
-from sampling.sampler import Filter
+from sampling.sampler import Anisotropy, Filter
 
 
 @functools.cache
@@ -252,3 +253,94 @@ def cube_sample_kernel(min_filter: Filter, mag_filter: Filter, seamless: bool, p
             st_levels[tid] = nl
 
     return sample_cube
+
+
+@functools.cache
+def cube_aniso_kernel(
+    scheme: Anisotropy, min_filter: Filter, mag_filter: Filter, seamless: bool, precision: str, with_stats: bool
+) -> Any:
+    """Anisotropic cube lookups: the 2D path's probe plan (kernels/aniso.py) on the face's (s, t).
+
+    ρ, N and λ' come from S·∂(s, t)/∂x, ∂y on the direction's face exactly as for a 2D texture of
+    size S; probe i = 1..N sits at (s, t) + d·(i/(N+1) − ½). A probe that leaves the face is turned
+    back into a direction on the face's plane and re-projected, so it filters the face it lands on
+    (with seamless or clamped taps as configured). N = 1 is the plain cube lookup, bit for bit.
+
+    Arguments: texels, levels, q, dirs, ddx, ddy (N vec3), size (S of level 0), params (vec4:
+    clamped bias, min_lod, max_lod, max_anisotropy), out, stats lam, probes, texels_read,
+    levels_read (N; length 1 and unwritten without stats), start.
+    """
+    F = wp.float32 if precision == "float32" else wp.float64
+    fn = cube_funcs(F)
+    lod = make_lod_funcs(F)
+    V4 = vector_types(F)[1]
+    V2 = fn.vec2
+    probe = make_cube_probe(F, min_filter, mag_filter, seamless)
+    probe_plan = make_probe_plan(scheme, precision)
+
+    @wp.kernel(enable_backward=False, module="unique")
+    def sample_cube_aniso(
+        texels: wp.array(dtype=V4),
+        levels: wp.array(dtype=wp.vec3i),
+        q: int,
+        dirs: wp.array(dtype=fn.vec3),
+        ddx: wp.array(dtype=fn.vec3),
+        ddy: wp.array(dtype=fn.vec3),
+        size: int,
+        params: V4,
+        out: wp.array(dtype=V4),
+        st_lod: wp.array(dtype=F),
+        st_probes: wp.array(dtype=wp.int32),
+        st_texels: wp.array(dtype=wp.int32),
+        st_levels: wp.array(dtype=wp.int32),
+        start: int,
+    ):
+        tid = wp.tid() + start
+        d = dirs[tid]
+        face = fn.cube_face(d)
+        c = V4(F(0.0), F(0.0), F(0.0), F(0.0))
+        n = int(0)  # noqa: UP018 (Warp: a mutable int variable)
+        texels_read = int(0)  # noqa: UP018 (Warp: a mutable int variable)
+        levels_read = int(0)  # noqa: UP018 (Warp: a mutable int variable)
+        lam = params[1]
+        if face >= 0:
+            s, t, ama = fn.face_st(face, d)
+            sz = V2(F(size), F(size))
+            gx = fn.face_st_derivative(face, d, ddx[tid])
+            gy = fn.face_st_derivative(face, d, ddy[tid])
+            lam = lod.clamp_lod(lod.lod_base(lod.rho(gx, gy, sz)), params[0], params[1], params[2])
+            n = 1
+            axis = V2(F(0.0), F(0.0))
+            if lam > F(0.0):
+                n, rho_n, axis = probe_plan(gx, gy, sz, params[3])
+                if n > 1:
+                    lam = lod.clamp_lod(lod.lod_base(rho_n), params[0], params[1], params[2])
+            if wp.isfinite(s) and wp.isfinite(t):
+                if n == 1:
+                    c, texels_read, levels_read = probe(texels, levels, q, face, s, t, lam)
+                else:
+                    # the face's sign of ma: +1 on +X/+Y/+Z (even faces), −1 on the negative ones
+                    ma = F(1.0) - F(2.0) * F(face % 2)
+                    inv = F(1.0) / F(n + 1)
+                    for i in range(1, n + 1):
+                        offset = F(i) * inv - F(0.5)
+                        ps = s + offset * axis[0]
+                        pt = t + offset * axis[1]
+                        pf = face
+                        if ps < F(0.0) or ps > F(1.0) or pt < F(0.0) or pt > F(1.0):
+                            v = fn.face_direction(face, F(2.0) * ps - F(1.0), F(2.0) * pt - F(1.0), ma)
+                            pf = fn.cube_face(v)
+                            ps, pt, pa = fn.face_st(pf, v)
+                        ci, ni, li = probe(texels, levels, q, pf, ps, pt, lam)
+                        c += ci
+                        texels_read += ni
+                        levels_read = wp.max(levels_read, li)
+                    c = c / F(n)
+        out[tid] = c
+        if wp.static(with_stats):
+            st_lod[tid] = lam
+            st_probes[tid] = n
+            st_texels[tid] = texels_read
+            st_levels[tid] = levels_read
+
+    return sample_cube_aniso

@@ -11,8 +11,8 @@ imported (``sampling.scene`` imports it). Per pixel:
 Everything is scaled by the environment's ``intensity``. One :class:`EnvironmentLighting` per
 environment source is kept (the sky or an equirectangular file resampled to a cube), so the cube
 and its irradiance map are built once per process. The ``--filter`` overrides apply to the cube
-lookups too, except the footprint filters (anisotropic, EWA, SAT), which cube maps do not have
-yet: those lookups use trilinear, with a warning.
+lookups too (anisotropic included), except EWA and SAT, which cube maps do not have yet: those
+lookups use trilinear, with a warning.
 """
 
 from __future__ import annotations
@@ -52,16 +52,14 @@ def lighting_for(environment) -> EnvironmentLighting:
 
 
 def cube_sampler(overrides: dict) -> Sampler:
-    """The cube lookups' sampler: trilinear with the render's filter overrides (footprint filters → trilinear)."""
+    """The cube lookups' sampler: trilinear with the render's filter overrides (EWA/SAT → trilinear)."""
     sampler = dataclasses.replace(DEFAULT_CUBE_SAMPLER, **overrides) if overrides else DEFAULT_CUBE_SAMPLER
-    if sampler.max_anisotropy > 1.0 or sampler.min_filter in (Filter.EWA, Filter.SAT):
+    if sampler.min_filter in (Filter.EWA, Filter.SAT):
         warnings.warn(
-            "cube maps have no anisotropic/EWA/SAT filtering yet: mirror and background lookups use trilinear",
+            f"cube maps have no {sampler.min_filter.name} filter yet: mirror and background lookups use trilinear",
             stacklevel=3,
         )
-        sampler = dataclasses.replace(
-            sampler, min_filter=Filter.LINEAR_MIPMAP_LINEAR, mag_filter=Filter.LINEAR, max_anisotropy=1.0
-        )
+        sampler = dataclasses.replace(sampler, min_filter=Filter.LINEAR_MIPMAP_LINEAR, mag_filter=Filter.LINEAR)
     return sampler
 
 

@@ -68,8 +68,10 @@ def sample_cube(
 
     Args:
         cube: the cube map; mip levels are built lazily (all six faces), only up to those read.
-        sampler: filters, LOD bias and clamps (wrap modes do not apply to cube maps: seamless
-            filtering reads across edges, non-seamless clamps to the face edge). None: trilinear.
+        sampler: filters, LOD bias and clamps, anisotropy (``max_anisotropy`` > 1 with derivatives:
+            the 2D path's GL / Vulkan / ellipse probe schemes on the face). Wrap modes do not apply
+            to cube maps: seamless filtering reads across edges, non-seamless clamps to the face
+            edge. None: trilinear.
         direction: (..., 3), any length > 0, finite. The zero vector returns zeros (every channel)
             and reads no texel.
         ddir_dx: (..., 3) ∂direction/∂x per pixel (e.g. the ray differential ∂R/∂x); the LOD is
@@ -79,7 +81,8 @@ def sample_cube(
             lod nor derivatives, λbase = 0. Bias and clamps apply as in GL.
         seamless: ARB_seamless_cube_map filtering (GL 4.6 core's TEXTURE_CUBE_MAP_SEAMLESS);
             False reproduces pre-seamless hardware's seams.
-        stats: also return a :class:`SampleStats` (probes 1, texels read, levels read).
+        stats: also return a :class:`SampleStats` (λ, probes, texels read, levels read; 0 probes and
+            texels for the zero vector).
         precision: ``"float32"`` (default) or ``"float64"`` kernel arithmetic.
         device: Warp device.
 
@@ -91,22 +94,21 @@ def sample_cube(
         TypeError: wrong argument types.
         ValueError: wrong shapes, non-finite directions/derivatives/lod (naming the argument), both
             lod and derivatives, only one derivative.
-        NotImplementedError: ``max_anisotropy > 1``, ``min_filter`` "ewa" or "sat" (the footprint
-            filters exist for 2D textures; for cube maps they plug into ``make_cube_probe``).
+        NotImplementedError: ``min_filter`` "ewa" or "sat" (2D only so far; a cube EWA would plug
+            into ``make_cube_probe`` as the anisotropic kernel does).
     """
     import warp as wp
 
-    from sampling.kernels.cube_sample import cube_sample_kernel
+    from sampling.kernels.cube_sample import cube_aniso_kernel, cube_sample_kernel
 
     if not isinstance(cube, CubeMap):
         raise TypeError(f"cube: expected sampling.CubeMap, got {type(cube).__name__}")
     sampler = DEFAULT_CUBE_SAMPLER if sampler is None else sampler
     if not isinstance(sampler, Sampler):
         raise TypeError(f"sampler: expected sampling.Sampler, got {type(sampler).__name__}")
-    if sampler.max_anisotropy > 1.0 or sampler.min_filter in (Filter.EWA, Filter.SAT):
+    if sampler.min_filter in (Filter.EWA, Filter.SAT):
         raise NotImplementedError(
-            "sampler: anisotropic, EWA and SAT filtering are not implemented for cube maps yet "
-            f"(got min_filter={sampler.min_filter.name.lower()!r}, max_anisotropy={sampler.max_anisotropy})"
+            f"sampler: min_filter={sampler.min_filter.name.lower()!r} is not implemented for cube maps yet"
         )
     if not isinstance(seamless, (bool, np.bool_)):
         raise TypeError(f"seamless: expected a bool, got {type(seamless).__name__}")
@@ -133,17 +135,25 @@ def sample_cube(
             num_levels = levels_needed(sampler, lam_max, cube.num_levels - 1)
     storage = cube.storage(num_levels, precision, device)
 
+    aniso = sampler.max_anisotropy > 1.0 and ddir_dx is not None
     out = output_array((n, 4), dtype)
-    st = [output_array((n if stats else 1,), t) for t in (dtype, np.int32, np.int32)]
+    # stats: λ, probes (aniso only), texels read, levels read
+    st = [output_array((n if stats else 1,), t) for t in (dtype, np.int32, np.int32, np.int32)]
     if n:
-        kernel = cube_sample_kernel(sampler.min_filter, sampler.mag_filter, bool(seamless), precision, stats)
         w_out = to_warp(out, V4, device)
-        w_st = [to_warp(a, t, device) for a, t in zip(st, (F, wp.int32, wp.int32), strict=True)]
-        inputs = [
-            storage.texels, storage.levels, storage.num_levels - 1,
-            to_warp(d.reshape(n, 3), V3, device), to_warp(lam_base, F, device), stride,
-            V4(bias, sampler.min_lod, sampler.max_lod, 0.0), w_out, *w_st,
-        ]  # fmt: skip
+        w_st = [to_warp(a, t, device) for a, t in zip(st, (F, wp.int32, wp.int32, wp.int32), strict=True)]
+        head = [storage.texels, storage.levels, storage.num_levels - 1, to_warp(d.reshape(n, 3), V3, device)]
+        if aniso:
+            kernel = cube_aniso_kernel(sampler.anisotropy, sampler.min_filter, sampler.mag_filter, bool(seamless),
+                                       precision, stats)  # fmt: skip
+            derivs = [to_warp(check_directions(g, name, dtype).reshape(n, 3), V3, device)
+                      for g, name in ((ddir_dx, "ddir_dx"), (ddir_dy, "ddir_dy"))]  # fmt: skip
+            params = V4(bias, sampler.min_lod, sampler.max_lod, sampler.max_anisotropy)
+            inputs = [*head, *derivs, cube.size, params, w_out, *w_st]
+        else:
+            kernel = cube_sample_kernel(sampler.min_filter, sampler.mag_filter, bool(seamless), precision, stats)
+            lod_params = V4(bias, sampler.min_lod, sampler.max_lod, 0.0)
+            inputs = [*head, to_warp(lam_base, F, device), stride, lod_params, w_out, w_st[0], *w_st[2:]]
         parallel_launch(kernel, n, inputs, device)
         from_warp(w_out, out)
         for w, a in zip(w_st, st, strict=True):
@@ -151,9 +161,13 @@ def sample_cube(
     colours = out[:, : cube.channels].reshape(shape + (cube.channels,))
     if not stats:
         return colours
+    if aniso:
+        probes = st[1].reshape(shape)
+    else:
+        probes = np.where(np.any(d.reshape(-1, 3) != 0, axis=-1), 1, 0).astype(np.int32).reshape(shape)
     return colours, SampleStats(
         lod=st[0].reshape(shape).astype(np.float32),
-        probes=np.ones(shape, dtype=np.int32),
-        texels=st[1].reshape(shape),
-        levels=st[2].reshape(shape),
+        probes=probes,
+        texels=st[2].reshape(shape),
+        levels=st[3].reshape(shape),
     )

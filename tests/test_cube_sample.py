@@ -220,6 +220,48 @@ def test_bad_types():
         sample_cube(np.ones((6, 4, 4, 1)), None, np.ones((1, 3)))
     with pytest.raises(TypeError, match="sampler"):
         sample_cube(cube, "linear", np.ones((1, 3)))
-    for sampler in (Sampler(max_anisotropy=4), Sampler(min_filter="ewa"), Sampler(min_filter="sat")):
+    for sampler in (Sampler(min_filter="ewa"), Sampler(min_filter="sat")):
         with pytest.raises(NotImplementedError, match="cube maps"):
             sample_cube(cube, sampler, np.ones((1, 3)))
+
+
+@pytest.mark.parametrize("scheme", ["gl", "vulkan", "ellipse"])
+@pytest.mark.parametrize("min_filter,seamless", [("linear_mipmap_linear", True), ("nearest_mipmap_linear", False)])
+def test_anisotropic_lookups_match_reference(device, scheme, min_filter, seamless):
+    from cube_ref import cube_aniso_sample
+
+    rng = np.random.default_rng([["gl", "vulkan", "ellipse"].index(scheme), int(seamless)])
+    cube, levels = distinct_cube(rng, 16)
+    n = 300
+    d = random_dirs(rng, n)
+    r = np.linalg.norm(d, axis=1, keepdims=True)
+    # anisotropic footprints: a long and a short axis, random orientation in direction space
+    major = r * 2.0 ** rng.uniform(-7, -2, size=(n, 1))
+    ratio = 2.0 ** rng.uniform(0, 5, size=(n, 1))
+    ddx, ddy = rng.normal(size=d.shape) * major, rng.normal(size=d.shape) * major / ratio
+    sampler = Sampler(min_filter=min_filter, max_anisotropy=8.0, anisotropy=scheme, lod_bias=0.25)
+    got, st = sample_cube(cube, sampler, d, ddx, ddy, seamless=seamless, stats=True, precision="float64",
+                          device=device)
+    want, probes, lam = cube_aniso_sample(levels, d, ddx, ddy, scheme, 8.0, 0.25, min_filter, "linear", seamless)
+    # λ from the finite-difference reference can round across an integer N boundary: compare the rest
+    same = st.probes == probes
+    assert same.mean() > 0.97 and (probes > 1).mean() > 0.3
+    np.testing.assert_allclose(st.lod[same], lam[same], atol=1e-6)
+    np.testing.assert_allclose(got[same], want[same], atol=1e-6)
+
+
+def test_isotropic_footprint_gives_exactly_the_trilinear_result():
+    from sampling.cubeface import face_st_axes
+
+    rng = np.random.default_rng(9)
+    cube, _ = distinct_cube(rng, 16)
+    faces = np.repeat(np.arange(6), 40)
+    st_ = rng.uniform(0.47, 0.53, size=(len(faces), 2))  # near the centre the projection is isotropic
+    d = np.stack([face_texel_direction(f, s, t) for f, (s, t) in zip(faces, st_, strict=True)])
+    scale = 2.0 ** rng.uniform(-6, 0, size=(len(faces), 1))
+    ddx = np.stack([face_st_axes(f)[0] for f in faces]) * scale
+    ddy = np.stack([face_st_axes(f)[1] for f in faces]) * scale
+    aniso, st = sample_cube(cube, Sampler(max_anisotropy=16), d, ddx, ddy, stats=True)
+    plain = sample_cube(cube, Sampler(), d, ddx, ddy)
+    assert (st.probes == 1).all() and (st.lod > 0).mean() > 0.5
+    np.testing.assert_array_equal(aniso, plain)

@@ -118,13 +118,20 @@ def test_scene_diffuse_pixels_read_the_irradiance_map(fresh_lighting):
     np.testing.assert_allclose(r.image[mask], expect, rtol=1e-6)
 
 
-def test_scene_footprint_filters_fall_back_to_trilinear_for_cube_lookups(fresh_lighting):
+def test_scene_filters_apply_to_cube_lookups_and_ewa_falls_back(fresh_lighting):
+    import warnings
+
     from sampling.scene import render
 
     plain = render(MIRROR_ONLY)
-    with pytest.warns(UserWarning, match="cube maps"):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
         aniso = render(MIRROR_ONLY, filter="aniso16")
-    np.testing.assert_array_equal(aniso.image, plain.image)
+    mirror = aniso.rays.prim_id == 0
+    assert (aniso.probes[mirror] > 1).any()  # the sphere's rim is anisotropic
+    with pytest.warns(UserWarning, match="cube maps"):
+        ewa = render(MIRROR_ONLY, filter="ewa")
+    np.testing.assert_array_equal(ewa.image, plain.image)
 
 
 def test_scene_without_environment_keeps_the_fallback_shaders(fresh_lighting):
