@@ -12,8 +12,7 @@ import weakref
 import numpy as np
 
 from sampling import _validate
-from sampling._buffers import from_warp, output_array, to_warp
-from sampling._launch import parallel_launch
+from sampling._buffers import to_warp
 from sampling.sampler import Filter, Sampler, Wrap
 
 _SAT_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -35,7 +34,7 @@ def sample_footprint(texture, sampler: Sampler, uv, duv_dx, duv_dy, *, stats: bo
     import warp as wp
 
     from sampling.kernels.sample2d import scalar_type
-    from sampling.sample import SampleStats, clamped_bias, levels_needed, lod_base_array
+    from sampling.sample import LookupOutputs, SampleStats, clamped_bias, levels_for, lod_base_array
 
     if duv_dx is None:
         raise ValueError(f"duv_dx: min_filter={sampler.min_filter.name.lower()!r} needs the derivatives")
@@ -56,57 +55,46 @@ def sample_footprint(texture, sampler: Sampler, uv, duv_dx, duv_dy, *, stats: bo
         num_levels = chain.num_levels  # the texel bound may push any lookup to any coarser level
     elif f == Filter.SAT:
         num_levels = 1
+    else:  # λ' <= λ: the isotropic λ bounds the levels read
+        lam_base, _ = lod_base_array(texture, shape, duv_dx, duv_dy, None, dtype, device)
+        num_levels = levels_for(sampler, lam_base, chain.num_levels - 1, dtype)
+    outputs = LookupOutputs(n, precision, device, "fiiii" if f == Filter.EWA else "fiii", stats)
+    size = V2(float(texture.width), float(texture.height))
+    params = V4(bias, sampler.min_lod, sampler.max_lod, sampler.max_anisotropy)
+    common = [to_warp(uv.reshape(n, 2), V2, device), to_warp(dx.reshape(n, 2), V2, device),
+              to_warp(dy.reshape(n, 2), V2, device), size, params]  # fmt: skip
+    if f == Filter.SAT:
+        from sampling.kernels.sat import sat_kernel
+
+        table = sat_table(texture, sampler.wrap_u, sampler.wrap_v, device)
+        kernel = sat_kernel(sampler.wrap_u, sampler.wrap_v, precision, stats)
+        inputs = [table, texture.width, texture.height, *common, wp.vec4d(*sampler.border_color)]
     else:
-        num_levels = 1
-        if n and sampler.uses_mipmaps:  # λ' <= λ: the isotropic λ bounds the levels read
-            lam_base, _ = lod_base_array(texture, shape, duv_dx, duv_dy, None, dtype, device)
-            lam_max = float(np.clip(dtype(np.max(lam_base)) + dtype(bias), sampler.min_lod, sampler.max_lod))
-            num_levels = levels_needed(sampler, lam_max, chain.num_levels - 1)
-    out = output_array((n, 4), dtype)
-    m = n if stats else 1
-    st = [output_array((m,), t) for t in (dtype, np.int32, np.int32, np.int32, np.int32)]
-    if n:
-        w_out = to_warp(out, V4, device)
-        w_st = [to_warp(a, t, device) for a, t in zip(st, (F, wp.int32, wp.int32, wp.int32, wp.int32), strict=True)]
-        size = V2(float(texture.width), float(texture.height))
-        params = V4(bias, sampler.min_lod, sampler.max_lod, sampler.max_anisotropy)
-        common = [to_warp(uv.reshape(n, 2), V2, device), to_warp(dx.reshape(n, 2), V2, device),
-                  to_warp(dy.reshape(n, 2), V2, device), size, params]  # fmt: skip
-        if f == Filter.SAT:
-            from sampling.kernels.sat import sat_kernel
+        storage = chain.storage(num_levels, precision, device)
+        head = [storage.texels, storage.levels, storage.num_levels - 1]
+        if f == Filter.EWA:
+            from sampling.kernels.ewa import ewa_kernel
 
-            table = sat_table(texture, sampler.wrap_u, sampler.wrap_v, device)
-            kernel = sat_kernel(sampler.wrap_u, sampler.wrap_v, precision, stats)
-            inputs = [table, texture.width, texture.height, *common, wp.vec4d(*sampler.border_color)]
-            inputs += [w_out, *w_st[:4]]
+            kernel = ewa_kernel(sampler.wrap_u, sampler.wrap_v, precision, stats)
+            inputs = [*head, *common, sampler.ewa_max_texels, V4(*sampler.border_color)]
         else:
-            storage = chain.storage(num_levels, precision, device)
-            head = [storage.texels, storage.levels, storage.num_levels - 1]
-            if f == Filter.EWA:
-                from sampling.kernels.ewa import ewa_kernel
+            from sampling.kernels.aniso import aniso_kernel
 
-                kernel = ewa_kernel(sampler.wrap_u, sampler.wrap_v, precision, stats)
-                inputs = [*head, *common, sampler.ewa_max_texels, V4(*sampler.border_color), w_out, *w_st]
-            else:
-                from sampling.kernels.aniso import aniso_kernel
-
-                kernel = aniso_kernel(
-                    sampler.anisotropy, f, sampler.mag_filter, sampler.wrap_u, sampler.wrap_v, precision, stats
-                )
-                inputs = [*head, *common, V4(*sampler.border_color), w_out, *w_st[:4]]
-        parallel_launch(kernel, n, inputs, device)
-        from_warp(w_out, out)
-        for w, a in zip(w_st, st, strict=True):
-            from_warp(w, a)
-    colours = out[:, : texture.channels].reshape(shape + (texture.channels,))
+            kernel = aniso_kernel(
+                sampler.anisotropy, f, sampler.mag_filter, sampler.wrap_u, sampler.wrap_v, precision, stats
+            )
+            inputs = [*head, *common, V4(*sampler.border_color)]
+    outputs.launch(kernel, n, inputs, device)
+    colours = outputs.colours(texture, shape)
     if not stats:
         return colours
+    lam, probes, texels, levels, *coarser = outputs.stats
     return colours, SampleStats(
-        lod=st[0].reshape(shape).astype(np.float32),
-        probes=st[1].reshape(shape),
-        texels=st[2].reshape(shape),
-        levels=st[3].reshape(shape),
-        coarser=st[4].reshape(shape) if f == Filter.EWA else None,
+        lod=lam.reshape(shape).astype(np.float32),
+        probes=probes.reshape(shape),
+        texels=texels.reshape(shape),
+        levels=levels.reshape(shape),
+        coarser=coarser[0].reshape(shape) if coarser else None,
     )
 
 

@@ -15,7 +15,7 @@ from sampling import _validate
 from sampling._buffers import from_warp, output_array, to_warp
 from sampling._launch import parallel_launch
 from sampling._warp import init_warp
-from sampling.sampler import Filter, Sampler
+from sampling.sampler import Sampler
 from sampling.texture import Texture
 
 PRECISIONS = ("float32", "float64")
@@ -58,6 +58,53 @@ def levels_needed(sampler: Sampler, lam_max: float, q: int) -> int:
         d1 = int(np.floor(lam_max))
         return d1 + (2 if lam_max > d1 else 1)
     return min(max(int(np.ceil(lam_max + 0.5)) - 1, 0), q) + 1
+
+
+def levels_for(sampler: Sampler, lam_base: np.ndarray, q: int, dtype: type) -> int:
+    """Levels a lookup reads given its λbase values, rounding λbase + bias as the kernel does."""
+    if lam_base.size == 0 or not sampler.uses_mipmaps:
+        return 1
+    lam_max = dtype(np.max(lam_base)) + dtype(clamped_bias(sampler))
+    return levels_needed(sampler, float(np.clip(lam_max, sampler.min_lod, sampler.max_lod)), q)
+
+
+class LookupOutputs:
+    """What a lookup kernel writes: colours (N vec4) and per-sample stats, on the host and as Warp views.
+
+    Args:
+        n: number of samples.
+        precision: "float32" or "float64" (the colour and float stats' type).
+        device: Warp device.
+        stat_types: one letter per stats buffer, in kernel order: "f" (float λ) or "i" (int32 count).
+        with_stats: allocate full stats buffers (else length-1 buffers the kernel does not write).
+    """
+
+    def __init__(self, n: int, precision: str, device, stat_types: str, with_stats: bool):
+        import warp as wp
+
+        from sampling.kernels.sample2d import scalar_type
+
+        F = scalar_type(precision)
+        dtype = np.float32 if precision == "float32" else np.float64
+        self.colour = output_array((n, 4), dtype)
+        m = n if with_stats else 1
+        self.stats = [output_array((m,), dtype if t == "f" else np.int32) for t in stat_types]
+        self._host = [self.colour, *self.stats]
+        self._warp = [to_warp(self.colour, wp.types.vector(4, F), device)]
+        for a, t in zip(self.stats, stat_types, strict=True):
+            self._warp.append(to_warp(a, F if t == "f" else wp.int32, device))
+
+    def launch(self, kernel, n: int, inputs: list, device) -> None:
+        """Launch ``kernel`` on ``inputs`` followed by these buffers, then bring the results to the host."""
+        if n == 0:
+            return
+        parallel_launch(kernel, n, [*inputs, *self._warp], device)
+        for warr, host in zip(self._warp, self._host, strict=True):
+            from_warp(warr, host)
+
+    def colours(self, texture: Texture, shape: tuple) -> np.ndarray:
+        """The colours as (*shape, C), C the texture's channels."""
+        return self.colour[:, : texture.channels].reshape(shape + (texture.channels,))
 
 
 def lod_base_array(
@@ -160,42 +207,22 @@ def sample(
 
     lam_base, stride = lod_base_array(texture, shape, duv_dx, duv_dy, lod, dtype, device)
     chain = texture.mipmaps()
-    bias = clamped_bias(sampler)
-    num_levels = 1
-    if n and sampler.uses_mipmaps:
-        lam_max = dtype(np.max(lam_base)) + dtype(bias)  # the kernel's own rounding of λbase + bias
-        lam_max = float(np.clip(lam_max, sampler.min_lod, sampler.max_lod))
-        num_levels = levels_needed(sampler, lam_max, chain.num_levels - 1)
-    storage = chain.storage(num_levels, precision, device)
-
-    out = output_array((n, 4), dtype)
-    want = stats
-    st = [output_array((n if want else 1,), t) for t in (dtype, np.int32, np.int32)]
-    if n:
-        kernel = sample_kernel(
-            sampler.min_filter, sampler.mag_filter, sampler.wrap_u, sampler.wrap_v, precision, want
-        )
-        w_out = to_warp(out, V4, device)
-        w_st = [to_warp(a, t, device) for a, t in zip(st, (F, wp.int32, wp.int32), strict=True)]
-        inputs = [
-            storage.texels, storage.levels, storage.num_levels - 1,
-            to_warp(uv.reshape(n, 2), V2, device), to_warp(lam_base, F, device), stride,
-            V4(bias, sampler.min_lod, sampler.max_lod, 0.0), V4(*sampler.border_color),
-            w_out, *w_st,
-        ]  # fmt: skip
-        parallel_launch(kernel, n, inputs, device)
-        from_warp(w_out, out)
-        for w, a in zip(w_st, st, strict=True):
-            from_warp(w, a)
-    colours = out[:, : texture.channels].reshape(shape + (texture.channels,))
+    storage = chain.storage(levels_for(sampler, lam_base, chain.num_levels - 1, dtype), precision, device)
+    outputs = LookupOutputs(n, precision, device, "fii", stats)
+    kernel = sample_kernel(sampler.min_filter, sampler.mag_filter, sampler.wrap_u, sampler.wrap_v, precision, stats)
+    inputs = [
+        storage.texels, storage.levels, storage.num_levels - 1,
+        to_warp(uv.reshape(n, 2), V2, device), to_warp(lam_base, F, device), stride,
+        V4(clamped_bias(sampler), sampler.min_lod, sampler.max_lod, 0.0), V4(*sampler.border_color),
+    ]  # fmt: skip
+    outputs.launch(kernel, n, inputs, device)
+    colours = outputs.colours(texture, shape)
     if not stats:
         return colours
+    lam, texels, levels = outputs.stats
     return colours, SampleStats(
-        lod=st[0].reshape(shape).astype(np.float32),
+        lod=lam.reshape(shape).astype(np.float32),
         probes=np.ones(shape, dtype=np.int32),
-        texels=st[1].reshape(shape),
-        levels=st[2].reshape(shape),
+        texels=texels.reshape(shape),
+        levels=levels.reshape(shape),
     )
-
-
-__all__ = ["SampleStats", "sample", "Filter"]
