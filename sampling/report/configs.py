@@ -82,7 +82,7 @@ def available_configs() -> list[FilterConfig]:
             )
     configs.append(
         FilterConfig(
-            "trilinear-seams",
+            "cube-clamped",
             "cube",
             trilinear,
             seamless=False,

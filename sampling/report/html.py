@@ -110,7 +110,7 @@ def write_index(path: str, report: dict, pictures: dict) -> None:
         parts.append(_figure(pics["image"], f"{r['name']} (RMSE {_fmt(r['rmse'])})", shown))
         parts.append(_figure(pics["error"], "|error| heatmap", shown))
         parts.append(_figure(pics["lod"], "λ map", shown))
-        parts.append(_figure(pics["texels"], "texels read per pixel", shown))
+        parts.append(_figure(pics["texels"], "texels read per pixel (log scale)", shown))
         if "probes" in pics:
             parts.append(_figure(pics["probes"], "probes per pixel", shown))
         for src, caption in pics.get("crops", []):

@@ -90,7 +90,11 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
         put(name, rgb)
         put(f"{name}_error", images.false_colour(r.error_map, 0.0, max_err, "inferno"))
         put(f"{name}_lod", images.false_colour(r.lod, lod_lo, lod_hi, "viridis", mask=np.isfinite(r.lod)))
-        put(f"{name}_texels", images.false_colour(r.texels, 0, max_texels, "magma", mask=worked))
+        # log scale: texel counts span 1 (nearest) to thousands (EWA at the horizon)
+        put(
+            f"{name}_texels",
+            images.false_colour(np.log2(1.0 + r.texels), 0, np.log2(1.0 + max_texels), "magma", mask=worked),
+        )
         put(f"{name}_probes", images.false_colour(r.probes, 0, max_probes, "cividis", mask=worked))
         for k, (box, label) in enumerate(boxes):
             put(f"{name}_crop{k}", images.zoom(rgb, box, CROP_SCALE))
