@@ -223,7 +223,7 @@ class SphereMap(_EnvImage):
     """A GL sphere map (S, S, C); texels outside the unit disc are never the nearest to a direction."""
 
 
-def _sample_env(env: _EnvImage, project, sampler, direction, ddir_dx, ddir_dy, lod, stats, precision):
+def _sample_env(env: _EnvImage, project, sampler, direction, ddir_dx, ddir_dy, lod, stats, precision, device):
     from sampling import _validate
     from sampling.cubeface import check_directions
     from sampling.sample import sample
@@ -238,14 +238,25 @@ def _sample_env(env: _EnvImage, project, sampler, direction, ddir_dx, ddir_dy, l
             _validate.matching_shape(g, name, d.shape, "direction")
     zero = ~np.any(d != 0, axis=-1)
     uv, duv = project(np.where(zero[..., None], 1.0, d), derivs)
-    res = sample(env.texture, env.sampler_for(sampler), uv, *duv, lod=lod, stats=stats, precision=precision)
+    res = sample(
+        env.texture, env.sampler_for(sampler), uv, *duv, lod=lod, stats=stats, precision=precision, device=device
+    )
     colours = res[0] if stats else res
     colours[zero] = 0.0
     return res
 
 
 def sample_latlong(
-    env: LatLongMap, sampler, direction, ddir_dx=None, ddir_dy=None, *, lod=None, stats=False, precision="float32"
+    env: LatLongMap,
+    sampler,
+    direction,
+    ddir_dx=None,
+    ddir_dy=None,
+    *,
+    lod=None,
+    stats=False,
+    precision="float32",
+    device="cpu",
 ):
     """Look up a lat-long map in ``direction`` (same arguments and results as :func:`sample_cube`).
 
@@ -255,16 +266,25 @@ def sample_latlong(
     """
     if not isinstance(env, LatLongMap):
         raise TypeError(f"env: expected sampling.LatLongMap, got {type(env).__name__}")
-    return _sample_env(env, direction_to_latlong, sampler, direction, ddir_dx, ddir_dy, lod, stats, precision)
+    return _sample_env(env, direction_to_latlong, sampler, direction, ddir_dx, ddir_dy, lod, stats, precision, device)
 
 
 def sample_sphere(
-    env: SphereMap, sampler, direction, ddir_dx=None, ddir_dy=None, *, lod=None, stats=False, precision="float32"
+    env: SphereMap,
+    sampler,
+    direction,
+    ddir_dx=None,
+    ddir_dy=None,
+    *,
+    lod=None,
+    stats=False,
+    precision="float32",
+    device="cpu",
 ):
     """Look up a sphere map in ``direction`` (as :func:`sample_latlong`, through ``direction_to_sphere``)."""
     if not isinstance(env, SphereMap):
         raise TypeError(f"env: expected sampling.SphereMap, got {type(env).__name__}")
-    return _sample_env(env, direction_to_sphere, sampler, direction, ddir_dx, ddir_dy, lod, stats, precision)
+    return _sample_env(env, direction_to_sphere, sampler, direction, ddir_dx, ddir_dy, lod, stats, precision, device)
 
 
 def sphere_map_from_cube(cube, size: int, *, sampler=None) -> SphereMap:

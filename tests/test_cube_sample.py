@@ -265,3 +265,18 @@ def test_isotropic_footprint_gives_exactly_the_trilinear_result():
     plain = sample_cube(cube, Sampler(), d, ddx, ddy)
     assert (st.probes == 1).all() and (st.lod > 0).mean() > 0.5
     np.testing.assert_array_equal(aniso, plain)
+
+
+def test_anisotropic_float32_agrees_with_float64():
+    rng = np.random.default_rng(21)
+    cube, _ = distinct_cube(rng, 32)
+    d = random_dirs(rng, 400)
+    r = np.linalg.norm(d, axis=1, keepdims=True)
+    ddx = rng.normal(size=d.shape) * r * 2.0**-4
+    ddy = rng.normal(size=d.shape) * r * 2.0**-8
+    sampler = Sampler(max_anisotropy=16)
+    c32, s32 = sample_cube(cube, sampler, d, ddx, ddy, stats=True)
+    c64, s64 = sample_cube(cube, sampler, d, ddx, ddy, stats=True, precision="float64")
+    same = s32.probes == s64.probes
+    assert same.mean() > 0.98 and (s64.probes > 4).mean() > 0.5
+    np.testing.assert_allclose(c32[same], c64[same], atol=2e-4)
