@@ -100,6 +100,27 @@ def write_index(path: str, report: dict, pictures: dict) -> None:
         parts.append(f"<tr{cls}>{cells}</tr>")
     parts.append("</table><p>Bold: on the Pareto front (no other filter is both faster and more accurate).</p>")
 
+    profiled = [r for r in results if "rmse_vs_spec" in r]
+    if profiled:
+        parts.append(
+            "<h2>Implementation profiles</h2><p>Each profile against the exact (spec) path of the same "
+            "filter and against the ground truth, with what its shortcuts save.</p><table><tr>"
+        )
+        heads = ["profile", "spec run", "RMSE vs spec", "RMSE vs truth", "texels/px", "texels saved/px", "time (s)"]
+        parts += [f"<th>{h}</th>" for h in heads] + ["</tr>"]
+        for r in profiled:
+            vals = [
+                r["name"],
+                r["spec_name"],
+                r["rmse_vs_spec"],
+                r["rmse"],
+                r["texels_per_pixel"],
+                r["texels_saved_vs_spec"],
+                r["time_s"],
+            ]
+            parts.append("<tr>" + "".join(f"<td class='num'>{_fmt(v)}</td>" for v in vals) + "</tr>")
+        parts.append("</table>")
+
     parts.append("<h2>Images</h2>")
     for r in results:
         pics = pictures[r["name"]]

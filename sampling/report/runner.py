@@ -100,6 +100,21 @@ def skipped_work(base) -> dict[str, str]:
     return notes
 
 
+def compare_with_spec(runs: list[ConfigRun]) -> None:
+    """Give each profile run its RMSE against the exact (``spec``) run of the same filter fields."""
+    for r in runs:
+        if "profile" not in r.config.sampler:
+            continue
+        spec_fields = {k: v for k, v in r.config.sampler.items() if k != "profile"}
+        spec = next(
+            (s for s in runs if s.config.sampler == spec_fields and s.config.seamless == r.config.seamless), None
+        )
+        if spec is not None:
+            r.numbers["spec_name"] = spec.config.name
+            r.numbers["rmse_vs_spec"] = metrics.rmse(r.image, spec.image)
+            r.numbers["texels_saved_vs_spec"] = spec.numbers["texels_per_pixel"] - r.numbers["texels_per_pixel"]
+
+
 def versions() -> dict[str, str]:
     """Versions of texsim and what it runs on, for the report."""
     import warp as wp
@@ -182,6 +197,7 @@ def run_comparison(
                 config, image, result.lod, result.texels, result.probes, numbers, np.abs(image - tv).mean(axis=-1)
             )
         )
+    compare_with_spec(runs)
     settings = {
         "width": int(base.image.shape[1]),
         "height": int(base.image.shape[0]),
