@@ -74,7 +74,7 @@ def _lookup(request, direction: str, ddx: str, ddy: str, scale: np.ndarray):
         request.buffer(ddx),
         request.buffer(ddy),
         stats=True,
-        seamless=light.seamless,
+        seamless=light.seamless and request.seamless,
         precision=request.precision,
         device=request.device,
     )

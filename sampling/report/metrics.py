@@ -1,5 +1,9 @@
 """Image error metrics against the ground truth, in linear light unless said otherwise.
 
+Reports measure errors on :func:`display_range` images: linear values clamped to [0, 1], what a
+display shows. An HDR environment's sun (radiance ~10^4) would otherwise make a handful of
+mirror pixels the whole RMSE and hide every filter's difference everywhere else.
+
 RMSE and PSNR are computed here (they are one line each); SSIM comes from scikit-image and FLIP
 from NVIDIA's flip-evaluator, both maintained implementations of published metrics, so texsim
 does not carry its own versions of them.
@@ -12,6 +16,11 @@ import math
 import numpy as np
 
 from sampling.texture import linear_to_srgb
+
+
+def display_range(image: np.ndarray) -> np.ndarray:
+    """Linear values clamped to the displayable [0, 1], float64."""
+    return np.clip(np.asarray(image, np.float64), 0.0, 1.0)
 
 
 def rmse(image: np.ndarray, truth: np.ndarray, mask: np.ndarray | None = None) -> float:

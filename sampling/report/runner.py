@@ -84,20 +84,36 @@ def skipped_work(base) -> dict[str, str]:
     from sampling.scene.materials import Textured
 
     notes: dict[str, str] = {}
-    hit = base.rays.prim_id >= 0
-    notes["pixels with no texture work"] = f"{int((~hit).sum())} of {hit.size} (the ray hit nothing)"
+    idle = base.texels == 0
+    notes["pixels with no texture work"] = f"{int(idle.sum())} of {idle.size} read no texels (no filtered lookup)"
     for name, m in base.scene.materials.items():
         if name not in base.shaded:
             notes[f"material {name}"] = "not on screen: no lookups, nothing built"
         elif isinstance(m, Textured):
-            chain = m.texture.mipmaps()
-            notes[f"mip levels of {name}"] = (
-                f"{chain.built} of {chain.num_levels} built; "
-                f"levels {chain.built}..{chain.num_levels - 1} were never read"
-            )
-    for key, value in getattr(base, "skipped", {}).items():
-        notes[key] = value
+            notes[f"mip levels of {name}"] = _levels_note(m.texture.mipmaps())
+    env = base.scene.environment
+    if env is None:
+        notes["environment"] = "none in this scene: no cube map and no irradiance map were built"
+    else:
+        from sampling.envshaders import lighting_for
+
+        light = lighting_for(env)
+        if light._environment is None:  # noqa: SLF001 - the sky is made on first use
+            notes["environment cube map"] = "not built: no pixel looked it up"
+        else:
+            chain = light.environment.chains()[0]
+            notes["environment cube map"] = f"6 x {light.environment.size}²; per face {_levels_note(chain)}"
+        notes["irradiance map"] = (
+            f"built ({light.irradiance_method}, 6 x {light.irradiance_size}²): diffuse pixels are on screen"
+            if light.irradiance_built
+            else "not built: no diffuse pixel on screen"
+        )
     return notes
+
+
+def _levels_note(chain) -> str:
+    unread = f"; levels {chain.built}..{chain.num_levels - 1} were never read" if chain.built < chain.num_levels else ""
+    return f"{chain.built} of {chain.num_levels} mip levels built{unread}"
 
 
 def compare_with_spec(runs: list[ConfigRun]) -> None:
@@ -111,7 +127,7 @@ def compare_with_spec(runs: list[ConfigRun]) -> None:
         )
         if spec is not None:
             r.numbers["spec_name"] = spec.config.name
-            r.numbers["rmse_vs_spec"] = metrics.rmse(r.image, spec.image)
+            r.numbers["rmse_vs_spec"] = metrics.rmse(metrics.display_range(r.image), metrics.display_range(spec.image))
             r.numbers["texels_saved_vs_spec"] = spec.numbers["texels_per_pixel"] - r.numbers["texels_per_pixel"]
 
 
@@ -171,8 +187,9 @@ def run_comparison(
         say(config.name)
         result, t_med, t_compile = time_config(scene, config, None, repeats, device)
         image = result.image.astype(np.float64)
-        tv = truth.reference.image
-        flip_mean, _ = metrics.flip(image, tv)
+        shown = metrics.display_range(image)
+        tv = metrics.display_range(truth.reference.image)
+        flip_mean, _ = metrics.flip(shown, tv)
         worked = result.texels > 0
         numbers = {
             "name": config.name,
@@ -186,15 +203,15 @@ def run_comparison(
             "compile_s": t_compile,
             "texels_per_pixel": float(result.texels[worked].mean()) if worked.any() else 0.0,
             "probes_per_pixel": float(result.probes[worked].mean()) if worked.any() else 0.0,
-            "rmse": metrics.rmse(image, tv, mask),
-            "psnr": metrics.psnr(image, tv, mask),
-            "ssim": metrics.ssim(image, tv),
+            "rmse": metrics.rmse(shown, tv, mask),
+            "psnr": metrics.psnr(shown, tv, mask),
+            "ssim": metrics.ssim(shown, tv),
             "flip": flip_mean,
-            "rmse_gaussian": metrics.rmse(image, truth_g.reference.image, mask),
+            "rmse_gaussian": metrics.rmse(shown, metrics.display_range(truth_g.reference.image), mask),
         }
         runs.append(
             ConfigRun(
-                config, image, result.lod, result.texels, result.probes, numbers, np.abs(image - tv).mean(axis=-1)
+                config, image, result.lod, result.texels, result.probes, numbers, np.abs(shown - tv).mean(axis=-1)
             )
         )
     compare_with_spec(runs)

@@ -121,6 +121,7 @@ class ShadeRequest:
         sampler_overrides: ``Sampler`` field values that replace the material's (from ``--filter``).
         precision: "float32" or "float64".
         device: the Warp device of the render.
+        seamless: seamless cube-map filtering for environment lookups (False clamps at face edges).
     """
 
     material: Any
@@ -131,6 +132,7 @@ class ShadeRequest:
     sampler_overrides: dict[str, Any]
     precision: str = "float32"
     device: str | None = "cpu"
+    seamless: bool = True
 
     def buffer(self, name: str) -> np.ndarray:
         """The named ray buffer (e.g. "uv", "duv_dx", "reflected") at this request's pixels."""

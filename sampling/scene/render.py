@@ -130,6 +130,7 @@ def render(
     device: str | None = "cpu",
     progress: bool = False,
     rays: RayBuffers | None = None,
+    seamless: bool = True,
 ) -> RenderResult:
     """Render a scene: cast the primary rays, shade each material on screen, fill the background.
 
@@ -143,6 +144,8 @@ def render(
         progress: show a progress bar (on stderr) when rendering takes over a second.
         rays: shade these ray buffers (e.g. from :func:`cast_rays_at` at sub-pixel positions, any
             shape) instead of casting one ray per pixel; the image then has their shape.
+        seamless: seamless cube-map filtering for mirror and environment lookups (False: each face
+            clamps at its edges, as pre-seamless hardware did).
 
     Returns:
         A :class:`RenderResult`. Only the materials some pixel shows are shaded, each over only its
@@ -182,7 +185,7 @@ def render(
             t = time.perf_counter()
             bar.set_postfix_str(name, refresh=False)
             shader = shaders[material.kind]
-            request = ShadeRequest(material, name, scene, pixels, rays, overrides, precision, device)
+            request = ShadeRequest(material, name, scene, pixels, rays, overrides, precision, device, seamless)
             result: ShadeResult = shader(request)
             image[pixels] = np.asarray(result.color, np.float32).reshape(pixels.size, 3)
             if result.lod is not None:
