@@ -68,7 +68,8 @@ def write_index(path: str, report: dict, pictures: dict) -> None:
     )
     if "truth_gaussian" in pictures:
         parts.append(_figure(pictures["truth_gaussian"], "truth (Gaussian pixel filter)", shown))
-    parts.append(_figure(pictures["truth_stderr"], f"truth standard error (max {truth['stderr_max']:.2g})", shown))
+    caption = f"truth standard error (max {truth['stderr_max']:.2g}; colours to the 99th percentile)"
+    parts.append(_figure(pictures["truth_stderr"], caption, shown))
     parts.append("</div>")
 
     parts.append("<h2>Time against error</h2>")

@@ -64,7 +64,9 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
     truth = cmp.truth.reference
     pictures: dict = {"truth": rel("truth"), "truth_stderr": rel("truth_stderr"), "plot": "time_vs_error.png"}
     put("truth", images.to_srgb8(truth.image))
-    put("truth_stderr", images.false_colour(truth.stderr, 0.0, max(float(truth.stderr.max()), 1e-6), "viridis"))
+    # scaled to the 99th percentile: a few HDR pixels (the sun) would otherwise leave the map black
+    top = max(float(np.percentile(truth.stderr, 99)), 1e-6)
+    put("truth_stderr", images.false_colour(truth.stderr, 0.0, top, "viridis"))
     if cmp.truth_gaussian is not None:
         pictures["truth_gaussian"] = rel("truth_gaussian")
         put("truth_gaussian", images.to_srgb8(cmp.truth_gaussian.reference.image))
