@@ -4,10 +4,15 @@ GPU texture filtering (mipmaps, LOD selection, trilinear and anisotropic taps, c
 irradiance maps) modelled exactly, per pixel, in NVIDIA Warp kernels.
 """
 
+from sampling.cube import CubeMap
+from sampling.envlight import EnvironmentLighting
+from sampling.envmap import LatLongMap, SphereMap, sample_latlong, sample_sphere, texel_solid_angles
 from sampling.footprint import Footprint, footprint
+from sampling.irradiance import irradiance_map, sh9
 from sampling.mipmap import MipChain
 from sampling.reference import Reference, TiltedPlane  # the function: sampling.reference.reference
 from sampling.sample import SampleStats, sample
+from sampling.sample_cube import sample_cube
 from sampling.sampler import Anisotropy, Filter, Sampler, Wrap
 from sampling.texture import Texture
 
@@ -17,8 +22,9 @@ __version__ = "0.1.0"
 _SCENE_NAMES = ("Camera", "RenderResult", "Scene", "SceneError", "load_scene", "render")
 
 __all__ = [
-    "Anisotropy", "Filter", "Footprint", "MipChain", "Reference", "SampleStats", "Sampler", "Texture",
-    "TiltedPlane", "Wrap", "footprint", "sample", *_SCENE_NAMES,
+    "Anisotropy", "CubeMap", "EnvironmentLighting", "Filter", "Footprint", "LatLongMap", "MipChain", "Reference",
+    "SampleStats", "Sampler", "SphereMap", "Texture", "TiltedPlane", "Wrap", "footprint", "irradiance_map",
+    "sample", "sample_cube", "sample_latlong", "sample_sphere", "sh9", "texel_solid_angles", *_SCENE_NAMES,
 ]  # fmt: skip
 
 

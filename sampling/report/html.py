@@ -68,7 +68,8 @@ def write_index(path: str, report: dict, pictures: dict) -> None:
     )
     if "truth_gaussian" in pictures:
         parts.append(_figure(pictures["truth_gaussian"], "truth (Gaussian pixel filter)", shown))
-    parts.append(_figure(pictures["truth_stderr"], f"truth standard error (max {truth['stderr_max']:.2g})", shown))
+    caption = f"truth standard error (max {truth['stderr_max']:.2g}; colours to the 99th percentile)"
+    parts.append(_figure(pictures["truth_stderr"], caption, shown))
     parts.append("</div>")
 
     parts.append("<h2>Time against error</h2>")
@@ -100,6 +101,27 @@ def write_index(path: str, report: dict, pictures: dict) -> None:
         parts.append(f"<tr{cls}>{cells}</tr>")
     parts.append("</table><p>Bold: on the Pareto front (no other filter is both faster and more accurate).</p>")
 
+    profiled = [r for r in results if "rmse_vs_spec" in r]
+    if profiled:
+        parts.append(
+            "<h2>Implementation profiles</h2><p>Each profile against the exact (spec) path of the same "
+            "filter and against the ground truth, with what its shortcuts save.</p><table><tr>"
+        )
+        heads = ["profile", "spec run", "RMSE vs spec", "RMSE vs truth", "texels/px", "texels saved/px", "time (s)"]
+        parts += [f"<th>{h}</th>" for h in heads] + ["</tr>"]
+        for r in profiled:
+            vals = [
+                r["name"],
+                r["spec_name"],
+                r["rmse_vs_spec"],
+                r["rmse"],
+                r["texels_per_pixel"],
+                r["texels_saved_vs_spec"],
+                r["time_s"],
+            ]
+            parts.append("<tr>" + "".join(f"<td class='num'>{_fmt(v)}</td>" for v in vals) + "</tr>")
+        parts.append("</table>")
+
     parts.append("<h2>Images</h2>")
     for r in results:
         pics = pictures[r["name"]]
@@ -110,7 +132,7 @@ def write_index(path: str, report: dict, pictures: dict) -> None:
         parts.append(_figure(pics["image"], f"{r['name']} (RMSE {_fmt(r['rmse'])})", shown))
         parts.append(_figure(pics["error"], "|error| heatmap", shown))
         parts.append(_figure(pics["lod"], "λ map", shown))
-        parts.append(_figure(pics["texels"], "texels read per pixel", shown))
+        parts.append(_figure(pics["texels"], "texels read per pixel (log scale)", shown))
         if "probes" in pics:
             parts.append(_figure(pics["probes"], "probes per pixel", shown))
         for src, caption in pics.get("crops", []):

@@ -64,7 +64,9 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
     truth = cmp.truth.reference
     pictures: dict = {"truth": rel("truth"), "truth_stderr": rel("truth_stderr"), "plot": "time_vs_error.png"}
     put("truth", images.to_srgb8(truth.image))
-    put("truth_stderr", images.false_colour(truth.stderr, 0.0, max(float(truth.stderr.max()), 1e-6), "viridis"))
+    # scaled to the 99th percentile: a few HDR pixels (the sun) would otherwise leave the map black
+    top = max(float(np.percentile(truth.stderr, 99)), 1e-6)
+    put("truth_stderr", images.false_colour(truth.stderr, 0.0, top, "viridis"))
     if cmp.truth_gaussian is not None:
         pictures["truth_gaussian"] = rel("truth_gaussian")
         put("truth_gaussian", images.to_srgb8(cmp.truth_gaussian.reference.image))
@@ -90,7 +92,11 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
         put(name, rgb)
         put(f"{name}_error", images.false_colour(r.error_map, 0.0, max_err, "inferno"))
         put(f"{name}_lod", images.false_colour(r.lod, lod_lo, lod_hi, "viridis", mask=np.isfinite(r.lod)))
-        put(f"{name}_texels", images.false_colour(r.texels, 0, max_texels, "magma", mask=worked))
+        # log scale: texel counts span 1 (nearest) to thousands (EWA at the horizon)
+        put(
+            f"{name}_texels",
+            images.false_colour(np.log2(1.0 + r.texels), 0, np.log2(1.0 + max_texels), "magma", mask=worked),
+        )
         put(f"{name}_probes", images.false_colour(r.probes, 0, max_probes, "cividis", mask=worked))
         for k, (box, label) in enumerate(boxes):
             put(f"{name}_crop{k}", images.zoom(rgb, box, CROP_SCALE))
