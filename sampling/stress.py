@@ -67,7 +67,7 @@ class StressCase:
 
     Attributes:
         name: unique identifier (``group/...``).
-        group: "grazing", "derivatives", "large_uv", "lod", "sizes", "aniso", "ewa" or "sat".
+        group: "grazing", "derivatives", "large_uv", "lod", "sizes", "aniso", "ewa", "sat" or "cube".
         description: what the case pushes, in a few words.
         unit: one of :data:`UNITS`; ``"lod_ulp"`` measures λbase, the others the colour.
         bound: the largest error allowed, in ``unit``.
@@ -295,9 +295,10 @@ def stress_cases() -> list[StressCase]:
                                     "ulp", _bound_for(f), _size_case(w, h, f, (-2.0, 12.0))))  # fmt: skip
     cases.append(StressCase("sizes/last_level", "sizes", "λ ∈ [q, q + 1000]: the 1x1 level", "ulp",
                             TRILINEAR_ULP, _size_case(37, 23, "linear_mipmap_linear", (5.0, 1005.0))))  # fmt: skip
+    from sampling.stress_cube import cube_cases  # issue 5's cube maps
     from sampling.stress_filters import filter_cases  # issue 3's filters: anisotropic, EWA, SAT
 
-    return cases + filter_cases()
+    return cases + filter_cases() + cube_cases()
 
 
 # ---- reports -----------------------------------------------------------------------------------

@@ -213,3 +213,49 @@ def test_footprint_filters_constant_texture(value, data):
     uv, dx, dy = data.draw(footprint_lookups())
     got = sampling.sample(tex, sampler, uv, dx, dy)
     np.testing.assert_allclose(got, np.float32(value), rtol=1e-6, atol=0)
+
+
+# ---- cube maps (issue 5): every face, seamless or not ---------------------------------------------
+
+
+@st.composite
+def cube_lookups(draw):
+    n = draw(st.integers(1, 30))
+    d = np.array(draw(st.lists(floats32(-1e30, 1e30), min_size=3 * n, max_size=3 * n)), np.float32).reshape(n, 3)
+    d[~d.any(axis=1)] = (0.0, 0.0, 1.0)  # the zero vector returns zeros by definition (tested in stress/)
+    lod = np.array(draw(st.lists(floats32(-20, 40), min_size=n, max_size=n)), np.float32)
+    return d, lod
+
+
+@SETTINGS
+@given(value=floats32(-1e30, 1e30), data=st.data())
+def test_constant_cube_gives_the_constant_on_every_face(value, data):
+    from sampling.cube import CubeMap
+    from sampling.sample_cube import sample_cube
+
+    size, channels = data.draw(st.integers(1, 16)), data.draw(st.integers(1, 4))
+    cube = CubeMap(np.full((6, size, size, channels), value, np.float32))
+    f = data.draw(st.sampled_from(MIN_FILTERS))
+    d, lod = data.draw(cube_lookups())
+    got = sample_cube(cube, Sampler(min_filter=f, mag_filter=mag_for(f)), d, lod=lod, seamless=data.draw(st.booleans()))
+    if f in ("nearest", "nearest_mipmap_nearest"):
+        assert (got == np.float32(value)).all()
+    else:
+        np.testing.assert_allclose(got, np.float32(value), rtol=1e-6, atol=0)
+
+
+@SETTINGS
+@given(seed=st.integers(0, 2**32 - 1), data=st.data())
+def test_cube_finite_in_finite_out_and_within_the_texel_range(seed, data):
+    from sampling.cube import CubeMap
+    from sampling.sample_cube import sample_cube
+
+    size = data.draw(st.integers(1, 16))
+    faces = (np.random.default_rng(seed).uniform(-1, 1, (6, size, size, 2)) * 1e6).astype(np.float32)
+    f = data.draw(st.sampled_from(MIN_FILTERS))
+    d, lod = data.draw(cube_lookups())
+    got = sample_cube(CubeMap(faces), Sampler(min_filter=f, mag_filter=mag_for(f)), d, lod=lod,
+                      seamless=data.draw(st.booleans()))  # fmt: skip
+    assert np.isfinite(got).all()
+    tol = BOUND_ULP * float(np.spacing(np.float32(np.abs(faces).max())))
+    assert got.min() >= faces.min() - tol and got.max() <= faces.max() + tol

@@ -17,7 +17,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", metavar="FILE", help="write the table to FILE (default: stdout)")
     p.add_argument("--format", choices=FORMATS, help="markdown or json (default: from FILE's extension, else markdown)")
     p.add_argument("--group", action="append", metavar="GROUP",
-                   help="run only this group (repeatable): grazing, derivatives, large_uv, lod, sizes")  # fmt: skip
+                   help="run only this group (repeatable): grazing, derivatives, large_uv, lod, sizes, aniso, "
+                        "ewa, sat, cube")  # fmt: skip
     p.set_defaults(run=run)
 
 

@@ -113,6 +113,23 @@ def suite() -> None:
             c = sampling.sample(tex, s, uv[:3000], fdx, fdy)
             assert np.isfinite(c).all(), (w, h, s)
             count += 1
+    # Issue 5's cube maps: every face, edges and corners ± 1 ulp, tiny and huge directions, zero.
+    from sampling.cube import CubeMap
+    from sampling.sample_cube import sample_cube
+    from sampling.stress_cube import edges_and_corners, ulp_neighbours
+
+    dirs = ulp_neighbours(edges_and_corners())
+    dirs = np.concatenate([dirs, dirs * np.float32(1e-30), dirs * np.float32(1e30), np.zeros((4, 3), np.float32),
+                           rng.normal(size=(2000, 3)).astype(np.float32)])  # fmt: skip
+    cube = CubeMap(rng.random((6, 8, 8, 3)).astype(np.float32))
+    clam = rng.uniform(-2, 6, len(dirs)).astype(np.float32)
+    for s, seamless in ((Sampler(), True), (Sampler(min_filter="nearest_mipmap_nearest", mag_filter="nearest"), False)):
+        c = sample_cube(cube, s, dirs, lod=clam, seamless=seamless)
+        assert np.isfinite(c).all()
+        ddx = (rng.normal(size=dirs.shape) * 1e-2).astype(np.float32)
+        c = sample_cube(cube, s, dirs, ddx, ddx[:, ::-1].copy(), seamless=seamless)
+        assert np.isfinite(c).all()
+        count += 2
     from sampling import stress
 
     picked = (

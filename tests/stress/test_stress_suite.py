@@ -14,7 +14,8 @@ def test_case_names_are_unique_and_units_known():
     names = [c.name for c in CASES]
     assert len(names) == len(set(names))
     assert {c.unit for c in CASES} <= set(stress.UNITS)
-    assert {c.group for c in CASES} == {"grazing", "derivatives", "large_uv", "lod", "sizes", "aniso", "ewa", "sat"}
+    groups = {"grazing", "derivatives", "large_uv", "lod", "sizes", "aniso", "ewa", "sat", "cube"}
+    assert {c.group for c in CASES} == groups
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])

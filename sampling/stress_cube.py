@@ -1,0 +1,96 @@
+"""Stress cases for issue 5's cube maps: edges, corners, their 1-ulp neighbours, and direction scale.
+
+Directions exactly on the 12 edges and 8 corners and every direction one float32 ulp away in any
+component (27 per point), scaled by 1e-30, 1 and 1e30, looked up with seamless and clamped
+filtering; float32 against float64 on the same float32 directions (ulp of the full-scale output).
+Bounds: NEAREST exact (at an edge or corner s·S is 0 or S, far from any texel edge the rounding could
+cross); bilinear / trilinear as in 2D (6 / 8 ulp), plus 2 ulp for the seamless corner, whose texel
+is the average of the three faces' corner texels, plus the face coordinate's rounding:
+s = (sc/|ma| + 1)/2 is within 2u of exact, i.e. 2u·S texels, and a bilinear face changes by at most
+2·S per texel along each axis: 4·S·2u = 8·SIZE ulp (S < 1).
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from sampling.sampler import Sampler
+from sampling.stress import BILINEAR_ULP, NEAREST_ULP, TRILINEAR_ULP, StressCase, _ulp
+
+SIZE = 16
+
+
+def edges_and_corners() -> np.ndarray:
+    """The 8 corners (±1, ±1, ±1) and the 12 edge midpoints (two of ±1, one 0), float32 (20, 3)."""
+    dirs = list(itertools.product((-1.0, 1.0), repeat=3))
+    for zero_axis in range(3):
+        for a, b in itertools.product((-1.0, 1.0), repeat=2):
+            v = [a, b]
+            v.insert(zero_axis, 0.0)
+            dirs.append(tuple(v))
+    return np.array(dirs, np.float32)
+
+
+def ulp_neighbours(d: np.ndarray) -> np.ndarray:
+    """``d`` and every direction one float32 ulp away in one or more components (27 per row)."""
+    out = []
+    for steps in itertools.product((-1, 0, 1), repeat=3):
+        v = d.copy()
+        for k, step in enumerate(steps):
+            if step:
+                v[:, k] = np.nextafter(v[:, k], np.float32(np.inf * step))
+        out.append(v)
+    return np.concatenate(out)
+
+
+def _edge_case(min_filter: str, seamless: bool, scale: float):
+    def measure() -> tuple[float, int, dict[str, float]]:
+        from sampling.cube import CubeMap
+        from sampling.sample_cube import sample_cube
+
+        rng = np.random.default_rng(1)
+        cube = CubeMap(rng.random((6, SIZE, SIZE, 3)).astype(np.float32))
+        d = (ulp_neighbours(edges_and_corners()) * np.float32(scale)).astype(np.float32)
+        d = np.tile(d, (8, 1))
+        lam = rng.uniform(-1, 5, len(d)).astype(np.float32)
+        mag = "linear" if min_filter.startswith("linear") else "nearest"
+        s = Sampler(min_filter=min_filter, mag_filter=mag)
+        c32 = sample_cube(cube, s, d, lod=lam, seamless=seamless).astype(np.float64)
+        c64 = sample_cube(cube, s, d, lod=lam, seamless=seamless, precision="float64")
+        if not np.isfinite(c32).all():
+            return float("inf"), len(d), {}
+        return float(np.abs(c32 - c64).max()) / _ulp(float(cube.faces.max())), len(d), {}
+
+    return measure
+
+
+def _zero_vector():
+    def measure() -> tuple[float, int, dict[str, float]]:
+        from sampling.cube import CubeMap
+        from sampling.sample_cube import sample_cube
+
+        cube = CubeMap(np.random.default_rng(2).random((6, SIZE, SIZE, 3)).astype(np.float32))
+        got, st = sample_cube(cube, Sampler(), np.zeros((16, 3), np.float32), stats=True)
+        return float(np.abs(got).max()) / _ulp(1.0) + float(st.texels.max()), 16, {}
+
+    return measure
+
+
+def cube_cases() -> list[StressCase]:
+    """The cube-map cases, in report order."""
+    cases = []
+    bounds = {"nearest": NEAREST_ULP, "linear": BILINEAR_ULP, "linear_mipmap_linear": TRILINEAR_ULP}
+    for min_filter, bound in bounds.items():
+        for seamless in (True, False):
+            for scale in (1e-30, 1.0, 1e30):
+                extra = (8.0 * SIZE + (2.0 if seamless else 0.0)) if bound else 0.0
+                mode = "seamless" if seamless else "clamped"
+                measure = _edge_case(min_filter, seamless, scale)
+                cases.append(StressCase(f"cube/{min_filter}/{mode}/x{scale:g}", "cube",
+                                        f"20 edges/corners ± 1 ulp, |d| ~ {scale:g}, {mode}", "ulp",
+                                        bound + extra, None, measure=measure))  # fmt: skip
+    cases.append(StressCase("cube/zero_vector", "cube", "d = 0: zeros, no texel read", "ulp", 0.0, None,
+                            measure=_zero_vector()))  # fmt: skip
+    return cases
