@@ -100,10 +100,16 @@ def cube_funcs(F: Any) -> Any:
         """
         a = face_axes(face, d)
         da = face_axes(face, dd)
-        ama = wp.abs(a[2])
-        dama = wp.where(a[2] < F(0.0), -da[2], da[2])
-        inv = F(0.5) / (a[2] * a[2])
-        return vec2((ama * da[0] - a[0] * dama) * inv, (ama * da[1] - a[1] * dama) * inv)
+        # In float64 whatever F is: ma² over/underflows float32 for |d| beyond ~1e19 or below ~1e-19
+        # (λ came out as ±inf: max_lod or min_lod), although ds is scale-invariant. Products of
+        # float32 values are exact there, so ds is rounded once, to F.
+        ma = wp.float64(a[2])
+        ama = wp.abs(ma)
+        dama = wp.where(a[2] < F(0.0), -wp.float64(da[2]), wp.float64(da[2]))
+        inv = wp.float64(0.5) / (ma * ma)
+        ds = (ama * wp.float64(da[0]) - wp.float64(a[0]) * dama) * inv
+        dt = (ama * wp.float64(da[1]) - wp.float64(a[1]) * dama) * inv
+        return vec2(F(ds), F(dt))
 
     @wp.func
     def face_direction_int(face: int, sc: int, tc: int, size: int) -> wp.vec3i:

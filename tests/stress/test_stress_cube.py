@@ -141,3 +141,20 @@ def test_derivatives_at_corners_give_finite_lambda():
         assert np.isfinite(c).all() and not np.isnan(st.lod).any()
         finite = np.isfinite(st64.lod)
         np.testing.assert_allclose(st.lod[finite], st64.lod[finite], rtol=1e-5, atol=1e-4)
+
+
+@pytest.mark.parametrize("scale", [1e-38, 1e-30, 1e-20, 1e-10, 1e10, 1e19, 1e30, 1e37])
+def test_cube_lambda_is_scale_invariant(scale):
+    """ds = (|ma|·dsc − sc·d|ma|)/(2 ma²) does not change when d and its derivatives scale together; in
+    float32 ma² overflowed past |d| ~ 1e19 (λ = min_lod) and underflowed below ~1e-19 (λ = ±1000)."""
+    cube = random_cube(10)
+    rng = np.random.default_rng(11)
+    d, dx, dy = rng.normal(size=(3, 500, 3))
+    dx *= 0.05
+    dy *= 0.05
+    _, want = sample_cube(cube, Sampler(), d, dx, dy, stats=True, precision="float64")
+    with np.errstate(under="ignore"):
+        args = [(a * scale).astype(np.float32) for a in (d, dx, dy)]
+    _, st = sample_cube(cube, Sampler(), *args, stats=True)
+    # below 2^-126 / 0.05 the derivative components are denormal: the input itself keeps fewer bits
+    np.testing.assert_allclose(st.lod, want.lod, rtol=0, atol=1e-5 if scale * 0.05 > 2.0**-126 else 1e-3)
