@@ -17,7 +17,7 @@ import itertools
 import numpy as np
 
 from sampling.sampler import Sampler
-from sampling.stress import BILINEAR_ULP, NEAREST_ULP, TRILINEAR_ULP, StressCase, _ulp
+from sampling.stress import BILINEAR_ULP, LOD_ULP, NEAREST_ULP, TRILINEAR_ULP, StressCase, _ulp
 
 SIZE = 16
 
@@ -78,6 +78,30 @@ def _zero_vector():
     return measure
 
 
+def _lod_scale(scale: float):
+    """λbase of (d, ∂d)·``scale``: float32 against float64 on the same float32 inputs, in lod_ulp.
+
+    The face-coordinate derivative is formed in float64 from exact products and rounded once, so the
+    2D bound applies (ρ within u/2, log2f within 1 ulp).
+    """
+
+    def measure() -> tuple[float, int, dict[str, float]]:
+        from sampling.cube import CubeMap
+        from sampling.sample_cube import sample_cube
+
+        rng = np.random.default_rng(3)
+        cube = CubeMap(rng.random((6, SIZE, SIZE, 1)).astype(np.float32))
+        d, dx, dy = rng.normal(size=(3, 2000, 3))
+        with np.errstate(under="ignore"):
+            scaled = [(a * f * scale).astype(np.float32) for a, f in ((d, 1.0), (dx, 0.05), (dy, 0.05))]
+        _, want = sample_cube(cube, Sampler(), *scaled, stats=True, precision="float64")
+        _, got = sample_cube(cube, Sampler(), *scaled, stats=True)
+        unit = np.spacing(np.maximum(np.abs(want.lod), 1.0).astype(np.float32)).astype(np.float64)
+        return float(np.max(np.abs(got.lod.astype(np.float64) - want.lod) / unit)), len(d), {}
+
+    return measure
+
+
 def cube_cases() -> list[StressCase]:
     """The cube-map cases, in report order."""
     cases = []
@@ -91,6 +115,9 @@ def cube_cases() -> list[StressCase]:
                 cases.append(StressCase(f"cube/{min_filter}/{mode}/x{scale:g}", "cube",
                                         f"20 edges/corners ± 1 ulp, |d| ~ {scale:g}, {mode}", "ulp",
                                         bound + extra, None, measure=measure))  # fmt: skip
+    for scale in (1e-30, 1e-20, 1.0, 1e20, 1e30):
+        cases.append(StressCase(f"cube/lod/x{scale:g}", "cube", f"λ of (d, ∂d)·{scale:g} (LOD pre-pass)",
+                                "lod_ulp", LOD_ULP, None, measure=_lod_scale(scale)))  # fmt: skip
     cases.append(StressCase("cube/zero_vector", "cube", "d = 0: zeros, no texel read", "ulp", 0.0, None,
                             measure=_zero_vector()))  # fmt: skip
     return cases
