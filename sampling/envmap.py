@@ -127,6 +127,14 @@ def texel_solid_angles(size: int | tuple[int, int], kind: str = "cube") -> np.nd
             ``"latlong"`` → (H, W): Ω = (2π/W)(cos θj − cos θj+1); ``"sphere"`` → (S, S): 4 × the
             area of the texel inside the unit disc (0 outside). Each map sums to 4π.
     """
+    from sampling._validate import positive_int
+
+    if isinstance(size, (tuple, list)) and kind == "latlong":
+        if len(size) != 2:
+            raise ValueError(f"size: expected (W, H), got {size!r}")
+        size = (positive_int(size[0], "size"), positive_int(size[1], "size"))
+    else:
+        size = positive_int(size, "size")  # 0 divided by zero; 2.5 was truncated silently
     if kind == "cube":
         s = int(size)
         e = 2.0 * np.arange(s + 1) / s - 1.0

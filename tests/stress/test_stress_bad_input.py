@@ -181,3 +181,17 @@ def test_derivatives_beyond_float32_in_texel_units_are_rejected(sampler):
 def test_tilted_plane_arguments(kwargs, match):
     with pytest.raises(ValueError, match=match):
         sampling.TiltedPlane(**kwargs)
+
+
+BAD_SIZES = [(0, "cube"), (-2, "sphere"), (2.5, "cube"), ((8, 0), "latlong"), ((8,), "latlong")]
+
+
+@pytest.mark.parametrize("size,kind", BAD_SIZES)
+def test_texel_solid_angles_sizes(size, kind):
+    with pytest.raises(ValueError, match="^size: "):
+        sampling.texel_solid_angles(size, kind)
+
+
+def test_texel_solid_angles_still_sum_to_4pi():
+    for size, kind in ((4, "cube"), (8, "latlong"), ((16, 8), "latlong"), (9, "sphere")):
+        assert abs(sampling.texel_solid_angles(size, kind).sum() - 4 * np.pi) < 1e-9
