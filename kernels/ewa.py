@@ -20,6 +20,7 @@ the box is clipped to a square of floor(sqrt(max_texels))^2 texels around the te
 
 
 import functools
+import math
 
 import warp as wp
 
@@ -34,22 +35,16 @@ _MAX_HALF_EXTENT = 1.0e6  # keeps float-to-int conversions of the box defined fo
 
 
 @functools.cache
-def make_ewa_funcs(F: type, wrap_u: Wrap, wrap_v: Wrap):
-    """``(ewa_box, ewa_level)`` ``@wp.func`` pieces for one scalar type and wrap pair.
+def make_ewa_box(F: type, wrap_u: Wrap, wrap_v: Wrap):
+    """``ewa_box(lvl, s, t, a, b) -> (s0, s1, t0, t1, cs, ct, A, B, C, count)``.
 
-    ewa_box(lvl, s, t, a, b) -> (s0, s1, t0, t1, cs, ct, A, B, C, count): the ellipse with axes a, b
-        (uv units) around (s, t) at level ``lvl``, in that level's texel indices, coefficients divided by F.
-    ewa_level(texels, lvl, s, t, a, b, border, max_texels) -> (colour, texels_read).
+    The ellipse with axes a, b (uv units) around (s, t) at level ``lvl = (offset, w, h)``, in that
+    level's texel indices (bounding box [s0, s1] x [t0, t1], centre (cs, ct)), coefficients divided by F.
     """
-    V2, V4 = vector_types(F)
-    tx = make_texel_funcs(F, wrap_u, wrap_v)
+    V2 = vector_types(F)[0]
     texel_coord = make_coord_func(F)
     reduce_s = make_reduce_func(F, wrap_u)
     reduce_t = make_reduce_func(F, wrap_v)
-    wrap_i = make_wrap_func(wrap_u)
-    wrap_j = make_wrap_func(wrap_v)
-    alpha = F(EWA_ALPHA)
-    edge = wp.exp(-EWA_ALPHA)
     limit = F(_MAX_HALF_EXTENT)
 
     @wp.func
@@ -81,8 +76,42 @@ def make_ewa_funcs(F: type, wrap_u: Wrap, wrap_v: Wrap):
         count = F(s1 - s0 + 1) * F(t1 - t0 + 1)
         return s0, s1, t0, t1, cs, ct, A, B, C, count
 
+    return ewa_box
+
+
+@functools.cache
+def make_ewa_filter(F: type, ewa_box, level_entry, fetch, Src: type):
+    """The EWA texel loop and lookup over a pluggable texel source (2D texture or cube face).
+
+    The source is described by two ``@wp.func``:
+        level_entry(levels, k, src) -> vec3i: the (offset, w, h) entry of level k (the grid the
+            ellipse is laid on);
+        fetch(texels, levels, k, lvl, i, j, src) -> vec4: texel (i, j) of that grid for any integer
+            i, j (the source wraps, clamps or re-projects them), lvl = level_entry(levels, k, src).
+    ``src`` (of type ``Src``) is what the source needs besides the arrays: the 2D border colour, the
+    cube face.
+
+    Returns ``(ewa_level, ewa_lookup)``:
+        ewa_level(texels, levels, k, s, t, a, b, src, max_texels) -> (colour, texels_read) at level k.
+        ewa_lookup(texels, levels, q, s, t, ax, ay, size, params, max_texels, src)
+            -> (colour, λ used, texels_read, levels_read, coarser): the whole lookup from the
+            level-0 texel-space derivative vectors ax, ay, the level-0 size (W, H) and params
+            (vec4: clamped bias, min_lod, max_lod, max_anisotropy).
+    """
+    V2, V4 = vector_types(F)
+    lod = make_lod_funcs(F)
+    (ellipse_axes,) = footprint_funcs(F)
+    alpha = F(EWA_ALPHA)
+    # An F constant: wp.exp at Python scope computes in float32, and Warp keeps (and hashes) a
+    # Python float closure constant only to float32 precision.
+    edge = F(math.exp(-EWA_ALPHA))
+
     @wp.func
-    def ewa_level(texels: wp.array(dtype=V4), lvl: wp.vec3i, s: F, t: F, a: V2, b: V2, border: V4, max_texels: int):
+    def ewa_level(
+        texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, s: F, t: F, a: V2, b: V2, src: Src,
+        max_texels: int,
+    ):
+        lvl = level_entry(levels, k, src)
         s0, s1, t0, t1, cs, ct, A, B, C, count = ewa_box(lvl, s, t, a, b)
         if count > F(max_texels):  # only at the last level: clip to a square of at most max_texels
             side = int(wp.floor(wp.sqrt(F(max_texels))))
@@ -97,18 +126,78 @@ def make_ewa_funcs(F: type, wrap_u: Wrap, wrap_v: Wrap):
         read = int(0)  # noqa: UP018 - Warp: a mutable local, not a constant
         for jt in range(t0, t1 + 1):
             dt = F(jt) - ct
-            jj = wrap_j(jt, lvl[2])
             for it in range(s0, s1 + 1):
                 ds = F(it) - cs
                 r2 = A * ds * ds + B * ds * dt + C * dt * dt
                 if r2 < F(1.0):
-                    wgt = wp.exp(-alpha * r2) - F(edge)
-                    total += wgt * tx.fetch(texels, lvl, wrap_i(it, lvl[1]), jj, border)
+                    wgt = wp.exp(-alpha * r2) - edge
+                    total += wgt * fetch(texels, levels, k, lvl, it, jt, src)
                     weights += wgt
                     read += 1
         return total / weights, read
 
-    return ewa_box, ewa_level
+    @wp.func
+    def ewa_lookup(
+        texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), q: int, s: F, t: F, ax: V2, ay: V2,
+        size: V2, params: V4, max_texels: int, src: Src,
+    ):
+        major, minor, cu, cv = ellipse_axes(ax[0], ax[1], ay[0], ay[1])
+        minor = wp.max(minor, major / params[3])  # eccentricity clamp
+        a = V2(cu * major / size[0], cv * major / size[1])
+        b = V2(-cv * minor / size[0], cu * minor / size[1])
+        lam = wp.max(lod.clamp_lod(lod.lod_base(minor), params[0], params[1], params[2]), F(0.0))
+        d = q
+        f = F(0.0)
+        if lam < F(q):
+            d = int(wp.floor(lam))
+            f = lam - F(d)
+        first = d
+        searching = bool(True)  # noqa: UP018 - Warp: a mutable local, not a constant
+        for k in range(first, q):
+            if searching:
+                s0, s1, t0, t1, cs, ct, A, B, C, count = ewa_box(level_entry(levels, k, src), s, t, a, b)
+                if count > F(max_texels):
+                    d = k + 1
+                else:
+                    searching = False
+        if d >= q:
+            f = F(0.0)
+        c, n = ewa_level(texels, levels, d, s, t, a, b, src, max_texels)
+        nl = int(1)  # noqa: UP018 - Warp: a mutable local, not a constant
+        if f > F(0.0):
+            c2, n2 = ewa_level(texels, levels, d + 1, s, t, a, b, src, max_texels)
+            c = (F(1.0) - f) * c + f * c2
+            n += n2
+            nl = 2
+        return c, F(d) + f, n, nl, d - first
+
+    return ewa_level, ewa_lookup
+
+
+@functools.cache
+def make_ewa_funcs(F: type, wrap_u: Wrap, wrap_v: Wrap):
+    """``(ewa_box, ewa_level, ewa_lookup)`` of a 2D texture for one scalar type and wrap pair.
+
+    ewa_level(texels, levels, k, s, t, a, b, border, max_texels) -> (colour, texels_read);
+    ewa_lookup as in :func:`make_ewa_filter`, ``src`` the border colour.
+    """
+    V4 = vector_types(F)[1]
+    tx = make_texel_funcs(F, wrap_u, wrap_v)
+    wrap_i = make_wrap_func(wrap_u)
+    wrap_j = make_wrap_func(wrap_v)
+
+    @wp.func
+    def level_entry(levels: wp.array(dtype=wp.vec3i), k: int, border: V4) -> wp.vec3i:
+        return levels[k]
+
+    @wp.func
+    def fetch(
+        texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, lvl: wp.vec3i, i: int, j: int, border: V4
+    ) -> V4:
+        return tx.fetch(texels, lvl, wrap_i(i, lvl[1]), wrap_j(j, lvl[2]), border)
+
+    ewa_box = make_ewa_box(F, wrap_u, wrap_v)
+    return (ewa_box, *make_ewa_filter(F, ewa_box, level_entry, fetch, V4))
 
 
 @functools.cache
@@ -121,9 +210,7 @@ def ewa_kernel(wrap_u: Wrap, wrap_v: Wrap, precision: str, with_stats: bool):
     """
     F = scalar_type(precision)
     V2, V4 = vector_types(F)
-    lod = make_lod_funcs(F)
-    (ellipse_axes,) = footprint_funcs(F)
-    ewa_box, ewa_level = make_ewa_funcs(F, wrap_u, wrap_v)
+    ewa_lookup = make_ewa_funcs(F, wrap_u, wrap_v)[2]
 
     @wp.kernel(enable_backward=False, module="unique")
     def sample_ewa(
@@ -149,38 +236,10 @@ def ewa_kernel(wrap_u: Wrap, wrap_v: Wrap, precision: str, with_stats: bool):
         p = uv[tid]
         ax = wp.cw_mul(duv_dx[tid], size)
         ay = wp.cw_mul(duv_dy[tid], size)
-        major, minor, cu, cv = ellipse_axes(ax[0], ax[1], ay[0], ay[1])
-        minor = wp.max(minor, major / params[3])  # eccentricity clamp
-        a = V2(cu * major / size[0], cv * major / size[1])
-        b = V2(-cv * minor / size[0], cu * minor / size[1])
-        lam = wp.max(lod.clamp_lod(lod.lod_base(minor), params[0], params[1], params[2]), F(0.0))
-        d = q
-        f = F(0.0)
-        if lam < F(q):
-            d = int(wp.floor(lam))
-            f = lam - F(d)
-        first = d
-        searching = bool(True)  # noqa: UP018 - Warp: a mutable local, not a constant
-        for k in range(first, q):
-            if searching:
-                s0, s1, t0, t1, cs, ct, A, B, C, count = ewa_box(levels[k], p[0], p[1], a, b)
-                if count > F(max_texels):
-                    d = k + 1
-                else:
-                    searching = False
-        pushed = d - first
-        if d >= q:
-            f = F(0.0)
-        c, n = ewa_level(texels, levels[d], p[0], p[1], a, b, border, max_texels)
-        nl = int(1)  # noqa: UP018 - Warp: a mutable local, not a constant
-        if f > F(0.0):
-            c2, n2 = ewa_level(texels, levels[d + 1], p[0], p[1], a, b, border, max_texels)
-            c = (F(1.0) - f) * c + f * c2
-            n += n2
-            nl = 2
+        c, lam, n, nl, pushed = ewa_lookup(texels, levels, q, p[0], p[1], ax, ay, size, params, max_texels, border)
         out[tid] = c
         if wp.static(with_stats):
-            st_lod[tid] = F(d) + f
+            st_lod[tid] = lam
             st_probes[tid] = 1
             st_texels[tid] = n
             st_levels[tid] = nl

@@ -11,8 +11,8 @@ imported (``sampling.scene`` imports it). Per pixel:
 Everything is scaled by the environment's ``intensity``. One :class:`EnvironmentLighting` per
 environment source is kept (the sky or an equirectangular file resampled to a cube), so the cube
 and its irradiance map are built once per process. The ``--filter`` overrides apply to the cube
-lookups too (anisotropic included), except EWA and SAT, which cube maps do not have yet: those
-lookups use trilinear, with a warning.
+lookups too (anisotropic and EWA included), except SAT, which cube maps do not have: those lookups
+use trilinear, with a warning.
 """
 
 from __future__ import annotations
@@ -52,9 +52,9 @@ def lighting_for(environment) -> EnvironmentLighting:
 
 
 def cube_sampler(overrides: dict) -> Sampler:
-    """The cube lookups' sampler: trilinear with the render's filter overrides (EWA/SAT → trilinear)."""
+    """The cube lookups' sampler: trilinear with the render's filter overrides (SAT → trilinear)."""
     sampler = dataclasses.replace(DEFAULT_CUBE_SAMPLER, **overrides) if overrides else DEFAULT_CUBE_SAMPLER
-    if sampler.min_filter in (Filter.EWA, Filter.SAT):
+    if sampler.min_filter == Filter.SAT:
         warnings.warn(
             f"cube maps have no {sampler.min_filter.name} filter yet: mirror and background lookups use trilinear",
             stacklevel=3,

@@ -22,6 +22,15 @@ from sampling.sampler import Filter, Sampler
 DEFAULT_CUBE_SAMPLER = Sampler(min_filter=Filter.LINEAR_MIPMAP_LINEAR, mag_filter=Filter.LINEAR)
 
 
+def _derivatives(d: np.ndarray, ddir_dx, ddir_dy, dtype) -> tuple[np.ndarray, np.ndarray]:
+    """The direction derivatives, checked (finite, (..., 3)) and of the direction's shape."""
+    dx = check_directions(ddir_dx, "ddir_dx", dtype)
+    dy = check_directions(ddir_dy, "ddir_dy", dtype)
+    _validate.matching_shape(dx, "ddir_dx", d.shape, "direction")
+    _validate.matching_shape(dy, "ddir_dy", d.shape, "direction")
+    return dx, dy
+
+
 def _lod_base(cube: CubeMap, d: np.ndarray, ddir_dx, ddir_dy, lod, dtype, device) -> tuple[np.ndarray, int]:
     import warp as wp
 
@@ -29,10 +38,7 @@ def _lod_base(cube: CubeMap, d: np.ndarray, ddir_dx, ddir_dy, lod, dtype, device
 
     shape = d.shape[:-1]
     if ddir_dx is not None:
-        dx = check_directions(ddir_dx, "ddir_dx", dtype)
-        dy = check_directions(ddir_dy, "ddir_dy", dtype)
-        _validate.matching_shape(dx, "ddir_dx", d.shape, "direction")
-        _validate.matching_shape(dy, "ddir_dy", d.shape, "direction")
+        dx, dy = _derivatives(d, ddir_dx, ddir_dy, dtype)
         n = d.size // 3
         F = wp.float32 if dtype == np.float32 else wp.float64
         V3 = wp.types.vector(3, F)
@@ -69,7 +75,10 @@ def sample_cube(
     Args:
         cube: the cube map; mip levels are built lazily (all six faces), only up to those read.
         sampler: filters, LOD bias and clamps, anisotropy (``max_anisotropy`` > 1 with derivatives:
-            the 2D path's GL / Vulkan / ellipse probe schemes on the face). Wrap modes do not apply
+            the 2D path's GL / Vulkan / ellipse probe schemes on the face), ``min_filter="ewa"``
+            (the 2D EWA on the direction's face, off-face texels read from the face they
+            belong to; needs the derivatives; ``max_anisotropy`` clamps the eccentricity,
+            ``ewa_max_texels`` bounds the texels per level). Wrap modes do not apply
             to cube maps: seamless filtering reads across edges, non-seamless clamps to the face
             edge. None: trilinear.
         direction: (..., 3), any length > 0, finite. The zero vector returns zeros (every channel)
@@ -81,8 +90,8 @@ def sample_cube(
             lod nor derivatives, λbase = 0. Bias and clamps apply as in GL.
         seamless: ARB_seamless_cube_map filtering (GL 4.6 core's TEXTURE_CUBE_MAP_SEAMLESS);
             False reproduces pre-seamless hardware's seams.
-        stats: also return a :class:`SampleStats` (λ, probes, texels read, levels read; 0 probes and
-            texels for the zero vector).
+        stats: also return a :class:`SampleStats` (λ, probes, texels read, levels read, and for
+            EWA ``coarser``; 0 probes and texels for the zero vector).
         precision: ``"float32"`` (default) or ``"float64"`` kernel arithmetic.
         device: Warp device.
 
@@ -93,12 +102,12 @@ def sample_cube(
     Raises:
         TypeError: wrong argument types.
         ValueError: wrong shapes, non-finite directions/derivatives/lod (naming the argument), both
-            lod and derivatives, only one derivative.
-        NotImplementedError: ``min_filter`` "ewa" or "sat" (2D only so far; a cube EWA would plug
-            into ``make_cube_probe`` as the anisotropic kernel does).
+            lod and derivatives, only one derivative, EWA without derivatives.
+        NotImplementedError: ``min_filter="sat"`` (2D only).
     """
     import warp as wp
 
+    from sampling.kernels.cube_ewa import cube_ewa_kernel
     from sampling.kernels.cube_sample import cube_aniso_kernel, cube_sample_kernel
 
     if not isinstance(cube, CubeMap):
@@ -106,10 +115,8 @@ def sample_cube(
     sampler = DEFAULT_CUBE_SAMPLER if sampler is None else sampler
     if not isinstance(sampler, Sampler):
         raise TypeError(f"sampler: expected sampling.Sampler, got {type(sampler).__name__}")
-    if sampler.min_filter in (Filter.EWA, Filter.SAT):
-        raise NotImplementedError(
-            f"sampler: min_filter={sampler.min_filter.name.lower()!r} is not implemented for cube maps yet"
-        )
+    if sampler.min_filter == Filter.SAT:
+        raise NotImplementedError("sampler: min_filter='sat' is not implemented for cube maps yet")
     if not isinstance(seamless, (bool, np.bool_)):
         raise TypeError(f"seamless: expected a bool, got {type(seamless).__name__}")
     _validate.choice(precision, "precision", PRECISIONS)
@@ -125,30 +132,40 @@ def sample_cube(
     F = wp.float32 if precision == "float32" else wp.float64
     V3, V4 = wp.types.vector(3, F), wp.types.vector(4, F)
 
-    lam_base, stride = _lod_base(cube, d, ddir_dx, ddir_dy, lod, dtype, device)
+    ewa = sampler.min_filter == Filter.EWA
     bias = clamped_bias(sampler)
-    num_levels = 1
-    if n and sampler.uses_mipmaps:
-        finite = lam_base[np.isfinite(lam_base)]
-        if finite.size:
-            lam_max = float(np.clip(dtype(finite.max()) + dtype(bias), sampler.min_lod, sampler.max_lod))
-            num_levels = levels_needed(sampler, lam_max, cube.num_levels - 1)
+    if ewa:
+        if ddir_dx is None:
+            raise ValueError("ddir_dx: min_filter='ewa' needs the derivatives ddir_dx, ddir_dy")
+        num_levels = cube.num_levels  # the texel bound may push any lookup to any coarser level
+    else:
+        lam_base, stride = _lod_base(cube, d, ddir_dx, ddir_dy, lod, dtype, device)
+        num_levels = 1
+        if n and sampler.uses_mipmaps:
+            finite = lam_base[np.isfinite(lam_base)]
+            if finite.size:
+                lam_max = float(np.clip(dtype(finite.max()) + dtype(bias), sampler.min_lod, sampler.max_lod))
+                num_levels = levels_needed(sampler, lam_max, cube.num_levels - 1)
     storage = cube.storage(num_levels, precision, device)
 
-    aniso = sampler.max_anisotropy > 1.0 and ddir_dx is not None
+    aniso = sampler.max_anisotropy > 1.0 and ddir_dx is not None and not ewa
     out = output_array((n, 4), dtype)
-    # stats: λ, probes (aniso only), texels read, levels read
-    st = [output_array((n if stats else 1,), t) for t in (dtype, np.int32, np.int32, np.int32)]
+    # stats: λ, probes (aniso/EWA only), texels read, levels read, coarser (EWA only)
+    st_types = (dtype, np.int32, np.int32, np.int32, np.int32)[: 5 if ewa else 4]
+    st = [output_array((n if stats else 1,), t) for t in st_types]
     if n:
         w_out = to_warp(out, V4, device)
-        w_st = [to_warp(a, t, device) for a, t in zip(st, (F, wp.int32, wp.int32, wp.int32), strict=True)]
+        w_st = [to_warp(a, F if t == dtype else wp.int32, device) for a, t in zip(st, st_types, strict=True)]
         head = [storage.texels, storage.levels, storage.num_levels - 1, to_warp(d.reshape(n, 3), V3, device)]
-        if aniso:
+        if aniso or ewa:
+            derivs = [to_warp(g.reshape(n, 3), V3, device) for g in _derivatives(d, ddir_dx, ddir_dy, dtype)]
+            params = V4(bias, sampler.min_lod, sampler.max_lod, sampler.max_anisotropy)
+        if ewa:
+            kernel = cube_ewa_kernel(bool(seamless), precision, stats)
+            inputs = [*head, *derivs, cube.size, params, sampler.ewa_max_texels, w_out, *w_st]
+        elif aniso:
             kernel = cube_aniso_kernel(sampler.anisotropy, sampler.min_filter, sampler.mag_filter, bool(seamless),
                                        precision, stats)  # fmt: skip
-            derivs = [to_warp(check_directions(g, name, dtype).reshape(n, 3), V3, device)
-                      for g, name in ((ddir_dx, "ddir_dx"), (ddir_dy, "ddir_dy"))]  # fmt: skip
-            params = V4(bias, sampler.min_lod, sampler.max_lod, sampler.max_anisotropy)
             inputs = [*head, *derivs, cube.size, params, w_out, *w_st]
         else:
             kernel = cube_sample_kernel(sampler.min_filter, sampler.mag_filter, bool(seamless), precision, stats)
@@ -161,7 +178,7 @@ def sample_cube(
     colours = out[:, : cube.channels].reshape(shape + (cube.channels,))
     if not stats:
         return colours
-    if aniso:
+    if aniso or ewa:
         probes = st[1].reshape(shape)
     else:
         probes = np.where(np.any(d.reshape(-1, 3) != 0, axis=-1), 1, 0).astype(np.int32).reshape(shape)
@@ -170,4 +187,5 @@ def sample_cube(
         probes=probes,
         texels=st[2].reshape(shape),
         levels=st[3].reshape(shape),
+        coarser=st[4].reshape(shape) if ewa else None,
     )

@@ -220,9 +220,8 @@ def test_bad_types():
         sample_cube(np.ones((6, 4, 4, 1)), None, np.ones((1, 3)))
     with pytest.raises(TypeError, match="sampler"):
         sample_cube(cube, "linear", np.ones((1, 3)))
-    for sampler in (Sampler(min_filter="ewa"), Sampler(min_filter="sat")):
-        with pytest.raises(NotImplementedError, match="cube maps"):
-            sample_cube(cube, sampler, np.ones((1, 3)))
+    with pytest.raises(NotImplementedError, match="cube maps"):
+        sample_cube(cube, Sampler(min_filter="sat"), np.ones((1, 3)))
 
 
 @pytest.mark.parametrize("scheme", ["gl", "vulkan", "ellipse"])

@@ -118,7 +118,7 @@ def test_scene_diffuse_pixels_read_the_irradiance_map(fresh_lighting):
     np.testing.assert_allclose(r.image[mask], expect, rtol=1e-6)
 
 
-def test_scene_filters_apply_to_cube_lookups_and_ewa_falls_back(fresh_lighting):
+def test_scene_filters_apply_to_cube_lookups_and_sat_falls_back(fresh_lighting):
     import warnings
 
     from sampling.scene import render
@@ -127,11 +127,17 @@ def test_scene_filters_apply_to_cube_lookups_and_ewa_falls_back(fresh_lighting):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         aniso = render(MIRROR_ONLY, filter="aniso16")
+        ewa = render(MIRROR_ONLY, filter={"min_filter": "ewa", "mag_filter": "linear", "max_anisotropy": 16.0})
     mirror = aniso.rays.prim_id == 0
     assert (aniso.probes[mirror] > 1).any()  # the sphere's rim is anisotropic
+    # EWA on the cube: one probe, more texels than trilinear's 8 at the rim, a different image
+    assert (ewa.probes[mirror] == 1).all() and (ewa.texels[mirror] > 8).any()
+    assert not np.array_equal(ewa.image, plain.image)
+    # ... of the same sky: the filters differ near the sun's HDR disc, elsewhere little
+    assert np.median(np.abs(ewa.image - plain.image) / np.maximum(plain.image, 1e-3)) < 0.05
     with pytest.warns(UserWarning, match="cube maps"):
-        ewa = render(MIRROR_ONLY, filter="ewa")
-    np.testing.assert_array_equal(ewa.image, plain.image)
+        sat = render(MIRROR_ONLY, filter="sat")
+    np.testing.assert_array_equal(sat.image, plain.image)
 
 
 def test_scene_without_environment_keeps_the_fallback_shaders(fresh_lighting):

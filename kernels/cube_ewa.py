@@ -1,0 +1,124 @@
+"""EWA on cube maps: kernels/ewa.py's filter laid on the face of the direction.
+
+Per lookup: face, (s, t) and ∂(s, t)/∂x, ∂y on the direction's face (GL 4.6 eq. 8.12 with |ma|, the
+projection the cube LOD uses, kernels/cube.py), times the face size S, are the texel-space derivative
+vectors of a 2D texture of size S x S; from there everything is the 2D EWA's ``ewa_lookup``
+(eccentricity clamp, λ from the clamped minor axis, the texel bound, two levels blended), not a copy.
+
+What is cube-specific is the texel source. The ellipse is laid on the centre face's texel grid at
+level k, extended past the face's edges (the face's plane). A grid texel (i, j) on the face reads the
+face; one off the face reads the texel its centre belongs to on the cube: the centre's point on the
+face plane, (sc, tc) = ((2i + 1 − S)/S, (2j + 1 − S)/S) at ma = ±1, is turned into a direction, its
+face re-selected (Table 8.19, ties z over y over x) and the texel containing its (s, t) there read
+(seamless). With seamless=False an off-face grid texel clamps to the face edge. The weight of a grid
+texel is always its Heckbert weight on the centre face's grid.
+"""
+
+import functools
+from typing import Any
+
+import warp as wp
+
+from sampling.kernels.cube import cube_funcs
+from sampling.kernels.ewa import make_ewa_box, make_ewa_filter
+from sampling.kernels.texel import make_coord_func, vector_types
+from sampling.sampler import Wrap
+
+
+@functools.cache
+def make_cube_ewa_source(F: Any, seamless: bool) -> Any:
+    """``(level_entry, fetch)`` of a cube face for :func:`sampling.kernels.ewa.make_ewa_filter`; src = face."""
+    fn = cube_funcs(F)
+    V4 = vector_types(F)[1]
+    texel_coord = make_coord_func(F)
+
+    @wp.func
+    def level_entry(levels: wp.array(dtype=wp.vec3i), k: int, face: int) -> wp.vec3i:
+        return levels[6 * k + face]
+
+    @wp.func
+    def fetch(
+        texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, lvl: wp.vec3i, i: int, j: int, face: int
+    ) -> V4:
+        size = lvl[1]
+        last = size - 1
+        if i >= 0 and i <= last and j >= 0 and j <= last:
+            return texels[lvl[0] + j * size + i]
+        if wp.static(not seamless):
+            return texels[lvl[0] + wp.clamp(j, 0, last) * size + wp.clamp(i, 0, last)]
+        inv = F(1.0) / F(size)
+        ma = F(1.0) - F(2.0) * F(face % 2)  # +1 on +X/+Y/+Z (even faces), −1 on the negative ones
+        v = fn.face_direction(face, F(2 * i + 1 - size) * inv, F(2 * j + 1 - size) * inv, ma)
+        nf = fn.cube_face(v)
+        ns, nt, nma = fn.face_st(nf, v)
+        ii, fa = texel_coord(ns, size, F(0.0))
+        jj, fb = texel_coord(nt, size, F(0.0))
+        other = levels[6 * k + nf]
+        return texels[other[0] + wp.clamp(jj, 0, last) * size + wp.clamp(ii, 0, last)]
+
+    return level_entry, fetch
+
+
+@functools.cache
+def cube_ewa_kernel(seamless: bool, precision: str, with_stats: bool) -> Any:
+    """The cube EWA lookup kernel.
+
+    Arguments, in order: texels, levels (6 entries per level), q, dirs, ddx, ddy (N vec3), size (S of
+    level 0), params (vec4: clamped bias, min_lod, max_lod, max_anisotropy), max_texels, out (N vec4),
+    stats lam, probes, texels_read, levels_read, coarser (N; length 1 and unwritten without stats),
+    start. The zero direction returns zeros, reads nothing and reports λ = 0, 0 probes and 0 levels.
+    """
+    F = wp.float32 if precision == "float32" else wp.float64
+    fn = cube_funcs(F)
+    V2, V4 = vector_types(F)
+    # Clamping "wraps" only pick ewa_box's coordinate reduction: a no-op for face coordinates in [0, 1].
+    ewa_box = make_ewa_box(F, Wrap.CLAMP_TO_EDGE, Wrap.CLAMP_TO_EDGE)
+    level_entry, fetch = make_cube_ewa_source(F, seamless)
+    ewa_lookup = make_ewa_filter(F, ewa_box, level_entry, fetch, int)[1]
+
+    @wp.kernel(enable_backward=False, module="unique")
+    def sample_cube_ewa(
+        texels: wp.array(dtype=V4),
+        levels: wp.array(dtype=wp.vec3i),
+        q: int,
+        dirs: wp.array(dtype=fn.vec3),
+        ddx: wp.array(dtype=fn.vec3),
+        ddy: wp.array(dtype=fn.vec3),
+        size: int,
+        params: V4,
+        max_texels: int,
+        out: wp.array(dtype=V4),
+        st_lod: wp.array(dtype=F),
+        st_probes: wp.array(dtype=wp.int32),
+        st_texels: wp.array(dtype=wp.int32),
+        st_levels: wp.array(dtype=wp.int32),
+        st_coarser: wp.array(dtype=wp.int32),
+        start: int,
+    ):
+        tid = wp.tid() + start
+        d = dirs[tid]
+        face = fn.cube_face(d)
+        c = V4(F(0.0), F(0.0), F(0.0), F(0.0))
+        lam = F(0.0)
+        probes = int(0)  # noqa: UP018 (Warp: a mutable int variable)
+        n = int(0)  # noqa: UP018 (Warp: a mutable int variable)
+        nl = int(0)  # noqa: UP018 (Warp: a mutable int variable)
+        pushed = int(0)  # noqa: UP018 (Warp: a mutable int variable)
+        if face >= 0:
+            s, t, ama = fn.face_st(face, d)
+            # Non-finite directions are rejected at the boundary; here they read nothing either.
+            if wp.isfinite(s) and wp.isfinite(t):
+                sz = V2(F(size), F(size))
+                ax = wp.cw_mul(fn.face_st_derivative(face, d, ddx[tid]), sz)
+                ay = wp.cw_mul(fn.face_st_derivative(face, d, ddy[tid]), sz)
+                c, lam, n, nl, pushed = ewa_lookup(texels, levels, q, s, t, ax, ay, sz, params, max_texels, face)
+                probes = 1
+        out[tid] = c
+        if wp.static(with_stats):
+            st_lod[tid] = lam
+            st_probes[tid] = probes
+            st_texels[tid] = n
+            st_levels[tid] = nl
+            st_coarser[tid] = pushed
+
+    return sample_cube_ewa
