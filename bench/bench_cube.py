@@ -14,7 +14,8 @@ from sampling.sample_cube import sample_cube
 from sampling.sky import sky_cube
 
 N_LOOKUPS = 512 * 512
-FILTERS = {"bilinear": Sampler(min_filter="linear"), "trilinear": Sampler(), "aniso16": Sampler(max_anisotropy=16)}
+FILTERS = {"bilinear": Sampler(min_filter="linear"), "trilinear": Sampler(), "aniso16": Sampler(max_anisotropy=16),
+           "ewa16": Sampler(min_filter="ewa", max_anisotropy=16)}  # fmt: skip
 
 
 @pytest.fixture(scope="module")

@@ -58,7 +58,7 @@ def test_matches_float64_model(device, seamless, max_aniso, max_texels):
                           device=device)  # fmt: skip
     want, ref = cube_ewa_model(levels, d, ddx, ddy, max_aniso=max_aniso, bias=0.3, seamless=seamless,
                                max_texels=max_texels)  # fmt: skip
-    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)  # measured 4.4e-16
     np.testing.assert_allclose(st.lod, ref["lod"], rtol=1e-6, atol=1e-6)  # stats.lod is float32
     for name in ("texels", "levels", "coarser", "probes"):
         np.testing.assert_array_equal(getattr(st, name), ref[name], err_msg=name)
@@ -71,12 +71,13 @@ def test_float32_agrees_with_float64():
     rng = np.random.default_rng(5)
     cube, _ = random_cube(rng, 32, channels=4)
     d = edge_heavy_directions(rng, 1500)
-    ddx, ddy = footprints(rng, d, -8, -3)
+    ddx, ddy = footprints(rng, d, -5, 0)
     sampler = Sampler(min_filter="ewa", max_anisotropy=16)
     c32, s32 = sample_cube(cube, sampler, d, ddx, ddy, stats=True)
     c64, s64 = sample_cube(cube, sampler, d, ddx, ddy, stats=True, precision="float64")
-    np.testing.assert_allclose(c32, c64, atol=2e-3)
-    assert (s32.texels == s64.texels).mean() > 0.95
+    same = s32.texels == s64.texels  # an ellipse-edge or level-boundary texel may round either way
+    assert same.mean() > 0.98 and (s64.lod > 0).mean() > 0.3
+    np.testing.assert_allclose(c32[same], c64[same], atol=1e-5)  # measured 1.3e-6
 
 
 @pytest.mark.parametrize("seamless", [True, False])
@@ -173,7 +174,7 @@ def test_texel_bound_is_respected_and_counted():
     assert np.all(st.lod >= np.minimum(st_free.lod + st.coarser - 1e-6, cube.num_levels - 1))
     want, ref = cube_ewa_model(levels, d, ddx, ddy, max_aniso=32, max_texels=bound)
     np.testing.assert_array_equal(st.coarser, ref["coarser"])
-    np.testing.assert_allclose(got, want, atol=1e-9)
+    np.testing.assert_allclose(got, want, atol=1e-12)
 
 
 def test_zero_vector_and_bad_input():
