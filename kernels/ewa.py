@@ -16,6 +16,10 @@ Work bound: when the ellipse's bounding box at level d holds more than ``max_tex
 (and d + 1) move one level coarser until it fits; ``coarser`` counts those steps. At the last level
 the box is clipped to a square of floor(sqrt(max_texels))^2 texels around the texel nearest the centre
 (the weights still normalise), so the bound is never exceeded.
+
+The loop and the lookup (``make_ewa_filter``) take the texel source as a plug-in (a level-table entry
+and a fetch of grid texel (i, j) for any integers): ``make_ewa_funcs`` plugs in the 2D texture's wrap
+modes, kernels/cube_ewa.py a cube face that re-projects the texels falling off it.
 """
 
 

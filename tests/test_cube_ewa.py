@@ -191,3 +191,16 @@ def test_zero_vector_and_bad_input():
         sample_cube(cube, s, np.ones((1, 3)), np.ones((2, 3)), np.ones((2, 3)))
     with pytest.raises(ValueError, match="ddir_dy"):
         sample_cube(cube, s, np.ones((1, 3)), np.ones((1, 3)), np.array([[np.nan, 0, 0]]))
+
+
+@pytest.mark.parametrize("precision", ["float32", "float64"])
+def test_huge_footprints_stay_finite_and_bounded(precision):
+    rng = np.random.default_rng(29)
+    cube, _ = random_cube(rng, 8)
+    d = edge_heavy_directions(rng, 30)
+    ddx = rng.normal(size=d.shape) * 1e6
+    ddy = rng.normal(size=d.shape) * 10.0 ** rng.uniform(-6, 6, size=(30, 1))
+    got, st = sample_cube(cube, Sampler(min_filter="ewa", max_anisotropy=64, ewa_max_texels=100), d, ddx, ddy,
+                          stats=True, precision=precision)  # fmt: skip
+    assert np.isfinite(got).all() and (got >= 0).all() and (got <= 1).all()
+    assert (st.texels <= st.levels * 100).all() and (st.lod == cube.num_levels - 1).all()
