@@ -134,7 +134,7 @@ def test_scene_filters_apply_to_cube_lookups_and_sat_falls_back(fresh_lighting):
     assert (ewa.probes[mirror] == 1).all() and (ewa.texels[mirror] > 8).any()
     assert not np.array_equal(ewa.image, plain.image)
     # ... of the same sky: the filters differ near the sun's HDR disc, elsewhere little
-    assert np.median(np.abs(ewa.image - plain.image) / np.maximum(plain.image, 1e-3)) < 0.05
+    assert np.median(np.abs(ewa.image - plain.image) / np.maximum(plain.image, 1e-3)) < 0.01  # measured 1.6e-4
     with pytest.warns(UserWarning, match="cube maps"):
         sat = render(MIRROR_ONLY, filter="sat")
     np.testing.assert_array_equal(sat.image, plain.image)
