@@ -24,7 +24,8 @@ def sampler_overrides(filter: str | Mapping[str, Any] | None) -> dict[str, Any]:
     Names: ``nearest``, ``bilinear`` (= ``linear``), ``trilinear`` (= ``linear_mipmap_linear``), the
     four GL ``*_mipmap_*`` names, ``aniso<N>`` (trilinear with ``max_anisotropy`` N; ``aniso<N>-vulkan``
     or ``aniso<N>-ellipse`` pick the sampler's ``anisotropy`` scheme, default gl); any other name
-    is taken as a ``min_filter`` (e.g. ``ewa``, ``sat`` where the sampler knows them). The mag filter
+    is taken as a ``min_filter`` (e.g. ``sat``); ``ewa`` and ``ewa<N>`` are EWA with ``max_anisotropy``
+    16 or N. The mag filter
     is ``nearest`` for filters whose texel filter is nearest, else ``linear``. A mapping is taken as
     ``Sampler`` fields as they are.
 
@@ -51,6 +52,11 @@ def sampler_overrides(filter: str | Mapping[str, Any] | None) -> dict[str, Any]:
             fields = {"min_filter": "linear_mipmap_linear", "mag_filter": "linear", "max_anisotropy": float(degree)}
             if scheme:
                 fields["anisotropy"] = scheme
+        elif name.startswith("ewa"):
+            degree = name[len("ewa") :] or "16"  # EWA's eccentricity clamp; the report's ewa uses 16 too
+            if not degree.isdigit() or int(degree) < 1:
+                raise ValueError(f"filter: {filter!r}: expected ewa or ewa<N> (max anisotropy N >= 1), e.g. ewa16")
+            fields = {"min_filter": "ewa", "mag_filter": "linear", "max_anisotropy": float(degree)}
         else:
             mag = "nearest" if name == "nearest" or name.startswith("nearest_") else "linear"
             fields = {"min_filter": name, "mag_filter": mag}
