@@ -1,0 +1,436 @@
+"""Render textureGrad lookups with a real OpenGL driver (Mesa llvmpipe / softpipe) for cross-checks.
+
+The GL side runs in a subprocess per driver: Mesa picks the Gallium driver (``GALLIUM_DRIVER``) once
+per process, when the EGL display is first initialised, so a second context in the same process
+gets the first driver whatever the environment says by then (measured: softpipe then "llvmpipe"
+gives softpipe twice). One subprocess renders a whole batch of cases, so its start-up cost (Python,
+moderngl, Mesa: ~0.3 s) is paid once per driver per test.
+
+A case is a texture (explicit mip levels, 2D or cube, RGBA32F), GL sampler state, and a
+:class:`RowMapping`: a closed-form screen-to-texture mapping written so that the fragment shader
+evaluates it with exact float32 arithmetic. For pixel column ``i`` and row ``j`` of the target,
+with ``X = i + 1/2 - cx``,
+
+    coord      = origin + X * K[j] + L[j]
+    d coord/dx = K[j]
+    d coord/dy = X * M[j] + N[j]
+
+with per-row coefficient vectors ``K, L, M, N`` (a small RGBA32F table read with ``texelFetch``).
+Affine maps have constant rows; a perspective ground plane has per-row ``1/w`` terms. Every
+coefficient is rounded to a short dyadic number and :func:`RowMapping.coordinates` checks that the
+float32 evaluation equals the float64 one, so operation order, fused multiply-adds or a driver's
+reassociation cannot change a coordinate: the comparison measures sampling, not rounding.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import os
+import pickle
+import subprocess
+import sys
+from collections.abc import Sequence
+
+import numpy as np
+
+DRIVERS = ("llvmpipe", "softpipe")
+
+# GL enums used below (from the GL 4.6 core headers).
+GL_TEXTURE_2D = 0x0DE1
+GL_TEXTURE_CUBE_MAP = 0x8513
+GL_TEXTURE_CUBE_MAP_POSITIVE_X = 0x8515
+GL_TEXTURE_CUBE_MAP_SEAMLESS = 0x884F
+GL_TEXTURE0 = 0x84C0
+GL_RGBA32F = 0x8814
+GL_RGBA = 0x1908
+GL_FLOAT = 0x1406
+GL_TEXTURE_MIN_FILTER = 0x2801
+GL_TEXTURE_MAG_FILTER = 0x2800
+GL_TEXTURE_WRAP_S = 0x2802
+GL_TEXTURE_WRAP_T = 0x2803
+GL_TEXTURE_WRAP_R = 0x8072
+GL_TEXTURE_MIN_LOD = 0x813A
+GL_TEXTURE_MAX_LOD = 0x813B
+GL_TEXTURE_BASE_LEVEL = 0x813C
+GL_TEXTURE_MAX_LEVEL = 0x813D
+GL_TEXTURE_LOD_BIAS = 0x8501
+GL_TEXTURE_BORDER_COLOR = 0x1004
+GL_TEXTURE_MAX_ANISOTROPY = 0x84FE
+GL_UNPACK_ALIGNMENT = 0x0CF5
+
+FILTERS = {
+    "nearest": 0x2600,
+    "linear": 0x2601,
+    "nearest_mipmap_nearest": 0x2700,
+    "linear_mipmap_nearest": 0x2701,
+    "nearest_mipmap_linear": 0x2702,
+    "linear_mipmap_linear": 0x2703,
+}
+WRAPS = {
+    "repeat": 0x2901,
+    "clamp_to_edge": 0x812F,
+    "clamp_to_border": 0x812D,
+    "mirrored_repeat": 0x8370,
+    "mirror_clamp_to_edge": 0x8743,
+}
+
+
+def quantize(x: np.ndarray | float, bits: int) -> np.ndarray:
+    """Round to ``bits`` significant bits (a short dyadic number), in float64."""
+    x = np.asarray(x, dtype=np.float64)
+    mant, exp = np.frexp(x)
+    return np.ldexp(np.round(mant * 2.0**bits), exp - bits)
+
+
+@dataclasses.dataclass(frozen=True)
+class RowMapping:
+    """Closed-form mapping from target pixels to texture coordinates (see the module docstring).
+
+    Attributes:
+        width: Target width in pixels.
+        height: Target height in pixels.
+        cx: Integer column offset of ``X`` (``X = i + 1/2 - cx``).
+        origin: Coordinate at ``X = 0`` (2 or 3 components), dyadic.
+        rows: float64 array (height, 4, 4): per row the vectors K, L, M, N (xyz used, w = 0).
+    """
+
+    width: int
+    height: int
+    cx: int
+    origin: tuple[float, ...]
+    rows: np.ndarray
+
+    @property
+    def dims(self) -> int:
+        """Number of coordinate components (2 for 2D textures, 3 for cube-map directions)."""
+        return len(self.origin)
+
+    def coordinates(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return (coord, d/dx, d/dy), each float64 (height, width, dims), all float32-exact.
+
+        Raises:
+            AssertionError: if a value or an intermediate is not exactly representable in float32.
+        """
+        n = self.dims
+        X = (np.arange(self.width) + 0.5 - self.cx)[None, :, None]
+        K, L, M, N = (self.rows[:, None, k, :n] for k in range(4))
+        origin = np.asarray(self.origin, dtype=np.float64)
+        XK, XM = X * K, X * M
+        coord = origin + XK + L
+        ddx = np.broadcast_to(K, coord.shape)
+        ddy = XM + N
+        # What the shader computes in float32, in one operation order; equality with float64 shows
+        # every product and sum is exact, so any other order or fused form gives the same bits.
+        f = np.float32
+        coord32 = (f(origin) + X.astype(f) * K.astype(f)) + L.astype(f)
+        ddy32 = X.astype(f) * M.astype(f) + N.astype(f)
+        for name, a64, a32 in (("coord", coord, coord32), ("d/dy", ddy, ddy32), ("X*K", XK, XK.astype(f)),
+                               ("X*M", XM, XM.astype(f)), ("rows", self.rows, self.rows.astype(f))):
+            if not np.array_equal(a64, np.asarray(a32, dtype=np.float64)):
+                raise AssertionError(f"mapping {name} is not exact in float32; use fewer bits")
+        return coord, np.array(ddx), ddy
+
+
+def affine_mapping(size: int, origin: Sequence[float], ddx: Sequence[float], ddy: Sequence[float],
+                   *, cx: int | None = None) -> RowMapping:
+    """A constant-derivative mapping: coord = origin + X*ddx + Y*ddy (Y = j + 1/2 - cx), dyadic inputs."""
+    cx = size // 2 if cx is None else cx
+    n = len(origin)
+    rows = np.zeros((size, 4, 4))
+    Y = np.arange(size) + 0.5 - cx
+    rows[:, 0, :n] = ddx
+    rows[:, 1, :n] = Y[:, None] * np.asarray(ddy, dtype=np.float64)
+    rows[:, 3, :n] = ddy
+    return RowMapping(size, size, cx, tuple(float(o) for o in origin), rows)
+
+
+def ground_plane_mapping(size: int, tilt_deg: float, scale: float, *, origin: Sequence[float] = (0.5, 0.5),
+                         yaw: tuple[float, float] = (1.0, 0.0), focal: float = 64.0, bits: int = 10,
+                         cx: int | None = None, cy: int | None = None) -> RowMapping:
+    """A perspective view of a textured ground plane tilted by ``tilt_deg`` from facing the viewer.
+
+    Camera at the origin looking along +z; the plane through (0, 0, 1) is rotated by θ about the x
+    axis, so a screen point (x, y) = (X, Y)/focal sees plane coordinates
+    a = x·cosθ/w, b = y/w with w = cosθ − y·sinθ. Texture coordinates are
+    origin + scale·R·(a, b), R the 2x2 ``yaw`` rotation ((c, −s), (s, c)) with dyadic c, s.
+    Derivatives are the analytic ones: ∂a/∂X = cosθ/(w·focal), ∂a/∂Y = X·cosθ·sinθ/(w²·focal²),
+    ∂b/∂Y = cosθ/(w²·focal). Per-row factors are rounded to ``bits`` significant bits so that every
+    product with X stays exact in float32; the mapping is then exactly what the table says.
+    """
+    cx = size // 2 if cx is None else cx
+    cy = size if cy is None else cy
+    th = math.radians(tilt_deg)
+    cos_t, sin_t = float(quantize(math.cos(th), 8)), float(quantize(math.sin(th), 8))
+    c, s = yaw
+    Y = (np.arange(size) + 0.5 - cy) / focal
+    w = cos_t - Y * sin_t
+    if np.any(w <= 0):
+        raise ValueError("the horizon is inside the target; lower tilt_deg or raise focal")
+    q = functools.partial(quantize, bits=bits)
+    ka = q(scale * cos_t / (w * focal))  # ∂(scale·a)/∂X, and scale·a = X·ka
+    lb = q(scale * Y / w)  # scale·b
+    ma = q(scale * cos_t * sin_t / (w**2 * focal**2))  # ∂(scale·a)/∂Y = X·ma
+    nb = q(scale * cos_t / (w**2 * focal))  # ∂(scale·b)/∂Y
+    rows = np.zeros((size, 4, 4))
+    # (u, v) = origin + R·(X·ka, lb); d/dx = R·(ka, 0); d/dy = R·(X·ma, nb)
+    rows[:, 0, 0], rows[:, 0, 1] = c * ka, s * ka
+    rows[:, 1, 0], rows[:, 1, 1] = -s * lb, c * lb
+    rows[:, 2, 0], rows[:, 2, 1] = c * ma, s * ma
+    rows[:, 3, 0], rows[:, 3, 1] = -s * nb, c * nb
+    return RowMapping(size, size, cx, tuple(float(o) for o in origin), rows)
+
+
+@dataclasses.dataclass(frozen=True)
+class GLCase:
+    """One full-screen textureGrad pass.
+
+    Attributes:
+        levels: Explicit mip levels, float32; 2D: each (h, w, 4); cube: each (6, s, s, 4), GL face order.
+        mapping: Where each pixel samples (2 components for 2D, 3 for cube directions).
+        min_filter: One of :data:`FILTERS`.
+        mag_filter: ``"nearest"`` or ``"linear"``.
+        wrap_s: One of :data:`WRAPS` (ignored by seamless cube maps).
+        wrap_t: As ``wrap_s``.
+        lod_bias: GL_TEXTURE_LOD_BIAS.
+        min_lod: GL_TEXTURE_MIN_LOD.
+        max_lod: GL_TEXTURE_MAX_LOD.
+        border_color: GL_TEXTURE_BORDER_COLOR.
+        max_anisotropy: GL_TEXTURE_MAX_ANISOTROPY (1 = off).
+        seamless: Enable GL_TEXTURE_CUBE_MAP_SEAMLESS (cube maps only).
+        lookup: ``"grad"`` (textureGrad with the mapping's derivatives) or ``"implicit"`` (texture():
+            the driver's own screen-space derivatives of the interpolated-free coordinate).
+    """
+
+    levels: tuple[np.ndarray, ...]
+    mapping: RowMapping
+    min_filter: str = "linear_mipmap_linear"
+    mag_filter: str = "linear"
+    wrap_s: str = "repeat"
+    wrap_t: str = "repeat"
+    lod_bias: float = 0.0
+    min_lod: float = -1000.0
+    max_lod: float = 1000.0
+    border_color: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    max_anisotropy: float = 1.0
+    seamless: bool = True
+    lookup: str = "grad"
+
+    @property
+    def cube(self) -> bool:
+        """Whether the texture is a cube map (levels of shape (6, s, s, 4))."""
+        return self.levels[0].ndim == 4
+
+
+class GLUnavailable(RuntimeError):
+    """No usable EGL device / driver; the message says why (tests skip with it)."""
+
+
+# ----------------------------------------------------------------------------------------------
+# Parent side
+
+
+def _worker_env(driver: str) -> dict[str, str]:
+    env = dict(os.environ)
+    env.update(EGL_PLATFORM="surfaceless", GALLIUM_DRIVER=driver, LIBGL_ALWAYS_SOFTWARE="1",
+               LP_NUM_THREADS="1", MESA_SHADER_CACHE_DISABLE="false")
+    return env
+
+
+def _run_worker(driver: str, request: dict, timeout: float = 120.0) -> dict:
+    if driver not in DRIVERS:
+        raise ValueError(f"driver must be one of {DRIVERS}, got {driver!r}")
+    proc = subprocess.run([sys.executable, os.path.abspath(__file__), "--worker"], input=pickle.dumps(request),
+                          capture_output=True, env=_worker_env(driver), timeout=timeout, check=False)
+    if proc.returncode != 0 or not proc.stdout:
+        raise GLUnavailable(f"GL worker for {driver} failed (rc {proc.returncode}): "
+                            f"{proc.stderr.decode(errors='replace').strip()[-800:]}")
+    reply = pickle.loads(proc.stdout)
+    if "error" in reply:
+        raise GLUnavailable(f"{driver}: {reply['error']}")
+    return reply
+
+
+@functools.cache
+def probe(driver: str) -> str:
+    """Return the GL_RENDERER string for ``driver``, or raise :class:`GLUnavailable` with the reason."""
+    reply = _run_worker(driver, {"cases": []}, timeout=60.0)
+    return reply["renderer"]
+
+
+def unavailable_reason(driver: str) -> str | None:
+    """None when ``driver`` renders here, else a sentence saying why not (for ``pytest.skip``)."""
+    try:
+        probe(driver)
+    except GLUnavailable as exc:
+        return f"no EGL device for Mesa {driver}: {exc}"
+    except (OSError, subprocess.SubprocessError) as exc:
+        return f"cannot start the GL worker for {driver}: {exc}"
+    return None
+
+
+def render(driver: str, cases: Sequence[GLCase]) -> list[np.ndarray]:
+    """Render every case with ``driver`` in one subprocess; return float32 (height, width, 4) images.
+
+    Image row ``j`` is target row ``j`` (gl_FragCoord.y = j + 1/2), column ``i`` likewise.
+    """
+    reply = _run_worker(driver, {"cases": [dataclasses.asdict(c) for c in cases]})
+    return reply["images"]
+
+
+# ----------------------------------------------------------------------------------------------
+# Worker side (runs in the subprocess, with the driver's environment)
+
+_VERTEX = """
+#version 330
+const vec2 pos[3] = vec2[3](vec2(-1.0, -1.0), vec2(3.0, -1.0), vec2(-1.0, 3.0));
+void main() { gl_Position = vec4(pos[gl_VertexID], 0.0, 1.0); }
+"""
+
+_FRAGMENT = """
+#version 330
+uniform SAMPLER tex;
+uniform sampler2D rows;
+uniform float cx;
+uniform VEC origin;
+out vec4 color;
+void main() {
+    int j = int(gl_FragCoord.y);
+    float X = gl_FragCoord.x - cx;
+    VEC K = texelFetch(rows, ivec2(0, j), 0).SW;
+    VEC L = texelFetch(rows, ivec2(1, j), 0).SW;
+    VEC M = texelFetch(rows, ivec2(2, j), 0).SW;
+    VEC N = texelFetch(rows, ivec2(3, j), 0).SW;
+    VEC coord = origin + X * K + L;
+    LOOKUP
+}
+"""
+
+
+def _fragment_source(cube: bool, lookup: str) -> str:
+    vec, sw = ("vec3", "xyz") if cube else ("vec2", "xy")
+    call = {"grad": "color = textureGrad(tex, coord, K, X * M + N);",
+            "implicit": "color = texture(tex, coord);"}[lookup]
+    src = _FRAGMENT.replace("SAMPLER", "samplerCube" if cube else "sampler2D")
+    return src.replace("VEC", vec).replace("SW", sw).replace("LOOKUP", call)
+
+
+class _GL:
+    """The few raw GL entry points moderngl does not expose (explicit levels, LOD state, wraps)."""
+
+    def __init__(self) -> None:
+        import ctypes
+
+        egl = ctypes.CDLL("libEGL.so.1")
+        egl.eglGetProcAddress.restype = ctypes.c_void_p
+        egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
+        u, i, f, p = ctypes.c_uint, ctypes.c_int, ctypes.c_float, ctypes.c_void_p
+        sigs = {
+            "glGenTextures": (i, p), "glBindTexture": (u, u), "glActiveTexture": (u,),
+            "glTexImage2D": (u, i, i, i, i, i, u, u, p), "glTexParameteri": (u, u, i),
+            "glTexParameterf": (u, u, f), "glTexParameterfv": (u, u, p), "glEnable": (u,),
+            "glDisable": (u,), "glPixelStorei": (u, i), "glDeleteTextures": (i, p),
+        }
+        for name, args in sigs.items():
+            addr = egl.eglGetProcAddress(name.encode())
+            if not addr:
+                raise RuntimeError(f"eglGetProcAddress({name}) failed")
+            setattr(self, name[2:], ctypes.CFUNCTYPE(None, *args)(addr))
+        self.ctypes = ctypes
+
+    def new_texture(self, unit: int, target: int) -> int:
+        name = self.ctypes.c_uint(0)
+        self.GenTextures(1, self.ctypes.byref(name))
+        self.ActiveTexture(GL_TEXTURE0 + unit)
+        self.BindTexture(target, name.value)
+        return name.value
+
+    def image(self, target: int, level: int, data: np.ndarray) -> None:
+        data = np.ascontiguousarray(data, dtype=np.float32)
+        h, w = data.shape[:2]
+        self.TexImage2D(target, level, GL_RGBA32F, w, h, 0, GL_RGBA, GL_FLOAT, data.ctypes.data)
+
+
+def _render_case(ctx, gl: _GL, programs: dict, case: GLCase) -> np.ndarray:
+    m = case.mapping
+    key = (case.cube, case.lookup)
+    if key not in programs:
+        programs[key] = ctx.program(vertex_shader=_VERTEX, fragment_shader=_fragment_source(*key))
+    prog = programs[key]
+    target = GL_TEXTURE_CUBE_MAP if case.cube else GL_TEXTURE_2D
+    names = []
+    names.append(gl.new_texture(0, target))
+    gl.PixelStorei(GL_UNPACK_ALIGNMENT, 1)
+    for level, data in enumerate(case.levels):
+        if case.cube:
+            for face in range(6):
+                gl.image(GL_TEXTURE_CUBE_MAP_POSITIVE_X + face, level, data[face])
+        else:
+            gl.image(GL_TEXTURE_2D, level, data)
+    gl.TexParameteri(target, GL_TEXTURE_BASE_LEVEL, 0)
+    gl.TexParameteri(target, GL_TEXTURE_MAX_LEVEL, len(case.levels) - 1)
+    gl.TexParameteri(target, GL_TEXTURE_MIN_FILTER, FILTERS[case.min_filter])
+    gl.TexParameteri(target, GL_TEXTURE_MAG_FILTER, FILTERS[case.mag_filter])
+    for pname, wrap in ((GL_TEXTURE_WRAP_S, case.wrap_s), (GL_TEXTURE_WRAP_T, case.wrap_t),
+                        (GL_TEXTURE_WRAP_R, case.wrap_t)):
+        gl.TexParameteri(target, pname, WRAPS[wrap])
+    gl.TexParameterf(target, GL_TEXTURE_MIN_LOD, case.min_lod)
+    gl.TexParameterf(target, GL_TEXTURE_MAX_LOD, case.max_lod)
+    gl.TexParameterf(target, GL_TEXTURE_LOD_BIAS, case.lod_bias)
+    border = np.asarray(case.border_color, dtype=np.float32)
+    gl.TexParameterfv(target, GL_TEXTURE_BORDER_COLOR, border.ctypes.data)
+    if case.max_anisotropy > 1.0:
+        gl.TexParameterf(target, GL_TEXTURE_MAX_ANISOTROPY, case.max_anisotropy)
+    (gl.Enable if case.seamless else gl.Disable)(GL_TEXTURE_CUBE_MAP_SEAMLESS)
+
+    rows = np.ascontiguousarray(m.rows.astype(np.float32))  # (height, 4, 4) = a 4 x height RGBA image
+    names.append(gl.new_texture(1, GL_TEXTURE_2D))
+    gl.image(GL_TEXTURE_2D, 0, rows)
+    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0)
+    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, FILTERS["nearest"])
+    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, FILTERS["nearest"])
+
+    prog["tex"].value = 0
+    prog["rows"].value = 1
+    prog["cx"].value = float(m.cx)
+    prog["origin"].value = tuple(float(np.float32(o)) for o in m.origin)
+    color = ctx.renderbuffer((m.width, m.height), 4, dtype="f4")
+    fbo = ctx.framebuffer(color_attachments=[color])
+    fbo.use()
+    fbo.clear(float("nan"), float("nan"), float("nan"), float("nan"))
+    vao = ctx.vertex_array(prog, [])
+    vao.render(mode=ctx.TRIANGLES, vertices=3)
+    out = np.frombuffer(fbo.read(components=4, dtype="f4"), dtype=np.float32)
+    out = out.reshape(m.height, m.width, 4).copy()
+    for obj in (vao, fbo, color):
+        obj.release()
+    arr = (gl.ctypes.c_uint * len(names))(*names)
+    gl.DeleteTextures(len(names), arr)
+    return out
+
+
+def _worker_main() -> int:
+    request = pickle.loads(sys.stdin.buffer.read())
+    try:
+        import moderngl
+
+        ctx = moderngl.create_standalone_context(backend="egl")
+        renderer = ctx.info["GL_RENDERER"]
+        wanted = os.environ.get("GALLIUM_DRIVER", "")
+        if wanted not in renderer:
+            raise RuntimeError(f"asked for {wanted}, got renderer {renderer!r}")
+        gl = _GL()
+    except Exception as exc:  # noqa: BLE001 - any failure here means "no GL"; the parent skips with it
+        sys.stdout.buffer.write(pickle.dumps({"error": f"{type(exc).__name__}: {exc}"}))
+        return 0
+    programs: dict = {}
+    cases = [GLCase(**{**d, "levels": tuple(d["levels"]), "mapping": RowMapping(**d["mapping"])})
+             for d in request["cases"]]
+    images = [_render_case(ctx, gl, programs, case) for case in cases]
+    sys.stdout.buffer.write(pickle.dumps({"renderer": renderer, "images": images}))
+    return 0
+
+
+if __name__ == "__main__" and "--worker" in sys.argv:
+    sys.exit(_worker_main())
