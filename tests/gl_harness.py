@@ -77,11 +77,22 @@ WRAPS = {
 }
 
 
+K_GRID = 2.0**-13  # ∂coord/∂x and the per-row slopes: multiples of this
+L_GRID = 2.0**-14  # per-row offsets
+TIE_OFFSET = 2.0**-15  # added to the origin: coordinates become odd multiples of 2^-15
+MAX_COORD = 8.0  # |coord| < 8: 18 significant bits, so coord·W is exact for W <= 64
+
+
 def quantize(x: np.ndarray | float, bits: int) -> np.ndarray:
     """Round to ``bits`` significant bits (a short dyadic number), in float64."""
     x = np.asarray(x, dtype=np.float64)
     mant, exp = np.frexp(x)
     return np.ldexp(np.round(mant * 2.0**bits), exp - bits)
+
+
+def to_grid(x: np.ndarray | float, step: float) -> np.ndarray:
+    """Round to the nearest multiple of ``step`` (a power of two)."""
+    return np.round(np.asarray(x, dtype=np.float64) / step) * step
 
 
 @dataclasses.dataclass(frozen=True)
@@ -92,7 +103,7 @@ class RowMapping:
         width: Target width in pixels.
         height: Target height in pixels.
         cx: Integer column offset of ``X`` (``X = i + 1/2 - cx``).
-        origin: Coordinate at ``X = 0`` (2 or 3 components), dyadic.
+        origin: Coordinate at ``X = 0`` (2 or 3 components), a multiple of 2^-15.
         rows: float64 array (height, 4, 4): per row the vectors K, L, M, N (xyz used, w = 0).
     """
 
@@ -111,7 +122,8 @@ class RowMapping:
         """Return (coord, d/dx, d/dy), each float64 (height, width, dims), all float32-exact.
 
         Raises:
-            AssertionError: if a value or an intermediate is not exactly representable in float32.
+            AssertionError: if a value or an intermediate is not exactly representable in float32,
+                or a coordinate is too large for ``coord * W`` to be exact (W <= 64).
         """
         n = self.dims
         X = (np.arange(self.width) + 0.5 - self.cx)[None, :, None]
@@ -130,56 +142,74 @@ class RowMapping:
                                ("X*M", XM, XM.astype(f)), ("rows", self.rows, self.rows.astype(f))):
             if not np.array_equal(a64, np.asarray(a32, dtype=np.float64)):
                 raise AssertionError(f"mapping {name} is not exact in float32; use fewer bits")
+        if np.abs(coord).max() >= MAX_COORD or np.any(np.mod(coord, 2.0**-15) != 0):
+            raise AssertionError("coordinates must be multiples of 2^-15 below 8 in magnitude")
         return coord, np.array(ddx), ddy
 
 
+def _finish(size: int, cx: int, origin: Sequence[float], rows: np.ndarray, tie_free: bool) -> RowMapping:
+    rows = rows.copy()
+    rows[:, 0] = to_grid(rows[:, 0], K_GRID)
+    rows[:, 1] = to_grid(rows[:, 1], L_GRID)
+    rows[:, 2:] = quantize(rows[:, 2:], 12)
+    org = to_grid(np.asarray(origin, dtype=np.float64), L_GRID) + (TIE_OFFSET if tie_free else 0.0)
+    return RowMapping(size, size, cx, tuple(float(o) for o in org), rows)
+
+
 def affine_mapping(size: int, origin: Sequence[float], ddx: Sequence[float], ddy: Sequence[float],
-                   *, cx: int | None = None) -> RowMapping:
-    """A constant-derivative mapping: coord = origin + X*ddx + Y*ddy (Y = j + 1/2 - cx), dyadic inputs."""
+                   *, cx: int | None = None, tie_free: bool = True) -> RowMapping:
+    """A constant-derivative mapping: coord = origin + X*ddx + Y*ddy (Y = j + 1/2 - cx).
+
+    ``ddx`` and ``ddy`` are rounded to multiples of 2^-13 and ``origin`` to 2^-14. With
+    ``tie_free`` the origin moves by 2^-15 so that no sample falls exactly on a texel edge or centre
+    at any level (both Mesa drivers break such ties differently from the spec in mirrored modes;
+    docs/profiles.md).
+    """
     cx = size // 2 if cx is None else cx
     n = len(origin)
     rows = np.zeros((size, 4, 4))
     Y = np.arange(size) + 0.5 - cx
-    rows[:, 0, :n] = ddx
-    rows[:, 1, :n] = Y[:, None] * np.asarray(ddy, dtype=np.float64)
-    rows[:, 3, :n] = ddy
-    return RowMapping(size, size, cx, tuple(float(o) for o in origin), rows)
+    ddx_q, ddy_q = to_grid(ddx, K_GRID), to_grid(ddy, K_GRID)
+    rows[:, 0, :n] = ddx_q
+    rows[:, 1, :n] = Y[:, None] * ddy_q
+    rows[:, 3, :n] = ddy_q
+    return _finish(size, cx, origin, rows, tie_free)
 
 
 def ground_plane_mapping(size: int, tilt_deg: float, scale: float, *, origin: Sequence[float] = (0.5, 0.5),
-                         yaw: tuple[float, float] = (1.0, 0.0), focal: float = 64.0, bits: int = 10,
-                         cx: int | None = None, cy: int | None = None) -> RowMapping:
+                         yaw: tuple[float, float] = (1.0, 0.0), focal: float = 64.0,
+                         cx: int | None = None, cy: int | None = None, tie_free: bool = True) -> RowMapping:
     """A perspective view of a textured ground plane tilted by ``tilt_deg`` from facing the viewer.
 
     Camera at the origin looking along +z; the plane through (0, 0, 1) is rotated by θ about the x
-    axis, so a screen point (x, y) = (X, Y)/focal sees plane coordinates
-    a = x·cosθ/w, b = y/w with w = cosθ − y·sinθ. Texture coordinates are
-    origin + scale·R·(a, b), R the 2x2 ``yaw`` rotation ((c, −s), (s, c)) with dyadic c, s.
-    Derivatives are the analytic ones: ∂a/∂X = cosθ/(w·focal), ∂a/∂Y = X·cosθ·sinθ/(w²·focal²),
-    ∂b/∂Y = cosθ/(w²·focal). Per-row factors are rounded to ``bits`` significant bits so that every
-    product with X stays exact in float32; the mapping is then exactly what the table says.
+    axis, so a screen point (x, y) = (X, Y)/focal, Y = j + 1/2 − cy (cy = size: the horizon just
+    above the top row), sees plane coordinates a = x·cosθ/w, b = y/w with w = cosθ − y·sinθ.
+    Texture coordinates are origin + scale·R·(a, b), R the rotation ((c, −s), (s, c)) given by
+    ``yaw``. Derivatives are the analytic ones: ∂a/∂X = cosθ/(w·focal), ∂a/∂Y =
+    X·cosθ·sinθ/(w²·focal²), ∂b/∂Y = cosθ/(w²·focal). The per-row factors are then rounded (slopes
+    to 2^-13, offsets to 2^-14, derivative terms to 12 bits) so that the shader's float32 evaluation
+    is exact; the mapping is exactly what the rounded table says.
     """
     cx = size // 2 if cx is None else cx
     cy = size if cy is None else cy
     th = math.radians(tilt_deg)
-    cos_t, sin_t = float(quantize(math.cos(th), 8)), float(quantize(math.sin(th), 8))
+    cos_t, sin_t = math.cos(th), math.sin(th)
     c, s = yaw
     Y = (np.arange(size) + 0.5 - cy) / focal
     w = cos_t - Y * sin_t
     if np.any(w <= 0):
-        raise ValueError("the horizon is inside the target; lower tilt_deg or raise focal")
-    q = functools.partial(quantize, bits=bits)
-    ka = q(scale * cos_t / (w * focal))  # ∂(scale·a)/∂X, and scale·a = X·ka
-    lb = q(scale * Y / w)  # scale·b
-    ma = q(scale * cos_t * sin_t / (w**2 * focal**2))  # ∂(scale·a)/∂Y = X·ma
-    nb = q(scale * cos_t / (w**2 * focal))  # ∂(scale·b)/∂Y
+        raise ValueError("the horizon is inside the target; lower tilt_deg, raise focal or cy")
+    ka = scale * cos_t / (w * focal)  # scale·a = X·ka
+    lb = scale * Y / w  # scale·b
+    ma = scale * cos_t * sin_t / (w**2 * focal**2)  # ∂(scale·a)/∂Y = X·ma
+    nb = scale * cos_t / (w**2 * focal)  # ∂(scale·b)/∂Y
     rows = np.zeros((size, 4, 4))
     # (u, v) = origin + R·(X·ka, lb); d/dx = R·(ka, 0); d/dy = R·(X·ma, nb)
     rows[:, 0, 0], rows[:, 0, 1] = c * ka, s * ka
     rows[:, 1, 0], rows[:, 1, 1] = -s * lb, c * lb
     rows[:, 2, 0], rows[:, 2, 1] = c * ma, s * ma
     rows[:, 3, 0], rows[:, 3, 1] = -s * nb, c * nb
-    return RowMapping(size, size, cx, tuple(float(o) for o in origin), rows)
+    return _finish(size, cx, origin, rows, tie_free)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -43,6 +43,12 @@ def log2_table(x: np.ndarray) -> np.ndarray:
 # LOD selection
 
 
+def quantize_lod_bias(bias: float) -> float:
+    """Mesa's util_quantize_lod_bias: clamp to [−16, 16], roundf(bias·256)/256 (half away from 0)."""
+    b = float(np.clip(bias, -16.0, 16.0)) * 256.0
+    return float(np.sign(b) * np.floor(abs(b) + 0.5) / 256.0)
+
+
 def _quad_broadcast(a: np.ndarray) -> np.ndarray:
     """Give every pixel of each aligned 2x2 quad the value of the quad's pixel (2a, 2b)."""
     out = a.copy()
@@ -90,10 +96,11 @@ def select_levels(ddx: np.ndarray, ddy: np.ndarray, size: tuple[int, int], n_lev
         zero = np.zeros(lam.shape, int)
         return zero, zero, np.zeros_like(lam), magnify
 
-    # Gallium: st/mesa passes min_lod = max(GL min_lod, 0) and the bias rounded down to 1/256.
+    # Gallium: st/mesa passes min_lod = max(GL min_lod, 0); glTexParameter stores the bias through
+    # util_quantize_lod_bias (nearest 1/256, clamped to ±16).
     g_min = f32(max(min_lod, 0.0))
     g_max = f32(max_lod)
-    g_bias = f32(np.floor(np.clip(lod_bias, -16, 16) * 256) / 256)
+    g_bias = f32(quantize_lod_bias(lod_bias))
     dx, dy = np.asarray(ddx, f32), np.asarray(ddy, f32)
     Wf, Hf = f32(W), f32(H)
     if driver == "softpipe":
