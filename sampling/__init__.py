@@ -5,10 +5,11 @@ irradiance maps) modelled exactly, per pixel, in NVIDIA Warp kernels.
 """
 
 from sampling.mipmap import MipChain
+from sampling.profiles import PROFILES, Profile, profile
 from sampling.sample import SampleStats, sample
 from sampling.sampler import Filter, Sampler, Wrap
 from sampling.texture import Texture
 
 __version__ = "0.1.0"
 
-__all__ = ["Filter", "MipChain", "SampleStats", "Sampler", "Texture", "Wrap", "sample"]
+__all__ = ["PROFILES", "Filter", "MipChain", "Profile", "SampleStats", "Sampler", "Texture", "Wrap", "profile", "sample"]

@@ -147,6 +147,10 @@ def sample(
     uv = _validate.coordinate_array(uv, "uv", last_dim=2, dtype=dtype)
     shape = uv.shape[:-1]
     n = uv.size // 2
+    if not sampler.profile.is_spec:
+        from sampling.profiles import sample_profiled
+
+        return sample_profiled(texture, sampler, uv, duv_dx, duv_dy, lod, stats, precision, device)
     F = scalar_type(precision)
     V2, V4 = wp.types.vector(2, F), wp.types.vector(4, F)
 

@@ -78,6 +78,8 @@ class Sampler:
         min_lod: lower clamp of λ (GL's TEXTURE_MIN_LOD).
         max_lod: upper clamp of λ (GL's TEXTURE_MAX_LOD).
         max_anisotropy: EXT_texture_filter_anisotropic's maximum degree; 1 disables anisotropy.
+        profile: the implementation profile (``sampling.profiles``): ``"spec"`` (default, exact),
+            ``"llvmpipe"``, ``"softpipe"``, ``"hw8"``, or a ``sampling.Profile`` with its own knobs.
     """
 
     min_filter: Filter | str = Filter.LINEAR_MIPMAP_LINEAR
@@ -89,6 +91,7 @@ class Sampler:
     min_lod: float = -1000.0
     max_lod: float = 1000.0
     max_anisotropy: float = 1.0
+    profile: object = "spec"
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -114,6 +117,9 @@ class Sampler:
             raise ValueError(f"min_lod ({self.min_lod}) must be <= max_lod ({self.max_lod})")
         if not (self.max_anisotropy >= 1.0 and math.isfinite(self.max_anisotropy)):
             raise ValueError(f"max_anisotropy: must be a finite number >= 1, got {self.max_anisotropy}")
+        from sampling.profiles import resolve  # noqa: PLC0415 - profiles imports the kernels, which import us
+
+        set_(self, "profile", resolve(self.profile))
 
     @property
     def uses_mipmaps(self) -> bool:
