@@ -26,7 +26,7 @@ from sampling.profiles import LOG2_MODES, RHO_MODES
 
 
 def log2_table() -> np.ndarray:
-    """softpipe's log2_table: log2(1 + i/256) for i = 0..256, computed in double, stored as float32."""
+    """Softpipe's log2_table: log2(1 + i/256) for i = 0..256, computed in double, stored as float32."""
     return np.log2(1.0 + np.arange(257) / 256.0).astype(np.float32)
 
 

@@ -12,4 +12,6 @@ from sampling.texture import Texture
 
 __version__ = "0.1.0"
 
-__all__ = ["PROFILES", "Filter", "MipChain", "Profile", "SampleStats", "Sampler", "Texture", "Wrap", "profile", "sample"]
+__all__ = [
+    "PROFILES", "Filter", "MipChain", "Profile", "SampleStats", "Sampler", "Texture", "Wrap", "profile", "sample",
+]

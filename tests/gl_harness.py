@@ -253,7 +253,7 @@ class GLCase:
         return self.levels[0].ndim == 4
 
 
-class GLUnavailable(RuntimeError):
+class GLUnavailableError(RuntimeError):
     """No usable EGL device / driver; the message says why (tests skip with it)."""
 
 
@@ -274,17 +274,17 @@ def _run_worker(driver: str, request: dict, timeout: float = 120.0) -> dict:
     proc = subprocess.run([sys.executable, os.path.abspath(__file__), "--worker"], input=pickle.dumps(request),
                           capture_output=True, env=_worker_env(driver), timeout=timeout, check=False)
     if proc.returncode != 0 or not proc.stdout:
-        raise GLUnavailable(f"GL worker for {driver} failed (rc {proc.returncode}): "
+        raise GLUnavailableError(f"GL worker for {driver} failed (rc {proc.returncode}): "
                             f"{proc.stderr.decode(errors='replace').strip()[-800:]}")
     reply = pickle.loads(proc.stdout)
     if "error" in reply:
-        raise GLUnavailable(f"{driver}: {reply['error']}")
+        raise GLUnavailableError(f"{driver}: {reply['error']}")
     return reply
 
 
 @functools.cache
 def probe(driver: str) -> str:
-    """Return the GL_RENDERER string for ``driver``, or raise :class:`GLUnavailable` with the reason."""
+    """Return the GL_RENDERER string for ``driver``, or raise :class:`GLUnavailableError` with the reason."""
     reply = _run_worker(driver, {"cases": []}, timeout=60.0)
     return reply["renderer"]
 
@@ -293,7 +293,7 @@ def unavailable_reason(driver: str) -> str | None:
     """None when ``driver`` renders here, else a sentence saying why not (for ``pytest.skip``)."""
     try:
         probe(driver)
-    except GLUnavailable as exc:
+    except GLUnavailableError as exc:
         return f"no EGL device for Mesa {driver}: {exc}"
     except (OSError, subprocess.SubprocessError) as exc:
         return f"cannot start the GL worker for {driver}: {exc}"

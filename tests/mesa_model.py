@@ -195,8 +195,8 @@ def filter_level(level: np.ndarray, uv: np.ndarray, filt: str, wrap_s: str, wrap
     su = uv[..., 0].astype(np.float64) * w
     sv = uv[..., 1].astype(np.float64) * h
     if filt == "nearest":
-        return _fetch(level, _wrap(np.floor(su).astype(int), w, wrap_s), _wrap(np.floor(sv).astype(int), h, wrap_t),
-                      border)
+        i, j = np.floor(su).astype(int), np.floor(sv).astype(int)
+        return _fetch(level, _wrap(i, w, wrap_s), _wrap(j, h, wrap_t), border)
     x, y = su - 0.5, sv - 0.5
     i0, j0 = np.floor(x).astype(int), np.floor(y).astype(int)
     a, b = (x - i0)[..., None], (y - j0)[..., None]
