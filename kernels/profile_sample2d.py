@@ -21,13 +21,7 @@ import functools
 import warp as wp
 from sampling.kernels.lod import make_lod_funcs
 from sampling.kernels.sample2d import make_level_filter, scalar_type
-from sampling.kernels.texel import (
-    make_coord_func,
-    make_reduce_func,
-    make_texel_funcs,
-    make_wrap_func,
-    vector_types,
-)
+from sampling.kernels.texel import make_texel_funcs, vector_types
 
 from sampling.profiles import MIP_ROUNDINGS
 from sampling.sampler import Filter, Wrap
@@ -40,9 +34,8 @@ def make_quantized_level_filter(F: type, linear: bool, wrap_u: Wrap, wrap_v: Wra
         return make_level_filter(F, linear, wrap_u, wrap_v)
     tx = make_texel_funcs(F, wrap_u, wrap_v)
     V4 = tx.V4
-    wrap_i, wrap_j = make_wrap_func(wrap_u), make_wrap_func(wrap_v)
-    reduce_s, reduce_t = make_reduce_func(F, wrap_u), make_reduce_func(F, wrap_v)
-    texel_coord = make_coord_func(F)
+    wrap_i, wrap_j, reduce_s, reduce_t = tx.wrap_u, tx.wrap_v, tx.reduce_u, tx.reduce_v
+    texel_coord = tx.texel_coord
     scale = float(2**weight_bits)
 
     @wp.func

@@ -59,7 +59,7 @@ def _quad_broadcast(a: np.ndarray) -> np.ndarray:
 
 def select_levels(ddx: np.ndarray, ddy: np.ndarray, size: tuple[int, int], n_levels: int, min_filter: str,
                   *, lod_bias: float = 0.0, min_lod: float = -1000.0, max_lod: float = 1000.0,
-                  driver: str = "spec", per_quad: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+                  driver: str = "spec", per_quad: bool = False) -> tuple[np.ndarray, ...]:
     """Per pixel (level0, level1, weight of level1, magnify) as ``driver`` computes them.
 
     Args:
