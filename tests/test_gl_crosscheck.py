@@ -1,0 +1,131 @@
+"""texsim's profiles against a real OpenGL driver: Mesa 22.3 llvmpipe and softpipe through EGL.
+
+Each driver renders every case once (one subprocess, tests/gl_harness.py); the same inputs then go
+through texsim with the matching profile and through tests/mesa_model.py (the NumPy model the
+profile's documentation describes). The bar (issue 8): float textures with explicit mip levels,
+non-anisotropic filters, max abs error <= 1e-5 for llvmpipe and <= 1e-6 for softpipe.
+
+The cases: perspective ground planes at 45, 60, 70 and 85 degrees (rotated in texture space),
+magnification and an affine minification, all six GL filters, every wrap mode, LOD bias and
+clamps, a 64x64 and a non-power-of-two 37x23 texture. Kernels compiled: about 9 lookup kernels
+and 2 LOD pre-passes per profile (cached by Warp after the first run).
+"""
+
+import functools
+
+import gl_harness as gh
+import mesa_model
+import numpy as np
+import pytest
+
+import sampling
+
+TOLERANCE = {"llvmpipe": 1e-5, "softpipe": 1e-6}
+SIZE = 64  # render target 64x64
+
+
+def _chain(rng: np.random.Generator, w: int, h: int) -> tuple[np.ndarray, ...]:
+    """Explicit levels, each independent noise so a wrong level cannot pass."""
+    levels = []
+    while True:
+        levels.append(rng.random((h, w, 4), dtype=np.float32))
+        if w == 1 and h == 1:
+            return tuple(levels)
+        w, h = max(1, w // 2), max(1, h // 2)
+
+
+@functools.cache
+def cases() -> list[tuple[str, gh.GLCase]]:
+    rng = np.random.default_rng(8)
+    pot, npot = _chain(rng, 64, 64), _chain(rng, 37, 23)
+    planes = {
+        45: gh.ground_plane_mapping(SIZE, 45, 1.5, origin=(0.5, 0.25), yaw=(0.6, -0.8)),
+        60: gh.ground_plane_mapping(SIZE, 60, 2.0, origin=(0.25, 0.75), yaw=(0.8, 0.6)),
+        70: gh.ground_plane_mapping(SIZE, 70, 3.0, origin=(0.25, -0.5), yaw=(0.8, 0.6)),
+        85: gh.ground_plane_mapping(SIZE, 85, 1.0, origin=(-0.25, 0.5), yaw=(0.96, 0.28), focal=128.0),
+    }
+    magnify = gh.affine_mapping(SIZE, (0.25, 0.125), (1 / 256, 1 / 1024), (-1 / 1024, 1 / 256))
+    minify = gh.affine_mapping(SIZE, (0.5, 0.5), (3 / 64, 1 / 128), (-1 / 128, 5 / 64))
+    out = []
+    for tex_name, tex in (("64x64", pot), ("37x23", npot)):
+        for tilt, mapping in planes.items():
+            for flt in ("linear_mipmap_linear", "nearest_mipmap_nearest", "linear_mipmap_nearest",
+                        "nearest_mipmap_linear"):
+                out.append((f"{tex_name} plane{tilt} {flt}", gh.GLCase(tex, mapping, min_filter=flt)))
+        for name, mapping in (("magnify", magnify), ("minify", minify), ("plane60", planes[60])):
+            out.append((f"{tex_name} {name} nearest/linear",
+                        gh.GLCase(tex, mapping, min_filter="nearest", mag_filter="linear")))
+            out.append((f"{tex_name} {name} linear/nearest",
+                        gh.GLCase(tex, mapping, min_filter="linear", mag_filter="nearest")))
+            out.append((f"{tex_name} {name} linear_mipmap_linear", gh.GLCase(tex, mapping)))
+        for ws, wt in (("mirrored_repeat", "clamp_to_border"), ("mirror_clamp_to_edge", "clamp_to_edge")):
+            for name, mapping in (("plane70", planes[70]), ("magnify", magnify)):
+                out.append((f"{tex_name} {name} {ws}/{wt}", gh.GLCase(
+                    tex, mapping, wrap_s=ws, wrap_t=wt, border_color=(0.25, 0.5, 0.75, 1.0))))
+        for kw in ({"lod_bias": 0.3}, {"lod_bias": -0.7}, {"min_lod": 0.75, "max_lod": 2.5}):
+            for flt in ("linear_mipmap_linear", "nearest_mipmap_nearest"):
+                label = " ".join(f"{k}={v}" for k, v in kw.items())
+                out.append((f"{tex_name} plane45 {flt} {label}", gh.GLCase(tex, planes[45], min_filter=flt, **kw)))
+    return out
+
+
+@functools.cache
+def rendered(driver: str) -> list[np.ndarray]:
+    return gh.render(driver, [case for _, case in cases()])
+
+
+@pytest.fixture(params=gh.DRIVERS)
+def driver(request) -> str:
+    reason = gh.unavailable_reason(request.param)
+    if reason:
+        pytest.skip(reason)
+    return request.param
+
+
+def texsim_render(case: gh.GLCase, prof: str) -> np.ndarray:
+    uv, dx, dy = (a.astype(np.float32) for a in case.mapping.coordinates())
+    tex = sampling.Texture(case.levels[0], mip_levels=list(case.levels[1:]))
+    sampler = sampling.Sampler(min_filter=case.min_filter, mag_filter=case.mag_filter, wrap_u=case.wrap_s,
+                               wrap_v=case.wrap_t, border_color=case.border_color, lod_bias=case.lod_bias,
+                               min_lod=case.min_lod, max_lod=case.max_lod, profile=prof)
+    return sampling.sample(tex, sampler, uv, dx, dy)
+
+
+def model_render(case: gh.GLCase, driver: str) -> np.ndarray:
+    uv, dx, dy = case.mapping.coordinates()
+    return mesa_model.sample(case.levels, uv, dx, dy, min_filter=case.min_filter, mag_filter=case.mag_filter,
+                             wrap_s=case.wrap_s, wrap_t=case.wrap_t, lod_bias=case.lod_bias, min_lod=case.min_lod,
+                             max_lod=case.max_lod, border_color=case.border_color, driver=driver)
+
+
+def test_gl_writes_every_pixel(driver):
+    for (label, _), img in zip(cases(), rendered(driver), strict=True):
+        assert img.shape == (SIZE, SIZE, 4) and np.isfinite(img).all(), label
+
+
+def test_mesa_model_matches_driver(driver):
+    """The documented model of the driver (tests/mesa_model.py) reproduces it on every case."""
+    worst = {label: float(np.abs(model_render(case, driver) - img).max())
+             for (label, case), img in zip(cases(), rendered(driver), strict=True)}
+    bad = {k: v for k, v in worst.items() if v > TOLERANCE[driver]}
+    assert not bad, f"model of {driver} off by more than {TOLERANCE[driver]}: {bad}"
+
+
+def test_profile_matches_driver(driver):
+    """The issue's bar: texsim with profile=driver reproduces the driver on float textures."""
+    worst = {}
+    for (label, case), img in zip(cases(), rendered(driver), strict=True):
+        out = texsim_render(case, driver)
+        assert np.isfinite(out).all(), label
+        worst[label] = float(np.abs(out - img).max())
+    bad = {k: v for k, v in worst.items() if v > TOLERANCE[driver]}
+    assert not bad, f"texsim profile {driver!r} off by more than {TOLERANCE[driver]}: {bad}"
+
+
+def test_spec_profile_does_not_match_driver(driver):
+    """The bar has teeth: the exact spec path misses both drivers on minified ground planes."""
+    misses = 0
+    for (label, case), img in zip(cases(), rendered(driver), strict=True):
+        if "plane" in label and case.min_filter == "linear_mipmap_linear" and "=" not in label:
+            misses += float(np.abs(texsim_render(case, "spec") - img).max()) > 1e-3
+    assert misses >= 4
