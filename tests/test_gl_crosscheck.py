@@ -129,3 +129,51 @@ def test_spec_profile_does_not_match_driver(driver):
         if "plane" in label and case.min_filter == "linear_mipmap_linear" and "=" not in label:
             misses += float(np.abs(texsim_render(case, "spec") - img).max()) > 1e-3
     assert misses >= 4
+
+
+# --------------------------------------------------------------------------------------------
+# texture() with the driver's own derivatives: 2x2-quad differences, and the sampler's bias
+
+
+@functools.cache
+def implicit_cases() -> list[tuple[str, gh.GLCase]]:
+    rng = np.random.default_rng(9)
+    tex = _chain(rng, 64, 64)
+    planes = {45: gh.ground_plane_mapping(SIZE, 45, 1.5, origin=(0.5, 0.25), yaw=(0.6, -0.8)),
+              70: gh.ground_plane_mapping(SIZE, 70, 3.0, origin=(0.25, -0.5), yaw=(0.8, 0.6))}
+    return [(f"plane{tilt} {flt} bias={bias}", gh.GLCase(tex, m, min_filter=flt, lod_bias=bias, lookup="implicit"))
+            for tilt, m in planes.items() for flt in ("linear_mipmap_linear", "nearest_mipmap_nearest")
+            for bias in (0.0, 0.5, -0.3)]
+
+
+def quad_derivatives(uv: np.ndarray, dx_row: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per-quad differences: ∂/∂x from the quad's row ``dx_row`` (0 or 1), ∂/∂y from its first column."""
+    dx, dy = np.empty_like(uv), np.empty_like(uv)
+    h, w = uv.shape[:2]
+    for b in range(0, h, 2):
+        for a in range(0, w, 2):
+            dx[b:b + 2, a:a + 2] = uv[b + dx_row, a + 1] - uv[b + dx_row, a]
+            dy[b:b + 2, a:a + 2] = uv[b + 1, a] - uv[b, a]
+    return dx, dy
+
+
+def test_implicit_derivatives_match_driver(driver):
+    """texture(): llvmpipe takes ∂/∂x from the quad's first row (per_quad_lod on forward differences),
+    softpipe from its second row, and both add the sampler's LOD bias."""
+    images = gh.render(driver, [case for _, case in implicit_cases()])
+    worst = {}
+    for (label, case), img in zip(implicit_cases(), images, strict=True):
+        uv = case.mapping.coordinates()[0]
+        if driver == "llvmpipe":
+            dx, dy = np.zeros_like(uv), np.zeros_like(uv)
+            dx[:, :-1], dy[:-1] = uv[:, 1:] - uv[:, :-1], uv[1:] - uv[:-1]
+            prof = sampling.profile("llvmpipe", per_quad_lod=True)
+        else:
+            dx, dy = quad_derivatives(uv, dx_row=1)
+            prof = sampling.profile("softpipe", bias_under_grad=True)
+        tex = sampling.Texture(case.levels[0], mip_levels=list(case.levels[1:]))
+        sampler = sampling.Sampler(min_filter=case.min_filter, lod_bias=case.lod_bias, profile=prof)
+        out = sampling.sample(tex, sampler, *(a.astype(np.float32) for a in (uv, dx, dy)))
+        worst[label] = float(np.abs(out - img).max())
+    bad = {k: v for k, v in worst.items() if v > TOLERANCE[driver]}
+    assert not bad, f"texture() on {driver}: {bad}"
