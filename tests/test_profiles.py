@@ -201,3 +201,21 @@ def test_bias_rules():
     uv = np.full((1, 2), 0.5, dtype=np.float32)
     _, st = sample(level_texture(), Sampler(lod_bias=0.3, profile="softpipe"), uv, lod=np.float32(1.0), stats=True)
     assert st.lod[0] == np.float32(1.0 + 77 / 256)
+
+
+def test_compare_profiles_reports_error_and_cost():
+    from sampling.profiles import compare_profiles
+
+    rng = np.random.default_rng(87)
+    tex = sampling.Texture(rng.random((32, 32, 3), dtype=np.float32))
+    dx, dy = random_grads(rng, 400, size=32)
+    uv = rng.random((20, 20, 2), dtype=np.float32)
+    dx, dy = dx.reshape(20, 20, 2), dy.reshape(20, 20, 2)
+    truth = sample(tex, Sampler(), uv, dx, dy)
+    rows = compare_profiles(tex, Sampler(), uv, dx, dy, ground_truth=truth, repeats=1,
+                            profiles=("spec", "softpipe", profile("hw8", brilinear=2.0)))
+    spec, soft, bri = rows
+    assert spec.profile == "spec" and spec.max_err_spec == 0 and spec.max_err_truth == 0
+    assert soft.max_err_spec > 1e-3 and soft.max_err_truth == soft.max_err_spec
+    assert bri.texels < spec.texels  # brilinear reads fewer taps
+    assert all(r.seconds > 0 for r in rows)
