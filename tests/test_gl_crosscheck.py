@@ -177,3 +177,11 @@ def test_implicit_derivatives_match_driver(driver):
         worst[label] = float(np.abs(out - img).max())
     bad = {k: v for k, v in worst.items() if v > TOLERANCE[driver]}
     assert not bad, f"texture() on {driver}: {bad}"
+
+
+def test_missing_egl_device_gives_a_reason_to_skip(monkeypatch):
+    real_env = gh._worker_env
+    monkeypatch.setattr(gh, "_worker_env", lambda d: {**real_env(d), "EGL_PLATFORM": "no-such-platform",
+                                                       "LIBGL_DRIVERS_PATH": "/nonexistent"})
+    with pytest.raises(gh.GLUnavailableError, match="softpipe"):
+        gh._run_worker("softpipe", {"cases": []}, timeout=60.0)

@@ -82,12 +82,12 @@ def test_named_profiles_and_validation():
     "rho_mode, log2_mode",
     [("exact", "piecewise"), ("max_abs", "table"), ("sum", "exact"), ("max_abs", "piecewise"), ("exact", "table")],
 )
-def test_lod_variants_match_their_definitions(rho_mode, log2_mode):
+def test_lod_variants_match_their_definitions(rho_mode, log2_mode, device):
     rng = np.random.default_rng(81)
     dx, dy = random_grads(rng, 2000)
     uv = rng.random((2000, 2), dtype=np.float32)
     prof = Profile(rho=rho_mode, log2=log2_mode)
-    _, st = sample(level_texture(), Sampler(profile=prof), uv, dx, dy, stats=True)
+    _, st = sample(level_texture(), Sampler(profile=prof), uv, dx, dy, stats=True, device=device)
     want = ref_lambda(dx, dy, 64.0, rho_mode, log2_mode)
     np.testing.assert_allclose(st.lod, want, rtol=0, atol=2e-6 if log2_mode == "exact" else 1e-6)
 
@@ -114,23 +114,23 @@ def test_nearest_mip_rounding(rounding, expect):
     np.testing.assert_array_equal(out[:, 0], expect)
 
 
-def test_llvmpipe_exponent_rounding_is_round_half_up_of_exact_log2():
+def test_llvmpipe_exponent_rounding_is_round_half_up_of_exact_log2(device):
     rng = np.random.default_rng(82)
     dx, dy = random_grads(rng, 3000)
     uv = rng.random((3000, 2), dtype=np.float32)
     sampler = Sampler(min_filter="nearest_mipmap_nearest", mag_filter="nearest", profile="llvmpipe")
-    out = sample(level_texture(), sampler, uv, dx, dy)
+    out = sample(level_texture(), sampler, uv, dx, dy, device=device)
     rho2 = np.maximum((dx.astype(np.float64) ** 2).sum(-1), (dy.astype(np.float64) ** 2).sum(-1)) * 64**2
     want = np.clip(np.floor(0.5 * np.log2(rho2) + 0.5), 0, 6)
     np.testing.assert_array_equal(out[:, 0], want)
 
 
 @pytest.mark.parametrize("factor", [1.0, 2.0, 4.0])
-def test_brilinear_blends_only_in_the_middle_band_and_saves_taps(factor):
+def test_brilinear_blends_only_in_the_middle_band_and_saves_taps(factor, device):
     lam = np.linspace(0.01, 5.99, 599).astype(np.float32)
     uv = np.full((lam.size, 2), 0.5, dtype=np.float32)
     tex = level_texture()
-    out, st = sample(tex, Sampler(profile=Profile(brilinear=factor)), uv, lod=lam, stats=True)
+    out, st = sample(tex, Sampler(profile=Profile(brilinear=factor)), uv, lod=lam, stats=True, device=device)
     x = lam.astype(np.float64) + (factor - 0.5) / factor - 0.5
     d = np.floor(x)
     f = np.maximum((x - d) * factor + 1 - factor, 0)
@@ -153,11 +153,12 @@ def test_mip_fraction_bits_floor_the_blend_weight():
     np.testing.assert_allclose(out[:, 0], fl + np.floor((lam - fl) * 256) / 256, atol=1e-6)
 
 
-def test_weight_bits_round_bilinear_weights():
+def test_weight_bits_round_bilinear_weights(device):
     rng = np.random.default_rng(84)
     data = rng.random((8, 8, 1), dtype=np.float32)
     uv = rng.random((3000, 2), dtype=np.float32)
-    out = sample(sampling.Texture(data), Sampler(min_filter="linear", profile=Profile(weight_bits=8)), uv)
+    out = sample(sampling.Texture(data), Sampler(min_filter="linear", profile=Profile(weight_bits=8)), uv,
+                 device=device)
     x, y = uv[:, 0].astype(np.float64) * 8 - 0.5, uv[:, 1].astype(np.float64) * 8 - 0.5
     i, j = np.floor(x).astype(int), np.floor(y).astype(int)
     a, b = np.floor((x - i) * 256 + 0.5) / 256, np.floor((y - j) * 256 + 0.5) / 256
@@ -219,3 +220,16 @@ def test_compare_profiles_reports_error_and_cost():
     assert soft.max_err_spec > 1e-3 and soft.max_err_truth == soft.max_err_spec
     assert bri.texels < spec.texels  # brilinear reads fewer taps
     assert all(r.seconds > 0 for r in rows)
+
+
+@pytest.mark.parametrize("name", ["llvmpipe", "softpipe", "hw8"])
+def test_profiles_in_float64_agree_with_float32(name):
+    rng = np.random.default_rng(88)
+    tex = sampling.Texture(rng.random((32, 32, 4), dtype=np.float32))
+    dx, dy = random_grads(rng, 256, size=32)
+    uv = rng.random((16, 16, 2), dtype=np.float32)
+    args = (tex, Sampler(lod_bias=0.25, profile=name), uv, dx.reshape(16, 16, 2), dy.reshape(16, 16, 2))
+    a32, a64 = sample(*args), sample(*args, precision="float64")
+    assert a64.dtype == np.float64 and np.isfinite(a64).all()
+    # the same levels are chosen unless λ sits within float32 rounding of a level boundary
+    assert np.mean(np.abs(a64 - a32).max(-1) < 1e-5) > 0.97
