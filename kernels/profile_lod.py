@@ -19,9 +19,9 @@ from types import SimpleNamespace
 
 import numpy as np
 import warp as wp
+
 from sampling.kernels.lod import make_lod_funcs
 from sampling.kernels.texel import vector_types
-
 from sampling.profiles import LOG2_MODES, RHO_MODES
 
 

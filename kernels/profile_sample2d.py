@@ -19,10 +19,10 @@ factor, read only with ``brilinear``), before the start index.
 import functools
 
 import warp as wp
+
 from sampling.kernels.lod import make_lod_funcs
 from sampling.kernels.sample2d import make_level_filter, scalar_type
 from sampling.kernels.texel import make_texel_funcs, vector_types
-
 from sampling.profiles import MIP_ROUNDINGS
 from sampling.sampler import Filter, Wrap
 
