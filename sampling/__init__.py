@@ -12,6 +12,18 @@ from sampling.texture import Texture
 
 __version__ = "0.1.0"
 
+# Scene names (issue 4) load on first use: sampling.scene imports Warp, `import sampling` stays light.
+_SCENE_NAMES = ("Camera", "RenderResult", "Scene", "SceneError", "load_scene", "render")
+
 __all__ = [
     "PROFILES", "Filter", "MipChain", "Profile", "SampleStats", "Sampler", "Texture", "Wrap", "profile", "sample",
+    *_SCENE_NAMES,
 ]
+
+
+def __getattr__(name: str):
+    if name in _SCENE_NAMES:
+        from sampling import scene
+
+        return getattr(scene, name)
+    raise AttributeError(f"module 'sampling' has no attribute {name!r}")

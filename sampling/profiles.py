@@ -146,22 +146,31 @@ def _levels_needed(sampler, lam_max: float, q: int) -> int:
 
 def sample_profiled(texture, sampler, uv: np.ndarray, duv_dx, duv_dy, lod, stats: bool, precision: str,
                     device) -> np.ndarray | tuple:
-    """``sampling.sample`` for a sampler whose profile is not ``spec`` (arguments validated there).
+    """``sampling.sample`` for a sampler whose profile is not ``spec`` (the other arguments checked there).
 
-    ``uv`` is already the validated (..., 2) array of the lookup's dtype.
+    Raises:
+        ValueError: for the footprint filters (anisotropic probes, EWA, SAT), which no profile
+            models yet, and as ``sampling.sample`` for bad arrays.
     """
     import warp as wp
 
     from sampling import _validate
     from sampling._buffers import from_warp, output_array, to_warp
     from sampling._launch import parallel_launch
+    from sampling.filtering import uses_footprint_filter
     from sampling.kernels.profile_lod import log2_table, profile_lod_kernel
     from sampling.kernels.profile_sample2d import profile_sample_kernel
     from sampling.kernels.sample2d import scalar_type
     from sampling.sample import SampleStats
 
     prof: Profile = sampler.profile
+    if uses_footprint_filter(sampler, duv_dx is not None):
+        raise ValueError(
+            f"profile: {prof.name!r} models the six GL filters only; anisotropic, EWA and SAT lookups "
+            "need profile='spec' (docs/profiles.md)"
+        )
     dtype = np.float32 if precision == "float32" else np.float64
+    uv = _validate.coordinate_array(uv, "uv", last_dim=2, dtype=dtype)
     F = scalar_type(precision)
     V2, V4 = wp.types.vector(2, F), wp.types.vector(4, F)
     shape = uv.shape[:-1]

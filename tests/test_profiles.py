@@ -75,6 +75,12 @@ def test_named_profiles_and_validation():
         Profile(brilinear=0.5)
     with pytest.raises(ValueError, match="profile"):
         Sampler(profile=3)
+    uv = np.zeros((4, 2), np.float32)
+    grads = np.full((4, 2), 0.1, np.float32)
+    with pytest.raises(ValueError, match="profile.*anisotropic"):
+        sample(level_texture(), Sampler(max_anisotropy=8.0, profile="llvmpipe"), uv, grads, grads)
+    with pytest.raises(ValueError, match="profile.*EWA"):
+        sample(level_texture(), Sampler(min_filter="ewa", profile="hw8"), uv, grads, grads)
     hash(Sampler(profile="llvmpipe"))
 
 
