@@ -20,6 +20,7 @@ RHO_MODES = ("exact", "max_abs", "sum")
 LOG2_MODES = ("exact", "piecewise", "table")
 # Kernel variants of the nearest-mip rule; a Profile also accepts "llvmpipe" (resolved per sampler).
 MIP_ROUNDINGS = ("spec", "half_up", "even", "exponent")
+ANISO_MODES = ("none", "softpipe")
 
 # llvmpipe applies TEXTURE_MAX_LOD in the shader only below this (lp_sampler_static_sampler_state:
 # max_lod < PIPE_MAX_TEXTURE_LEVELS - 1); its exponent shortcut for nearest mips needs no clamp at all.
@@ -48,6 +49,10 @@ class Profile:
         bias_under_grad: False drops TEXTURE_LOD_BIAS for derivative lookups (softpipe's textureGrad).
         lod_bias_bits: the bias rounded to this many fractional bits, half away from zero, after
             clamping to ±16 (Mesa's util_quantize_lod_bias: 8); 0 keeps it exact.
+        aniso: the anisotropic filter of ``*_mipmap_linear`` samplers with ``max_anisotropy`` > 1:
+            ``"none"`` (the profile refuses anisotropic lookups) or ``"softpipe"`` (softpipe's EWA:
+            one level at (int)λ of the clamped minor axis, a 1024-entry exp(−2r²) table, NEAREST
+            texels; kernels/profile_ewa.py).
     """
 
     name: str = dataclasses.field(default="custom", compare=False)
@@ -61,10 +66,11 @@ class Profile:
     per_quad_lod: bool = False
     bias_under_grad: bool = True
     lod_bias_bits: int = 0
+    aniso: str = "none"
 
     def __post_init__(self) -> None:
         for field, valid in (("rho", RHO_MODES), ("log2", LOG2_MODES),
-                             ("mip_rounding", (*MIP_ROUNDINGS[:-1], "llvmpipe"))):
+                             ("mip_rounding", (*MIP_ROUNDINGS[:-1], "llvmpipe")), ("aniso", ANISO_MODES)):
             if getattr(self, field) not in valid:
                 raise ValueError(f"{field}: unknown value {getattr(self, field)!r}; valid values are {valid}")
         for field in ("weight_bits", "mip_fraction_bits", "output_bits", "lod_bias_bits"):
@@ -91,7 +97,7 @@ PROFILES: dict[str, Profile] = {
     "spec": SPEC,
     "llvmpipe": Profile(name="llvmpipe", log2="piecewise", mip_rounding="llvmpipe", lod_bias_bits=8),
     "softpipe": Profile(name="softpipe", rho="max_abs", log2="table", mip_rounding="half_up",
-                        bias_under_grad=False, lod_bias_bits=8),
+                        bias_under_grad=False, lod_bias_bits=8, aniso="softpipe"),
     "hw8": Profile(name="hw8", weight_bits=8, mip_fraction_bits=8, output_bits=8, per_quad_lod=True),
 }
 
@@ -165,6 +171,8 @@ def sample_profiled(texture, sampler, uv: np.ndarray, duv_dx, duv_dy, lod, stats
 
     prof: Profile = sampler.profile
     if uses_footprint_filter(sampler, duv_dx is not None):
+        if prof.aniso == "softpipe" and sampler.min_filter.blends_levels and duv_dx is not None:
+            return _softpipe_ewa(texture, sampler, uv, duv_dx, duv_dy, stats, precision, device)
         raise ValueError(
             f"profile: {prof.name!r} models the six GL filters only; anisotropic, EWA and SAT lookups "
             "need profile='spec' (docs/profiles.md)"
@@ -315,3 +323,48 @@ def compare_profiles(texture, sampler, uv, duv_dx=None, duv_dy=None, *, lod=None
         rows.append(ProfileCost(prof.name, float(err.max()), float(err.mean()), truth_max, truth_mean,
                                 float(st.texels.mean()), float(st.levels.mean()), seconds))
     return rows
+
+
+def _softpipe_ewa(texture, sampler, uv, duv_dx, duv_dy, stats: bool, precision: str, device):
+    """Anisotropic lookups under ``aniso="softpipe"`` (float32 arithmetic, as softpipe's)."""
+    import warp as wp
+
+    from sampling import _validate
+    from sampling._buffers import from_warp, output_array, to_warp
+    from sampling._launch import parallel_launch
+    from sampling.kernels.profile_ewa import softpipe_ewa_kernel, weight_lut
+    from sampling.kernels.profile_lod import log2_table
+    from sampling.sample import SampleStats
+
+    if precision != "float32":
+        raise ValueError("precision: the softpipe EWA profile reproduces softpipe's float32 arithmetic only")
+    f = np.float32
+    uv = _validate.coordinate_array(uv, "uv", last_dim=2, dtype=f)
+    dx = _validate.coordinate_array(duv_dx, "duv_dx", last_dim=2, dtype=f)
+    dy = _validate.coordinate_array(duv_dy, "duv_dy", last_dim=2, dtype=f)
+    _validate.matching_shape(dx, "duv_dx", uv.shape, "uv")
+    _validate.matching_shape(dy, "duv_dy", uv.shape, "uv")
+    shape, n = uv.shape[:-1], uv.size // 2
+    chain = texture.mipmaps()
+    storage = chain.storage(chain.num_levels, precision, device)
+    out = output_array((n, 4), f)
+    st = [output_array((n if stats else 1,), t) for t in (f, np.int32, np.int32)]
+    if n:
+        bias = effective_bias(sampler.profile, sampler.lod_bias, True)
+        params = wp.vec4f(bias, max(sampler.min_lod, 0.0), sampler.max_lod, sampler.max_anisotropy)
+        w_out = to_warp(out, wp.vec4f, device)
+        w_st = [to_warp(a, t, device) for a, t in zip(st, (wp.float32, wp.int32, wp.int32), strict=True)]
+        parallel_launch(softpipe_ewa_kernel(sampler.wrap_u, sampler.wrap_v, stats), n, [
+            storage.texels, storage.levels, storage.num_levels - 1, wp.vec2i(texture.width, texture.height),
+            *(to_warp(a.reshape(n, 2), wp.vec2f, device) for a in (uv, dx, dy)), params,
+            wp.vec4f(*sampler.border_color), to_warp(log2_table(), wp.float32, device),
+            to_warp(weight_lut(), wp.float32, device), w_out, *w_st,
+        ], device)  # fmt: skip
+        from_warp(w_out, out)
+        for w, a in zip(w_st, st, strict=True):
+            from_warp(w, a)
+    colours = out[:, : texture.channels].reshape(shape + (texture.channels,))
+    if not stats:
+        return colours
+    return colours, SampleStats(lod=st[0].reshape(shape), probes=np.ones(shape, dtype=np.int32),
+                                texels=st[1].reshape(shape), levels=st[2].reshape(shape))

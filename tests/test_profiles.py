@@ -239,3 +239,20 @@ def test_profiles_in_float64_agree_with_float32(name):
     assert a64.dtype == np.float64 and np.isfinite(a64).all()
     # the same levels are chosen unless λ sits within float32 rounding of a level boundary
     assert np.mean(np.abs(a64 - a32).max(-1) < 1e-5) > 0.97
+
+
+def test_softpipe_ewa_profile_is_a_weighted_mean_of_texels():
+    rng = np.random.default_rng(89)
+    tex = sampling.Texture(rng.random((32, 32, 4), dtype=np.float32))
+    dx = np.tile(np.float32([[32 / 32, 0]]), (64, 1))  # 32 texels along x, 1 along y: eccentricity 32
+    dy = np.tile(np.float32([[0, 1 / 32]]), (64, 1))
+    uv = rng.random((64, 2), dtype=np.float32)
+    out, st = sample(tex, Sampler(max_anisotropy=16.0, profile="softpipe"), uv, dx, dy, stats=True)
+    data = tex.data.reshape(-1, 4)
+    assert np.all(out >= data.min(0) - 1e-6) and np.all(out <= data.max(0) + 1e-6)
+    # Pmin² = Pmax²/16² = 1024/256 = 4: λ = ½·log2 4 = 1, one level
+    np.testing.assert_array_equal(st.lod, 1.0)
+    np.testing.assert_array_equal(st.levels, 1)
+    assert st.texels.min() > 8  # a 16:1 ellipse at level 1 covers many texels
+    with pytest.raises(ValueError, match="float32"):
+        sample(tex, Sampler(max_anisotropy=16.0, profile="softpipe"), uv, dx, dy, precision="float64")

@@ -1,0 +1,162 @@
+"""Softpipe's anisotropic filter (Mesa 22.3 sp_tex_sample.c, mip_filter_linear_aniso + img_filter_2d_ewa).
+
+Heckbert's EWA, as softpipe implements it, in its own float32 operation order (Warp does not fuse
+multiply-adds, so the incremental ellipse value q and hence the table index come out the same):
+
+- Px² = ∂s/∂x² + ∂t/∂x², Py² likewise (level-0 texel units); Pmax², Pmin² their max and min, and
+  Pmin² = Pmax² / max_anisotropy² where the eccentricity exceeds max_anisotropy².
+- λ = ½·util_fast_log2(Pmin²) + bias (the 257-entry table log2), clamped to [min_lod, max_lod];
+  ONE level, d = (int)λ; d >= q reads the last level with NEAREST at the sample point.
+- At level d (derivatives scaled by 2^-d): A = vx² + vy² + 1, B = −2(ux·vx + uy·vy),
+  C = ux² + uy² + 1, F = AC − B²/4; the bounding box half-sizes 2/d'·sqrt(d'·C·F) and
+  2/d'·sqrt(A·d'·F) with d' = 4AC − B²; A, B, C scaled by 1023/F (in double); every texel (u, v) of
+  the box with q = A·U² + B·U·V + C·V² < 1024 (U, V from the texel to the sample point, q updated
+  incrementally along each row) adds weight LUT[int(q)], LUT[i] = exp(−2·i/1023) (1024 entries,
+  no "minus the value at the edge"), NEAREST texels; the result is Σ w·texel / Σ w.
+"""
+
+import functools
+
+import numpy as np
+import warp as wp
+
+from sampling.kernels.profile_lod import make_float_bits_funcs
+from sampling.kernels.texel import make_texel_funcs, vector_types
+from sampling.sampler import Wrap
+
+WEIGHT_LUT_SIZE = 1024
+
+
+def weight_lut() -> np.ndarray:
+    """Softpipe's weightLut: expf(−2·i/1023) for i = 0..1023 (float32)."""
+    r2 = np.arange(WEIGHT_LUT_SIZE, dtype=np.float32) / np.float32(WEIGHT_LUT_SIZE - 1)
+    return np.exp(-2.0 * r2.astype(np.float64)).astype(np.float32)
+
+
+@functools.cache
+def softpipe_ewa_kernel(wrap_u: Wrap, wrap_v: Wrap, with_stats: bool):
+    """The kernel (float32 only: it reproduces softpipe's float32 arithmetic).
+
+    Arguments: texels, levels, q, size0 (vec2i: level-0 W, H), uv, dx, dy (N vec2), lod_params
+    (vec4: bias, min_lod, max_lod, max_anisotropy), border, log2 table (257), weight LUT (1024),
+    out (N vec4), st_lod, st_texels, st_levels (stats; length 1 without), start.
+    """
+    F = wp.float32
+    V2, V4 = vector_types(F)
+    tx = make_texel_funcs(F, wrap_u, wrap_v)
+    bits = make_float_bits_funcs(F)
+
+    @wp.func
+    def fast_log2(x: F, table: wp.array(dtype=F)) -> F:
+        # util_fast_log2: exponent + table[mantissa rounded to 8 bits]
+        if not (x > F(0.0) and wp.isfinite(x)):
+            return F(-wp.inf)
+        e = bits.exponent(x)
+        index = int(wp.floor((bits.mantissa(x, e) - F(1.0)) * F(256.0) + F(0.5)))
+        return F(e) + table[wp.clamp(index, 0, 256)]
+
+    @wp.kernel(enable_backward=False, module="unique")
+    def softpipe_ewa(
+        texels: wp.array(dtype=V4),
+        levels: wp.array(dtype=wp.vec3i),
+        q: int,
+        size0: wp.vec2i,
+        uv: wp.array(dtype=V2),
+        dx: wp.array(dtype=V2),
+        dy: wp.array(dtype=V2),
+        lod_params: V4,
+        border: V4,
+        table: wp.array(dtype=F),
+        lut: wp.array(dtype=F),
+        out: wp.array(dtype=V4),
+        st_lod: wp.array(dtype=F),
+        st_texels: wp.array(dtype=wp.int32),
+        st_levels: wp.array(dtype=wp.int32),
+        start: int,
+    ):
+        tid = wp.tid() + start
+        p = uv[tid]
+        s_to_u = F(size0[0])
+        t_to_v = F(size0[1])
+        dudx = dx[tid][0] * s_to_u
+        dvdx = dx[tid][1] * t_to_v
+        dudy = dy[tid][0] * s_to_u
+        dvdy = dy[tid][1] * t_to_v
+        px2 = dudx * dudx + dvdx * dvdx
+        py2 = dudy * dudy + dvdy * dvdy
+        pmax2 = px2
+        pmin2 = py2
+        if px2 < py2:
+            pmax2 = py2
+            pmin2 = px2
+        max_ecc = lod_params[3] * lod_params[3]
+        if pmax2 / pmin2 > max_ecc:
+            pmin2 = pmax2 / max_ecc
+        lam = F(0.5) * fast_log2(pmin2, table) + lod_params[0]
+        lam = wp.clamp(lam, lod_params[1], lod_params[2])
+        if not (lam >= lod_params[1]):  # NaN (zero derivatives): the lowest λ allowed
+            lam = lod_params[1]
+        level0 = int(wp.max(lam, F(0.0)))
+        if wp.static(with_stats):
+            st_lod[tid] = lam
+            st_levels[tid] = 1
+        if level0 >= q:
+            out[tid] = tx.nearest(texels, levels[q], p[0], p[1], border)
+            if wp.static(with_stats):
+                st_texels[tid] = 1
+            return
+        lvl = levels[level0]
+        width = lvl[1]
+        height = lvl[2]
+        scaling = F(1.0) / F(1 << level0)
+        ux = dudx * scaling
+        vx = dvdx * scaling
+        uy = dudy * scaling
+        vy = dvdy * scaling
+        A = vx * vx + vy * vy + F(1.0)
+        B = F(-2.0) * (ux * vx + uy * vy)
+        C = ux * ux + uy * uy + F(1.0)
+        Fe = A * C - B * B / F(4.0)
+        d = (-B) * B + F(4.0) * C * A
+        box_u = F(2.0) / d * wp.sqrt(d * C * Fe)
+        box_v = F(2.0) / d * wp.sqrt(A * d * Fe)
+        form_scale = wp.float64(1023.0) / wp.float64(Fe)
+        A = F(wp.float64(A) * form_scale)
+        B = F(wp.float64(B) * form_scale)
+        C = F(wp.float64(C) * form_scale)
+        ddq = F(2.0) * A
+        tex_u = F(-0.5) + p[0] * s_to_u * scaling
+        tex_v = F(-0.5) + p[1] * t_to_v * scaling
+        u0 = int(wp.floor(tex_u - box_u))
+        u1 = int(wp.ceil(tex_u + box_u))
+        v0 = int(wp.floor(tex_v - box_v))
+        v1 = int(wp.ceil(tex_v + box_v))
+        U = F(u0) - tex_u
+        num = V4()
+        den = F(0.0)
+        count = int(0)  # noqa: UP018 - Warp needs int() for a variable changed inside a loop
+        for v in range(v0, v1 + 1):
+            V = F(v) - tex_v
+            dq = A * (F(2.0) * U + F(1.0)) + B * V
+            qv = (C * V + B * U) * V + A * U * U
+            for u in range(u0, u1 + 1):
+                if qv < F(1024.0):
+                    qc = int(0)  # noqa: UP018 - as count
+                    if qv >= F(0.0):
+                        qc = int(qv)
+                    w = lut[wp.min(qc, 1023)]
+                    c = tx.nearest(texels, lvl, (F(u) + F(0.5)) / F(width), (F(v) + F(0.5)) / F(height), border)
+                    num = num + w * c
+                    den += w
+                    count += 1
+                qv += dq
+                dq += ddq
+        if den <= F(0.0):  # no texel inside the ellipse: softpipe reads the sample point instead
+            out[tid] = tx.nearest(texels, lvl, p[0], p[1], border)
+            count = 1
+        else:
+            out[tid] = num / den
+        if wp.static(with_stats):
+            st_texels[tid] = count
+
+    return softpipe_ewa
