@@ -34,8 +34,14 @@ def weight_lut() -> np.ndarray:
 
 
 @functools.cache
-def softpipe_ewa_kernel(wrap_u: Wrap, wrap_v: Wrap, with_stats: bool):
-    """The kernel (float32 only: it reproduces softpipe's float32 arithmetic).
+def softpipe_ewa_kernel(wrap_u: Wrap, wrap_v: Wrap, with_stats: bool, variant: str = "softpipe"):
+    """The kernel (float32 only: it reproduces the drivers' float32 arithmetic).
+
+    ``variant="llvmpipe"`` is gallivm's port of the same filter (lp_build_pmin + lp_build_sample_aniso):
+    λ = ½·fast_log2(Pmin²) (the piecewise log2), the level clamped instead of falling back to
+    NEAREST at the last level, the LUT scale 1023/F in float, q's start A·U·U as (U·U)·A, texel
+    (u, v) read at u/width (its left edge, not its centre), and bilinear at the sample point when
+    no texel has weight.
 
     Arguments: texels, levels, q, size0 (vec2i: level-0 W, H), uv, dx, dy (N vec2), lod_params
     (vec4: bias, min_lod, max_lod, max_anisotropy), border, log2 table (257), weight LUT (1024),
@@ -43,6 +49,9 @@ def softpipe_ewa_kernel(wrap_u: Wrap, wrap_v: Wrap, with_stats: bool):
     """
     F = wp.float32
     V2, V4 = vector_types(F)
+    lp = variant == "llvmpipe"
+    if variant not in ("softpipe", "llvmpipe"):
+        raise ValueError(f"variant: expected 'softpipe' or 'llvmpipe', got {variant!r}")
     tx = make_texel_funcs(F, wrap_u, wrap_v)
     bits = make_float_bits_funcs(F)
 
@@ -54,6 +63,42 @@ def softpipe_ewa_kernel(wrap_u: Wrap, wrap_v: Wrap, with_stats: bool):
         e = bits.exponent(x)
         index = int(wp.floor((bits.mantissa(x, e) - F(1.0)) * F(256.0) + F(0.5)))
         return F(e) + table[wp.clamp(index, 0, 256)]
+
+    wrap_i, wrap_j = tx.wrap_u, tx.wrap_v
+    repeat_u, repeat_v = wrap_u == Wrap.REPEAT, wrap_v == Wrap.REPEAT
+    edge_u, edge_v = wrap_u == Wrap.CLAMP_TO_EDGE, wrap_v == Wrap.CLAMP_TO_EDGE
+
+    @wp.func
+    def lp_nearest_index(s: F, size: int, pot0: bool, repeat: bool, edge: bool) -> int:
+        # lp_build_sample_wrap_nearest: REPEAT is floor(s·size) & (size − 1) when level 0 is a power
+        # of two, else trunc(fract_safe(s)·size); CLAMP_TO_EDGE clamps floor(s·size).
+        if repeat:
+            if pot0:
+                return int(wp.floor(s * F(size))) & (size - 1)
+            f = wp.min(s - wp.floor(s), F(0.99999994))
+            return int(f * F(size))
+        i = int(wp.floor(s * F(size)))
+        if edge:
+            return wp.clamp(i, 0, size - 1)
+        return i
+
+    @wp.func
+    def lp_tap(texels: wp.array(dtype=V4), lvl: wp.vec3i, su: F, sv: F, pot_u: bool, pot_v: bool, border: V4):
+        i = lp_nearest_index(su, lvl[1], pot_u, wp.static(repeat_u), wp.static(edge_u))
+        j = lp_nearest_index(sv, lvl[2], pot_v, wp.static(repeat_v), wp.static(edge_v))
+        if not wp.static(repeat_u or edge_u):
+            i = wrap_i(i, lvl[1])
+        if not wp.static(repeat_v or edge_v):
+            j = wrap_j(j, lvl[2])
+        return tx.fetch(texels, lvl, i, j, border)
+
+    @wp.func
+    def piecewise_log2(x: F) -> F:
+        # lp_build_fast_log2: (exponent − 1) + mantissa
+        if not (x > F(0.0) and wp.isfinite(x)):
+            return F(-wp.inf)
+        e = bits.exponent(x)
+        return F(e - 1) + bits.mantissa(x, e)
 
     @wp.kernel(enable_backward=False, module="unique")
     def softpipe_ewa(
@@ -90,9 +135,15 @@ def softpipe_ewa_kernel(wrap_u: Wrap, wrap_v: Wrap, with_stats: bool):
             pmax2 = py2
             pmin2 = px2
         max_ecc = lod_params[3] * lod_params[3]
-        if pmax2 / pmin2 > max_ecc:
-            pmin2 = pmax2 / max_ecc
-        lam = F(0.5) * fast_log2(pmin2, table) + lod_params[0]
+        lam = F(0.0)
+        if wp.static(lp):
+            if pmax2 > pmin2 * max_ecc:
+                pmin2 = pmax2 / max_ecc
+            lam = F(0.5) * piecewise_log2(pmin2) + lod_params[0]
+        else:
+            if pmax2 / pmin2 > max_ecc:
+                pmin2 = pmax2 / max_ecc
+            lam = F(0.5) * fast_log2(pmin2, table) + lod_params[0]
         lam = wp.clamp(lam, lod_params[1], lod_params[2])
         if not (lam >= lod_params[1]):  # NaN (zero derivatives): the lowest λ allowed
             lam = lod_params[1]
@@ -100,7 +151,9 @@ def softpipe_ewa_kernel(wrap_u: Wrap, wrap_v: Wrap, with_stats: bool):
         if wp.static(with_stats):
             st_lod[tid] = lam
             st_levels[tid] = 1
-        if level0 >= q:
+        if wp.static(lp):
+            level0 = wp.min(level0, q)
+        elif level0 >= q:
             out[tid] = tx.nearest(texels, levels[q], p[0], p[1], border)
             if wp.static(with_stats):
                 st_texels[tid] = 1
@@ -120,10 +173,16 @@ def softpipe_ewa_kernel(wrap_u: Wrap, wrap_v: Wrap, with_stats: bool):
         d = (-B) * B + F(4.0) * C * A
         box_u = F(2.0) / d * wp.sqrt(d * C * Fe)
         box_v = F(2.0) / d * wp.sqrt(A * d * Fe)
-        form_scale = wp.float64(1023.0) / wp.float64(Fe)
-        A = F(wp.float64(A) * form_scale)
-        B = F(wp.float64(B) * form_scale)
-        C = F(wp.float64(C) * form_scale)
+        if wp.static(lp):
+            form_scale32 = F(1023.0) / Fe
+            A = A * form_scale32
+            B = B * form_scale32
+            C = C * form_scale32
+        else:
+            form_scale = wp.float64(1023.0) / wp.float64(Fe)
+            A = F(wp.float64(A) * form_scale)
+            B = F(wp.float64(B) * form_scale)
+            C = F(wp.float64(C) * form_scale)
         ddq = F(2.0) * A
         tex_u = F(-0.5) + p[0] * s_to_u * scaling
         tex_v = F(-0.5) + p[1] * t_to_v * scaling
@@ -132,28 +191,41 @@ def softpipe_ewa_kernel(wrap_u: Wrap, wrap_v: Wrap, with_stats: bool):
         v0 = int(wp.floor(tex_v - box_v))
         v1 = int(wp.ceil(tex_v + box_v))
         U = F(u0) - tex_u
+        pot_u = (size0[0] & (size0[0] - 1)) == 0
+        pot_v = (size0[1] & (size0[1] - 1)) == 0
         num = V4()
         den = F(0.0)
         count = int(0)  # noqa: UP018 - Warp needs int() for a variable changed inside a loop
         for v in range(v0, v1 + 1):
             V = F(v) - tex_v
             dq = A * (F(2.0) * U + F(1.0)) + B * V
-            qv = (C * V + B * U) * V + A * U * U
+            q_base = A * U * U
+            if wp.static(lp):
+                q_base = (U * U) * A
+            qv = (C * V + B * U) * V + q_base
             for u in range(u0, u1 + 1):
                 if qv < F(1024.0):
                     qc = int(0)  # noqa: UP018 - as count
                     if qv >= F(0.0):
                         qc = int(qv)
                     w = lut[wp.min(qc, 1023)]
-                    c = tx.nearest(texels, lvl, (F(u) + F(0.5)) / F(width), (F(v) + F(0.5)) / F(height), border)
+                    c = V4()
+                    if wp.static(lp):
+                        c = lp_tap(texels, lvl, F(u) / F(width), F(v) / F(height), pot_u, pot_v, border)
+                    else:
+                        c = tx.nearest(texels, lvl, (F(u) + F(0.5)) / F(width), (F(v) + F(0.5)) / F(height), border)
                     num = num + w * c
                     den += w
                     count += 1
                 qv += dq
                 dq += ddq
-        if den <= F(0.0):  # no texel inside the ellipse: softpipe reads the sample point instead
-            out[tid] = tx.nearest(texels, lvl, p[0], p[1], border)
-            count = 1
+        if den <= F(0.0):  # no texel inside the ellipse: the drivers read the sample point instead
+            if wp.static(lp):
+                out[tid] = tx.bilinear(texels, lvl, p[0], p[1], border)
+                count = 4
+            else:
+                out[tid] = tx.nearest(texels, lvl, p[0], p[1], border)
+                count = 1
         else:
             out[tid] = num / den
         if wp.static(with_stats):

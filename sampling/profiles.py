@@ -20,7 +20,7 @@ RHO_MODES = ("exact", "max_abs", "sum")
 LOG2_MODES = ("exact", "piecewise", "table")
 # Kernel variants of the nearest-mip rule; a Profile also accepts "llvmpipe" (resolved per sampler).
 MIP_ROUNDINGS = ("spec", "half_up", "even", "exponent")
-ANISO_MODES = ("none", "softpipe")
+ANISO_MODES = ("none", "softpipe", "llvmpipe")
 
 # llvmpipe applies TEXTURE_MAX_LOD in the shader only below this (lp_sampler_static_sampler_state:
 # max_lod < PIPE_MAX_TEXTURE_LEVELS - 1); its exponent shortcut for nearest mips needs no clamp at all.
@@ -49,10 +49,11 @@ class Profile:
         bias_under_grad: False drops TEXTURE_LOD_BIAS for derivative lookups (softpipe's textureGrad).
         lod_bias_bits: the bias rounded to this many fractional bits, half away from zero, after
             clamping to ±16 (Mesa's util_quantize_lod_bias: 8); 0 keeps it exact.
-        aniso: the anisotropic filter of ``*_mipmap_linear`` samplers with ``max_anisotropy`` > 1:
-            ``"none"`` (the profile refuses anisotropic lookups) or ``"softpipe"`` (softpipe's EWA:
-            one level at (int)λ of the clamped minor axis, a 1024-entry exp(−2r²) table, NEAREST
-            texels; kernels/profile_ewa.py).
+        aniso: the anisotropic filter of mipmapped samplers with ``max_anisotropy`` > 1: ``"none"``
+            (the profile refuses anisotropic lookups), ``"softpipe"`` (softpipe's EWA for
+            ``*_mipmap_linear``: one level at (int)λ of the clamped minor axis, a 1024-entry
+            exp(−2r²) table, NEAREST texels) or ``"llvmpipe"`` (gallivm's port of it, any mip
+            filter; kernels/profile_ewa.py).
     """
 
     name: str = dataclasses.field(default="custom", compare=False)
@@ -95,7 +96,8 @@ class Profile:
 SPEC = Profile(name="spec")
 PROFILES: dict[str, Profile] = {
     "spec": SPEC,
-    "llvmpipe": Profile(name="llvmpipe", log2="piecewise", mip_rounding="llvmpipe", lod_bias_bits=8),
+    "llvmpipe": Profile(name="llvmpipe", log2="piecewise", mip_rounding="llvmpipe", lod_bias_bits=8,
+                        aniso="llvmpipe"),
     "softpipe": Profile(name="softpipe", rho="max_abs", log2="table", mip_rounding="half_up",
                         bias_under_grad=False, lod_bias_bits=8, aniso="softpipe"),
     "hw8": Profile(name="hw8", weight_bits=8, mip_fraction_bits=8, output_bits=8, per_quad_lod=True),
@@ -171,8 +173,10 @@ def sample_profiled(texture, sampler, uv: np.ndarray, duv_dx, duv_dy, lod, stats
 
     prof: Profile = sampler.profile
     if uses_footprint_filter(sampler, duv_dx is not None):
-        if prof.aniso == "softpipe" and sampler.min_filter.blends_levels and duv_dx is not None:
-            return _softpipe_ewa(texture, sampler, uv, duv_dx, duv_dy, stats, precision, device)
+        if duv_dx is not None and sampler.min_filter.uses_mipmaps and (
+            prof.aniso == "llvmpipe" or (prof.aniso == "softpipe" and sampler.min_filter.blends_levels)
+        ):
+            return _driver_ewa(texture, sampler, uv, duv_dx, duv_dy, stats, precision, device)
         raise ValueError(
             f"profile: {prof.name!r} models the six GL filters only; anisotropic, EWA and SAT lookups "
             "need profile='spec' (docs/profiles.md)"
@@ -325,8 +329,8 @@ def compare_profiles(texture, sampler, uv, duv_dx=None, duv_dy=None, *, lod=None
     return rows
 
 
-def _softpipe_ewa(texture, sampler, uv, duv_dx, duv_dy, stats: bool, precision: str, device):
-    """Anisotropic lookups under ``aniso="softpipe"`` (float32 arithmetic, as softpipe's)."""
+def _driver_ewa(texture, sampler, uv, duv_dx, duv_dy, stats: bool, precision: str, device):
+    """Anisotropic lookups under ``aniso="softpipe"`` or ``"llvmpipe"`` (float32, as the drivers)."""
     import warp as wp
 
     from sampling import _validate
@@ -337,7 +341,7 @@ def _softpipe_ewa(texture, sampler, uv, duv_dx, duv_dy, stats: bool, precision: 
     from sampling.sample import SampleStats
 
     if precision != "float32":
-        raise ValueError("precision: the softpipe EWA profile reproduces softpipe's float32 arithmetic only")
+        raise ValueError("precision: the drivers' EWA profiles reproduce their float32 arithmetic only")
     f = np.float32
     uv = _validate.coordinate_array(uv, "uv", last_dim=2, dtype=f)
     dx = _validate.coordinate_array(duv_dx, "duv_dx", last_dim=2, dtype=f)
@@ -351,10 +355,14 @@ def _softpipe_ewa(texture, sampler, uv, duv_dx, duv_dy, stats: bool, precision: 
     st = [output_array((n if stats else 1,), t) for t in (f, np.int32, np.int32)]
     if n:
         bias = effective_bias(sampler.profile, sampler.lod_bias, True)
-        params = wp.vec4f(bias, max(sampler.min_lod, 0.0), sampler.max_lod, sampler.max_anisotropy)
+        # Measured: llvmpipe 22.3 filters as if TEXTURE_MAX_ANISOTROPY were 16 (its maximum) whatever
+        # the sampler says (2, 4 and 8 all match 16, none matches itself); docs/profiles.md.
+        max_aniso = 16.0 if sampler.profile.aniso == "llvmpipe" else sampler.max_anisotropy
+        params = wp.vec4f(bias, max(sampler.min_lod, 0.0), sampler.max_lod, max_aniso)
         w_out = to_warp(out, wp.vec4f, device)
         w_st = [to_warp(a, t, device) for a, t in zip(st, (wp.float32, wp.int32, wp.int32), strict=True)]
-        parallel_launch(softpipe_ewa_kernel(sampler.wrap_u, sampler.wrap_v, stats), n, [
+        kernel = softpipe_ewa_kernel(sampler.wrap_u, sampler.wrap_v, stats, sampler.profile.aniso)
+        parallel_launch(kernel, n, [
             storage.texels, storage.levels, storage.num_levels - 1, wp.vec2i(texture.width, texture.height),
             *(to_warp(a.reshape(n, 2), wp.vec2f, device) for a in (uv, dx, dy)), params,
             wp.vec4f(*sampler.border_color), to_warp(log2_table(), wp.float32, device),

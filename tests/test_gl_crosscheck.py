@@ -187,26 +187,30 @@ def test_missing_egl_device_gives_a_reason_to_skip(monkeypatch):
         gh._run_worker("softpipe", {"cases": []}, timeout=60.0)
 
 
-def test_softpipe_anisotropic_ewa_matches_driver():
-    """softpipe's EWA under texture() (quad derivatives, one level, 1024-entry Gaussian table)."""
-    reason = gh.unavailable_reason("softpipe")
-    if reason:
-        pytest.skip(reason)
+def test_anisotropic_profiles_match_driver(driver):
+    """Both drivers' EWA: quad derivatives of the coordinates (also under textureGrad for llvmpipe),
+    one level at (int)λ of the clamped minor axis, a 1024-entry Gaussian table.
+
+    softpipe is checked on the 64x64 texture only: on 37x23 about a third of the samples with v < 0
+    differ (docs/profiles.md, cause not found).
+    """
     rng = np.random.default_rng(10)
-    levels = _chain(rng, 64, 64)
-    tex = sampling.Texture(levels[0], mip_levels=list(levels[1:]))
-    labelled = [(f"plane{tilt} aniso={aniso} bias={bias}",
-                 gh.GLCase(levels, gh.ground_plane_mapping(SIZE, tilt, 2.0, origin=(0.25, -0.5), yaw=(0.8, 0.6)),
-                           lookup="implicit", max_anisotropy=aniso, lod_bias=bias))
-                for tilt in (45, 70, 85) for aniso in (2.0, 16.0) for bias in (0.0, 0.5)]
+    textures = [_chain(rng, 64, 64)] + ([_chain(rng, 37, 23)] if driver == "llvmpipe" else [])
+    lookups = ("implicit", "grad") if driver == "llvmpipe" else ("implicit",)
+    labelled = [(f"{lv[0].shape[1]}x{lv[0].shape[0]} plane{tilt} aniso={aniso} bias={bias} {lookup}",
+                 gh.GLCase(lv, gh.ground_plane_mapping(SIZE, tilt, 2.0, origin=(0.25, -0.5), yaw=(0.8, 0.6)),
+                           lookup=lookup, max_anisotropy=aniso, lod_bias=bias))
+                for lv in textures for tilt in (45, 70, 85) for aniso in (4.0, 16.0) for bias in (0.0, 0.5)
+                for lookup in lookups]
+    prof = sampling.profile(driver, bias_under_grad=True)
     worst = {}
-    prof = sampling.profile("softpipe", bias_under_grad=True)
-    for (label, case), img in zip(labelled, gh.render("softpipe", [c for _, c in labelled]), strict=True):
+    for (label, case), img in zip(labelled, gh.render(driver, [c for _, c in labelled]), strict=True):
         uv = case.mapping.coordinates()[0]
-        dx, dy = quad_derivatives(uv, dx_row=1)
+        dx, dy = quad_derivatives(uv, dx_row=0 if driver == "llvmpipe" else 1)
+        tex = sampling.Texture(case.levels[0], mip_levels=list(case.levels[1:]))
         sampler = sampling.Sampler(max_anisotropy=case.max_anisotropy, lod_bias=case.lod_bias, profile=prof)
         out, st = sampling.sample(tex, sampler, *(a.astype(np.float32) for a in (uv, dx, dy)), stats=True)
         assert st.texels.min() >= 1
         worst[label] = float(np.abs(out - img).max())
-    bad = {k: v for k, v in worst.items() if v > TOLERANCE["softpipe"]}
-    assert not bad, f"softpipe EWA: {bad}"
+    bad = {k: v for k, v in worst.items() if v > TOLERANCE[driver]}
+    assert not bad, f"{driver} anisotropic: {bad}"

@@ -256,3 +256,19 @@ def test_softpipe_ewa_profile_is_a_weighted_mean_of_texels():
     assert st.texels.min() > 8  # a 16:1 ellipse at level 1 covers many texels
     with pytest.raises(ValueError, match="float32"):
         sample(tex, Sampler(max_anisotropy=16.0, profile="softpipe"), uv, dx, dy, precision="float64")
+
+
+def test_llvmpipe_ewa_profile_filters_as_max_anisotropy_16():
+    rng = np.random.default_rng(90)
+    tex = sampling.Texture(rng.random((32, 32, 4), dtype=np.float32))
+    dx = np.tile(np.float32([[32 / 32, 0]]), (64, 1))
+    dy = np.tile(np.float32([[0, 1 / 32]]), (64, 1))
+    uv = rng.random((64, 2), dtype=np.float32)
+    out2, st2 = sample(tex, Sampler(max_anisotropy=2.0, profile="llvmpipe"), uv, dx, dy, stats=True)
+    out16, st16 = sample(tex, Sampler(max_anisotropy=16.0, profile="llvmpipe"), uv, dx, dy, stats=True)
+    np.testing.assert_array_equal(out2, out16)  # measured on llvmpipe 22.3 (docs/profiles.md)
+    # Pmin² = 1024/16² = 4 → λ = ½·piecewise_log2(4) = 1
+    np.testing.assert_array_equal(st16.lod, 1.0)
+    data = tex.data.reshape(-1, 4)
+    assert np.all(out16 >= data.min(0) - 1e-6) and np.all(out16 <= data.max(0) + 1e-6)
+    assert st16.texels.min() > 8
