@@ -173,7 +173,9 @@ def sample_profiled(texture, sampler, uv: np.ndarray, duv_dx, duv_dy, lod, stats
 
     prof: Profile = sampler.profile
     if uses_footprint_filter(sampler, duv_dx is not None):
-        gl_mipmap = sampler.min_filter.uses_mipmaps and sampler.min_filter.name.count("MIPMAP") == 1  # not EWA/SAT
+        from sampling.sampler import Filter
+
+        gl_mipmap = sampler.min_filter.uses_mipmaps and sampler.min_filter not in (Filter.EWA, Filter.SAT)
         if duv_dx is not None and gl_mipmap and (
             prof.aniso == "llvmpipe" or (prof.aniso == "softpipe" and sampler.min_filter.blends_levels)
         ):
