@@ -146,7 +146,7 @@ def sample(
         raise ValueError("lod: give either lod or the derivatives duv_dx/duv_dy, not both")
     init_warp()
     if not sampler.profile.is_spec:  # issue 8's implementation profiles
-        from sampling.profiles import sample_profiled
+        from sampling._profile_sample import sample_profiled
 
         return sample_profiled(texture, sampler, uv, duv_dx, duv_dy, lod, stats, precision, device)
     from sampling.filtering import sample_footprint, uses_footprint_filter  # issue 3's filters

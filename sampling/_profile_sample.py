@@ -1,0 +1,175 @@
+"""Lookups under a non-``spec`` profile: the profile LOD pre-pass and lookup kernels, and the drivers' EWA.
+
+``sampling.sample`` hands a lookup here when ``sampler.profile`` is not ``spec``; the knobs are in
+:mod:`sampling.profiles`, the kernels in kernels/profile_*.py.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sampling.profiles import Profile, effective_bias, kernel_mip_rounding
+
+
+def _levels_needed(sampler, lam_max: float, q: int) -> int:
+    """Levels (from 0) a profiled lookup may read: one more than floor(λmax) + 1 covers every rounding."""
+    if not sampler.min_filter.uses_mipmaps or not lam_max > 0.0:
+        return 1
+    return min(int(np.floor(min(lam_max, q))) + 1, q) + 1
+
+
+def sample_profiled(texture, sampler, uv: np.ndarray, duv_dx, duv_dy, lod, stats: bool, precision: str,
+                    device) -> np.ndarray | tuple:
+    """``sampling.sample`` for a sampler whose profile is not ``spec`` (the other arguments checked there).
+
+    Raises:
+        ValueError: for the footprint filters (anisotropic probes, EWA, SAT), which no profile
+            models yet, and as ``sampling.sample`` for bad arrays.
+    """
+    import warp as wp
+
+    from sampling import _validate
+    from sampling._buffers import from_warp, output_array, to_warp
+    from sampling._launch import parallel_launch
+    from sampling.filtering import uses_footprint_filter
+    from sampling.kernels.profile_lod import log2_table, profile_lod_kernel
+    from sampling.kernels.profile_sample2d import profile_sample_kernel
+    from sampling.kernels.sample2d import scalar_type
+    from sampling.sample import SampleStats
+
+    prof: Profile = sampler.profile
+    if uses_footprint_filter(sampler, duv_dx is not None):
+        from sampling.sampler import Filter
+
+        gl_mipmap = sampler.min_filter.uses_mipmaps and sampler.min_filter not in (Filter.EWA, Filter.SAT)
+        if duv_dx is not None and gl_mipmap and (
+            prof.aniso == "llvmpipe" or (prof.aniso == "softpipe" and sampler.min_filter.blends_levels)
+        ):
+            return _driver_ewa(texture, sampler, uv, duv_dx, duv_dy, stats, precision, device)
+        raise ValueError(
+            f"profile: {prof.name!r} models the six GL filters only; anisotropic, EWA and SAT lookups "
+            "need profile='spec' (docs/profiles.md)"
+        )
+    dtype = np.float32 if precision == "float32" else np.float64
+    uv = _validate.coordinate_array(uv, "uv", last_dim=2, dtype=dtype)
+    F = scalar_type(precision)
+    V2, V4 = wp.types.vector(2, F), wp.types.vector(4, F)
+    shape = uv.shape[:-1]
+    n = uv.size // 2
+    grads = duv_dx is not None
+    bias = effective_bias(prof, sampler.lod_bias, grads)
+    rounding = kernel_mip_rounding(prof, bias, sampler.min_lod, sampler.max_lod)
+    exponent = rounding == "exponent" and grads
+    if rounding == "exponent" and not grads:
+        rounding = "even"  # explicit lod: llvmpipe's iround of λ
+
+    level_in = output_array((n if exponent else 1,), np.int32)
+    if grads:
+        dx = _validate.coordinate_array(duv_dx, "duv_dx", last_dim=2, dtype=dtype)
+        dy = _validate.coordinate_array(duv_dy, "duv_dy", last_dim=2, dtype=dtype)
+        _validate.matching_shape(dx, "duv_dx", shape + (2,), "uv")
+        _validate.matching_shape(dy, "duv_dy", shape + (2,), "uv")
+        if prof.per_quad_lod and len(shape) < 2:
+            raise ValueError("uv: per_quad_lod needs a grid of samples, uv of shape (..., H, W, 2)")
+        image = wp.vec2i(shape[-1], shape[-2]) if len(shape) >= 2 else wp.vec2i(1, 1)
+        lam_base = output_array((n,), dtype)
+        w_lam, w_level = to_warp(lam_base, F, device), to_warp(level_in, wp.int32, device)
+        kernel = profile_lod_kernel(precision, prof.rho, prof.log2, prof.per_quad_lod, exponent)
+        parallel_launch(kernel, n, [
+            to_warp(dx.reshape(n, 2), V2, device), to_warp(dy.reshape(n, 2), V2, device),
+            V2(float(texture.width), float(texture.height)), to_warp(log2_table().astype(dtype), F, device),
+            image, w_lam, w_level,
+        ], device)  # fmt: skip
+        from_warp(w_lam, lam_base)
+        from_warp(w_level, level_in)
+        stride = 1
+    elif lod is None:
+        lam_base, stride = np.zeros(1, dtype=dtype), 0
+    else:
+        lam = _validate.coordinate_array(lod, "lod", last_dim=None, dtype=dtype)
+        if lam.ndim:
+            _validate.matching_shape(lam, "lod", shape, "uv without its last axis")
+        lam_base, stride = lam.reshape(-1), int(lam.ndim > 0)
+
+    chain = texture.mipmaps()
+    num_levels = 1
+    if n and sampler.uses_mipmaps:
+        lam_max = float(np.clip(dtype(np.max(lam_base)) + dtype(bias), sampler.min_lod, sampler.max_lod))
+        num_levels = _levels_needed(sampler, lam_max, chain.num_levels - 1)
+    storage = chain.storage(num_levels, precision, device)
+
+    out = output_array((n, 4), dtype)
+    st = [output_array((n if stats else 1,), t) for t in (dtype, np.int32, np.int32)]
+    if n:
+        kernel = profile_sample_kernel(
+            sampler.min_filter, sampler.mag_filter, sampler.wrap_u, sampler.wrap_v, precision, stats,
+            rounding, prof.weight_bits, prof.mip_fraction_bits, prof.brilinear > 0, prof.output_bits,
+        )
+        w_out = to_warp(out, V4, device)
+        w_st = [to_warp(a, t, device) for a, t in zip(st, (F, wp.int32, wp.int32), strict=True)]
+        inputs = [
+            storage.texels, storage.levels, storage.num_levels - 1,
+            to_warp(uv.reshape(n, 2), V2, device), to_warp(lam_base, F, device), stride,
+            V4(bias, sampler.min_lod, sampler.max_lod, 0.0), V4(*sampler.border_color),
+            w_out, *w_st, to_warp(level_in, wp.int32, device), F(max(prof.brilinear, 1.0)),
+        ]  # fmt: skip
+        parallel_launch(kernel, n, inputs, device)
+        from_warp(w_out, out)
+        for w, a in zip(w_st, st, strict=True):
+            from_warp(w, a)
+    colours = out[:, : texture.channels].reshape(shape + (texture.channels,))
+    if not stats:
+        return colours
+    return colours, SampleStats(
+        lod=st[0].reshape(shape).astype(np.float32), probes=np.ones(shape, dtype=np.int32),
+        texels=st[1].reshape(shape), levels=st[2].reshape(shape),
+    )  # fmt: skip
+
+
+def _driver_ewa(texture, sampler, uv, duv_dx, duv_dy, stats: bool, precision: str, device):
+    """Anisotropic lookups under ``aniso="softpipe"`` or ``"llvmpipe"`` (float32, as the drivers)."""
+    import warp as wp
+
+    from sampling import _validate
+    from sampling._buffers import from_warp, output_array, to_warp
+    from sampling._launch import parallel_launch
+    from sampling.kernels.profile_ewa import softpipe_ewa_kernel, weight_lut
+    from sampling.kernels.profile_lod import log2_table
+    from sampling.sample import SampleStats
+
+    if precision != "float32":
+        raise ValueError("precision: the drivers' EWA profiles reproduce their float32 arithmetic only")
+    f = np.float32
+    uv = _validate.coordinate_array(uv, "uv", last_dim=2, dtype=f)
+    dx = _validate.coordinate_array(duv_dx, "duv_dx", last_dim=2, dtype=f)
+    dy = _validate.coordinate_array(duv_dy, "duv_dy", last_dim=2, dtype=f)
+    _validate.matching_shape(dx, "duv_dx", uv.shape, "uv")
+    _validate.matching_shape(dy, "duv_dy", uv.shape, "uv")
+    shape, n = uv.shape[:-1], uv.size // 2
+    chain = texture.mipmaps()
+    storage = chain.storage(chain.num_levels, precision, device)
+    out = output_array((n, 4), f)
+    st = [output_array((n if stats else 1,), t) for t in (f, np.int32, np.int32)]
+    if n:
+        bias = effective_bias(sampler.profile, sampler.lod_bias, True)
+        # Measured: llvmpipe 22.3 filters as if TEXTURE_MAX_ANISOTROPY were 16 (its maximum) whatever
+        # the sampler says (2, 4 and 8 all match 16, none matches itself); docs/profiles.md.
+        max_aniso = 16.0 if sampler.profile.aniso == "llvmpipe" else sampler.max_anisotropy
+        params = wp.vec4f(bias, max(sampler.min_lod, 0.0), sampler.max_lod, max_aniso)
+        w_out = to_warp(out, wp.vec4f, device)
+        w_st = [to_warp(a, t, device) for a, t in zip(st, (wp.float32, wp.int32, wp.int32), strict=True)]
+        kernel = softpipe_ewa_kernel(sampler.wrap_u, sampler.wrap_v, stats, sampler.profile.aniso)
+        parallel_launch(kernel, n, [
+            storage.texels, storage.levels, storage.num_levels - 1, wp.vec2i(texture.width, texture.height),
+            *(to_warp(a.reshape(n, 2), wp.vec2f, device) for a in (uv, dx, dy)), params,
+            wp.vec4f(*sampler.border_color), to_warp(log2_table(), wp.float32, device),
+            to_warp(weight_lut(), wp.float32, device), w_out, *w_st,
+        ], device)  # fmt: skip
+        from_warp(w_out, out)
+        for w, a in zip(w_st, st, strict=True):
+            from_warp(w, a)
+    colours = out[:, : texture.channels].reshape(shape + (texture.channels,))
+    if not stats:
+        return colours
+    return colours, SampleStats(lod=st[0].reshape(shape), probes=np.ones(shape, dtype=np.int32),
+                                texels=st[1].reshape(shape), levels=st[2].reshape(shape))
