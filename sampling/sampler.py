@@ -9,6 +9,10 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from sampling.profiles import Profile
 
 
 class Filter(enum.IntEnum):
@@ -106,7 +110,7 @@ class Sampler:
     max_anisotropy: float = 1.0
     anisotropy: Anisotropy | str = Anisotropy.GL
     ewa_max_texels: int = 4096
-    profile: object = "spec"
+    profile: Profile | str = "spec"
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
