@@ -4,10 +4,12 @@ GPU texture filtering (mipmaps, LOD selection, trilinear and anisotropic taps, c
 irradiance maps) modelled exactly, per pixel, in NVIDIA Warp kernels.
 """
 
+from sampling.footprint import Footprint, footprint
 from sampling.mipmap import MipChain
 from sampling.profiles import PROFILES, Profile, profile
+from sampling.reference import Reference, TiltedPlane  # the function: sampling.reference.reference
 from sampling.sample import SampleStats, sample
-from sampling.sampler import Filter, Sampler, Wrap
+from sampling.sampler import Anisotropy, Filter, Sampler, Wrap
 from sampling.texture import Texture
 
 __version__ = "0.1.0"
@@ -16,9 +18,9 @@ __version__ = "0.1.0"
 _SCENE_NAMES = ("Camera", "RenderResult", "Scene", "SceneError", "load_scene", "render")
 
 __all__ = [
-    "PROFILES", "Filter", "MipChain", "Profile", "SampleStats", "Sampler", "Texture", "Wrap", "profile", "sample",
-    *_SCENE_NAMES,
-]
+    "PROFILES", "Anisotropy", "Filter", "Footprint", "MipChain", "Profile", "Reference", "SampleStats", "Sampler",
+    "Texture", "TiltedPlane", "Wrap", "footprint", "profile", "sample", *_SCENE_NAMES,
+]  # fmt: skip
 
 
 def __getattr__(name: str):

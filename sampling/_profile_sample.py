@@ -6,6 +6,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from sampling.profiles import Profile, effective_bias, kernel_mip_rounding
@@ -69,12 +71,16 @@ def sample_profiled(texture, sampler, uv: np.ndarray, duv_dx, duv_dy, lod, stats
         dy = _validate.coordinate_array(duv_dy, "duv_dy", last_dim=2, dtype=dtype)
         _validate.matching_shape(dx, "duv_dx", shape + (2,), "uv")
         _validate.matching_shape(dy, "duv_dy", shape + (2,), "uv")
-        if prof.per_quad_lod and len(shape) < 2:
-            raise ValueError("uv: per_quad_lod needs a grid of samples, uv of shape (..., H, W, 2)")
+        per_quad = prof.per_quad_lod and len(shape) >= 2
+        if prof.per_quad_lod and not per_quad:
+            # A flat list of samples (e.g. a scene's visible pixels) has no 2x2 quads; scenes get the
+            # quad's λ by rendering with derivatives="coarse" (one derivative pair per quad).
+            warnings.warn("per_quad_lod: uv is not a (..., H, W, 2) grid, so λ stays per sample",
+                          RuntimeWarning, stacklevel=3)
         image = wp.vec2i(shape[-1], shape[-2]) if len(shape) >= 2 else wp.vec2i(1, 1)
         lam_base = output_array((n,), dtype)
         w_lam, w_level = to_warp(lam_base, F, device), to_warp(level_in, wp.int32, device)
-        kernel = profile_lod_kernel(precision, prof.rho, prof.log2, prof.per_quad_lod, exponent)
+        kernel = profile_lod_kernel(precision, prof.rho, prof.log2, per_quad, exponent)
         parallel_launch(kernel, n, [
             to_warp(dx.reshape(n, 2), V2, device), to_warp(dy.reshape(n, 2), V2, device),
             V2(float(texture.width), float(texture.height)), to_warp(log2_table().astype(dtype), F, device),

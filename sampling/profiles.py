@@ -45,7 +45,8 @@ class Profile:
         brilinear: 0 for trilinear; a factor > 1 blends two levels only where frac(λ) is within
             1/(2·factor) of 1/2 and reads one level elsewhere.
         per_quad_lod: λ of every aligned 2x2 quad of the sample grid from its first sample's
-            derivatives (needs ``uv`` of shape (..., H, W, 2)).
+            derivatives, for ``uv`` of shape (..., H, W, 2); a flat list of samples keeps λ per
+            sample, with a RuntimeWarning (scenes: render with ``derivatives="coarse"``).
         bias_under_grad: False drops TEXTURE_LOD_BIAS for derivative lookups (softpipe's textureGrad).
         lod_bias_bits: the bias rounded to this many fractional bits, half away from zero, after
             clamping to ±16 (Mesa's util_quantize_lod_bias: 8); 0 keeps it exact.

@@ -198,8 +198,9 @@ def test_per_quad_lod_takes_the_quads_first_sample():
     lam = ref_lambda(dx, dy, 64.0, "exact", "exact").reshape(h, w)
     rows, cols = np.meshgrid(np.arange(h) & ~1, np.arange(w) & ~1, indexing="ij")
     np.testing.assert_allclose(st.lod, np.clip(lam[rows, cols], -1000, 1000), atol=2e-6)
-    with pytest.raises(ValueError, match="per_quad_lod"):
-        sample(level_texture(), Sampler(profile=prof), uv[0], dx[:w], dy[:w])
+    with pytest.warns(RuntimeWarning, match="per_quad_lod"):  # a flat list has no quads: λ per sample
+        _, flat = sample(level_texture(), Sampler(profile=prof), uv[0], dx[:w], dy[:w], stats=True)
+    np.testing.assert_allclose(flat.lod, lam[0], atol=2e-6)
 
 
 def test_bias_rules():

@@ -70,6 +70,21 @@ def test_linear_ramp_box_mean_is_the_centre_value():
     np.testing.assert_allclose(ref.image[..., 0], expected, atol=1e-4)
 
 
+@pytest.mark.parametrize("rotation", [0.0, 30.0])
+def test_tilted_plane_derivatives_match_finite_differences(rotation):
+    plane = TiltedPlane(width=32, height=32, rotation=rotation)
+    x, y = plane.pixel_centres()
+    gx, gy = plane.derivatives(x, y)
+    h = 1e-5
+    fx = (plane.uv(x + h, y) - plane.uv(x - h, y)) / (2 * h)
+    fy = (plane.uv(x, y + h) - plane.uv(x, y - h)) / (2 * h)
+    np.testing.assert_allclose(gx, fx, rtol=1e-6, atol=1e-9 * np.abs(gy).max())
+    np.testing.assert_allclose(gy, fy, rtol=1e-6, atol=1e-9 * np.abs(gy).max())
+    fp = footprint((256, 256), gx, gy, precision="float64")
+    angle = np.degrees(np.arctan2(fp.direction[..., 1], fp.direction[..., 0])) % 180
+    assert np.all(np.abs(angle - (90 + rotation) % 180) < 10)  # major axis: the plane's depth direction
+
+
 def test_sample_counts_follow_the_footprint():
     plane = TiltedPlane(width=16, height=16)
     tex = checkerboard(8).raster(256)
@@ -142,3 +157,35 @@ def test_bad_arguments_name_the_argument():
         reference(tex, uv_fn, (0, 2))
     with pytest.raises(ValueError, match="source"):
         reference(np.zeros((2, 2, 2, 2)), uv_fn, (2, 2))
+
+
+def _rmse(a, b):
+    return float(np.sqrt(np.mean((a - b) ** 2)))
+
+
+@pytest.mark.parametrize("name", ["checkerboard", "zoneplate"])
+def test_filter_errors_on_a_grazing_plane(name):
+    """Each filter is closest to the truth whose pixel filter it approximates (issue 3's ordering)."""
+    from sampling import Sampler, Texture, sample
+    from sampling.procedural import zone_plate
+
+    plane = TiltedPlane(width=64, height=64, near_angle=80, far_angle=85)
+    raster = (checkerboard(8) if name == "checkerboard" else zone_plate(128)).raster(256)
+    box = reference(raster, plane.uv, (64, 64), pixel_filter="box", samples=32)
+    gauss = reference(raster, plane.uv, (64, 64), pixel_filter="gaussian", samples=32)
+    x, y = plane.pixel_centres()
+    uv, (gx, gy) = plane.uv(x, y), plane.derivatives(x, y)
+    tex = Texture(raster)
+    filters = {
+        "trilinear": Sampler(),
+        "aniso4": Sampler(max_anisotropy=4),
+        "aniso16": Sampler(max_anisotropy=16),
+        "ewa": Sampler(min_filter="ewa", max_anisotropy=16),
+    }
+    images = {k: sample(tex, s, uv, gx, gy) for k, s in filters.items()}
+    e_box = {k: _rmse(v, box.image) for k, v in images.items()}
+    e_gauss = {k: _rmse(v, gauss.image) for k, v in images.items()}
+    assert e_box["aniso16"] < e_box["aniso4"] < e_box["trilinear"], e_box
+    assert e_gauss["ewa"] < e_gauss["aniso16"] and e_gauss["ewa"] < e_gauss["trilinear"], e_gauss
+    assert np.sqrt(np.mean(box.stderr**2)) < min(e_box.values()) / 10
+    assert np.sqrt(np.mean(gauss.stderr**2)) < min(e_gauss.values()) / 10

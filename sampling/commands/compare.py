@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import os
 import sys
 
@@ -16,7 +15,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--texture", default=None, help="an image file replacing the textures of the scene's textured materials"
     )
     p.add_argument("--filters", default="all", help="comma-separated filter names or families, or 'all'")
-    p.add_argument("--size", default="192x128", help="image size WxH (default 192x128)")
+    p.add_argument("--size", default="160x112", help="image size WxH (default 160x112)")
     p.add_argument("--repeats", type=int, default=3, help="timed renders per filter after a warm-up (median)")
     p.add_argument("--device", default="cpu", help="Warp device: cpu or cuda:0")
     p.add_argument("--out", default="report", help="output folder (default ./report)")
@@ -56,7 +55,6 @@ def prepare(args: argparse.Namespace):
     from sampling.cli import UsageError
     from sampling.report import select_configs
     from sampling.scene import SceneError
-    from sampling.scene.materials import Textured
     from sampling.scene.render import resolve_scene
 
     size = parse_size(args.size)
@@ -91,11 +89,7 @@ def prepare(args: argparse.Namespace):
             texture = Texture.from_file(args.texture)
         except (OSError, ValueError) as exc:
             raise UsageError(f"--texture: {exc}") from None
-        materials = {
-            name: dataclasses.replace(m, texture=texture) if isinstance(m, Textured) else m
-            for name, m in scene.materials.items()
-        }
-        scene = dataclasses.replace(scene, materials=materials)
+        scene = scene.with_texture(texture)
     return scene.with_resolution(*size), configs
 
 
