@@ -214,3 +214,25 @@ def test_anisotropic_profiles_match_driver(driver):
         worst[label] = float(np.abs(out - img).max())
     bad = {k: v for k, v in worst.items() if v > TOLERANCE[driver]}
     assert not bad, f"{driver} anisotropic: {bad}"
+
+
+def test_harness_cube_maps_follow_table_8_19(driver):
+    """The harness's cube-map path, ready for the cube-map cross-check: NEAREST lookups pick the face
+    and texel of GL 4.6 Table 8.19 on both drivers (directions with dyadic components)."""
+    rng = np.random.default_rng(13)
+    size = 16
+    levels = [rng.random((6, size >> k, size >> k, 4), dtype=np.float32) for k in range(5)]
+    mapping = gh.affine_mapping(SIZE, (0.25, -0.5, 0.75), (1 / 64, 1 / 256, 0), (0, 1 / 64, -1 / 256))
+    d = mapping.coordinates()[0]
+    img, = gh.render(driver, [gh.GLCase(tuple(levels), mapping, min_filter="nearest", mag_filter="nearest")])
+    x, y, z = d[..., 0], d[..., 1], d[..., 2]
+    ax, ay, az = np.abs(x), np.abs(y), np.abs(z)
+    face = np.where((ax >= ay) & (ax >= az), np.where(x >= 0, 0, 1),
+                    np.where(ay >= az, np.where(y >= 0, 2, 3), np.where(z >= 0, 4, 5)))
+    sc = np.choose(face, [-z, z, x, x, x, -x])
+    tc = np.choose(face, [-y, -y, z, -z, -y, -y])
+    ma = np.choose(face, [ax, ax, ay, ay, az, az])
+    i = np.clip(np.floor((sc / ma + 1) / 2 * size).astype(int), 0, size - 1)
+    j = np.clip(np.floor((tc / ma + 1) / 2 * size).astype(int), 0, size - 1)
+    assert len(np.unique(face)) >= 3  # the sweep crosses face edges
+    np.testing.assert_array_equal(img, levels[0][face, j, i])
