@@ -191,8 +191,8 @@ def test_anisotropic_profiles_match_driver(driver):
     """Both drivers' EWA: quad derivatives of the coordinates (also under textureGrad for llvmpipe),
     one level at (int)λ of the clamped minor axis, a 1024-entry Gaussian table.
 
-    softpipe is checked on the 64x64 texture only: on 37x23 about a third of the samples with v < 0
-    differ (docs/profiles.md, cause not found).
+    softpipe is checked on the 64x64 texture only: on non-square textures (37x23, 64x23, 37x64) it
+    differs in position-dependent bands (docs/profiles.md, cause not found).
     """
     rng = np.random.default_rng(10)
     textures = [_chain(rng, 64, 64)] + ([_chain(rng, 37, 23)] if driver == "llvmpipe" else [])
