@@ -30,8 +30,12 @@ from sampling.sampler import Anisotropy, Filter
 
 
 @functools.cache
-def make_cube_fetch(F: Any, seamless: bool) -> Any:
-    """``cube_fetch(texels, levels, k, face, i, j) -> vec4`` for i, j in [−1, S] (clamped there first)."""
+def make_cube_fetch(F: Any, seamless: bool, corner: str = "mean") -> Any:
+    """``cube_fetch(texels, levels, k, face, i, j) -> vec4`` for i, j in [−1, S] (clamped there first).
+
+    ``corner``: the seamless corner texel, ``"mean"`` of the three that exist (GL), or ``"across_s"``,
+    the texel across the s edge with t clamped (softpipe's get_texel_cube_seamless; issue 8 profiles).
+    """
     fn = cube_funcs(F)
     V4 = vector_types(F)[1]
 
@@ -68,6 +72,8 @@ def make_cube_fetch(F: Any, seamless: bool) -> Any:
         off_i = ii != ci
         off_j = jj != cj
         if off_i and off_j:
+            if wp.static(corner == "across_s"):
+                return across(texels, levels, k, face, ii, cj)
             t0 = read(texels, levels, k, face, ci, cj)
             t1 = across(texels, levels, k, face, ii, cj)
             t2 = across(texels, levels, k, face, ci, jj)
@@ -80,9 +86,9 @@ def make_cube_fetch(F: Any, seamless: bool) -> Any:
 
 
 @functools.cache
-def make_cube_level_filter(F: Any, linear: bool, seamless: bool) -> Any:
+def make_cube_level_filter(F: Any, linear: bool, seamless: bool, corner: str = "mean") -> Any:
     """``level_filter(texels, levels, k, face, s, t) -> (color, texels_read)`` within level k of one face."""
-    fetch = make_cube_fetch(F, seamless)
+    fetch = make_cube_fetch(F, seamless, corner)
     texel_coord = make_coord_func(F)
     V4 = vector_types(F)[1]
 
@@ -129,15 +135,15 @@ def make_cube_level_filter(F: Any, linear: bool, seamless: bool) -> Any:
 
 
 @functools.cache
-def make_cube_probe(F: Any, min_filter: Filter, mag_filter: Filter, seamless: bool) -> Any:
+def make_cube_probe(F: Any, min_filter: Filter, mag_filter: Filter, seamless: bool, corner: str = "mean") -> Any:
     """``cube_probe(texels, levels, q, face, s, t, lam) -> (color, texels, levels_touched)``: one GL probe.
 
     Magnification (λ <= 0) filters level 0 with ``mag_filter``; minification chooses and blends
     levels as §8.14.3 (and the 2D path, kernels/sample2d.py) do.
     """
     lod = make_lod_funcs(F)
-    mag = make_cube_level_filter(F, mag_filter == Filter.LINEAR, seamless)
-    minf = make_cube_level_filter(F, min_filter.texel_filter_is_linear, seamless)
+    mag = make_cube_level_filter(F, mag_filter == Filter.LINEAR, seamless, corner)
+    minf = make_cube_level_filter(F, min_filter.texel_filter_is_linear, seamless, corner)
     V4 = vector_types(F)[1]
     blends = min_filter.blends_levels
     mipmapped = min_filter.uses_mipmaps
@@ -204,7 +210,9 @@ def cube_lod_kernel(precision: str) -> Any:
 
 
 @functools.cache
-def cube_sample_kernel(min_filter: Filter, mag_filter: Filter, seamless: bool, precision: str, with_stats: bool) -> Any:
+def cube_sample_kernel(
+    min_filter: Filter, mag_filter: Filter, seamless: bool, precision: str, with_stats: bool, corner: str = "mean"
+) -> Any:
     """The cube lookup kernel of one configuration.
 
     Arguments, in order: texels, levels (6 entries per level), q (last usable level), dirs (N vec3),
@@ -217,7 +225,7 @@ def cube_sample_kernel(min_filter: Filter, mag_filter: Filter, seamless: bool, p
     fn = cube_funcs(F)
     lod = make_lod_funcs(F)
     V4 = vector_types(F)[1]
-    probe = make_cube_probe(F, min_filter, mag_filter, seamless)
+    probe = make_cube_probe(F, min_filter, mag_filter, seamless, corner)
 
     @wp.kernel(enable_backward=False, module="unique")
     def sample_cube(

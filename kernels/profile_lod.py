@@ -106,7 +106,10 @@ def make_rho_func(F: type, rho: str):
 
 @functools.cache
 def make_profile_lod_funcs(F: type, rho: str, log2: str) -> SimpleNamespace:
-    """``lod_base(dx, dy, size, table) -> F`` (λbase) and ``exponent_level(dx, dy, size) -> int``.
+    """The λ functions of one (rho, log2) variant.
+
+    ``lod_base(dx, dy, size, table) -> F`` (λbase), ``exponent_level(dx, dy, size) -> int`` and
+    ``lod_from_rho(rho, table) -> F`` (λbase of a given ρ).
 
     ``table`` is the :func:`log2_table` array (read only by ``log2="table"``). Zero or non-finite ρ
     gives −inf, as the foundation's ``lod_base`` does.
@@ -147,13 +150,28 @@ def make_profile_lod_funcs(F: type, rho: str, log2: str) -> SimpleNamespace:
             return F(e) + table[wp.clamp(index, 0, 256)]
 
     @wp.func
+    def lod_from_rho(r: F, table: wp.array(dtype=F)) -> F:
+        # λbase of a ρ given directly (cube maps' max-component ρ), with this profile's log2
+        if not (r > F(0.0) and wp.isfinite(r)):
+            return F(-wp.inf)
+        if wp.static(log2 == "exact"):
+            return wp.log2(r)
+        if wp.static(log2 == "piecewise"):
+            r2 = r * r
+            e2 = bits.exponent(r2)
+            return (F(e2 - 1) + bits.mantissa(r2, e2)) * F(0.5)
+        e = bits.exponent(r)
+        index = int(wp.floor((bits.mantissa(r, e) - F(1.0)) * F(256.0) + F(0.5)))
+        return F(e) + table[wp.clamp(index, 0, 256)]
+
+    @wp.func
     def exponent_level(dx: V2, dy: V2, size: V2) -> int:
         r2 = rho2_f(dx, dy, size)
         if not (r2 > F(1.0) and wp.isfinite(r2)):
             return 0
         return (bits.exponent(r2) + 1) // 2
 
-    return SimpleNamespace(lod_base=lod_base, exponent_level=exponent_level)
+    return SimpleNamespace(lod_base=lod_base, exponent_level=exponent_level, lod_from_rho=lod_from_rho)
 
 
 @functools.cache

@@ -179,3 +179,50 @@ def _driver_ewa(texture, sampler, uv, duv_dx, duv_dy, stats: bool, precision: st
         return colours
     return colours, SampleStats(lod=st[0].reshape(shape), probes=np.ones(shape, dtype=np.int32),
                                 texels=st[1].reshape(shape), levels=st[2].reshape(shape))
+
+
+# Knobs the cube lookup kernel has no variant for (its filtering is GL's; only λ is profiled).
+_CUBE_UNSUPPORTED = ("weight_bits", "mip_fraction_bits", "output_bits", "brilinear", "per_quad_lod")
+
+
+def profiled_cube_lod(cube, sampler, d: np.ndarray, ddir_dx, ddir_dy, lod, dtype, device):
+    """(λbase, stride, bias) of a cube lookup under a non-``spec`` profile (``sampling.sample_cube``).
+
+    Raises:
+        ValueError: anisotropic cube lookups, or a knob the cube kernel does not model.
+    """
+    import warp as wp
+
+    from sampling import _validate
+    from sampling._buffers import from_warp, output_array, to_warp
+    from sampling._launch import parallel_launch
+    from sampling.cubeface import check_directions
+    from sampling.kernels.profile_cube import profile_cube_lod_kernel
+    from sampling.kernels.profile_lod import log2_table
+    from sampling.sample_cube import _lod_base
+
+    prof: Profile = sampler.profile
+    on = [k for k in _CUBE_UNSUPPORTED if getattr(prof, k)]
+    if on:
+        raise ValueError(f"profile: cube-map lookups model the LOD knobs only; {', '.join(on)} not supported")
+    if sampler.max_anisotropy > 1.0 and ddir_dx is not None:
+        raise ValueError(f"profile: {prof.name!r} does not model anisotropic cube-map lookups; use profile='spec'")
+    grads = ddir_dx is not None
+    bias = effective_bias(prof, sampler.lod_bias, grads)
+    if not grads:
+        lam, stride = _lod_base(cube, d, None, None, lod, dtype, device)
+        return lam, stride, bias
+    dx = check_directions(ddir_dx, "ddir_dx", dtype)
+    dy = check_directions(ddir_dy, "ddir_dy", dtype)
+    _validate.matching_shape(dx, "ddir_dx", d.shape, "direction")
+    _validate.matching_shape(dy, "ddir_dy", d.shape, "direction")
+    n = d.size // 3
+    precision = "float32" if dtype == np.float32 else "float64"
+    F = wp.float32 if dtype == np.float32 else wp.float64
+    V3 = wp.types.vector(3, F)
+    out = output_array((n,), dtype)
+    w_out = to_warp(out, F, device)
+    kernel = profile_cube_lod_kernel(precision, prof.rho, prof.log2, prof.cube_rho)
+    inputs = [to_warp(a.reshape(n, 3), V3, device) for a in (d, dx, dy)]
+    parallel_launch(kernel, n, [*inputs, cube.size, to_warp(log2_table().astype(dtype), F, device), w_out], device)
+    return from_warp(w_out, out), 1, bias

@@ -21,6 +21,8 @@ LOG2_MODES = ("exact", "piecewise", "table")
 # Kernel variants of the nearest-mip rule; a Profile also accepts "llvmpipe" (resolved per sampler).
 MIP_ROUNDINGS = ("spec", "half_up", "even", "exponent")
 ANISO_MODES = ("none", "softpipe", "llvmpipe")
+CUBE_RHO_MODES = ("face", "max_component")
+CUBE_CORNERS = ("mean", "across_s")
 
 # llvmpipe applies TEXTURE_MAX_LOD in the shader only below this (lp_sampler_static_sampler_state:
 # max_lod < PIPE_MAX_TEXTURE_LEVELS - 1); its exponent shortcut for nearest mips needs no clamp at all.
@@ -55,6 +57,11 @@ class Profile:
             ``*_mipmap_linear``: one level at (int)λ of the clamped minor axis, a 1024-entry
             exp(−2r²) table, NEAREST texels) or ``"llvmpipe"`` (gallivm's port of it, any mip
             filter; kernels/profile_ewa.py).
+        cube_rho: cube-map ρ: ``"face"`` (GL: from ∂(s, t) on the face, then ``rho`` and ``log2``) or
+            ``"max_component"`` (softpipe: the largest |component| of the direction derivatives
+            times S/2, then ``log2``); kernels/profile_cube.py.
+        cube_corner: the missing texel at a seamless cube corner: ``"mean"`` of the three that exist
+            (GL) or ``"across_s"``, the texel across the s edge with t clamped (softpipe).
     """
 
     name: str = dataclasses.field(default="custom", compare=False)
@@ -69,10 +76,13 @@ class Profile:
     bias_under_grad: bool = True
     lod_bias_bits: int = 0
     aniso: str = "none"
+    cube_rho: str = "face"
+    cube_corner: str = "mean"
 
     def __post_init__(self) -> None:
         for field, valid in (("rho", RHO_MODES), ("log2", LOG2_MODES),
-                             ("mip_rounding", (*MIP_ROUNDINGS[:-1], "llvmpipe")), ("aniso", ANISO_MODES)):
+                             ("mip_rounding", (*MIP_ROUNDINGS[:-1], "llvmpipe")), ("aniso", ANISO_MODES),
+                             ("cube_rho", CUBE_RHO_MODES), ("cube_corner", CUBE_CORNERS)):
             if getattr(self, field) not in valid:
                 raise ValueError(f"{field}: unknown value {getattr(self, field)!r}; valid values are {valid}")
         for field in ("weight_bits", "mip_fraction_bits", "output_bits", "lod_bias_bits"):
@@ -100,7 +110,8 @@ PROFILES: dict[str, Profile] = {
     "llvmpipe": Profile(name="llvmpipe", log2="piecewise", mip_rounding="llvmpipe", lod_bias_bits=8,
                         aniso="llvmpipe"),
     "softpipe": Profile(name="softpipe", rho="max_abs", log2="table", mip_rounding="half_up",
-                        bias_under_grad=False, lod_bias_bits=8, aniso="softpipe"),
+                        bias_under_grad=False, lod_bias_bits=8, aniso="softpipe", cube_rho="max_component",
+                        cube_corner="across_s"),
     "hw8": Profile(name="hw8", weight_bits=8, mip_fraction_bits=8, output_bits=8, per_quad_lod=True),
 }
 

@@ -125,8 +125,13 @@ def sample_cube(
     F = wp.float32 if precision == "float32" else wp.float64
     V3, V4 = wp.types.vector(3, F), wp.types.vector(4, F)
 
-    lam_base, stride = _lod_base(cube, d, ddir_dx, ddir_dy, lod, dtype, device)
-    bias = clamped_bias(sampler)
+    if sampler.profile.is_spec:
+        lam_base, stride = _lod_base(cube, d, ddir_dx, ddir_dy, lod, dtype, device)
+        bias = clamped_bias(sampler)
+    else:  # issue 8's implementation profiles: their λ, then the same lookup
+        from sampling._profile_sample import profiled_cube_lod
+
+        lam_base, stride, bias = profiled_cube_lod(cube, sampler, d, ddir_dx, ddir_dy, lod, dtype, device)
     num_levels = 1
     if n and sampler.uses_mipmaps:
         finite = lam_base[np.isfinite(lam_base)]
@@ -151,7 +156,8 @@ def sample_cube(
             params = V4(bias, sampler.min_lod, sampler.max_lod, sampler.max_anisotropy)
             inputs = [*head, *derivs, cube.size, params, w_out, *w_st]
         else:
-            kernel = cube_sample_kernel(sampler.min_filter, sampler.mag_filter, bool(seamless), precision, stats)
+            kernel = cube_sample_kernel(sampler.min_filter, sampler.mag_filter, bool(seamless), precision, stats,
+                                        sampler.profile.cube_corner)  # fmt: skip
             lod_params = V4(bias, sampler.min_lod, sampler.max_lod, 0.0)
             inputs = [*head, to_warp(lam_base, F, device), stride, lod_params, w_out, w_st[0], *w_st[2:]]
         parallel_launch(kernel, n, inputs, device)

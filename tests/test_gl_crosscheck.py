@@ -236,3 +236,56 @@ def test_harness_cube_maps_follow_table_8_19(driver):
     j = np.clip(np.floor((tc / ma + 1) / 2 * size).astype(int), 0, size - 1)
     assert len(np.unique(face)) >= 3  # the sweep crosses face edges
     np.testing.assert_array_equal(img, levels[0][face, j, i])
+
+
+# --------------------------------------------------------------------------------------------
+# cube maps (sampling.sample_cube with the drivers' profiles)
+
+
+@functools.cache
+def cube_cases() -> list[tuple[str, gh.GLCase]]:
+    rng = np.random.default_rng(14)
+    levels = tuple(rng.random((6, 32 >> k, 32 >> k, 4), dtype=np.float32) for k in range(6))
+    maps = {
+        "minify": gh.affine_mapping(SIZE, (0.25, -0.5, 0.75), (1 / 16, 1 / 64, 0), (0, 1 / 16, -1 / 64)),
+        "oblique": gh.affine_mapping(SIZE, (0.75, 0.125, -0.25), (1 / 512, 1 / 32, 1 / 128), (1 / 64, 0, 1 / 32)),
+        "magnify": gh.affine_mapping(SIZE, (0.25, -0.5, 0.75), (1 / 64, 1 / 256, 0), (0, 1 / 64, -1 / 256)),
+        "corner": gh.affine_mapping(SIZE, (0.5, 0.5, 0.5), (1 / 128, -1 / 512, 1 / 1024),
+                                    (1 / 1024, 1 / 128, -1 / 512)),
+    }
+    out = []
+    for name, m in maps.items():
+        for flt, mag in (("linear_mipmap_linear", "linear"), ("nearest_mipmap_nearest", "nearest"),
+                         ("linear_mipmap_nearest", "linear"), ("nearest_mipmap_linear", "nearest"),
+                         ("linear", "nearest")):
+            out.append((f"{name} {flt}", gh.GLCase(levels, m, min_filter=flt, mag_filter=mag)))
+        out.append((f"{name} trilinear bias=0.5", gh.GLCase(levels, m, lod_bias=0.5)))
+        out.append((f"{name} trilinear not seamless", gh.GLCase(
+            levels, m, seamless=False, wrap_s="clamp_to_edge", wrap_t="clamp_to_edge")))
+    return out
+
+
+def face_ties(d: np.ndarray) -> np.ndarray:
+    """Directions whose largest |component| is shared: GL leaves the face open, drivers differ."""
+    a = np.sort(np.abs(d), axis=-1)
+    return a[..., 2] == a[..., 1]
+
+
+def test_cube_profiles_match_driver(driver):
+    """The bar on cube maps: 1e-5 for both drivers (softpipe's λ from the max direction component
+    × S/2, its seamless corner texel read across the s edge). softpipe breaks face ties x over y
+    over z, texsim z over y over x (Vulkan's rule): the few tied directions are left out, counted."""
+    images = gh.render(driver, [case for _, case in cube_cases()])
+    worst, ties = {}, 0
+    for (label, case), img in zip(cube_cases(), images, strict=True):
+        d, ddx, ddy = (a.astype(np.float32) for a in case.mapping.coordinates())
+        cube = sampling.CubeMap(case.levels[0], mip_levels=list(case.levels[1:]))
+        sampler = sampling.Sampler(min_filter=case.min_filter, mag_filter=case.mag_filter, lod_bias=case.lod_bias,
+                                   profile=driver)
+        out = sampling.sample_cube(cube, sampler, d, ddx, ddy, seamless=case.seamless)
+        keep = ~face_ties(d) if driver == "softpipe" else np.ones(d.shape[:-1], bool)
+        ties += int((~keep).sum())
+        worst[label] = float(np.abs(out - img)[keep].max())
+    bad = {k: v for k, v in worst.items() if v > 1e-5}
+    assert not bad, f"cube maps on {driver}: {bad}"
+    assert ties <= 8 * len(cube_cases()) // 4  # 8 samples of the corner mapping's diagonal, 7 cases

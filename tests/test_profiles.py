@@ -276,3 +276,24 @@ def test_llvmpipe_ewa_profile_filters_as_max_anisotropy_16():
     data = tex.data.reshape(-1, 4)
     assert np.all(out16 >= data.min(0) - 1e-6) and np.all(out16 <= data.max(0) + 1e-6)
     assert st16.texels.min() > 8
+
+
+def test_cube_profiles_lod_rules_and_refusals():
+    rng = np.random.default_rng(91)
+    faces = rng.random((6, 16, 16, 1), dtype=np.float32)
+    cube = sampling.CubeMap(faces)
+    d = rng.standard_normal((200, 3)).astype(np.float32)
+    ddx = (rng.standard_normal((200, 3)) * 0.05).astype(np.float32)
+    ddy = (rng.standard_normal((200, 3)) * 0.05).astype(np.float32)
+    _, st = sampling.sample_cube(cube, Sampler(profile=Profile(cube_rho="max_component")), d, ddx, ddy, stats=True)
+    rho = np.maximum(np.abs(ddx), np.abs(ddy)).max(-1).astype(np.float64) * 16 / 2  # softpipe: no |ma|
+    np.testing.assert_allclose(st.lod, np.log2(rho), atol=2e-6)
+    _, spec = sampling.sample_cube(cube, Sampler(), d, ddx, ddy, stats=True)
+    _, pw = sampling.sample_cube(cube, Sampler(profile=Profile(log2="piecewise")), d, ddx, ddy, stats=True)
+    assert np.all(pw.lod <= spec.lod + 1e-6) and np.all(pw.lod > spec.lod - 0.05)  # piecewise is low
+    with pytest.raises(ValueError, match="brilinear"):
+        sampling.sample_cube(cube, Sampler(profile=Profile(brilinear=2.0)), d, ddx, ddy)
+    with pytest.raises(ValueError, match="anisotropic"):
+        sampling.sample_cube(cube, Sampler(max_anisotropy=4.0, profile="llvmpipe"), d, ddx, ddy)
+    with pytest.raises(ValueError, match="cube_corner"):
+        Profile(cube_corner="average")
