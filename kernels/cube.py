@@ -55,6 +55,26 @@ def cube_funcs(F: Any) -> Any:
         return 1
 
     @wp.func
+    def cube_face_xyz(d: vec3) -> int:
+        """As cube_face with ties broken x over y over z (Mesa softpipe's convert_cube; issue 8)."""
+        ax = wp.abs(d[0])
+        ay = wp.abs(d[1])
+        az = wp.abs(d[2])
+        if ax >= ay and ax >= az:
+            if ax == F(0.0):
+                return -1
+            if d[0] >= F(0.0):
+                return 0
+            return 1
+        if ay >= az:
+            if d[1] >= F(0.0):
+                return 2
+            return 3
+        if d[2] >= F(0.0):
+            return 4
+        return 5
+
+    @wp.func
     def face_axes(face: int, v: vec3) -> vec3:
         """(sc, tc, ma) of vector v on ``face`` per Table 8.19 (linear in v; ma keeps its sign)."""
         if face == 0:
@@ -172,6 +192,7 @@ def cube_funcs(F: Any) -> Any:
     ns.vec3 = vec3
     ns.vec2 = vec2
     ns.cube_face = cube_face
+    ns.cube_face_xyz = cube_face_xyz
     ns.face_axes = face_axes
     ns.face_direction = face_direction
     ns.face_st = face_st

@@ -211,7 +211,8 @@ def cube_lod_kernel(precision: str) -> Any:
 
 @functools.cache
 def cube_sample_kernel(
-    min_filter: Filter, mag_filter: Filter, seamless: bool, precision: str, with_stats: bool, corner: str = "mean"
+    min_filter: Filter, mag_filter: Filter, seamless: bool, precision: str, with_stats: bool, corner: str = "mean",
+    face_ties: str = "zyx",
 ) -> Any:
     """The cube lookup kernel of one configuration.
 
@@ -226,6 +227,8 @@ def cube_sample_kernel(
     lod = make_lod_funcs(F)
     V4 = vector_types(F)[1]
     probe = make_cube_probe(F, min_filter, mag_filter, seamless, corner)
+    # Issue 8 profiles: "xyz" breaks face ties as softpipe does; "zyx" is texsim's (Vulkan's) rule.
+    cube_face = fn.cube_face_xyz if face_ties == "xyz" else fn.cube_face
 
     @wp.kernel(enable_backward=False, module="unique")
     def sample_cube(
@@ -245,7 +248,7 @@ def cube_sample_kernel(
         tid = wp.tid() + start
         lam = lod.clamp_lod(lod_base[tid * lod_stride], lod_params[0], lod_params[1], lod_params[2])
         d = dirs[tid]
-        face = fn.cube_face(d)
+        face = cube_face(d)
         c = V4(F(0.0), F(0.0), F(0.0), F(0.0))
         n = int(0)  # noqa: UP018 (Warp: a mutable int variable)
         nl = int(0)  # noqa: UP018 (Warp: a mutable int variable)

@@ -19,7 +19,7 @@ CUBE_RHO_MODES = ("face", "max_component")
 
 
 @functools.cache
-def profile_cube_lod_kernel(precision: str, rho: str, log2: str, cube_rho: str):
+def profile_cube_lod_kernel(precision: str, rho: str, log2: str, cube_rho: str, face_ties: str = "zyx"):
     """λbase per direction. Arguments: dirs, ddx, ddy (N vec3), size (S), table (257), out (N), start."""
     if cube_rho not in CUBE_RHO_MODES:
         raise ValueError(f"cube_rho: expected one of {CUBE_RHO_MODES}, got {cube_rho!r}")
@@ -28,6 +28,7 @@ def profile_cube_lod_kernel(precision: str, rho: str, log2: str, cube_rho: str):
     lod = make_profile_lod_funcs(F, rho, log2)
     V2 = fn.vec2
     max_component = cube_rho == "max_component"
+    cube_face = fn.cube_face_xyz if face_ties == "xyz" else fn.cube_face
 
     @wp.kernel(enable_backward=False, module="unique")
     def profile_cube_lod(
@@ -41,7 +42,7 @@ def profile_cube_lod_kernel(precision: str, rho: str, log2: str, cube_rho: str):
     ):
         tid = wp.tid() + start
         d = dirs[tid]
-        face = fn.cube_face(d)
+        face = cube_face(d)
         if face < 0:
             out[tid] = F(-wp.inf)
             return

@@ -222,7 +222,7 @@ def profiled_cube_lod(cube, sampler, d: np.ndarray, ddir_dx, ddir_dy, lod, dtype
     V3 = wp.types.vector(3, F)
     out = output_array((n,), dtype)
     w_out = to_warp(out, F, device)
-    kernel = profile_cube_lod_kernel(precision, prof.rho, prof.log2, prof.cube_rho)
+    kernel = profile_cube_lod_kernel(precision, prof.rho, prof.log2, prof.cube_rho, prof.cube_face_ties)
     inputs = [to_warp(a.reshape(n, 3), V3, device) for a in (d, dx, dy)]
     parallel_launch(kernel, n, [*inputs, cube.size, to_warp(log2_table().astype(dtype), F, device), w_out], device)
     return from_warp(w_out, out), 1, bias

@@ -157,7 +157,7 @@ def sample_cube(
             inputs = [*head, *derivs, cube.size, params, w_out, *w_st]
         else:
             kernel = cube_sample_kernel(sampler.min_filter, sampler.mag_filter, bool(seamless), precision, stats,
-                                        sampler.profile.cube_corner)  # fmt: skip
+                                        sampler.profile.cube_corner, sampler.profile.cube_face_ties)  # fmt: skip
             lod_params = V4(bias, sampler.min_lod, sampler.max_lod, 0.0)
             inputs = [*head, to_warp(lam_base, F, device), stride, lod_params, w_out, w_st[0], *w_st[2:]]
         parallel_launch(kernel, n, inputs, device)

@@ -272,9 +272,8 @@ def face_ties(d: np.ndarray) -> np.ndarray:
 
 
 def test_cube_profiles_match_driver(driver):
-    """The bar on cube maps: 1e-5 for both drivers (softpipe's λ from the max direction component
-    × S/2, its seamless corner texel read across the s edge). softpipe breaks face ties x over y
-    over z, texsim z over y over x (Vulkan's rule): the few tied directions are left out, counted."""
+    """The bar on cube maps: 1e-5 for both drivers (softpipe: λ from the max direction component
+    × S/2, the seamless corner texel read across the s edge, face ties x over y over z)."""
     images = gh.render(driver, [case for _, case in cube_cases()])
     worst, ties = {}, 0
     for (label, case), img in zip(cube_cases(), images, strict=True):
@@ -283,9 +282,8 @@ def test_cube_profiles_match_driver(driver):
         sampler = sampling.Sampler(min_filter=case.min_filter, mag_filter=case.mag_filter, lod_bias=case.lod_bias,
                                    profile=driver)
         out = sampling.sample_cube(cube, sampler, d, ddx, ddy, seamless=case.seamless)
-        keep = ~face_ties(d) if driver == "softpipe" else np.ones(d.shape[:-1], bool)
-        ties += int((~keep).sum())
-        worst[label] = float(np.abs(out - img)[keep].max())
+        ties += int(face_ties(d).sum())
+        worst[label] = float(np.abs(out - img).max())
     bad = {k: v for k, v in worst.items() if v > 1e-5}
     assert not bad, f"cube maps on {driver}: {bad}"
-    assert ties <= 8 * len(cube_cases()) // 4  # 8 samples of the corner mapping's diagonal, 7 cases
+    assert ties > 0  # the corner sweep does cross tied directions
