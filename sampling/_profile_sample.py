@@ -188,8 +188,9 @@ _CUBE_UNSUPPORTED = ("weight_bits", "mip_fraction_bits", "output_bits", "briline
 def profiled_cube_lod(cube, sampler, d: np.ndarray, ddir_dx, ddir_dy, lod, dtype, device):
     """(λbase, stride, bias) of a cube lookup under a non-``spec`` profile (``sampling.sample_cube``).
 
-    Raises:
-        ValueError: anisotropic cube lookups, or a knob the cube kernel does not model.
+    Knobs the cube kernel has no variant for (fixed-point weights, brilinear, per-quad LOD) and
+    anisotropic cube lookups keep GL's exact behaviour, with a RuntimeWarning, so that scenes with
+    mirrors still render under any profile.
     """
     import warp as wp
 
@@ -199,14 +200,19 @@ def profiled_cube_lod(cube, sampler, d: np.ndarray, ddir_dx, ddir_dy, lod, dtype
     from sampling.cubeface import check_directions
     from sampling.kernels.profile_cube import profile_cube_lod_kernel
     from sampling.kernels.profile_lod import log2_table
+    from sampling.sample import clamped_bias
     from sampling.sample_cube import _lod_base
 
     prof: Profile = sampler.profile
     on = [k for k in _CUBE_UNSUPPORTED if getattr(prof, k)]
     if on:
-        raise ValueError(f"profile: cube-map lookups model the LOD knobs only; {', '.join(on)} not supported")
+        warnings.warn(f"profile {prof.name!r}: cube-map lookups model the LOD knobs only; {', '.join(on)} "
+                      "stay exact", RuntimeWarning, stacklevel=3)
     if sampler.max_anisotropy > 1.0 and ddir_dx is not None:
-        raise ValueError(f"profile: {prof.name!r} does not model anisotropic cube-map lookups; use profile='spec'")
+        warnings.warn(f"profile {prof.name!r}: anisotropic cube-map lookups take the exact path",
+                      RuntimeWarning, stacklevel=3)
+        lam, stride = _lod_base(cube, d, ddir_dx, ddir_dy, lod, dtype, device)
+        return lam, stride, clamped_bias(sampler)
     grads = ddir_dx is not None
     bias = effective_bias(prof, sampler.lod_bias, grads)
     if not grads:

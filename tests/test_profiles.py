@@ -291,9 +291,10 @@ def test_cube_profiles_lod_rules_and_refusals():
     _, spec = sampling.sample_cube(cube, Sampler(), d, ddx, ddy, stats=True)
     _, pw = sampling.sample_cube(cube, Sampler(profile=Profile(log2="piecewise")), d, ddx, ddy, stats=True)
     assert np.all(pw.lod <= spec.lod + 1e-6) and np.all(pw.lod > spec.lod - 0.05)  # piecewise is low
-    with pytest.raises(ValueError, match="brilinear"):
-        sampling.sample_cube(cube, Sampler(profile=Profile(brilinear=2.0)), d, ddx, ddy)
-    with pytest.raises(ValueError, match="anisotropic"):
+    with pytest.warns(RuntimeWarning, match="brilinear"):  # not modelled on cube maps: exact
+        bri = sampling.sample_cube(cube, Sampler(profile=Profile(brilinear=2.0)), d, ddx, ddy)
+    np.testing.assert_array_equal(bri, sampling.sample_cube(cube, Sampler(), d, ddx, ddy))
+    with pytest.warns(RuntimeWarning, match="anisotropic"):
         sampling.sample_cube(cube, Sampler(max_anisotropy=4.0, profile="llvmpipe"), d, ddx, ddy)
     with pytest.raises(ValueError, match="cube_corner"):
         Profile(cube_corner="average")
