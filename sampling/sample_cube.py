@@ -139,7 +139,12 @@ def sample_cube(
             raise ValueError("ddir_dx: min_filter='ewa' needs the derivatives ddir_dx, ddir_dy")
         num_levels = cube.num_levels  # the texel bound may push any lookup to any coarser level
     else:
-        lam_base, stride = _lod_base(cube, d, ddir_dx, ddir_dy, lod, dtype, device)
+        if sampler.profile.is_spec:
+            lam_base, stride = _lod_base(cube, d, ddir_dx, ddir_dy, lod, dtype, device)
+        else:  # issue 8's implementation profiles: their λ, then the same lookup
+            from sampling._profile_sample import profiled_cube_lod
+
+            lam_base, stride, bias = profiled_cube_lod(cube, sampler, d, ddir_dx, ddir_dy, lod, dtype, device)
         num_levels = 1
         if n and sampler.uses_mipmaps:
             finite = lam_base[np.isfinite(lam_base)]
@@ -168,7 +173,8 @@ def sample_cube(
                                        precision, stats)  # fmt: skip
             inputs = [*head, *derivs, cube.size, params, w_out, *w_st]
         else:
-            kernel = cube_sample_kernel(sampler.min_filter, sampler.mag_filter, bool(seamless), precision, stats)
+            kernel = cube_sample_kernel(sampler.min_filter, sampler.mag_filter, bool(seamless), precision, stats,
+                                        sampler.profile.cube_corner, sampler.profile.cube_face_ties)  # fmt: skip
             lod_params = V4(bias, sampler.min_lod, sampler.max_lod, 0.0)
             inputs = [*head, to_warp(lam_base, F, device), stride, lod_params, w_out, w_st[0], *w_st[2:]]
         parallel_launch(kernel, n, inputs, device)
