@@ -90,19 +90,32 @@ def available_configs() -> list[FilterConfig]:
         )
     )
     if "profile" in fields:
-        from sampling.profiles import PROFILES  # noqa: PLC0415 - only where profiles exist
-
-        for name in PROFILES:
-            if name != "spec":
-                configs.append(
-                    FilterConfig(
-                        f"profile-{name}",
-                        "profile",
-                        {**trilinear, "profile": name},
-                        description=f"trilinear as the {name} profile approximates it",
-                    )
-                )
+        configs += profile_configs(trilinear)
     return configs
+
+
+# Single knobs of issue 8 on the exact path, so a report shows what each shortcut saves and loses.
+KNOBS = {
+    "brilinear2": ({"brilinear": 2.0}, "brilinear (factor 2): two levels only near frac(λ) = 1/2"),
+    "weights8": ({"weight_bits": 8}, "bilinear weights rounded to 8 fractional bits"),
+    "mipfrac8": ({"mip_fraction_bits": 8}, "mip blend fraction floored to 8 bits"),
+}
+
+
+def profile_configs(trilinear: dict) -> list[FilterConfig]:
+    """The named implementation profiles, then single knobs, each on trilinear."""
+    from sampling.profiles import PROFILES
+
+    out = [
+        FilterConfig(f"profile-{name}", "profile", {**trilinear, "profile": name},
+                     description=f"trilinear as the {name} profile approximates it")
+        for name in PROFILES
+        if name != "spec"
+    ]  # fmt: skip
+    for name, (knobs, text) in KNOBS.items():
+        prof = PROFILES["spec"].replace(name=name, **knobs)
+        out.append(FilterConfig(f"profile-{name}", "profile", {**trilinear, "profile": prof}, description=text))
+    return out
 
 
 def select_configs(spec: str | None) -> list[FilterConfig]:
