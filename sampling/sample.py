@@ -201,6 +201,10 @@ def sample(
         wp.get_device(device)
     except (ValueError, RuntimeError) as exc:  # Warp's message does not say which argument
         raise ValueError(f"device: {exc}") from None
+    if not sampler.profile.is_spec:  # issue 8's implementation profiles
+        from sampling._profile_sample import sample_profiled
+
+        return sample_profiled(texture, sampler, uv, duv_dx, duv_dy, lod, stats, precision, device)
     from sampling.filtering import sample_footprint, uses_footprint_filter  # issue 3's filters
 
     if uses_footprint_filter(sampler, duv_dx is not None):

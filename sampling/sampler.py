@@ -10,6 +10,10 @@ import enum
 import math
 import numbers
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from sampling.profiles import Profile
 
 import numpy as np
 
@@ -94,6 +98,8 @@ class Sampler:
             For ``min_filter="ewa"`` it clamps the ellipse's eccentricity.
         anisotropy: probe scheme when ``max_anisotropy`` > 1: ``"gl"``, ``"vulkan"`` or ``"ellipse"``.
         ewa_max_texels: EWA's bound on texels visited per level; a lookup over it uses coarser levels.
+        profile: the implementation profile (``sampling.profiles``): ``"spec"`` (default, exact),
+            ``"llvmpipe"``, ``"softpipe"``, ``"hw8"``, or a ``sampling.Profile`` with its own knobs.
     """
 
     min_filter: Filter | str = Filter.LINEAR_MIPMAP_LINEAR
@@ -107,6 +113,7 @@ class Sampler:
     max_anisotropy: float = 1.0
     anisotropy: Anisotropy | str = Anisotropy.GL
     ewa_max_texels: int = 4096
+    profile: Profile | str = "spec"
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -141,6 +148,9 @@ class Sampler:
             raise ValueError(f"min_lod ({self.min_lod}) must be <= max_lod ({self.max_lod})")
         if not (self.max_anisotropy >= 1.0 and math.isfinite(self.max_anisotropy)):
             raise ValueError(f"max_anisotropy: must be a finite number >= 1, got {self.max_anisotropy}")
+        from sampling.profiles import resolve  # noqa: PLC0415 - profiles imports the kernels, which import us
+
+        set_(self, "profile", resolve(self.profile))
 
     @property
     def uses_mipmaps(self) -> bool:
