@@ -1,7 +1,8 @@
 """Run texsim's kernels on hostile inputs with Warp's debug mode (array bounds asserted); run by test_stress_debug.
 
 Usage: ``python debug_pass.py oob N [release]`` (a tiny kernel reading a[i + N] of a 4-element
-array) or ``python debug_pass.py suite``. Must be a fresh process: ``wp.config.mode`` applies to
+array), ``python debug_pass.py corrupt`` (texsim's LINEAR kernel with a level table that
+points past the texels) or ``python debug_pass.py suite``. Must be a fresh process: ``wp.config.mode`` applies to
 modules compiled after it is set, and the debug kernels get their own cache directory so they
 never mix with the release kernels of other tests. An out-of-bounds index aborts the process
 (Warp's ``assert`` in array.h), so a zero exit status with the final line printed means no kernel
@@ -130,6 +131,18 @@ def suite() -> None:
         c = sample_cube(cube, s, dirs, ddx, ddx[:, ::-1].copy(), seamless=seamless)
         assert np.isfinite(c).all()
         count += 2
+    # Issue 8's implementation profiles: quantised LOD, weights and outputs, their EWA port.
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # per_quad_lod on a flat list of samples
+        tex = Texture(rng.random((23, 37, 3)).astype(np.float32))
+        for s in (Sampler(profile="llvmpipe", wrap_u="clamp_to_border", wrap_v="mirrored_repeat"),
+                  Sampler(profile="softpipe", max_anisotropy=16.0),
+                  Sampler(profile="hw8", min_filter="nearest_mipmap_nearest", mag_filter="nearest")):  # fmt: skip
+            assert np.isfinite(sampling.sample(tex, s, uv[:3000], fdx, fdy)).all()
+            assert np.isfinite(sampling.sample(tex, s, uv[:3000], lod=lam[:3000])).all()
+            count += 2
     from sampling import stress
 
     picked = (
@@ -147,9 +160,34 @@ def suite() -> None:
     print(f"DEBUG PASS OK: {count} launches checked, mode={wp.config.mode}")
 
 
+def corrupt() -> None:
+    """A real texsim kernel given a level table whose offset points past the texels: must abort.
+
+    The positive control for the suite: it proves texsim's own kernels are compiled with the
+    bounds asserts in this set-up (not only the toy kernel of ``oob``).
+    """
+    import sampling  # noqa: F401 - initialises Warp as the suite does
+    from sampling import Texture
+    from sampling.kernels.sample2d import sample_kernel
+    from sampling.sampler import Filter, Wrap
+
+    st = Texture(np.ones((4, 4), np.float32)).mipmaps().storage(1, "float32", "cpu")
+    bad_levels = wp.array(np.array([[16, 4, 4]], np.int32), dtype=wp.vec3i)  # offset 16 of 16 texels
+    k = sample_kernel(Filter.LINEAR, Filter.LINEAR, Wrap.REPEAT, Wrap.REPEAT, "float32", False)
+    out = wp.zeros(1, dtype=wp.vec4f)
+    one_f, one_i = wp.zeros(1, dtype=wp.float32), wp.zeros(1, dtype=wp.int32)
+    uv = wp.array(np.array([[0.5, 0.5]], np.float32), dtype=wp.vec2f)
+    wp.launch(k, dim=1, inputs=[st.texels, bad_levels, 0, uv, one_f, 0, wp.vec4f(0, -1000, 1000, 0),
+                                wp.vec4f(0, 0, 0, 0), out, one_f, one_i, one_i, 0])  # fmt: skip
+    wp.synchronize()
+    print("OOB-RESULT", out.numpy().tolist())
+
+
 if __name__ == "__main__":
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     if sys.argv[1] == "oob":
         oob(int(sys.argv[2]))
+    elif sys.argv[1] == "corrupt":
+        corrupt()
     else:
         suite()

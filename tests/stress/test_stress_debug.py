@@ -31,6 +31,12 @@ def test_release_mode_does_not_see_it():
     assert res.returncode == 0 and "OOB-RESULT" in res.stdout
 
 
+def test_texsim_kernels_are_built_with_the_checks():
+    """Positive control on a real texsim kernel: a level table pointing past the texels aborts in debug."""
+    res = run("corrupt")
+    assert res.returncode != 0 and "Assertion failed" in res.stderr and "OOB-RESULT" not in res.stdout
+
+
 def test_negative_indices_wrap_even_in_debug_mode():
     """Documented limit: a[-1] is not an error in Warp, so the suite's own index checks must cover i < 0."""
     res = run("oob", "-1")
