@@ -158,3 +158,25 @@ def test_cube_lambda_is_scale_invariant(scale):
     _, st = sample_cube(cube, Sampler(), *args, stats=True)
     # below 2^-126 / 0.05 the derivative components are denormal: the input itself keeps fewer bits
     np.testing.assert_allclose(st.lod, want.lod, rtol=0, atol=1e-5 if scale * 0.05 > 2.0**-126 else 1e-3)
+
+
+CUBE_FOOTPRINT = [Sampler(max_anisotropy=16.0), Sampler(max_anisotropy=8.0, anisotropy="ellipse"),
+                  Sampler(min_filter="ewa", max_anisotropy=16.0)]  # fmt: skip
+
+
+@pytest.mark.parametrize("sampler", CUBE_FOOTPRINT, ids=["aniso", "ellipse", "ewa"])
+def test_cube_footprint_filters_at_corners_and_extreme_derivatives(sampler):
+    """Anisotropic and EWA cube lookups at edges/corners ± 1 ulp with derivatives from 0 to 1e30, lines included."""
+    faces = np.random.default_rng(12).random((6, SIZE, SIZE, 2)).astype(np.float32)
+    cube = CubeMap(faces)
+    d = np.tile(ulp_neighbours(edges_and_corners()), (4, 1))
+    rng = np.random.default_rng(13)
+    mag = 10.0 ** rng.integers(-30, 31, (len(d), 1))
+    dx = (rng.normal(size=d.shape) * mag).astype(np.float32)
+    dy = (rng.normal(size=d.shape) * mag).astype(np.float32)
+    dy[: len(d) // 4] = dx[: len(d) // 4] * np.float32(0.5)
+    dx[-50:] = 0.0
+    dy[-50:] = 0.0
+    got = sample_cube(cube, sampler, d, dx, dy)
+    assert np.isfinite(got).all()
+    assert got.min() >= faces.min() - 1e-6 and got.max() <= faces.max() + 1e-6
