@@ -21,7 +21,7 @@ import warp as wp
 
 from sampling.kernels.cube import cube_funcs
 from sampling.kernels.ewa import make_ewa_box, make_ewa_filter
-from sampling.kernels.texel import make_coord_func, vector_types
+from sampling.kernels.texel import make_coord_func, texel_address, vector_types
 from sampling.sampler import Wrap
 
 
@@ -43,9 +43,9 @@ def make_cube_ewa_source(F: Any, seamless: bool) -> Any:
         size = lvl[1]
         last = size - 1
         if i >= 0 and i <= last and j >= 0 and j <= last:
-            return texels[lvl[0] + j * size + i]
+            return texels[texel_address(lvl, i, j)]
         if wp.static(not seamless):
-            return texels[lvl[0] + wp.clamp(j, 0, last) * size + wp.clamp(i, 0, last)]
+            return texels[texel_address(lvl, wp.clamp(i, 0, last), wp.clamp(j, 0, last))]
         inv = F(1.0) / F(size)
         ma = F(1.0) - F(2.0) * F(face % 2)  # +1 on +X/+Y/+Z (even faces), −1 on the negative ones
         v = fn.face_direction(face, F(2 * i + 1 - size) * inv, F(2 * j + 1 - size) * inv, ma)
@@ -54,7 +54,7 @@ def make_cube_ewa_source(F: Any, seamless: bool) -> Any:
         ii, fa = texel_coord(ns, size, F(0.0))
         jj, fb = texel_coord(nt, size, F(0.0))
         other = levels[6 * k + nf]
-        return texels[other[0] + wp.clamp(jj, 0, last) * size + wp.clamp(ii, 0, last)]
+        return texels[texel_address(other, wp.clamp(ii, 0, last), wp.clamp(jj, 0, last))]
 
     return level_entry, fetch
 

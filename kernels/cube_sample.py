@@ -25,7 +25,7 @@ import warp as wp
 from sampling.kernels.aniso import make_probe_plan
 from sampling.kernels.cube import cube_funcs
 from sampling.kernels.lod import make_lod_funcs
-from sampling.kernels.texel import make_coord_func, vector_types
+from sampling.kernels.texel import make_coord_func, texel_address, vector_types
 from sampling.sampler import Anisotropy, Filter
 
 
@@ -41,8 +41,7 @@ def make_cube_fetch(F: Any, seamless: bool, corner: str = "mean") -> Any:
 
     @wp.func
     def read(texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, face: int, i: int, j: int) -> V4:
-        lvl = levels[6 * k + face]
-        return texels[lvl[0] + j * lvl[1] + i]
+        return texels[texel_address(levels[6 * k + face], i, j)]
 
     if not seamless:
 
@@ -109,9 +108,8 @@ def make_cube_level_filter(F: Any, linear: bool, seamless: bool, corner: str = "
             w11 = a * b
             if i0 >= 0 and j0 >= 0 and i0 + 1 < size and j0 + 1 < size:
                 # Inside the face (the common case): no edge logic, one table read.
-                o = lvl[0] + j0 * size + i0
-                c = w00 * texels[o] + w10 * texels[o + 1]
-                c = c + w01 * texels[o + size] + w11 * texels[o + size + 1]
+                c = w00 * texels[texel_address(lvl, i0, j0)] + w10 * texels[texel_address(lvl, i0 + 1, j0)]
+                c = c + w01 * texels[texel_address(lvl, i0, j0 + 1)] + w11 * texels[texel_address(lvl, i0 + 1, j0 + 1)]
                 return c, 4
             c = w00 * fetch(texels, levels, k, face, i0, j0)
             c = c + w10 * fetch(texels, levels, k, face, i0 + 1, j0)

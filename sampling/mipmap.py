@@ -91,19 +91,32 @@ class TexelStorage:
     num_levels: int
 
 
+TILE = 8  # texels per tile side: must match kernels/texel.py (TILE_SHIFT)
+
+
+def tile_level(level: np.ndarray, dtype: type) -> np.ndarray:
+    """One (h, w, C) level as (N, 4) RGBA in the kernels' tiled order, padded to whole tiles.
+
+    Missing channels are 0 and missing alpha 1; padding texels are never read (wrap modes keep
+    every index inside the level).
+    """
+    h, w, c = level.shape
+    th, tw = -(-h // TILE), -(-w // TILE)
+    padded = np.zeros((th * TILE, tw * TILE, 4), dtype=dtype)
+    padded[..., 3] = 1.0
+    padded[:h, :w, :c] = level
+    return padded.reshape(th, TILE, tw, TILE, 4).transpose(0, 2, 1, 3, 4).reshape(-1, 4)
+
+
 def pack_rgba(levels: Sequence[np.ndarray], dtype: type) -> tuple[np.ndarray, np.ndarray]:
-    """Pack (h, w, C) levels into one (N, 4) array (missing channels 0, alpha 1) and a level table."""
-    total = sum(lv.shape[0] * lv.shape[1] for lv in levels)
-    flat = np.zeros((total, 4), dtype=dtype)
-    flat[:, 3] = 1.0
+    """Pack (h, w, C) levels into one tiled (N, 4) array and a level table of (offset, w, h)."""
+    tiles = [tile_level(lv, dtype) for lv in levels]
     table = np.zeros((len(levels), 3), dtype=np.int32)
     offset = 0
-    for k, lv in enumerate(levels):
-        h, w, c = lv.shape
-        flat[offset : offset + h * w, :c] = lv.reshape(h * w, c)
-        table[k] = (offset, w, h)
-        offset += h * w
-    return flat, table
+    for k, (lv, t) in enumerate(zip(levels, tiles, strict=True)):
+        table[k] = (offset, lv.shape[1], lv.shape[0])
+        offset += t.shape[0]
+    return np.concatenate(tiles), table
 
 
 class MipChain:
