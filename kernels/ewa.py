@@ -63,10 +63,23 @@ def make_ewa_box(F: type, wrap_u: Wrap, wrap_v: Wrap):
         a1 = a[1] * F(h)
         b0 = b[0] * F(w)
         b1 = b[1] * F(h)
+        # Axes longer than `limit` level texels are scaled down (same shape): the box is clipped to
+        # max_texels around the centre anyway, where the weights are flat to within (side/limit)^2,
+        # and float32 squares of 1e19+ texels would overflow (A = inf, inv_f = 0, weights NaN).
+        m = wp.max(wp.max(wp.abs(a0), wp.abs(a1)), wp.max(wp.abs(b0), wp.abs(b1)))
+        if m > limit:
+            k = limit / m
+            a0 = a0 * k
+            a1 = a1 * k
+            b0 = b0 * k
+            b1 = b1 * k
         A = a1 * a1 + b1 * b1 + F(1.0)
         B = F(-2.0) * (a0 * a1 + b0 * b1)
         C = a0 * a0 + b0 * b0 + F(1.0)
-        inv_f = F(1.0) / (A * C - F(0.25) * B * B)
+        # AC − B²/4 by Lagrange's identity: the direct difference cancels catastrophically in float32
+        # for large ellipses (|a| ~ 1e4 texels: both terms ~1e16), giving F <= 0 and 0/0 colours.
+        cross = a0 * b1 - a1 * b0
+        inv_f = F(1.0) / (cross * cross + a0 * a0 + a1 * a1 + b0 * b0 + b1 * b1 + F(1.0))
         A = A * inv_f
         B = B * inv_f
         C = C * inv_f
@@ -125,8 +138,11 @@ def make_ewa_filter(F: type, ewa_box, level_entry, fetch, Src: type):
             s1 = wp.min(s1, ns + side - 1)
             t0 = wp.max(t0, nt)
             t1 = wp.min(t1, nt + side - 1)
-        total = V4()
-        weights = F(0.0)
+        # The sums run in float64 whatever F is: up to max_texels (4096) float32 additions would
+        # drift by up to (K − 1)·u (3.6e-6 relative measured on a constant texture, where the issue
+        # allows 1e-6); one rounding to F at the end instead. Scalar CPU code: no extra cost to speak of.
+        total = wp.vec4d()
+        weights = wp.float64(0.0)
         read = int(0)  # noqa: UP018 - Warp: a mutable local, not a constant
         for jt in range(t0, t1 + 1):
             dt = F(jt) - ct
@@ -134,11 +150,15 @@ def make_ewa_filter(F: type, ewa_box, level_entry, fetch, Src: type):
                 ds = F(it) - cs
                 r2 = A * ds * ds + B * ds * dt + C * dt * dt
                 if r2 < F(1.0):
-                    wgt = wp.exp(-alpha * r2) - edge
-                    total += wgt * fetch(texels, levels, k, lvl, it, jt, src)
+                    wgt = wp.float64(wp.exp(-alpha * r2) - edge)
+                    texel = fetch(texels, levels, k, lvl, it, jt, src)
+                    total += wgt * wp.vec4d(
+                        wp.float64(texel[0]), wp.float64(texel[1]), wp.float64(texel[2]), wp.float64(texel[3])
+                    )
                     weights += wgt
                     read += 1
-        return total / weights, read
+        mean = total / weights
+        return V4(F(mean[0]), F(mean[1]), F(mean[2]), F(mean[3])), read
 
     @wp.func
     def ewa_lookup(

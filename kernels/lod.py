@@ -33,9 +33,15 @@ def make_lod_funcs(F: type) -> SimpleNamespace:
 
     @wp.func
     def rho(dx: V2, dy: V2, size: V2) -> F:
-        ax = wp.cw_mul(dx, size)
-        ay = wp.cw_mul(dy, size)
-        return wp.sqrt(wp.max(wp.dot(ax, ax), wp.dot(ay, ay)))
+        # The squares are formed in float64 whatever F is: in float32 they overflow once a scaled
+        # derivative passes ~1.8e19 and underflow below ~1e-19 (λ would become ±inf, i.e. max_lod
+        # or min_lod, instead of log2 ρ). Squares of float32 values neither overflow nor underflow
+        # in float64, so ρ is rounded once, to F (one scalar op more on the CPU; see docs/stability.md).
+        ax0 = wp.float64(dx[0]) * wp.float64(size[0])
+        ax1 = wp.float64(dx[1]) * wp.float64(size[1])
+        ay0 = wp.float64(dy[0]) * wp.float64(size[0])
+        ay1 = wp.float64(dy[1]) * wp.float64(size[1])
+        return F(wp.sqrt(wp.max(ax0 * ax0 + ax1 * ax1, ay0 * ay0 + ay1 * ay1)))
 
     @wp.func
     def lod_base(r: F) -> F:
@@ -55,7 +61,9 @@ def make_lod_funcs(F: type) -> SimpleNamespace:
     @wp.func
     def nearest_level(lam: F, q: int) -> int:
         # λ is finite and > 0 here (minification); capping it at q + 1 keeps the conversion defined
-        # whatever max_lod is.
-        return wp.clamp(int(wp.ceil(wp.min(lam, F(q + 1)) + F(0.5))) - 1, 0, q)
+        # whatever max_lod is. ceil(λ + 1/2) − 1 is evaluated as ceil(λ − 1/2), the same in exact
+        # arithmetic: λ − 1/2 is exact in float32 for 1/4 <= λ < 2^23, but λ + 1/2 rounds when it
+        # crosses a power of two (1.5 + 1 ulp + 0.5 ties to 2.0), which picked level 1 instead of 2.
+        return wp.clamp(int(wp.ceil(wp.min(lam, F(q + 1)) - F(0.5))), 0, q)
 
     return SimpleNamespace(rho=rho, lod_base=lod_base, clamp_lod=clamp_lod, nearest_level=nearest_level)

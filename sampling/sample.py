@@ -52,6 +52,7 @@ def levels_needed(sampler: Sampler, lam_max: float, q: int) -> int:
     f = sampler.min_filter
     if not f.uses_mipmaps or not lam_max > 0.0:
         return 1
+    lam_max = min(lam_max, q + 1.0)  # an infinite max_lod (allowed, as in GL) must not reach int()
     if f.blends_levels:
         if lam_max >= q:
             return q + 1
@@ -120,6 +121,8 @@ def lod_base_array(
         dy = _validate.coordinate_array(duv_dy, "duv_dy", last_dim=2, dtype=dtype)
         _validate.matching_shape(dx, "duv_dx", uv_shape + (2,), "uv")
         _validate.matching_shape(dy, "duv_dy", uv_shape + (2,), "uv")
+        _validate.texel_scaled(dx, "duv_dx", max(texture.width, texture.height))
+        _validate.texel_scaled(dy, "duv_dy", max(texture.width, texture.height))
         n = dx.size // 2
         vec2 = wp.types.vector(2, wp.float32 if dtype == np.float32 else wp.float64)
         out = output_array((n,), dtype)
@@ -191,7 +194,13 @@ def sample(
         raise ValueError("duv_dx, duv_dy: give both derivatives or neither")
     if duv_dx is not None and lod is not None:
         raise ValueError("lod: give either lod or the derivatives duv_dx/duv_dy, not both")
+    if not isinstance(stats, (bool, np.bool_)):
+        raise TypeError(f"stats: expected True or False, got {stats!r}")
     init_warp()
+    try:
+        wp.get_device(device)
+    except (ValueError, RuntimeError) as exc:  # Warp's message does not say which argument
+        raise ValueError(f"device: {exc}") from None
     if not sampler.profile.is_spec:  # issue 8's implementation profiles
         from sampling._profile_sample import sample_profiled
 

@@ -8,11 +8,14 @@ from __future__ import annotations
 
 import enum
 import math
+import numbers
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from sampling.profiles import Profile
+
+import numpy as np
 
 
 class Filter(enum.IntEnum):
@@ -120,17 +123,23 @@ class Sampler:
             raise ValueError(f"mag_filter: must be 'nearest' or 'linear', got {mag.name.lower()!r}")
         set_(self, "mag_filter", mag)
         set_(self, "anisotropy", parse_enum(Anisotropy, self.anisotropy, "anisotropy"))
-        if isinstance(self.ewa_max_texels, bool) or not isinstance(self.ewa_max_texels, int) or self.ewa_max_texels < 1:
+        ewa = self.ewa_max_texels
+        if isinstance(ewa, (bool, np.bool_)) or not isinstance(ewa, (int, np.integer)) or ewa < 1:
             raise ValueError(f"ewa_max_texels: expected an integer >= 1, got {self.ewa_max_texels!r}")
+        set_(self, "ewa_max_texels", int(ewa))
         set_(self, "wrap_u", parse_enum(Wrap, self.wrap_u, "wrap_u"))
         set_(self, "wrap_v", parse_enum(Wrap, self.wrap_v, "wrap_v"))
-        border = tuple(float(c) for c in self.border_color)
+        try:
+            border = tuple(float(c) for c in self.border_color)
+        except (TypeError, ValueError):  # not iterable, or items that are not numbers
+            border = ()
         if len(border) != 4 or not all(math.isfinite(c) for c in border):
             raise ValueError(f"border_color: expected 4 finite floats (RGBA), got {self.border_color!r}")
         set_(self, "border_color", border)
         for name in ("lod_bias", "min_lod", "max_lod", "max_anisotropy"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
+            # numbers.Real: NumPy scalars (np.float32(1.0), np.int64(2)) are numbers too; bools are not
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real) or math.isnan(value):
                 raise ValueError(f"{name}: expected a number, got {value!r}")
             set_(self, name, float(value))
         if not math.isfinite(self.lod_bias):
