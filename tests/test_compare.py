@@ -92,3 +92,19 @@ def test_bad_arguments_fail_fast_with_one_line(args, needle, capsys, tmp_path):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and needle in err[0], err
     assert not out.exists()
+
+
+def test_texture_option_replaces_the_scene_textures(tmp_path):
+    import imageio.v3 as iio
+    import numpy as np
+
+    img = np.zeros((32, 32, 3), np.uint8)
+    img[:, :16] = 255
+    iio.imwrite(tmp_path / "half.png", img)
+    out = tmp_path / "rep"
+    argv = ["compare", "--scene", "plane", "--texture", str(tmp_path / "half.png"), "--filters", "bilinear,trilinear",
+            "--size", "32x24", "--repeats", "1", "--truth-strata", "16", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    report = json.loads((out / "results.json").read_text())
+    assert [r["name"] for r in report["results"]] == ["bilinear", "trilinear"]
+    assert "of 6 mip levels" in report["skipped"]["mip levels of checker"]  # the 32x32 image, not the 512² raster
