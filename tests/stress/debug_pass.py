@@ -172,7 +172,8 @@ def corrupt() -> None:
     from sampling.sampler import Filter, Wrap
 
     st = Texture(np.ones((4, 4), np.float32)).mipmaps().storage(1, "float32", "cpu")
-    bad_levels = wp.array(np.array([[16, 4, 4]], np.int32), dtype=wp.vec3i)  # offset 16 of 16 texels
+    n = st.texels.shape[0]  # the packed (tiled, padded) texel count
+    bad_levels = wp.array(np.array([[n, 4, 4]], np.int32), dtype=wp.vec3i)  # level 0 starts past the end
     k = sample_kernel(Filter.LINEAR, Filter.LINEAR, Wrap.REPEAT, Wrap.REPEAT, "float32", False)
     out = wp.zeros(1, dtype=wp.vec4f)
     one_f, one_i = wp.zeros(1, dtype=wp.float32), wp.zeros(1, dtype=wp.int32)
