@@ -47,6 +47,15 @@ def run(repeats: int) -> dict:
                 else:
                     rates[(f, pat, name)] = n / measure(fn, repeats) / 1e6
                 print(f"{f:9s} {pat:8s} {name:18s} done", flush=True)
+    # Mesa llvmpipe: real GL on the CPU (SIMD JIT, two threads), full-screen textureGrad passes of the
+    # same mappings; the random pattern has no closed form a shader could evaluate.
+    import llvmpipe_peer
+
+    for pat, angle in (("axis", 0.0), ("rotated", 20.0)):
+        got = llvmpipe_peer.run(angle, frames=repeats)
+        for f in ("bilinear", "trilinear"):
+            if got is not None:
+                rates[(f, pat, "Mesa llvmpipe (2 threads)")] = got[f]
     return rates
 
 
@@ -71,15 +80,19 @@ def table(rates: dict) -> str:
 def checks(rates: dict) -> list[str]:
     t2 = lambda f: rates[(f, "rotated", "texsim (2 threads)")]  # noqa: E731
     out = []
-    for f, peer, factor in (("bilinear", "torch grid_sample", 1.0), ("bilinear", "warp builtin", 3.0),
-                            ("trilinear", "warp builtin", 3.0), ("bilinear", "cv2.remap", 1.0)):  # fmt: skip
+    for kind, f, peer, factor in (("must", "bilinear", "torch grid_sample", 1.0),
+                                  ("must", "bilinear", "warp builtin", 3.0),
+                                  ("must", "trilinear", "warp builtin", 3.0),
+                                  ("target", "bilinear", "cv2.remap", 1.0),
+                                  ("target", "trilinear", "Mesa llvmpipe (2 threads)", 1.0)):  # fmt: skip
         r = rates.get((f, "rotated", peer))
         if r is None:
-            out.append(f"- {f} vs {peer}: peer not installed")
+            out.append(f"- ({kind}) {f} vs {peer}: peer not installed")
             continue
         ratio = t2(f) / r
-        verdict = "met" if ratio >= factor else "NOT met"
-        out.append(f"- {f} on the rotated pattern: texsim / {peer} = {ratio:.2f} (wanted >= {factor:g}): {verdict}")
+        verdict = "met" if ratio >= factor else f"NOT met: {factor / ratio:.1f}x short"
+        line = f"texsim / {peer} = {ratio:.2f} (wanted >= {factor:g}): {verdict}"
+        out.append(f"- ({kind}) {f} on the rotated pattern: {line}")
     return out
 
 
@@ -129,10 +142,17 @@ constant. cv2.remap and torch grid_sample have no mip-mapped lookup, so they app
 NOTES = """
 ## Notes
 
+* The targets are out of reach of Warp's CPU code as it is: Warp compiles each kernel thread as
+  scalar C++ (one sample at a time), while cv2.remap and llvmpipe run hand-vectorised or JIT-compiled
+  8-wide SIMD (llvmpipe: "256 bits" in its renderer string) over 2x2 quads and 4x4 blocks. texsim's
+  kernels are also exact where those are not (float64 texel coordinates, no 8-bit weights).
+* Mesa llvmpipe (bench/llvmpipe_peer.py): RGBA32F texture, the same mappings evaluated in a fragment
+  shader with textureGrad, LP_NUM_THREADS=2, one glFinish per frame (without it, llvmpipe's binner
+  drops every full-screen opaque pass but the last, and reports several times its real rate).
 * Warp runs one CPU launch on one thread; texsim splits each launch into one tile per core
   (`sampling._launch.parallel_launch`), which Warp allows because a CPU launch releases the GIL.
-* The rotated and random patterns are memory-latency bound on a row-major texture: each sample
-  touches new cache lines.
+* Texels are stored in 8x8 tiles (docs/architecture.md): on the rotated pattern that measured +40%
+  over row-major storage, on the screen-aligned one −25%; random uv is latency-bound either way.
 """
 
 
