@@ -125,7 +125,9 @@ def main() -> None:
 
 PREAMBLE = """# Performance
 
-Regenerate with `python bench/perf_table.py` (pytest-benchmark suites: `pytest bench --benchmark-only`).
+Regenerate with `python bench/perf_table.py` (pytest-benchmark suites: `pytest bench --benchmark-only`);
+the peers need `pip install -e ".[bench]"`, torch (`pip install torch`, a CPU build) and, for
+llvmpipe, the dev extra's moderngl with Mesa's EGL drivers.
 
 Workload: 2048x2048 RGBA float32 texture, 1920x1080 samples, 1.5 texels per pixel (λ ≈ 0.585), wrap
 repeat. Patterns: `axis` (screen-aligned), `rotated` (smooth, 20°), `random` (uniform uv). Numbers
