@@ -103,8 +103,8 @@ class LookupOutputs:
         for warr, host in zip(self._warp, self._host, strict=True):
             from_warp(warr, host)
 
-    def colours(self, texture: Texture, shape: tuple) -> np.ndarray:
-        """The colours as (*shape, C), C the texture's channels."""
+    def colours(self, texture, shape: tuple) -> np.ndarray:
+        """The colours as (*shape, C), C the texture's (or cube map's) channels."""
         return self.colour[:, : texture.channels].reshape(shape + (texture.channels,))
 
 
@@ -134,12 +134,21 @@ def lod_base_array(
             device,
         )
         return from_warp(w_out, out), 1
+    return explicit_lod(lod, uv_shape, "uv without its last axis", dtype)
+
+
+def explicit_lod(lod, shape: tuple, what: str, dtype: type) -> tuple[np.ndarray, int]:
+    """λbase from textureLod's ``lod`` (None: 0) and its stride: 0 for a scalar, 1 for one per sample.
+
+    Raises:
+        ValueError: non-finite values, or an array whose shape is not ``shape`` (named ``what``).
+    """
     if lod is None:
         return np.zeros(1, dtype=dtype), 0
     lam = _validate.coordinate_array(lod, "lod", last_dim=None, dtype=dtype)
     if lam.ndim == 0:
         return lam.reshape(1), 0
-    _validate.matching_shape(lam, "lod", uv_shape, "uv without its last axis")
+    _validate.matching_shape(lam, "lod", shape, what)
     return lam.reshape(-1), 1
 
 

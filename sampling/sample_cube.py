@@ -15,7 +15,7 @@ from sampling._launch import parallel_launch
 from sampling._warp import init_warp
 from sampling.cube import CubeMap
 from sampling.cubeface import check_directions
-from sampling.sample import PRECISIONS, SampleStats, clamped_bias, levels_needed
+from sampling.sample import PRECISIONS, LookupOutputs, SampleStats, clamped_bias, explicit_lod, levels_needed
 from sampling.sampler import Filter, Sampler
 
 # The sampler the equirect conversions and shading hooks use when none is given: trilinear.
@@ -48,13 +48,7 @@ def _lod_base(cube: CubeMap, d: np.ndarray, ddir_dx, ddir_dy, lod, dtype, device
         inputs = [to_warp(a.reshape(n, 3), V3, device) for a in (d, dx, dy)]
         parallel_launch(cube_lod_kernel(precision), n, [*inputs, cube.size, w_out], device)
         return from_warp(w_out, out), 1
-    if lod is None:
-        return np.zeros(1, dtype=dtype), 0
-    lam = _validate.coordinate_array(lod, "lod", last_dim=None, dtype=dtype)
-    if lam.ndim == 0:
-        return lam.reshape(1), 0
-    _validate.matching_shape(lam, "lod", shape, "direction without its last axis")
-    return lam.reshape(-1), 1
+    return explicit_lod(lod, shape, "direction without its last axis", dtype)
 
 
 def sample_cube(
@@ -154,44 +148,38 @@ def sample_cube(
     storage = cube.storage(num_levels, precision, device)
 
     aniso = sampler.max_anisotropy > 1.0 and ddir_dx is not None and not ewa
-    out = output_array((n, 4), dtype)
     # stats: λ, probes (aniso/EWA only), texels read, levels read, coarser (EWA only)
-    st_types = (dtype, np.int32, np.int32, np.int32, np.int32)[: 5 if ewa else 4]
-    st = [output_array((n if stats else 1,), t) for t in st_types]
-    if n:
-        w_out = to_warp(out, V4, device)
-        w_st = [to_warp(a, F if t == dtype else wp.int32, device) for a, t in zip(st, st_types, strict=True)]
-        head = [storage.texels, storage.levels, storage.num_levels - 1, to_warp(d.reshape(n, 3), V3, device)]
-        if aniso or ewa:
-            derivs = [to_warp(g.reshape(n, 3), V3, device) for g in _derivatives(d, ddir_dx, ddir_dy, dtype)]
-            params = V4(bias, sampler.min_lod, sampler.max_lod, sampler.max_anisotropy)
-        if ewa:
-            kernel = cube_ewa_kernel(bool(seamless), precision, stats)
-            inputs = [*head, *derivs, cube.size, params, sampler.ewa_max_texels, w_out, *w_st]
-        elif aniso:
-            kernel = cube_aniso_kernel(sampler.anisotropy, sampler.min_filter, sampler.mag_filter, bool(seamless),
-                                       precision, stats)  # fmt: skip
-            inputs = [*head, *derivs, cube.size, params, w_out, *w_st]
-        else:
-            kernel = cube_sample_kernel(sampler.min_filter, sampler.mag_filter, bool(seamless), precision, stats,
-                                        sampler.profile.cube_corner, sampler.profile.cube_face_ties)  # fmt: skip
-            lod_params = V4(bias, sampler.min_lod, sampler.max_lod, 0.0)
-            inputs = [*head, to_warp(lam_base, F, device), stride, lod_params, w_out, w_st[0], *w_st[2:]]
-        parallel_launch(kernel, n, inputs, device)
-        from_warp(w_out, out)
-        for w, a in zip(w_st, st, strict=True):
-            from_warp(w, a)
-    colours = out[:, : cube.channels].reshape(shape + (cube.channels,))
+    outputs = LookupOutputs(n, precision, device, "fiiii" if ewa else "fiii" if aniso else "fii", stats)
+    head = [storage.texels, storage.levels, storage.num_levels - 1, to_warp(d.reshape(n, 3), V3, device)]
+    if aniso or ewa:
+        derivs = [to_warp(g.reshape(n, 3), V3, device) for g in _derivatives(d, ddir_dx, ddir_dy, dtype)]
+        params = V4(bias, sampler.min_lod, sampler.max_lod, sampler.max_anisotropy)
+    if ewa:
+        kernel = cube_ewa_kernel(bool(seamless), precision, stats)
+        inputs = [*head, *derivs, cube.size, params, sampler.ewa_max_texels]
+    elif aniso:
+        kernel = cube_aniso_kernel(sampler.anisotropy, sampler.min_filter, sampler.mag_filter, bool(seamless),
+                                   precision, stats)  # fmt: skip
+        inputs = [*head, *derivs, cube.size, params]
+    else:
+        kernel = cube_sample_kernel(sampler.min_filter, sampler.mag_filter, bool(seamless), precision, stats,
+                                    sampler.profile.cube_corner, sampler.profile.cube_face_ties)  # fmt: skip
+        inputs = [*head, to_warp(lam_base, F, device), stride, V4(bias, sampler.min_lod, sampler.max_lod, 0.0)]
+    outputs.launch(kernel, n, inputs, device)
+    colours = outputs.colours(cube, shape)
     if not stats:
         return colours
+    lam, *counts = outputs.stats
     if aniso or ewa:
-        probes = st[1].reshape(shape)
-    else:
+        probes, texels, levels, *coarser = counts
+        probes = probes.reshape(shape)
+    else:  # one probe per lookup, none for the zero direction
+        (texels, levels), coarser = counts, []
         probes = np.where(np.any(d.reshape(-1, 3) != 0, axis=-1), 1, 0).astype(np.int32).reshape(shape)
     return colours, SampleStats(
-        lod=st[0].reshape(shape).astype(np.float32),
+        lod=lam.reshape(shape).astype(np.float32),
         probes=probes,
-        texels=st[2].reshape(shape),
-        levels=st[3].reshape(shape),
-        coarser=st[4].reshape(shape) if ewa else None,
+        texels=texels.reshape(shape),
+        levels=levels.reshape(shape),
+        coarser=coarser[0].reshape(shape) if coarser else None,
     )
