@@ -16,3 +16,8 @@ def examples(name):
 @pytest.mark.parametrize("code", examples("docs/usage.md"), ids=lambda c: c.splitlines()[-1][:40])
 def test_usage_examples_run(code):
     exec(compile(code, "docs/usage.md", "exec"), {})
+
+
+@pytest.mark.parametrize("code", examples("README.md"), ids=lambda c: c.splitlines()[-1][:40])
+def test_readme_example_runs(code):
+    exec(compile(code, "README.md", "exec"), {})
