@@ -6,7 +6,8 @@ import argparse
 import json
 import os
 import sys
-import tempfile
+
+from sampling._files import atomic_write_text
 
 FORMATS = ("markdown", "json")
 
@@ -20,19 +21,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="run only this group (repeatable): grazing, derivatives, large_uv, lod, sizes, aniso, "
                         "ewa, sat, cube")  # fmt: skip
     p.set_defaults(run=run)
-
-
-def _write_atomically(path: str, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same folder: never half-written."""
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".texsim-stress-", dir=folder)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
 
 
 def run(args: argparse.Namespace) -> int:
@@ -56,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         text = stress.to_markdown(results)
     if args.out:
-        _write_atomically(args.out, text)
+        atomic_write_text(args.out, text)
     else:
         sys.stdout.write(text)
     failed = [r.name for r in results if not r.passed]

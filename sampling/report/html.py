@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import html
 import math
-import os
+
+from sampling._files import atomic_write_text
 
 STYLE = """
 body { font-family: system-ui, sans-serif; margin: 1.5em; color: #222; }
@@ -146,7 +147,4 @@ def write_index(path: str, report: dict, pictures: dict) -> None:
         parts.append("</ul>")
     parts.append("<p>Every number is in <a href='results.json'>results.json</a> (schema: docs/usage.md).</p>")
     parts.append("</body></html>\n")
-    tmp = path + ".tmp"
-    with open(tmp, "w", encoding="utf-8") as fh:
-        fh.write("\n".join(parts))
-    os.replace(tmp, path)
+    atomic_write_text(path, "\n".join(parts))

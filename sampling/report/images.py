@@ -2,27 +2,17 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
-
 import numpy as np
 
+from sampling._files import atomic_write
 from sampling.texture import linear_to_srgb
 
 
 def write_png(path: str, rgb8: np.ndarray) -> None:
-    """Write an 8-bit image to ``path`` through a temporary file, so no partial file is left."""
+    """Write an 8-bit image to ``path`` atomically (no partial file is ever left)."""
     import imageio.v3 as iio
 
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(suffix=".png", dir=folder)
-    os.close(fd)
-    try:
-        iio.imwrite(tmp, rgb8, extension=".png")
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
+    atomic_write(path, lambda tmp: iio.imwrite(tmp, rgb8, extension=".png"), suffix=".png")
 
 
 def to_srgb8(linear: np.ndarray) -> np.ndarray:

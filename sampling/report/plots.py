@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from sampling._files import atomic_write
+
 
 def pareto_front(times: list[float], errors: list[float]) -> list[int]:
     """Indices of the configurations no other is both faster and more accurate than, by time."""
@@ -41,5 +43,5 @@ def time_error_plot(path: str, rows: list[dict], error_key: str = "rmse") -> Non
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, format="png"), suffix=".png")
     plt.close(fig)

@@ -8,6 +8,7 @@ import os
 
 import numpy as np
 
+from sampling._files import atomic_write_text
 from sampling.report import images, plots
 from sampling.report.html import write_index
 from sampling.report.runner import Comparison
@@ -127,9 +128,6 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
         "results": rows,
     }
     report = _json_safe(report)
-    tmp = os.path.join(out_dir, "results.json.tmp")
-    with open(tmp, "w") as fh:
-        json.dump(report, fh, indent=2)
-    os.replace(tmp, os.path.join(out_dir, "results.json"))
+    atomic_write_text(os.path.join(out_dir, "results.json"), json.dumps(report, indent=2))
     write_index(os.path.join(out_dir, "index.html"), report, pictures)
     return report

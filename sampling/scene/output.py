@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from sampling._files import atomic_write
 from sampling.texture import linear_to_srgb
 
 IMAGE_FORMATS = (".png", ".exr", ".npy")
@@ -45,10 +45,9 @@ def write_image(path: str | os.PathLike, image: np.ndarray) -> Path:
     """
     p = check_output_path(path)
     ext = p.suffix.lower()
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=ext, dir=p.parent if str(p.parent) else ".")
-    os.close(fd)
-    try:
-        data = np.ascontiguousarray(image, dtype=np.float32)
+    data = np.ascontiguousarray(image, dtype=np.float32)
+
+    def write(tmp: str) -> None:
         if ext == ".png":
             import imageio.v3 as iio
 
@@ -57,10 +56,8 @@ def write_image(path: str | os.PathLike, image: np.ndarray) -> Path:
             np.save(tmp, data)
         else:
             _write_exr(tmp, data)
-        os.replace(tmp, p)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+
+    atomic_write(p, write, suffix=ext)
     return p
 
 
