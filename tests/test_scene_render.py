@@ -221,3 +221,24 @@ def test_shade_request_buffers_for_any_ray_shape():
     np.testing.assert_array_equal(req.buffer("uv"), rays.uv.reshape(-1, 2)[pixels])
     np.testing.assert_array_equal(req.buffer("t"), rays.t.reshape(-1)[pixels])
     np.testing.assert_array_equal(req.buffer("drefl_dx"), rays.drefl_dx.reshape(-1, 3)[pixels])
+
+
+def test_per_quad_lod_profiles_share_lambda_across_each_2x2_quad():
+    import warnings
+
+    from sampling.scene import render
+
+    hw8 = {"min_filter": "linear_mipmap_linear", "mag_filter": "linear", "profile": "hw8"}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # no "λ stays per sample" fallback
+        quad = render("plane", filter=hw8, size=(64, 48))
+    exact = render("plane", filter="trilinear", size=(64, 48))
+    prim = quad.prim_id
+    top_left = prim[0::2, 0::2]
+    same = top_left >= 0
+    for dy, dx in ((0, 1), (1, 0), (1, 1)):
+        same &= top_left == prim[dy::2, dx::2]
+    for dy, dx in ((0, 1), (1, 0), (1, 1)):
+        a, b = quad.lod[0::2, 0::2], quad.lod[dy::2, dx::2]
+        assert np.array_equal(a[same], b[same])
+    assert not np.array_equal(exact.lod[0::2, 0::2][same], exact.lod[1::2, 1::2][same])

@@ -185,18 +185,38 @@ def _shade_textured(request: ShadeRequest) -> ShadeResult:
 
     material: Textured = request.material
     sampler = dataclasses.replace(material.sampler, **request.sampler_overrides)
+    duv_dx, duv_dy = request.buffer("duv_dx"), request.buffer("duv_dy")
+    profile = getattr(sampler, "profile", None)
+    if profile is not None and profile.per_quad_lod and request.rays.prim_id.ndim == 2:
+        duv_dx, duv_dy = quad_derivatives(request)
+        sampler = dataclasses.replace(sampler, profile=profile.replace(per_quad_lod=False))
     color, stats = sampling.sample(
         material.texture,
         sampler,
         request.buffer("uv"),
-        request.buffer("duv_dx"),
-        request.buffer("duv_dy"),
+        duv_dx,
+        duv_dy,
         stats=True,
         precision=request.precision,
         device=request.device,
     )
     rgb = to_rgb(np.asarray(color, np.float32))
     return ShadeResult(rgb, lod=stats.lod, texels=stats.texels, probes=stats.probes, stats=stats)
+
+
+def quad_derivatives(request: ShadeRequest) -> tuple[np.ndarray, np.ndarray]:
+    """Each pixel's uv derivatives taken from its 2x2 quad's top-left pixel (a per-quad LOD).
+
+    Where the top-left pixel shows another primitive, the pixel keeps its own derivatives (a GPU
+    would extrapolate the pixel's own triangle there: the same value on a plane).
+    """
+    rays = request.rays
+    h, w = rays.prim_id.shape
+    y, x = np.divmod(request.pixels, w)
+    origin = (y - y % 2) * w + (x - x % 2)
+    prim = rays.prim_id.reshape(-1)
+    origin = np.where(prim[origin] == prim[request.pixels], origin, request.pixels)
+    return rays.duv_dx.reshape(-1, 2)[origin], rays.duv_dy.reshape(-1, 2)[origin]
 
 
 def to_rgb(color: np.ndarray) -> np.ndarray:
