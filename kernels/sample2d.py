@@ -167,3 +167,93 @@ def sample_kernel(
             st_levels[tid] = nl
 
     return sample_2d
+
+
+@functools.cache
+def make_needed_level(F: type, min_filter: Filter):
+    """``needed_level(lam, q) -> int``: the last mip level GL reads at λ (q the chain's last level)."""
+    lod = make_lod_funcs(F)
+
+    if min_filter.blends_levels:
+
+        @wp.func
+        def needed_level(lam: F, q: int) -> int:
+            if lam <= F(0.0):
+                return 0
+            if lam >= F(q):
+                return q
+            d1 = int(wp.floor(lam))
+            if lam > F(d1):
+                return d1 + 1
+            return d1
+
+    elif min_filter.uses_mipmaps:
+
+        @wp.func
+        def needed_level(lam: F, q: int) -> int:
+            if lam <= F(0.0):
+                return 0
+            return lod.nearest_level(lam, q)
+
+    else:
+
+        @wp.func
+        def needed_level(lam: F, q: int) -> int:
+            return 0
+
+    return needed_level
+
+
+@functools.cache
+def sample_grad_kernel(
+    min_filter: Filter, mag_filter: Filter, wrap_u: Wrap, wrap_v: Wrap, precision: str, with_stats: bool
+):
+    """The lookup kernel for textureGrad: λ from each sample's derivatives, in the same pass.
+
+    Arguments as :func:`sample_kernel` but for the λ source: duv_dx, duv_dy (N vec2), size (W, H)
+    of level 0, q_chain (the full chain's last level) replace lod_base and lod_stride, and after
+    the stats arrays ``need`` (one int32): a sample whose λ reaches a level beyond the built ones
+    (q) raises it to that level with an atomic max, and reads clamped levels; the caller then
+    builds the missing levels and launches again, so the result is exact and no level is built
+    that no sample reads.
+    """
+    F = scalar_type(precision)
+    V2, V4 = vector_types(F)
+    lod = make_lod_funcs(F)
+    gl_filter = make_gl_filter(F, min_filter, mag_filter, wrap_u, wrap_v)
+    needed_level = make_needed_level(F, min_filter)
+
+    @wp.kernel(enable_backward=False, module="unique")
+    def sample_2d_grad(
+        texels: wp.array(dtype=V4),
+        levels: wp.array(dtype=wp.vec3i),
+        q: int,
+        uv: wp.array(dtype=V2),
+        duv_dx: wp.array(dtype=V2),
+        duv_dy: wp.array(dtype=V2),
+        size: V2,
+        q_chain: int,
+        lod_params: V4,
+        border: V4,
+        out: wp.array(dtype=V4),
+        st_lod: wp.array(dtype=F),
+        st_texels: wp.array(dtype=wp.int32),
+        st_levels: wp.array(dtype=wp.int32),
+        need: wp.array(dtype=wp.int32),
+        start: int,
+    ):
+        tid = wp.tid() + start
+        p = uv[tid]
+        lam_base = lod.lod_base(lod.rho(duv_dx[tid], duv_dy[tid], size))
+        lam = lod.clamp_lod(lam_base, lod_params[0], lod_params[1], lod_params[2])
+        d = needed_level(lam, q_chain)
+        if d > q:
+            wp.atomic_max(need, 0, d)
+        c, n, nl = gl_filter(texels, levels, q, p[0], p[1], lam, border)
+        out[tid] = c
+        if wp.static(with_stats):
+            st_lod[tid] = lam
+            st_texels[tid] = n
+            st_levels[tid] = nl
+
+    return sample_2d_grad

@@ -1,8 +1,10 @@
 """``sample()``: 2D texture lookups exactly as GL 4.6 §8.14 defines them.
 
-Flow: validate at the boundary → λbase per sample (explicit ``lod``, or the LOD pre-pass kernel on
-the derivatives) → build only the mip levels some sample reaches → one specialised kernel launch,
-split over the CPU cores.
+Flow: validate at the boundary → one specialised kernel launch, split over the CPU cores. With an
+explicit ``lod`` the levels it reaches are built first; with derivatives (textureGrad) λ is computed
+in the lookup kernel itself, on the levels built so far, and a sample that needs a missing level
+flags it, the level is built and the launch repeats: either way, no level is built that no sample
+reads.
 """
 
 from __future__ import annotations
@@ -97,15 +99,30 @@ class LookupOutputs:
 
     def launch(self, kernel, n: int, inputs: list, device) -> None:
         """Launch ``kernel`` on ``inputs`` followed by these buffers, then bring the results to the host."""
+        self.launch_with(kernel, n, inputs, [], device)
+
+    def launch_with(self, kernel, n: int, inputs: list, after: list, device) -> None:
+        """As :meth:`launch`, with ``after`` (more kernel arguments) between these buffers and the start index."""
         if n == 0:
             return
-        parallel_launch(kernel, n, [*inputs, *self._warp], device)
+        parallel_launch(kernel, n, [*inputs, *self._warp, *after], device)
         for warr, host in zip(self._warp, self._host, strict=True):
             from_warp(warr, host)
 
     def colours(self, texture, shape: tuple) -> np.ndarray:
         """The colours as (*shape, C), C the texture's (or cube map's) channels."""
         return self.colour[:, : texture.channels].reshape(shape + (texture.channels,))
+
+
+def derivative_arrays(texture: Texture, uv_shape: tuple, duv_dx, duv_dy, dtype: type):
+    """``duv_dx``, ``duv_dy`` validated: shape ``uv_shape + (2,)``, finite, and finite in texels."""
+    dx = _validate.coordinate_array(duv_dx, "duv_dx", last_dim=2, dtype=dtype)
+    dy = _validate.coordinate_array(duv_dy, "duv_dy", last_dim=2, dtype=dtype)
+    _validate.matching_shape(dx, "duv_dx", uv_shape + (2,), "uv")
+    _validate.matching_shape(dy, "duv_dy", uv_shape + (2,), "uv")
+    _validate.texel_scaled(dx, "duv_dx", max(texture.width, texture.height))
+    _validate.texel_scaled(dy, "duv_dy", max(texture.width, texture.height))
+    return dx, dy
 
 
 def lod_base_array(
@@ -117,12 +134,7 @@ def lod_base_array(
     from sampling.kernels.sample2d import lod_kernel
 
     if duv_dx is not None:
-        dx = _validate.coordinate_array(duv_dx, "duv_dx", last_dim=2, dtype=dtype)
-        dy = _validate.coordinate_array(duv_dy, "duv_dy", last_dim=2, dtype=dtype)
-        _validate.matching_shape(dx, "duv_dx", uv_shape + (2,), "uv")
-        _validate.matching_shape(dy, "duv_dy", uv_shape + (2,), "uv")
-        _validate.texel_scaled(dx, "duv_dx", max(texture.width, texture.height))
-        _validate.texel_scaled(dy, "duv_dy", max(texture.width, texture.height))
+        dx, dy = derivative_arrays(texture, uv_shape, duv_dx, duv_dy, dtype)
         n = dx.size // 2
         vec2 = wp.types.vector(2, wp.float32 if dtype == np.float32 else wp.float64)
         out = output_array((n,), dtype)
@@ -192,7 +204,7 @@ def sample(
     """
     import warp as wp
 
-    from sampling.kernels.sample2d import sample_kernel, scalar_type
+    from sampling.kernels.sample2d import sample_grad_kernel, sample_kernel, scalar_type
 
     if not isinstance(texture, Texture):
         raise TypeError(f"texture: expected sampling.Texture, got {type(texture).__name__}")
@@ -227,17 +239,39 @@ def sample(
     F = scalar_type(precision)
     V2, V4 = wp.types.vector(2, F), wp.types.vector(4, F)
 
-    lam_base, stride = lod_base_array(texture, shape, duv_dx, duv_dy, lod, dtype, device)
     chain = texture.mipmaps()
-    storage = chain.storage(levels_for(sampler, lam_base, chain.num_levels - 1, dtype), precision, device)
     outputs = LookupOutputs(n, precision, device, "fii", stats)
-    kernel = sample_kernel(sampler.min_filter, sampler.mag_filter, sampler.wrap_u, sampler.wrap_v, precision, stats)
-    inputs = [
-        storage.texels, storage.levels, storage.num_levels - 1,
-        to_warp(uv.reshape(n, 2), V2, device), to_warp(lam_base, F, device), stride,
-        V4(clamped_bias(sampler), sampler.min_lod, sampler.max_lod, 0.0), V4(*sampler.border_color),
-    ]  # fmt: skip
-    outputs.launch(kernel, n, inputs, device)
+    lod_params = V4(clamped_bias(sampler), sampler.min_lod, sampler.max_lod, 0.0)
+    w_uv = to_warp(uv.reshape(n, 2), V2, device)
+    config = (sampler.min_filter, sampler.mag_filter, sampler.wrap_u, sampler.wrap_v, precision, stats)
+    if duv_dx is not None and (sampler.needs_lod or stats):
+        # textureGrad in one pass: λ from the derivatives in the lookup kernel, on the levels built so
+        # far; a sample that needs a missing level says so, the levels are built, and it runs again.
+        dx, dy = derivative_arrays(texture, shape, duv_dx, duv_dy, dtype)
+        derivs = [to_warp(dx.reshape(n, 2), V2, device), to_warp(dy.reshape(n, 2), V2, device)]
+        head = [w_uv, *derivs, V2(float(texture.width), float(texture.height)), chain.num_levels - 1, lod_params]
+        built = chain.built if sampler.uses_mipmaps else 1
+        need = np.zeros(1, np.int32)
+        while True:
+            storage = chain.storage(built, precision, device)
+            w_need = to_warp(need, wp.int32, device)
+            kernel = sample_grad_kernel(*config)
+            outputs.launch_with(kernel, n, [storage.texels, storage.levels, storage.num_levels - 1, *head,
+                                            V4(*sampler.border_color)], [w_need], device)  # fmt: skip
+            needed = int(from_warp(w_need, need)[0]) + 1
+            if needed <= storage.num_levels:
+                break
+            built = needed
+    else:
+        if duv_dx is not None:  # one filter whatever λ is: the derivatives only need validating
+            derivative_arrays(texture, shape, duv_dx, duv_dy, dtype)
+            lam_base, stride = np.zeros(1, dtype=dtype), 0
+        else:
+            lam_base, stride = explicit_lod(lod, shape, "uv without its last axis", dtype)
+        storage = chain.storage(levels_for(sampler, lam_base, chain.num_levels - 1, dtype), precision, device)
+        inputs = [storage.texels, storage.levels, storage.num_levels - 1, w_uv, to_warp(lam_base, F, device), stride,
+                  lod_params, V4(*sampler.border_color)]  # fmt: skip
+        outputs.launch(sample_kernel(*config), n, inputs, device)
     colours = outputs.colours(texture, shape)
     if not stats:
         return colours

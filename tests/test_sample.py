@@ -174,3 +174,24 @@ def test_two_threads_give_the_same_result_as_one():
     assert not np.isnan(outs[0]).any()
     np.testing.assert_array_equal(outs[0], outs[1])
     np.testing.assert_array_equal(outs[0], outs[2])
+
+
+@pytest.mark.parametrize("min_filter", ["linear_mipmap_linear", "nearest_mipmap_nearest"])
+def test_gradient_lookups_build_only_the_levels_they_read(min_filter):
+    """One pass: λ in the lookup kernel; missing levels are built and the pass runs again."""
+    rng = np.random.default_rng(21)
+    data = rng.random((256, 256, 4)).astype(np.float32)
+    uv = rng.random((5000, 2)).astype(np.float32)
+    dx = np.tile(np.float32([2.0**2.3 / 256, 0.0]), (5000, 1))  # λ = 2.3 everywhere
+    dx[:10] *= 2.0  # a few at λ = 3.3
+    dy = np.zeros_like(dx)
+    s = Sampler(min_filter=min_filter)
+    fresh = Texture(data)
+    got, st = sampling.sample(fresh, s, uv, dx, dy, stats=True)
+    full = Texture(data)
+    full.mipmaps().ensure(8)
+    want = sampling.sample(full, s, uv, dx, dy)
+    np.testing.assert_array_equal(got, want)
+    # linear: λ = 3.3 blends levels 3 and 4; nearest: ceil(3.3 - 1/2) = level 3
+    assert fresh.mipmaps().built == (5 if min_filter == "linear_mipmap_linear" else 4)
+    np.testing.assert_allclose(st.lod[10:], 2.3, atol=1e-5)
