@@ -1,6 +1,6 @@
 """pytest-benchmark: the stages under every lookup, one at a time.
 
-Mip building (box and Lanczos), the LOD pre-pass, footprints, a scene's ray cast and its ground
+Mip building (box and Lanczos), a textureGrad lookup (λ in the kernel), footprints, a scene's ray cast and its ground
 truth, on workloads small enough to repeat: ``pytest bench/bench_stages.py --benchmark-only``.
 """
 
@@ -26,7 +26,7 @@ def test_mip_chain_build(benchmark, filter_name):
     benchmark.pedantic(build, rounds=3, iterations=1)
 
 
-def test_lod_prepass_and_nearest_lookup(benchmark):
+def test_gradient_lookup_nearest_mipmap(benchmark):
     tex = sampling.Texture(LEVEL0)
     uv = RNG.random((N, 2)).astype(np.float32)
     s = sampling.Sampler(min_filter="nearest_mipmap_nearest", mag_filter="nearest")
