@@ -37,7 +37,7 @@ def sample_profiled(texture, sampler, uv: np.ndarray, duv_dx, duv_dy, lod, stats
     from sampling.kernels.profile_lod import log2_table, profile_lod_kernel
     from sampling.kernels.profile_sample2d import profile_sample_kernel
     from sampling.kernels.sample2d import scalar_type
-    from sampling.sample import SampleStats
+    from sampling.sample import LookupOutputs
 
     prof: Profile = sampler.profile
     if uses_footprint_filter(sampler, duv_dx is not None):
@@ -104,32 +104,30 @@ def sample_profiled(texture, sampler, uv: np.ndarray, duv_dx, duv_dy, lod, stats
         num_levels = _levels_needed(sampler, lam_max, chain.num_levels - 1)
     storage = chain.storage(num_levels, precision, device)
 
-    out = output_array((n, 4), dtype)
-    st = [output_array((n if stats else 1,), t) for t in (dtype, np.int32, np.int32)]
-    if n:
-        kernel = profile_sample_kernel(
-            sampler.min_filter, sampler.mag_filter, sampler.wrap_u, sampler.wrap_v, precision, stats,
-            rounding, prof.weight_bits, prof.mip_fraction_bits, prof.brilinear > 0, prof.output_bits,
-        )
-        w_out = to_warp(out, V4, device)
-        w_st = [to_warp(a, t, device) for a, t in zip(st, (F, wp.int32, wp.int32), strict=True)]
-        inputs = [
-            storage.texels, storage.levels, storage.num_levels - 1,
-            to_warp(uv.reshape(n, 2), V2, device), to_warp(lam_base, F, device), stride,
-            V4(bias, sampler.min_lod, sampler.max_lod, 0.0), V4(*sampler.border_color),
-            w_out, *w_st, to_warp(level_in, wp.int32, device), F(max(prof.brilinear, 1.0)),
-        ]  # fmt: skip
-        parallel_launch(kernel, n, inputs, device)
-        from_warp(w_out, out)
-        for w, a in zip(w_st, st, strict=True):
-            from_warp(w, a)
-    colours = out[:, : texture.channels].reshape(shape + (texture.channels,))
+    outputs = LookupOutputs(n, precision, device, "fii", stats)
+    kernel = profile_sample_kernel(
+        sampler.min_filter, sampler.mag_filter, sampler.wrap_u, sampler.wrap_v, precision, stats,
+        rounding, prof.weight_bits, prof.mip_fraction_bits, prof.brilinear > 0, prof.output_bits,
+    )
+    inputs = [
+        storage.texels, storage.levels, storage.num_levels - 1,
+        to_warp(uv.reshape(n, 2), V2, device), to_warp(lam_base, F, device), stride,
+        V4(bias, sampler.min_lod, sampler.max_lod, 0.0), V4(*sampler.border_color),
+    ]  # fmt: skip
+    outputs.launch_with(kernel, n, inputs, [to_warp(level_in, wp.int32, device), F(max(prof.brilinear, 1.0))], device)
+    return _result(outputs, texture, shape, stats)
+
+
+def _result(outputs, texture, shape: tuple, stats: bool):
+    """Colours, and with ``stats`` a SampleStats of one probe per lookup (λ, texels, levels)."""
+    from sampling.sample import SampleStats
+
+    colours = outputs.colours(texture, shape)
     if not stats:
         return colours
-    return colours, SampleStats(
-        lod=st[0].reshape(shape).astype(np.float32), probes=np.ones(shape, dtype=np.int32),
-        texels=st[1].reshape(shape), levels=st[2].reshape(shape),
-    )  # fmt: skip
+    lam, texels, levels = outputs.stats
+    return colours, SampleStats(lod=lam.reshape(shape).astype(np.float32), probes=np.ones(shape, dtype=np.int32),
+                                texels=texels.reshape(shape), levels=levels.reshape(shape))  # fmt: skip
 
 
 def _driver_ewa(texture, sampler, uv, duv_dx, duv_dy, stats: bool, precision: str, device):
@@ -137,11 +135,10 @@ def _driver_ewa(texture, sampler, uv, duv_dx, duv_dy, stats: bool, precision: st
     import warp as wp
 
     from sampling import _validate
-    from sampling._buffers import from_warp, output_array, to_warp
-    from sampling._launch import parallel_launch
+    from sampling._buffers import to_warp
     from sampling.kernels.profile_ewa import softpipe_ewa_kernel, weight_lut
     from sampling.kernels.profile_lod import log2_table
-    from sampling.sample import SampleStats
+    from sampling.sample import LookupOutputs
 
     if precision != "float32":
         raise ValueError("precision: the drivers' EWA profiles reproduce their float32 arithmetic only")
@@ -154,31 +151,20 @@ def _driver_ewa(texture, sampler, uv, duv_dx, duv_dy, stats: bool, precision: st
     shape, n = uv.shape[:-1], uv.size // 2
     chain = texture.mipmaps()
     storage = chain.storage(chain.num_levels, precision, device)
-    out = output_array((n, 4), f)
-    st = [output_array((n if stats else 1,), t) for t in (f, np.int32, np.int32)]
-    if n:
-        bias = effective_bias(sampler.profile, sampler.lod_bias, True)
-        # Measured: llvmpipe 22.3 filters as if TEXTURE_MAX_ANISOTROPY were 16 (its maximum) whatever
-        # the sampler says (2, 4 and 8 all match 16, none matches itself); docs/profiles.md.
-        max_aniso = 16.0 if sampler.profile.aniso == "llvmpipe" else sampler.max_anisotropy
-        params = wp.vec4f(bias, max(sampler.min_lod, 0.0), sampler.max_lod, max_aniso)
-        w_out = to_warp(out, wp.vec4f, device)
-        w_st = [to_warp(a, t, device) for a, t in zip(st, (wp.float32, wp.int32, wp.int32), strict=True)]
-        kernel = softpipe_ewa_kernel(sampler.wrap_u, sampler.wrap_v, stats, sampler.profile.aniso)
-        parallel_launch(kernel, n, [
-            storage.texels, storage.levels, storage.num_levels - 1, wp.vec2i(texture.width, texture.height),
-            *(to_warp(a.reshape(n, 2), wp.vec2f, device) for a in (uv, dx, dy)), params,
-            wp.vec4f(*sampler.border_color), to_warp(log2_table(), wp.float32, device),
-            to_warp(weight_lut(), wp.float32, device), w_out, *w_st,
-        ], device)  # fmt: skip
-        from_warp(w_out, out)
-        for w, a in zip(w_st, st, strict=True):
-            from_warp(w, a)
-    colours = out[:, : texture.channels].reshape(shape + (texture.channels,))
-    if not stats:
-        return colours
-    return colours, SampleStats(lod=st[0].reshape(shape), probes=np.ones(shape, dtype=np.int32),
-                                texels=st[1].reshape(shape), levels=st[2].reshape(shape))
+    bias = effective_bias(sampler.profile, sampler.lod_bias, True)
+    # Measured: llvmpipe 22.3 filters as if TEXTURE_MAX_ANISOTROPY were 16 (its maximum) whatever
+    # the sampler says (2, 4 and 8 all match 16, none matches itself); docs/profiles.md.
+    max_aniso = 16.0 if sampler.profile.aniso == "llvmpipe" else sampler.max_anisotropy
+    params = wp.vec4f(bias, max(sampler.min_lod, 0.0), sampler.max_lod, max_aniso)
+    outputs = LookupOutputs(n, precision, device, "fii", stats)
+    kernel = softpipe_ewa_kernel(sampler.wrap_u, sampler.wrap_v, stats, sampler.profile.aniso)
+    outputs.launch(kernel, n, [
+        storage.texels, storage.levels, storage.num_levels - 1, wp.vec2i(texture.width, texture.height),
+        *(to_warp(a.reshape(n, 2), wp.vec2f, device) for a in (uv, dx, dy)), params,
+        wp.vec4f(*sampler.border_color), to_warp(log2_table(), wp.float32, device),
+        to_warp(weight_lut(), wp.float32, device),
+    ], device)  # fmt: skip
+    return _result(outputs, texture, shape, stats)
 
 
 # Knobs the cube lookup kernel has no variant for (its filtering is GL's; only λ is profiled).
