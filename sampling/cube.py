@@ -139,9 +139,7 @@ class CubeMap:
 
     def storage(self, num_levels: int, precision: str, device: object):
         """Levels 0..num_levels−1 packed for the cube kernels: entry 6k + f of the table is face f of level k."""
-        import warp as wp
-
-        from sampling.mipmap import TexelStorage, pack_rgba
+        from sampling.mipmap import texel_storage
 
         chains = self.chains()
         num_levels = max(1, min(int(num_levels), self.num_levels))
@@ -150,14 +148,7 @@ class CubeMap:
         if cached is not None and cached.num_levels >= num_levels:
             return cached
         levels = [chains[f].level(k) for k in range(num_levels) for f in range(6)]
-        dtype = np.float32 if precision == "float32" else np.float64
-        flat, table = pack_rgba(levels, dtype)
-        vec = wp.vec4f if precision == "float32" else wp.vec4d
-        storage = TexelStorage(
-            texels=wp.array(flat, dtype=vec, device=device),
-            levels=wp.array(table, dtype=wp.vec3i, device=device),
-            num_levels=num_levels,
-        )
+        storage = texel_storage(levels, num_levels, precision, device)
         self._storage[key] = storage
         return storage
 

@@ -119,6 +119,20 @@ def pack_rgba(levels: Sequence[np.ndarray], dtype: type) -> tuple[np.ndarray, np
     return np.concatenate(tiles), table
 
 
+def texel_storage(levels: Sequence[np.ndarray], num_levels: int, precision: str, device: object) -> TexelStorage:
+    """``levels`` packed (tiled, RGBA) on ``device`` in ``precision``; ``num_levels`` mip levels' worth."""
+    import warp as wp
+
+    dtype = np.float32 if precision == "float32" else np.float64
+    flat, table = pack_rgba(levels, dtype)
+    vec = wp.vec4f if precision == "float32" else wp.vec4d
+    return TexelStorage(
+        texels=wp.array(flat, dtype=vec, device=device),
+        levels=wp.array(table, dtype=wp.vec3i, device=device),
+        num_levels=num_levels,
+    )
+
+
 class MipChain:
     """The mip pyramid of one texture, built lazily.
 
@@ -183,8 +197,6 @@ class MipChain:
 
     def storage(self, num_levels: int, precision: str, device: object) -> TexelStorage:
         """Levels 0..num_levels−1 packed on ``device`` in ``precision``, cached until more are built."""
-        import warp as wp
-
         if precision not in ("float32", "float64"):
             raise ValueError(f"precision: expected 'float32' or 'float64', got {precision!r}")
         num_levels = max(1, min(num_levels, self.num_levels))
@@ -193,13 +205,6 @@ class MipChain:
         if cached is not None and cached.num_levels >= num_levels:
             return cached
         self.ensure(num_levels - 1)
-        dtype = np.float32 if precision == "float32" else np.float64
-        flat, table = pack_rgba(self._levels[:num_levels], dtype)
-        vec = wp.vec4f if precision == "float32" else wp.vec4d
-        storage = TexelStorage(
-            texels=wp.array(flat, dtype=vec, device=device),
-            levels=wp.array(table, dtype=wp.vec3i, device=device),
-            num_levels=num_levels,
-        )
+        storage = texel_storage(self._levels[:num_levels], num_levels, precision, device)
         self._storage[key] = storage
         return storage
