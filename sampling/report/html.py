@@ -71,6 +71,8 @@ def write_index(path: str, report: dict, pictures: dict) -> None:
         parts.append(_figure(pictures["truth_gaussian"], "truth (Gaussian pixel filter)", shown))
     caption = f"truth standard error (max {truth['stderr_max']:.2g}; colours to the 99th percentile)"
     parts.append(_figure(pictures["truth_stderr"], caption, shown))
+    for src, crop_caption in pictures.get("truth_crops", []):
+        parts.append(_figure(src, crop_caption))
     parts.append("</div>")
 
     parts.append("<h2>Time against error</h2>")

@@ -103,8 +103,10 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
             put(f"{name}_crop{k}", images.zoom(rgb, box, CROP_SCALE))
             pics["crops"].append((rel(f"{name}_crop{k}"), f"{label}, {CROP_SCALE}x"))
         pictures[name] = pics
-    for k, (box, _label) in enumerate(boxes):
+    pictures["truth_crops"] = []
+    for k, (box, label) in enumerate(boxes):
         put(f"truth_crop{k}", images.zoom(images.to_srgb8(truth.image), box, CROP_SCALE))
+        pictures["truth_crops"].append((rel(f"truth_crop{k}"), f"truth: {label}, {CROP_SCALE}x"))
 
     rows = [r.numbers for r in cmp.runs]
     front = plots.pareto_front([r["time_s"] for r in rows], [r["rmse"] for r in rows])
