@@ -182,7 +182,7 @@ def cube_aniso_sample(levels, directions, ddx, ddy, scheme, max_aniso, bias, min
 
     Returns (colours (N, C), probe counts (N,), λ (N,)). Derivatives of (s, t) by finite differences.
     """
-    from glref import final_lambda
+    from glref import aniso_probe_plan
 
     size = levels[0].shape[1]
     face, s, t = face_st(directions)
@@ -194,28 +194,7 @@ def cube_aniso_sample(levels, directions, ddx, ddy, scheme, max_aniso, bias, min
     for k in range(len(directions)):
         if face[k] < 0:
             continue
-        dx, dy = gx_all[k], gy_all[k]
-        ax, ay = dx * size, dy * size
-        px, py = np.hypot(*ax), np.hypot(*ay)
-        pmax, pmin = max(px, py), min(px, py)
-        lam = final_lambda(np.log2(pmax) if pmax > 0 else -np.inf, bias, -1000, 1000)
-        n, axis = 1, np.zeros(2)
-        if lam > 0:
-            axis = dx if px >= py else dy
-            if scheme == "ellipse":
-                U, S, _ = np.linalg.svd(np.array([[ax[0], ay[0]], [ax[1], ay[1]]]))
-                pmax, pmin = S
-                axis = S[0] * U[:, 0] / size
-            if scheme == "vulkan":
-                eta = max(min(pmax / pmin, max_aniso) if pmin > 0 else max_aniso, 1.0)
-                n, rho = int(np.ceil(eta)), pmax / eta
-            else:
-                slack = 1e-12 if scheme == "ellipse" else 0.0
-                n = min(np.ceil(pmax / pmin - slack), np.floor(max_aniso)) if pmin > 0 else np.floor(max_aniso)
-                n = int(max(n, 1))
-                rho = pmax / n
-            if n > 1:
-                lam = final_lambda(np.log2(rho), bias, -1000, 1000)
+        n, lam, axis = aniso_probe_plan(gx_all[k], gy_all[k], size, scheme, max_aniso, bias)
         offsets = np.arange(1, n + 1) / (n + 1) - 0.5
         pts = np.array([s[k], t[k]]) + offsets[:, None] * axis
         dirs = face_texel_direction(int(face[k]), pts[:, 0], pts[:, 1])

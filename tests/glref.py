@@ -121,3 +121,35 @@ def gl_sample(levels, uv, lam, min_filter, mag_filter="linear", wrap_u="repeat",
         sel = d2 == k
         out[idx[sel]] += f[sel] * filter_level(levels[k], uv[idx[sel]], lin(min_filter), wrap_u, wrap_v, border)
     return out
+
+
+def aniso_probe_plan(dx, dy, size, scheme, max_aniso, bias):
+    """EXT_texture_filter_anisotropic / Vulkan / ellipse-axis probes for one sample.
+
+    ``dx``, ``dy``: the coordinate derivatives (normalised); ``size``: texels per unit (W, H).
+    Returns (N probes, λ of each probe, the probe axis in normalised units): N = min(ceil(Pmax/Pmin),
+    maxAniso) (Pmin = 0: maxAniso), λ' = log2(Pmax/N); Vulkan: η = min(Pmax/Pmin, maxAniso), N = ceil(η),
+    λ' = log2(Pmax/η); ellipse: Pmax, Pmin the singular values, the axis along the major one.
+    """
+    ax, ay = dx * size, dy * size
+    px, py = np.hypot(*ax), np.hypot(*ay)
+    pmax, pmin = max(px, py), min(px, py)
+    lam = final_lambda(np.log2(pmax) if pmax > 0 else -np.inf, bias, -1000, 1000)
+    n, rho, axis = 1, pmax, np.zeros(2)
+    if lam > 0:
+        axis = dx if px >= py else dy
+        if scheme == "ellipse":
+            U, S, _ = np.linalg.svd(np.array([[ax[0], ay[0]], [ax[1], ay[1]]]))
+            pmax, pmin = S
+            axis = S[0] * U[:, 0] / size
+        if scheme == "vulkan":
+            eta = max(min(pmax / pmin, max_aniso) if pmin > 0 else max_aniso, 1.0)
+            n, rho = int(np.ceil(eta)), pmax / eta
+        else:
+            slack = 1e-12 if scheme == "ellipse" else 0.0
+            n = min(np.ceil(pmax / pmin - slack), np.floor(max_aniso)) if pmin > 0 else np.floor(max_aniso)
+            n = int(max(n, 1))
+            rho = pmax / n
+        if n > 1:
+            lam = final_lambda(np.log2(rho), bias, -1000, 1000)
+    return n, lam, axis

@@ -22,26 +22,7 @@ def aniso_model(levels, uv, dx, dy, scheme, max_aniso, bias, min_filter, mag_fil
     out = np.zeros((len(uv), levels[0].shape[2]))
     probes = np.zeros(len(uv), int)
     for k in range(len(uv)):
-        ax, ay = dx[k] * size, dy[k] * size
-        px, py = np.hypot(*ax), np.hypot(*ay)
-        pmax, pmin = max(px, py), min(px, py)
-        lam_iso = glref.final_lambda(np.log2(pmax) if pmax > 0 else -np.inf, bias, -1000, 1000)
-        n, rho, d = 1, pmax, np.zeros(2)
-        if lam_iso > 0:
-            d = dx[k] if px >= py else dy[k]
-            if scheme == "ellipse":
-                U, S, _ = np.linalg.svd(np.array([[ax[0], ay[0]], [ax[1], ay[1]]]))
-                pmax, pmin = S
-                d = S[0] * U[:, 0] / size
-            if scheme == "vulkan":
-                eta = max(min(pmax / pmin, max_aniso) if pmin > 0 else max_aniso, 1.0)
-                n, rho = int(np.ceil(eta)), pmax / eta
-            else:
-                slack = 1e-12 if scheme == "ellipse" else 0.0
-                n = min(np.ceil(pmax / pmin - slack), np.floor(max_aniso)) if pmin > 0 else np.floor(max_aniso)
-                n = int(max(n, 1))
-                rho = pmax / n
-        lam = glref.final_lambda(np.log2(rho), bias, -1000, 1000) if n > 1 else lam_iso
+        n, lam, d = glref.aniso_probe_plan(dx[k], dy[k], size, scheme, max_aniso, bias)
         offsets = np.arange(1, n + 1) / (n + 1) - 0.5
         pts = uv[k] + offsets[:, None] * d
         c = glref.gl_sample(levels, pts, np.full(n, lam), min_filter, mag_filter, wrap_u, wrap_v, BORDER)
