@@ -1,7 +1,6 @@
 """Cube maps (issue 5) at their edges: the 12 edges and 8 corners, within 1 ulp of them, tiny and huge
 direction vectors, the zero vector, and continuity across edges under float32."""
 
-import itertools
 
 import numpy as np
 import pytest
@@ -9,6 +8,7 @@ import pytest
 from sampling import Sampler
 from sampling.cube import CubeMap
 from sampling.sample_cube import sample_cube
+from sampling.stress_cube import edges_and_corners, ulp_neighbours
 
 SIZE = 16
 U = 2.0**-24
@@ -16,29 +16,6 @@ U = 2.0**-24
 
 def random_cube(seed, size=SIZE, channels=3):
     return CubeMap(np.random.default_rng(seed).random((6, size, size, channels)).astype(np.float32))
-
-
-def edges_and_corners():
-    """The 12 edge midpoints (two ±1, one 0) and the 8 corners (±1, ±1, ±1)."""
-    dirs = [c for c in itertools.product((-1.0, 1.0), repeat=3)]
-    for zero_axis in range(3):
-        for a, b in itertools.product((-1.0, 1.0), repeat=2):
-            v = [a, b]
-            v.insert(zero_axis, 0.0)
-            dirs.append(tuple(v))
-    return np.array(dirs, np.float32)
-
-
-def ulp_neighbours(d):
-    """d and every direction one float32 ulp away in one or more components (3^3 per direction)."""
-    out = []
-    for steps in itertools.product((-1, 0, 1), repeat=3):
-        v = d.copy()
-        for k, st in enumerate(steps):
-            if st:
-                v[:, k] = np.nextafter(v[:, k], np.float32(np.inf * st))
-        out.append(v)
-    return np.concatenate(out)
 
 
 FILTERS = ["nearest", "linear", "nearest_mipmap_nearest", "linear_mipmap_linear"]
