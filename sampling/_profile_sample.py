@@ -37,7 +37,7 @@ def sample_profiled(texture, sampler, uv: np.ndarray, duv_dx, duv_dy, lod, stats
     from sampling.kernels.profile_lod import log2_table, profile_lod_kernel
     from sampling.kernels.profile_sample2d import profile_sample_kernel
     from sampling.kernels.sample2d import scalar_type
-    from sampling.sample import LookupOutputs
+    from sampling.sample import LookupOutputs, explicit_lod
 
     prof: Profile = sampler.profile
     if uses_footprint_filter(sampler, duv_dx is not None):
@@ -89,13 +89,8 @@ def sample_profiled(texture, sampler, uv: np.ndarray, duv_dx, duv_dy, lod, stats
         from_warp(w_lam, lam_base)
         from_warp(w_level, level_in)
         stride = 1
-    elif lod is None:
-        lam_base, stride = np.zeros(1, dtype=dtype), 0
     else:
-        lam = _validate.coordinate_array(lod, "lod", last_dim=None, dtype=dtype)
-        if lam.ndim:
-            _validate.matching_shape(lam, "lod", shape, "uv without its last axis")
-        lam_base, stride = lam.reshape(-1), int(lam.ndim > 0)
+        lam_base, stride = explicit_lod(lod, shape, "uv without its last axis", dtype)
 
     chain = texture.mipmaps()
     num_levels = 1
