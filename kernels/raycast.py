@@ -20,30 +20,27 @@ Derivative modes:
 # No `from __future__ import annotations`: Warp evaluates the closure-typed annotations (F, vec3).
 
 import functools
+from types import SimpleNamespace
 
 import warp as wp
 
 from sampling.kernels.surfaces import PARAM_WIDTH, PLANE, QUAD, SCALARS, SPHERE, primitive_kinds
 
-__all__ = ["DERIVATIVE_MODES", "PARAM_WIDTH", "PLANE", "QUAD", "SPHERE", "raycast_kernel"]
+__all__ = ["DERIVATIVE_MODES", "PARAM_WIDTH", "PLANE", "QUAD", "SPHERE", "raycast_kernel", "scene_funcs"]
 
 DERIVATIVE_MODES = ("exact", "coarse", "fine")
 
 
 @functools.cache
-def raycast_kernel(mode: str, precision: str):
-    """The primary-ray kernel for one derivative mode and precision (cached, one module each).
+def scene_funcs(precision: str) -> SimpleNamespace:
+    """The per-ray ``@wp.func`` pieces of one precision, shared by every kernel that traces the scene.
 
-    Arguments, in order: eye, forward, rs, ds (vec3: camera position, view direction, world step
-    of one pixel right and one pixel down on the image plane at distance 1), half_w, half_h (W/2,
-    H/2), width, n_pixels, kinds (int32 per primitive), params (F, (n, PARAM_WIDTH)), prim_material
-    (int32), n_prims, points (vec2 image positions, read only when use_points != 0: then ray k goes
-    through points[k] instead of pixel k's centre), use_points; outputs per ray: prim_id,
-    material_id, t, position, normal, uv, duv_dx, duv_dy, direction, ddir_dx, ddir_dy, reflected,
-    drefl_dx, drefl_dy; and the tile start index.
+    Members: ``vec2``, ``vec3``; ``ray_dir(forward, rs, ds, half_w, half_h, px, py)`` (unnormalised
+    pinhole direction through image position (px, py)), ``unit_dir_diff(d, dd)`` (differential of
+    d/|d|), ``intersect(kinds, params, i, o, d, clip)``, ``normal``, ``normal_diff``, ``texcoord``,
+    ``texcoord_diff`` (dispatch over the primitive kinds), ``reflect(d, n)``, and
+    ``closest_hit(kinds, params, n_prims, o, d) -> (prim, t)`` (prim -1 on a miss).
     """
-    if mode not in DERIVATIVE_MODES:
-        raise ValueError(f"mode: {mode!r} is not one of {DERIVATIVE_MODES}")
     if precision not in SCALARS:
         raise ValueError(f"precision: {precision!r} is not one of {tuple(SCALARS)}")
     F = SCALARS[precision]
@@ -51,8 +48,6 @@ def raycast_kernel(mode: str, precision: str):
     vec3 = wp.types.vector(3, F)
     kinds_funcs = primitive_kinds(precision)
     n_kinds = len(kinds_funcs)
-    exact = mode == "exact"
-    coarse = mode == "coarse"
 
     @wp.func
     def ray_dir(forward: vec3, rs: vec3, ds: vec3, half_w: F, half_h: F, px: F, py: F) -> vec3:
@@ -113,6 +108,50 @@ def raycast_kernel(mode: str, precision: str):
     @wp.func
     def reflect(d: vec3, n: vec3) -> vec3:
         return d - F(2.0) * wp.dot(d, n) * n
+
+    @wp.func
+    def closest_hit(kinds: wp.array(dtype=wp.int32), params: wp.array2d(dtype=F), n_prims: int, o: vec3, d: vec3):
+        best = wp.int32(-1)  # a dynamic variable: Warp refuses to mutate a literal in a loop
+        t_best = F(0.0)
+        for i in range(n_prims):
+            t = intersect(kinds, params, i, o, d, True)
+            if t > F(0.0) and (best < 0 or t < t_best):
+                best = i
+                t_best = t
+        return best, t_best
+
+    return SimpleNamespace(
+        vec2=vec2, vec3=vec3, ray_dir=ray_dir, unit_dir_diff=unit_dir_diff, intersect=intersect, normal=normal,
+        normal_diff=normal_diff, texcoord=texcoord, texcoord_diff=texcoord_diff, reflect=reflect,
+        closest_hit=closest_hit,
+    )
+
+
+@functools.cache
+def raycast_kernel(mode: str, precision: str):
+    """The primary-ray kernel for one derivative mode and precision (cached, one module each).
+
+    Arguments, in order: eye, forward, rs, ds (vec3: camera position, view direction, world step
+    of one pixel right and one pixel down on the image plane at distance 1), half_w, half_h (W/2,
+    H/2), width, n_pixels, kinds (int32 per primitive), params (F, (n, PARAM_WIDTH)), prim_material
+    (int32), n_prims, points (vec2 image positions, read only when use_points != 0: then ray k goes
+    through points[k] instead of pixel k's centre), use_points; outputs per ray: prim_id,
+    material_id, t, position, normal, uv, duv_dx, duv_dy, direction, ddir_dx, ddir_dy, reflected,
+    drefl_dx, drefl_dy; and the tile start index.
+    """
+    if mode not in DERIVATIVE_MODES:
+        raise ValueError(f"mode: {mode!r} is not one of {DERIVATIVE_MODES}")
+    if precision not in SCALARS:
+        raise ValueError(f"precision: {precision!r} is not one of {tuple(SCALARS)}")
+    F = SCALARS[precision]
+    vec2 = wp.types.vector(2, F)
+    vec3 = wp.types.vector(3, F)
+    exact = mode == "exact"
+    coarse = mode == "coarse"
+
+    fn = scene_funcs(precision)
+    ray_dir, unit_dir_diff, intersect, normal = fn.ray_dir, fn.unit_dir_diff, fn.intersect, fn.normal
+    normal_diff, texcoord, texcoord_diff, reflect = fn.normal_diff, fn.texcoord, fn.texcoord_diff, fn.reflect
 
     @wp.func
     def helper_sample(
@@ -192,13 +231,7 @@ def raycast_kernel(mode: str, precision: str):
         ddx = unit_dir_diff(d, rs)
         ddy = unit_dir_diff(d, ds)
 
-        best = wp.int32(-1)  # a dynamic variable: Warp refuses to mutate a literal in a loop
-        t_best = F(0.0)
-        for i in range(n_prims):
-            t = intersect(kinds, params, i, eye, dv, True)
-            if t > F(0.0) and (best < 0 or t < t_best):
-                best = i
-                t_best = t
+        best, t_best = fn.closest_hit(kinds, params, n_prims, eye, dv)
 
         zero3 = vec3(F(0.0), F(0.0), F(0.0))
         zero2 = vec2(F(0.0), F(0.0))
