@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import platform
 import statistics
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -13,7 +12,7 @@ import numpy as np
 
 from sampling.report import metrics
 from sampling.report.configs import FilterConfig
-from sampling.report.truth import SceneTruth, scene_truth
+from sampling.report.truth import SceneTruth, TruthSettings, scene_truths
 
 
 @dataclass
@@ -175,12 +174,9 @@ def run_comparison(
         scene = scene.with_resolution(*size)
     say("geometry")
     base = render(scene, filter="bilinear", device=device)
-    say("ground truth (box)")
-    t0 = time.perf_counter()
-    truth = scene_truth(base, pixel_filter="box", max_strata=truth_max_strata, device=device)
-    truth_s = time.perf_counter() - t0
-    say("ground truth (gaussian)")
-    truth_g = scene_truth(base, pixel_filter="gaussian", max_strata=truth_max_strata // 2, device=device)
+    say("ground truth")
+    truth, truth_g = scene_truths(base, TruthSettings(max_strata=truth_max_strata), device=device)
+    truth_s = truth.seconds
     mask = np.ones(base.rays.prim_id.shape, bool)
     runs = []
     for config in configs:
