@@ -37,3 +37,9 @@ def poison_outputs():
     POISON.enabled = True
     yield
     POISON.enabled = False
+
+
+@pytest.fixture(autouse=True, scope="session")
+def truth_cache_dir(tmp_path_factory):
+    """Keep the suite's scene truths out of the user's cache folder."""
+    os.environ["TEXSIM_CACHE_DIR"] = str(tmp_path_factory.mktemp("texsim-cache"))

@@ -44,7 +44,7 @@ class TruthSettings:
         seed: RNG seed of the jitter.
     """
 
-    min_strata: int = 4
+    min_strata: int = 8
     samples_per_texel: float = 0.0
     max_strata: int = 96
     stderr_target: float = DISPLAY_STEP / 4.0
