@@ -1,7 +1,8 @@
 """pytest-benchmark: the stages under every lookup, one at a time.
 
 Mip building (box and Lanczos), a textureGrad lookup (λ in the kernel), footprints, a scene's ray cast and its ground
-truth, on workloads small enough to repeat: ``pytest bench/bench_stages.py --benchmark-only``.
+truth (fused kernel and the integrated NumPy path), on workloads small enough to repeat:
+``pytest bench/bench_stages.py --benchmark-only``.
 """
 
 import numpy as np
@@ -49,9 +50,19 @@ def test_scene_raycast(benchmark):
     benchmark.pedantic(lambda: cast_rays(scene), rounds=5, iterations=1)
 
 
-def test_scene_ground_truth(benchmark):
-    from sampling.report.truth import scene_truth
+def test_scene_ground_truth_integrated(benchmark):
+    from sampling.report.truth import integrated_truth
     from sampling.scene import render
 
     base = render("plane", filter="bilinear", size=(48, 32))
-    benchmark.pedantic(lambda: scene_truth(base, max_strata=32), rounds=1, iterations=1)
+    benchmark.pedantic(lambda: integrated_truth(base, max_strata=32), rounds=1, iterations=1)
+
+
+def test_scene_ground_truth_fused(benchmark):
+    from sampling.report.truth import TruthSettings, scene_truths
+    from sampling.scene import render
+
+    base = render("plane", filter="bilinear", size=(48, 32))
+    settings = TruthSettings(max_strata=32)
+    scene_truths(base, settings, cache=False)
+    benchmark.pedantic(lambda: scene_truths(base, settings, cache=False), rounds=3, iterations=1)
