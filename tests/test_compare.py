@@ -31,7 +31,28 @@ def test_results_json_has_every_filter_with_finite_numbers(report_dir):
         assert isinstance(r["psnr"], float)
     assert report["settings"]["width"] == 48 and report["settings"]["height"] == 32
     assert report["versions"]["texsim"] and report["device"] == "cpu"
-    assert report["skipped"] and report["pareto_front"]
+    assert report["skipped"] and report["pareto_front"] and report["pareto_front_gaussian"]
+
+
+def test_results_json_says_what_ran_and_where(report_dir):
+    from sampling.report.pareto import front_of_rows
+
+    report = json.loads((report_dir / "results.json").read_text())
+    rows = report["results"]
+    assert report["pareto_front"] == [rows[i]["name"] for i in front_of_rows(rows, "rmse")]
+    assert report["pareto_front_gaussian"] == [rows[i]["name"] for i in front_of_rows(rows, "rmse_gaussian")]
+    m = report["machine"]
+    assert m["cpu"] and m["texsim_threads"] >= 1 and m["versions"]["warp"]
+    assert "compare" in report["command"] and "plane" in report["command"] and "48x32" in report["command"]
+    desc = report["scene_description"]
+    assert [p["material"] for p in desc["primitives"]] == ["checker", "zoneplate"]
+    assert "512x512 texels" in desc["materials"][0]["what"]
+    t = report["truth"]
+    assert t["samples"] > 0 and t["samples_per_pixel"] > 0
+    crops = report["crops"]
+    assert crops[0]["label"] == "zone plate" and len(crops) >= 2
+    for c in crops:
+        assert 0 <= c["x0"] < c["x1"] <= 48 and 0 <= c["y0"] < c["y1"] <= 32
 
 
 def test_errors_fall_in_the_expected_order_on_the_plane(report_dir):
@@ -51,24 +72,97 @@ def test_every_referenced_image_exists(report_dir):
         assert not os.path.isabs(src) and (report_dir / src).is_file(), src
 
 
-def test_report_opens_in_a_browser_with_every_image_decoded(report_dir):
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+                 "--disable-sync", "--no-first-run"]  # fmt: skip
+# Every image's displayed size over its natural size: 1 or a whole number, never a fraction.
+IMAGE_SIZES = """Array.from(document.images).map(i => ({src: i.getAttribute('src'), nw: i.naturalWidth,
+    nh: i.naturalHeight, cw: i.clientWidth, ch: i.clientHeight, shown: i.getClientRects().length > 0}))"""
+
+
+@pytest.fixture(scope="module")
+def browser():
     chromium = shutil.which("chromium")
     if chromium is None:
-        pytest.skip("no chromium on this machine (.ci/run installs Debian's chromium)")
+        pytest.skip("no chromium on this machine: apt-get install chromium (README)")
     from playwright.sync_api import sync_playwright
 
-    args = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
-            "--disable-sync", "--no-first-run"]  # fmt: skip
     with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=chromium, args=args)
-        page = browser.new_page(viewport={"width": 1400, "height": 1000})
-        page.goto((report_dir / "index.html").as_uri())
-        page.wait_for_load_state("load")
-        images = page.evaluate("Array.from(document.images).map(i => [i.getAttribute('src'), i.naturalWidth])")
-        page.screenshot(path=str(report_dir / "screenshot.png"), full_page=True)
-        browser.close()
-    assert images and all(w > 0 for _, w in images), [s for s, w in images if w == 0]
-    assert (report_dir / "screenshot.png").stat().st_size > 10_000
+        b = p.chromium.launch(executable_path=chromium, args=CHROMIUM_ARGS)
+        yield b
+        b.close()
+
+
+def _open(browser, report_dir, width):
+    page = browser.new_page(viewport={"width": width, "height": 900})
+    errors = []
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto((report_dir / "index.html").as_uri())
+    page.wait_for_load_state("load")
+    return page, errors
+
+
+def _assert_integer_zoom(images):
+    assert images and all(i["nw"] > 0 and i["nh"] > 0 for i in images), [i["src"] for i in images if i["nw"] == 0]
+    for i in images:
+        if not i["shown"]:
+            continue
+        zx, zy = i["cw"] / i["nw"], i["ch"] / i["nh"]
+        assert zx == zy and zx >= 1 and zx == int(zx), i
+
+
+@pytest.mark.parametrize("width", [1400, 390])
+def test_every_image_decodes_and_is_shown_unscaled_or_at_an_integer_zoom(browser, report_dir, width):
+    page, errors = _open(browser, report_dir, width)
+    images = page.evaluate(IMAGE_SIZES)
+    page.screenshot(path=str(report_dir / f"screenshot-{width}.png"), full_page=True)
+    overflow = page.evaluate("document.documentElement.scrollWidth - document.documentElement.clientWidth")
+    page.close()
+    _assert_integer_zoom(images)
+    assert not errors, errors
+    assert overflow <= 1, "the page itself scrolls sideways; only image boxes may"
+    assert (report_dir / f"screenshot-{width}.png").stat().st_size > 10_000
+
+
+def test_the_ab_viewer_changes_the_image(browser, report_dir):
+    page, errors = _open(browser, report_dir, 1000)
+    stage = page.locator("#ab-stage")
+    slid = stage.screenshot()
+    page.fill("#ab-pos", "0")  # B over the whole width
+    only_b = stage.screenshot()
+    page.check("input[name=ab-mode][value=flip]")
+    flipped_b = stage.screenshot()
+    page.click("#ab-flip")
+    flipped_a = stage.screenshot()
+    page.select_option("#ab-b", index=3)
+    src_b = page.get_attribute("#ab-img-b", "src")
+    page.select_option("#ab-zoom", "2")
+    zoomed = page.evaluate(
+        "[document.getElementById('ab-img-a').clientWidth, document.getElementById('ab-img-a').naturalWidth]"
+    )
+    page.close()
+    assert slid != only_b and only_b == flipped_b and flipped_b != flipped_a
+    assert src_b.endswith(".png") and "truth" not in src_b
+    assert zoomed[0] == 2 * zoomed[1]
+    assert not errors, errors
+
+
+def test_the_results_table_sorts_on_a_click(browser, report_dir):
+    page, errors = _open(browser, report_dir, 1400)
+    col = "#results-table tbody tr td:nth-child({})"
+    heads = page.locator("#results-table thead th").all_inner_texts()
+    rmse = heads.index("RMSE (box truth)") + 1
+    values = lambda: [float(v) for v in page.eval_on_selector_all(col.format(rmse), "t => t.map(c => c.dataset.v)")]  # noqa: E731
+    page.click(f"#results-table thead th:nth-child({rmse})")
+    up = values()
+    page.click(f"#results-table thead th:nth-child({rmse})")
+    down = values()
+    page.click("#results-table thead th:nth-child(1)")
+    names = page.eval_on_selector_all(col.format(1), "t => t.map(c => c.textContent)")
+    page.close()
+    assert up == sorted(up) and down == sorted(up, reverse=True) and len(set(up)) > 3
+    assert names == sorted(names)
+    assert not errors, errors
 
 
 @pytest.mark.parametrize(

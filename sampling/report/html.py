@@ -1,39 +1,199 @@
-"""The report's index.html: images side by side, crops, maps, the results table and the plot.
+"""The report's index.html: summary, A/B viewer, plot, table, crops, maps, what ran, caveats, skipped work.
 
 Every picture is a PNG under the report folder, referenced by a relative path, so the folder can be
-moved or zipped as a whole.
+moved or zipped as a whole; the page has no external resource (its CSS and script are inline).
 """
 
 from __future__ import annotations
 
-import html
-import math
-
 from sampling._files import atomic_write_text
-
-STYLE = """
-body { font-family: system-ui, sans-serif; margin: 1.5em; color: #222; }
-h1 { margin-bottom: 0.2em; } .sub { color: #666; margin-top: 0; }
-table { border-collapse: collapse; font-size: 0.85em; } th, td { padding: 3px 8px; border-bottom: 1px solid #ddd; }
-th { background: #f3f3f3; position: sticky; top: 0; } td.num { text-align: right; font-variant-numeric: tabular-nums; }
-tr.pareto td:first-child { font-weight: bold; }
-.grid { display: flex; flex-wrap: wrap; gap: 12px; } figure { margin: 0; } figcaption { font-size: 0.8em; color: #444; }
-img { image-rendering: pixelated; border: 1px solid #ccc; } .note { background: #f8f8e8; padding: 0.5em 1em; }
-"""
-
-
-def _fmt(v, digits: int = 4) -> str:
-    if isinstance(v, float):
-        if math.isinf(v):
-            return "∞"
-        return f"{v:.{digits}g}"
-    return html.escape(str(v))
+from sampling.report.assets import SCRIPT, STYLE
+from sampling.report.describe import FAMILY_DOCS, FAMILY_TEXT
+from sampling.report.sections import (
+    colour_bar,
+    display_zoom,
+    esc,
+    figure,
+    img_tag,
+    ms,
+    num,
+    results_table,
+    summary,
+    toc,
+    viewer,
+)
 
 
-def _figure(src: str, caption: str, width: int | None = None) -> str:
-    w = f' width="{width}"' if width else ""
-    cap = html.escape(caption)
-    return f'<figure><img src="{html.escape(src)}"{w} alt="{cap}"><figcaption>{cap}</figcaption></figure>'
+def crops_section(report: dict, pictures: dict) -> list[str]:
+    """Every crop of the truth and of every filter, at the same place and zoom, with its pixel rectangle."""
+    crops, scale = pictures.get("crop_list", []), pictures.get("crop_scale", 1)
+    w, h = report["settings"]["width"], report["settings"]["height"]
+    out = [
+        "<section id='crops'><h2>Crops where filters differ</h2><p>Windows chosen from the images: the zone plate "
+        "(where its filters disagree most), then the windows where the filters' images vary most from one another "
+        f"(non-overlapping). Each is shown {scale}x with square pixels, the truth first. Magenta outlines on the "
+        "truth mark them.</p>",
+        "<div class='grid'>",
+        figure(pictures["truth_outlined"], w * display_zoom(w), h * display_zoom(w), "truth with the crops outlined"),
+        "</div>",
+    ]
+    for k, c in enumerate(crops):
+        side = (c.x1 - c.x0) * scale
+        out.append(f"<div class='crop-row'><h3 id='crop-{k}'>{esc(c.label)}: {esc(c.rect_text)}</h3><div class='grid'>")
+        out.append(figure(pictures["truth_crops"][k], side, side, "truth (box)"))
+        for r in report["results"]:
+            out.append(figure(pictures[r["name"]]["crops"][k], side, side, f"{r['name']} (RMSE {num(r['rmse'], 3)})"))
+        out.append("</div></div>")
+    out.append("</section>")
+    return out
+
+
+def truth_section(report: dict, pictures: dict) -> list[str]:
+    """The truth images and their standard error (and samples per pixel where known), with colour bars."""
+    t, w, h = report["truth"], report["settings"]["width"], report["settings"]["height"]
+    z = display_zoom(w)
+    scales = pictures["scales"]
+    out = ["<section id='truth'><h2>Ground truth</h2><div class='grid'>"]
+    out.append(
+        figure(pictures["truth"], w * z, h * z, f"truth, box pixel filter ({t['samples_per_pixel']} samples/px)")
+    )
+    if "truth_gaussian" in pictures:
+        out.append(figure(pictures["truth_gaussian"], w * z, h * z, "truth, Gaussian pixel filter (radius 1)"))
+    err_bar = colour_bar(scales["stderr"], w * z)
+    out.append(figure(pictures["truth_stderr"], w * z, h * z, "standard error of the box truth", err_bar))
+    if "truth_samples" in pictures:
+        bar = colour_bar(scales["samples"], w * z)
+        out.append(figure(pictures["truth_samples"], w * z, h * z, "sub-samples each pixel took (adaptive)", bar))
+    out.append("</div>")
+    out.append(f"<p>Median standard error {num(t.get('stderr_median'), 2)}, max {num(t['stderr_max'], 2)} "
+               "(linear). Differences below the median standard error are truth noise: the |error| maps start "
+               "there.</p></section>")  # fmt: skip
+    return out
+
+
+def filters_section(report: dict, pictures: dict) -> list[str]:
+    """Per filter: image, |error| (log scale), signed difference, λ, texels and probes, each with its colour bar."""
+    w, h = report["settings"]["width"], report["settings"]["height"]
+    z = display_zoom(w)
+    s = pictures["scales"]
+    bars = {k: colour_bar(s[k], w * z) for k in ("error", "signed", "lod", "texels", "probes")}
+    out = [
+        "<section id='filters'><h2>Every filter: image and maps</h2><p>All maps of a kind share one colour scale, "
+        "stated under each. |error| is on a log scale from the truth's median standard error up; the signed "
+        "difference is on a symmetric linear scale set by the median filter (worse filters saturate). Grey: no "
+        f"texture lookup there. Shown at {z}x; click an image for the file itself.</p>"
+    ]
+    for r in report["results"]:
+        p = pictures[r["name"]]
+        fam = r["family"]
+        out.append(
+            f"<h3 id='f-{esc(r['name'])}'>{esc(r['name'])}</h3><p class='sub'>{esc(r.get('description', ''))} "
+            f"(<a href='#family-{esc(fam)}'>{esc(fam)} family</a>): {ms(r['time_s'])}, RMSE {num(r['rmse'], 3)} "
+            f"(box), {num(r.get('rmse_gaussian'), 3)} (Gaussian), {num(r['texels_per_pixel'], 3)} texels/px</p>"
+        )
+        out.append("<div class='grid'>")
+        out.append(figure(p["image"], w * z, h * z, "image"))
+        out.append(figure(p["error"], w * z, h * z, "|error| against the box truth", bars["error"]))
+        out.append(figure(p["signed"], w * z, h * z, "signed difference from the box truth", bars["signed"]))
+        out.append(figure(p["lod"], w * z, h * z, "λ map", bars["lod"]))
+        out.append(figure(p["texels"], w * z, h * z, "texels read per pixel", bars["texels"]))
+        out.append(figure(p["probes"], w * z, h * z, "probes per pixel", bars["probes"]))
+        out.append("</div>")
+    out.append("</section>")
+    return out
+
+
+def _table(rows: list[dict], keys: list[tuple[str, str]]) -> str:
+    head = "".join(f"<th>{esc(h)}</th>" for _, h in keys)
+    body = "".join("<tr>" + "".join(f"<td>{esc(str(r.get(k, '')))}</td>" for k, _ in keys) + "</tr>" for r in rows)
+    return f"<div class='scroll'><table><tr>{head}</tr>{body}</table></div>"
+
+
+def _truth_lines(t: dict) -> list[str]:
+    cached = {True: "yes, read from the truth cache", False: "no, computed in this run", None: "not recorded"}
+    lines = [
+        f"pixel filter: {t['pixel_filter']} (and Gaussian, radius 1); {num(t['samples'])} sub-samples, "
+        f"{t['samples_per_pixel']} per pixel",
+        f"time: {num(t.get('seconds'), 3)} s, {num(t.get('samples_per_second'), 3)} samples/s; "
+        f"cached: {cached.get(t.get('cached'), str(t.get('cached')))}",
+        f"standard-error target: {num(t.get('stderr_target'), 3)}; pixels that stopped before the strata cap: "
+        + ("–" if t.get("early_share") is None else f"{100 * t['early_share']:.1f} %")
+        + f"; pixels at the cap: {num(t.get('pixels_at_strata_cap'))}",
+    ]
+    if t.get("samples_cap"):
+        lines.append(f"samples had every pixel run to the cap: {num(t['samples_cap'])}")
+    g = t.get("gaussian")
+    if g:
+        lines.append(f"Gaussian truth: {num(g['samples'])} sub-samples, {num(g.get('seconds'), 3)} s, "
+                     f"max standard error {num(g['stderr_max'], 2)}")  # fmt: skip
+    return lines
+
+
+def setup_section(report: dict) -> list[str]:
+    """The command line, the machine, the scene, the truth's details and the filter families explained."""
+    m, d = report["machine"], report.get("scene_description", {})
+    rebuilt = " (rebuilt from the settings: the run did not record its command line)" if report.get(
+        "command_rebuilt") else ""  # fmt: skip
+    out = [
+        "<section id='setup'><h2>What ran, and how to rerun it</h2>",
+        f"<h3>Command{esc(rebuilt)}</h3><pre>{esc(report['command'])}</pre>",
+        "<h3>Machine</h3><ul>",
+        f"<li>CPU: {esc(str(m['cpu']))}; {m['logical_cpus']} logical CPUs, {m.get('physical_cores') or '?'} "
+        f"physical cores, {m['usable_cpus']} usable; texsim used {m['texsim_threads']} threads</li>",
+        f"<li>device: {esc(str(m['device_name']))}; {esc(str(m['os']))}</li>",
+        "<li>versions: " + ", ".join(f"{esc(k)} {esc(str(v))}" for k, v in m.get("versions", {}).items()) + "</li>",
+        "</ul><h3>Scene</h3>",
+        f"<p>{esc(d.get('summary', ''))}</p><ul><li>camera: {esc(d.get('camera', ''))}</li>"
+        f"<li>{esc(d.get('environment', ''))}</li></ul>",
+        _table(
+            d.get("primitives", []),
+            [
+                ("index", "#"),
+                ("kind", "primitive"),
+                ("geometry", "where, how big"),
+                ("material", "material"),
+                ("uv", "uv"),
+            ],
+        ),  # fmt: skip
+        _table(d.get("materials", []), [("name", "material"), ("kind", "kind"), ("what", "what it shows")]),
+        "<h3>Ground truth</h3><ul>" + "".join(f"<li>{esc(x)}</li>" for x in _truth_lines(report["truth"])) + "</ul>",
+        "<h3>The filters</h3><p>One paragraph per family; the formulas are in texsim's documentation at the "
+        "path given (relative to the repository).</p>",
+    ]
+    families = list(dict.fromkeys(r["family"] for r in report["results"]))
+    for fam in families:
+        members = ", ".join(
+            f"<a href='#f-{esc(r['name'])}'>{esc(r['name'])}</a>" for r in report["results"] if r["family"] == fam
+        )
+        out.append(
+            f"<h4 id='family-{esc(fam)}'>{esc(fam)}</h4><p>{esc(FAMILY_TEXT.get(fam, ''))} "
+            f"<code>{esc(FAMILY_DOCS.get(fam, 'docs/filters.md'))}</code></p><p class='sub'>{members}</p>"
+        )
+    out.append("</section>")
+    return out
+
+
+def caveats_section(report: dict) -> list[str]:
+    """Every warning the run printed, and what the page itself could not show."""
+    warnings = list(report.get("warnings") or [])
+    if report["results"] and "time_s_q1" not in report["results"][0]:
+        warnings.append("no timing quartiles recorded: the Pareto front used median times without spread")
+    out = ["<section id='caveats'><h2>Caveats</h2>"]
+    if warnings:
+        out.append("<ul class='warn'>" + "".join(f"<li>{esc(w)}</li>" for w in warnings) + "</ul>")
+    else:
+        out.append("<p>None: the run printed no warning.</p>")
+    out.append("</section>")
+    return out
+
+
+def skipped_section(report: dict) -> list[str]:
+    """What the run did not have to do, with counts."""
+    out = ["<section id='skipped'><h2>Work skipped</h2><p>What this scene did not need, so texsim did not do it.</p>"]
+    items = report.get("skipped", {})
+    out.append("<ul class='note'>" + "".join(f"<li><b>{esc(k)}</b>: {esc(str(v))}</li>" for k, v in items.items()))
+    out.append("</ul></section>")
+    return out
 
 
 def write_index(path: str, report: dict, pictures: dict) -> None:
@@ -41,112 +201,37 @@ def write_index(path: str, report: dict, pictures: dict) -> None:
 
     Args:
         path: the file to write (through a temporary file: no partial file is left).
-        report: the results.json content (``scene``, ``settings``, ``results``, ``skipped``, ...).
-        pictures: relative PNG paths: ``truth``, ``plot``, and per configuration name a dict with
-            ``image``, ``error``, ``lod``, ``texels``, ``crops`` (list of (path, caption)).
+        report: the results.json content (``scene``, ``settings``, ``results``, ``truth``, ``machine``, ...).
+        pictures: relative PNG paths (``truth``, ``truth_gaussian``, ``truth_stderr``, ``truth_outlined``,
+            ``truth_crops``, ``plot``, and per configuration name a dict with ``image``, ``error``, ``signed``,
+            ``lod``, ``texels``, ``probes``, ``crops``), the colour ``scales``, ``crop_list`` and ``crop_scale``.
     """
-    results = report["results"]
-    pareto = set(report.get("pareto_front", []))
-    width = report["settings"]["width"]
-    shown = max(160, min(320, width * 2))
+    s = report["settings"]
+    w, h = s["width"], s["height"]
+    title = f"texsim filter comparison: {report['scene']}, {w}x{h}"
     parts = [
-        "<!doctype html><html><head><meta charset='utf-8'>",
-        f"<title>texsim report: {html.escape(report['scene'])}</title>",
-        f"<style>{STYLE}</style></head><body>",
-        f"<h1>texsim filter comparison: {html.escape(report['scene'])}</h1>",
-        f"<p class='sub'>{width}x{report['settings']['height']} pixels, device {html.escape(report['device'])}, "
-        f"{report['settings']['repeats']} timed repeats, texsim {html.escape(report['versions']['texsim'])}, "
-        f"warp {html.escape(report['versions']['warp'])}</p>",
+        "<!doctype html><html lang='en'><head><meta charset='utf-8'>",
+        "<meta name='viewport' content='width=device-width, initial-scale=1'>",
+        f"<title>{esc(title)}</title><style>{STYLE}</style></head><body>",
+        f"<h1>{esc(title)}</h1><p class='sub'>texsim {esc(report['versions'].get('texsim', '?'))}, "
+        f"device {esc(report['device'])}. Every number is in <a href='results.json'>results.json</a>.</p>",
     ]
-    truth = report["truth"]
-    parts.append("<h2>Ground truth</h2><div class='grid'>")
+    parts += summary(report)
+    parts += toc()
+    parts += viewer(report, pictures, w, h)
     parts.append(
-        _figure(
-            pictures["truth"],
-            f"truth ({truth['pixel_filter']} pixel filter, {truth['samples_per_pixel']} samples/pixel)",
-            shown,
-        )
+        "<section id='plot'><h2>Time against error</h2><p>Left: against the box truth; right: against the Gaussian "
+        "truth (EWA's own weight). Median texture time, bars q1–q3 of the interleaved repeats; rings: Pareto front "
+        "(dominated only by a filter at least as accurate and faster beyond both spreads).</p>"
     )
-    if "truth_gaussian" in pictures:
-        parts.append(_figure(pictures["truth_gaussian"], "truth (Gaussian pixel filter)", shown))
-    caption = f"truth standard error (max {truth['stderr_max']:.2g}; colours to the 99th percentile)"
-    parts.append(_figure(pictures["truth_stderr"], caption, shown))
-    for src, crop_caption in pictures.get("truth_crops", []):
-        parts.append(_figure(src, crop_caption))
-    parts.append("</div>")
-
-    parts.append("<h2>Time against error</h2>")
-    parts.append(_figure(pictures["plot"], "median texture time per frame against RMSE; dashed: Pareto front"))
-
-    parts.append("<h2>Results</h2><table><tr>")
-    cols = [
-        ("name", "filter"),
-        ("family", "family"),
-        ("time_s", "time (s)"),
-        ("compile_s", "compile (s)"),
-        ("texels_per_pixel", "texels/px"),
-        ("probes_per_pixel", "probes/px"),
-        ("rmse", "RMSE"),
-        ("rmse_gaussian", "RMSE (Gaussian truth)"),
-        ("psnr", "PSNR (dB)"),
-        ("ssim", "SSIM"),
-        ("flip", "FLIP"),
-    ]
-    parts += [f"<th>{html.escape(c[1])}</th>" for c in cols] + ["</tr>"]
-    for r in results:
-        cls = " class='pareto'" if r["name"] in pareto else ""
-        cells = "".join(
-            f"<td class='num'>{_fmt(r.get(k))}</td>"
-            if isinstance(r.get(k), (int, float))
-            else f"<td>{_fmt(r.get(k, ''))}</td>"
-            for k, _ in cols
-        )
-        parts.append(f"<tr{cls}>{cells}</tr>")
-    parts.append("</table><p>Bold: on the Pareto front (no other filter is both faster and more accurate).</p>")
-
-    profiled = [r for r in results if "rmse_vs_spec" in r]
-    if profiled:
-        parts.append(
-            "<h2>Implementation profiles</h2><p>Each profile against the exact (spec) path of the same "
-            "filter and against the ground truth, with what its shortcuts save.</p><table><tr>"
-        )
-        heads = ["profile", "spec run", "RMSE vs spec", "RMSE vs truth", "texels/px", "texels saved/px", "time (s)"]
-        parts += [f"<th>{h}</th>" for h in heads] + ["</tr>"]
-        for r in profiled:
-            vals = [
-                r["name"],
-                r["spec_name"],
-                r["rmse_vs_spec"],
-                r["rmse"],
-                r["texels_per_pixel"],
-                r["texels_saved_vs_spec"],
-                r["time_s"],
-            ]
-            parts.append("<tr>" + "".join(f"<td class='num'>{_fmt(v)}</td>" for v in vals) + "</tr>")
-        parts.append("</table>")
-
-    parts.append("<h2>Images</h2>")
-    for r in results:
-        pics = pictures[r["name"]]
-        parts.append(
-            f"<h3 id='{html.escape(r['name'])}'>{html.escape(r['name'])}: {html.escape(r.get('description', ''))}</h3>"
-        )
-        parts.append("<div class='grid'>")
-        parts.append(_figure(pics["image"], f"{r['name']} (RMSE {_fmt(r['rmse'])})", shown))
-        parts.append(_figure(pics["error"], "|error| heatmap", shown))
-        parts.append(_figure(pics["lod"], "λ map", shown))
-        parts.append(_figure(pics["texels"], "texels read per pixel (log scale)", shown))
-        if "probes" in pics:
-            parts.append(_figure(pics["probes"], "probes per pixel", shown))
-        for src, caption in pics.get("crops", []):
-            parts.append(_figure(src, caption))
-        parts.append("</div>")
-
-    skipped = report.get("skipped", {})
-    if skipped:
-        parts.append("<h2>Work skipped because the scene did not need it</h2><ul class='note'>")
-        parts += [f"<li><b>{html.escape(k)}</b>: {html.escape(str(v))}</li>" for k, v in skipped.items()]
-        parts.append("</ul>")
-    parts.append("<p>Every number is in <a href='results.json'>results.json</a> (schema: docs/usage.md).</p>")
-    parts.append("</body></html>\n")
+    pw, ph = pictures.get("plot_size", (0, 0))
+    parts.append(f"<div class='scroll'>{img_tag(pictures['plot'], pw, ph, 'time against error')}</div></section>")
+    parts += results_table(report)
+    parts += crops_section(report, pictures)
+    parts += truth_section(report, pictures)
+    parts += filters_section(report, pictures)
+    parts += setup_section(report)
+    parts += caveats_section(report)
+    parts += skipped_section(report)
+    parts.append(f"<script>{SCRIPT}</script></body></html>\n")
     atomic_write_text(path, "\n".join(parts))

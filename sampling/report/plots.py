@@ -1,47 +1,118 @@
-"""The time-against-error plot of a report, with the Pareto front marked (matplotlib)."""
+"""The time-against-error plot of a report: one panel per ground truth, spreads as error bars.
+
+Each point is a configuration's median texture time (its interquartile range of interleaved repeats
+as a horizontal error bar) against its RMSE; the noise-aware Pareto front (sampling.report.pareto)
+is ringed (not joined: with spreads it need not be monotone). Labels are placed by adjustText so
+the trilinear and anisotropic clusters stay readable.
+"""
 
 from __future__ import annotations
 
-import numpy as np
+from collections.abc import Sequence
 
 from sampling._files import atomic_write
+from sampling.report.pareto import timing_of
+
+# adjustText converges in well under a second for ~30 labels; the cap keeps a crowded plot bounded
+LABEL_SECONDS = 0.5
+PANELS = (("rmse", "box pixel filter"), ("rmse_gaussian", "Gaussian pixel filter"))
 
 
-def pareto_front(times: list[float], errors: list[float]) -> list[int]:
-    """Indices of the configurations no other is both faster and more accurate than, by time."""
-    order = sorted(range(len(times)), key=lambda i: (times[i], errors[i]))
-    front, best = [], np.inf
-    for i in order:
-        if errors[i] < best:
-            front.append(i)
-            best = errors[i]
-    return front
+def _panel(ax, rows: Sequence[dict], error_key: str, front: Sequence[int], title: str, colours: dict) -> None:
+    from adjustText import adjust_text
+
+    t = [timing_of(r, error_key) for r in rows]
+    ok = [i for i, x in enumerate(t) if x.error == x.error and x.error > 0 and x.median > 0]
+    for fam, colour in colours.items():
+        idx = [i for i in ok if rows[i]["family"] == fam]
+        if not idx:
+            continue
+        ax.errorbar(
+            [t[i].median * 1e3 for i in idx],
+            [t[i].error for i in idx],
+            xerr=[[(t[i].median - t[i].q1) * 1e3 for i in idx], [(t[i].q3 - t[i].median) * 1e3 for i in idx]],
+            fmt="o",
+            ms=5,
+            color=colour,
+            ecolor=colour,
+            elinewidth=1,
+            capsize=2,
+            label=fam,
+            zorder=3,
+        )
+    shown = [i for i in front if i in ok]
+    if shown:
+        ax.scatter(
+            [t[i].median * 1e3 for i in shown],
+            [t[i].error for i in shown],
+            s=110,
+            facecolors="none",
+            edgecolors="k",
+            lw=1,
+            zorder=4,
+            label="Pareto front",
+        )
+    xs = [t[i].median * 1e3 for i in ok]
+    ys = [t[i].error for i in ok]
+    texts = [ax.text(x, y, rows[i]["name"], fontsize=7, zorder=5) for i, x, y in zip(ok, xs, ys, strict=True)]
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("texture time per frame (ms; median, bars: q1–q3 of the repeats; log)")
+    ax.set_ylabel(f"RMSE against the {title} truth (linear, display range; log)")
+    ax.set_title(f"against the ground truth with the {title}", fontsize=10)
+    ax.grid(True, which="both", alpha=0.3)
+    _label_minor_ticks(ax)
+    if texts:
+        adjust_text(
+            texts,
+            x=xs,
+            y=ys,
+            ax=ax,
+            expand=(1.2, 1.4),
+            max_move=None,
+            time_lim=LABEL_SECONDS,
+        )
+        # plain leader lines: adjustText's arrow patches cost a second of bezier clipping per panel
+        for text, x, y in zip(texts, xs, ys, strict=True):
+            tx, ty = text.get_position()
+            ax.plot([x, tx], [y, ty], color="0.6", lw=0.5, zorder=1)
 
 
-def time_error_plot(path: str, rows: list[dict], error_key: str = "rmse") -> None:
-    """Scatter of time per frame against ``error_key``, one colour per family, Pareto front joined."""
+def _label_minor_ticks(ax) -> None:
+    """Label the minor ticks of an axis spanning under a decade (else it shows one or two labels)."""
+    from matplotlib.ticker import FormatStrFormatter
+
+    for axis, (lo, hi) in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
+        if lo > 0 and hi / lo < 10.0:
+            axis.set_minor_formatter(FormatStrFormatter("%.3g"))
+            axis.set_tick_params(which="minor", labelsize=7)
+
+
+def time_error_plot(path: str, rows: Sequence[dict], fronts: dict[str, Sequence[int]]) -> tuple[int, int]:
+    """Write the plot to ``path`` (PNG); return its size in pixels (width, height).
+
+    Args:
+        path: the PNG to write (atomically).
+        rows: results rows (``name``, ``family``, ``time_s``, optional ``time_s_q1``/``time_s_q3``,
+            ``rmse``, ``rmse_gaussian``).
+        fronts: error key → indices of its Pareto front.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    times = [r["time_s"] * 1e3 for r in rows]
-    errors = [r[error_key] for r in rows]
-    fig, ax = plt.subplots(figsize=(8, 5), dpi=110)
-    families = sorted({r["family"] for r in rows})
-    colours = plt.get_cmap("tab10")
-    for k, fam in enumerate(families):
-        idx = [i for i, r in enumerate(rows) if r["family"] == fam]
-        ax.scatter([times[i] for i in idx], [errors[i] for i in idx], color=colours(k), label=fam, s=36, zorder=3)
-    for i, r in enumerate(rows):
-        ax.annotate(r["name"], (times[i], errors[i]), fontsize=7, xytext=(4, 3), textcoords="offset points")
-    front = pareto_front(times, errors)
-    ax.plot([times[i] for i in front], [errors[i] for i in front], "k--", lw=1, label="Pareto front", zorder=2)
-    ax.set_xscale("log")
-    ax.set_xlabel("texture time per frame (ms, median, log scale)")
-    ax.set_ylabel(f"{error_key.upper()} against the ground truth (linear)")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
+    panels = [(k, title) for k, title in PANELS if any(r.get(k) is not None for r in rows)]
+    fig, axes = plt.subplots(1, len(panels), figsize=(7.2 * len(panels), 5.6), dpi=100, squeeze=False)
+    palette = plt.get_cmap("tab10")
+    families = list(dict.fromkeys(r["family"] for r in rows))
+    colours = {fam: palette(k % 10) for k, fam in enumerate(families)}
+    for ax, (key, title) in zip(axes[0], panels, strict=True):
+        _panel(ax, rows, key, fronts.get(key, []), title, colours)
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
     atomic_write(path, lambda tmp: fig.savefig(tmp, format="png"), suffix=".png")
+    size = fig.get_size_inches() * fig.dpi
     plt.close(fig)
+    return int(round(size[0])), int(round(size[1]))

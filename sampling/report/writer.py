@@ -1,4 +1,8 @@
-"""Write a comparison to a folder: PNGs, results.json, index.html and the time-vs-error plot."""
+"""Write a comparison to a folder: PNGs, results.json, index.html and the time-vs-error plot.
+
+Fields that older comparisons lack (timing quartiles, the truth's sample counts, warnings, the
+command line) are read with defaults, so a report is always written; the page says what it lacks.
+"""
 
 from __future__ import annotations
 
@@ -9,11 +13,19 @@ import os
 import numpy as np
 
 from sampling._files import atomic_write_text
-from sampling.report import images, plots
+from sampling.report import images, metrics, plots
+from sampling.report.crops import choose_crops, crop_zoom
+from sampling.report.describe import describe_scene, zone_plate_material
 from sampling.report.html import write_index
+from sampling.report.images import Scale
+from sampling.report.machine import machine_info
+from sampling.report.pareto import cheapest_within, front_of_rows
 from sampling.report.runner import Comparison
 
-CROP_SCALE = 4
+# "Within X % of the best error": the summary's cheapest good-enough filter.
+GOOD_ENOUGH = 0.10
+# Decades the |error| maps span below their top.
+ERROR_DECADES = 4
 
 
 def _json_safe(v):
@@ -28,108 +40,198 @@ def _json_safe(v):
     return v
 
 
-def crop_boxes(base) -> list[tuple[tuple[int, int, int, int], str]]:
-    """Zoom regions: the horizon band (the highest rows with texture work) and a sphere silhouette."""
-    hit = base.rays.prim_id >= 0
-    h, w = hit.shape
-    cw, ch = max(8, w // 4), max(8, h // 6)
-    boxes = []
-    rows = np.flatnonzero(hit.any(axis=1))
-    if rows.size:
-        y0 = int(min(max(rows[0] - ch // 4, 0), h - ch))
-        x0 = (w - cw) // 2
-        boxes.append(((x0, y0, x0 + cw, y0 + ch), "horizon"))
-    from sampling.scene.primitives import Sphere
+def _decade_above(x: float) -> float:
+    return 10.0 ** math.ceil(math.log10(max(x, 1e-12)))
 
-    for k, prim in enumerate(base.scene.primitives):
-        if isinstance(prim, Sphere):
-            ys, xs = np.nonzero(base.rays.prim_id == k)
-            if xs.size:
-                x1 = int(min(xs.max() + cw // 4, w))
-                x0 = max(0, x1 - cw)
-                yc = int(np.median(ys))
-                y0 = int(min(max(yc - ch // 2, 0), h - ch))
-                boxes.append(((x0, y0, x0 + cw, y0 + ch), f"silhouette of sphere {k}"))
-                break
-    return boxes
+
+def _two_digits(x: float) -> float:
+    return float(f"{max(x, 1e-12):.2g}")
+
+
+def map_scales(cmp: Comparison, signed: list[np.ndarray]) -> dict[str, Scale]:
+    """The shared colour scales of every filter's maps (one scale per kind of map, stated on the page)."""
+    runs = cmp.runs
+    top = _decade_above(max(float(np.percentile(r.error_map, 99.9)) for r in runs))
+    # Below the truth's own noise a difference means nothing: that is where the scale starts.
+    noise = float(np.median(cmp.truth.reference.stderr))
+    lo = min(max(noise, top * 10.0**-ERROR_DECADES), top * 0.1)
+    # The median filter's 99th percentile: good filters show, the worst ones saturate.
+    half = _two_digits(float(np.median([np.percentile(np.abs(d), 99) for d in signed])))
+    lods = np.concatenate([r.lod[np.isfinite(r.lod)] for r in runs] + [np.zeros(1)])
+    max_texels = max(int(r.texels.max()) for r in runs)
+    return {
+        "error": Scale("inferno", lo, top, True, "|filter − box truth|, mean of R, G, B (linear, display range)"),
+        "signed": Scale("RdBu_r", -half, half, False, "filter − box truth, mean of R, G, B (red: brighter)"),
+        "lod": Scale("viridis", float(lods.min()), float(lods.max()) or 1.0, False, "λ, mip level of detail"),
+        "texels": Scale("magma", 1.0, float(max(max_texels, 10)), True, "texels read per pixel"),
+        "probes": Scale("cividis", 0.0, float(max(max(int(r.probes.max()) for r in runs), 1)), False, "probes/pixel"),
+    }
+
+
+def truth_details(cmp: Comparison) -> dict:
+    """The truth's numbers for results.json: samples, time, rate, target, cache, early stops."""
+    t, ref = cmp.truth, cmp.truth.reference
+    h, w = ref.stderr.shape
+    samples = getattr(t, "samples", None)
+    if samples is None:
+        samples = int(round(t.samples_per_pixel * h * w))
+    seconds = getattr(t, "seconds", None)
+    if seconds is None:
+        seconds = cmp.settings.get("truth_seconds")
+    cap = getattr(t, "samples_cap", None)
+    out = {
+        "pixel_filter": t.pixel_filter,
+        "samples": int(samples),
+        "samples_per_pixel": round(float(samples) / (h * w), 1),
+        "seconds": seconds,
+        "samples_per_second": float(samples) / seconds if seconds else None,
+        "stderr_target": getattr(t, "stderr_target", None),
+        "stderr_max": float(ref.stderr.max()),
+        "stderr_mean": float(ref.stderr.mean()),
+        "stderr_median": float(np.median(ref.stderr)),
+        "pixels_at_strata_cap": t.capped,
+        "early_share": getattr(t, "early_share", None),
+        "samples_cap": int(cap) if cap is not None else None,
+        "cached": getattr(t, "cached", None),
+    }
+    g = cmp.truth_gaussian
+    if g is not None:
+        out["gaussian"] = {
+            "samples": int(getattr(g, "samples", None) or round(g.samples_per_pixel * h * w)),
+            "seconds": getattr(g, "seconds", None),
+            "stderr_max": float(g.reference.stderr.max()),
+            "stderr_mean": float(g.reference.stderr.mean()),
+            "early_share": getattr(g, "early_share", None),
+            "samples_cap": getattr(g, "samples_cap", None),
+            "cached": getattr(g, "cached", None),
+        }
+        out["gaussian_stderr_max"] = out["gaussian"]["stderr_max"]
+    return out
+
+
+def skipped_with_truth(cmp: Comparison, truth: dict) -> dict[str, str]:
+    """The scene's skipped work, plus the truth samples adaptive refinement saved against the cap."""
+    notes = dict(cmp.skipped)
+    for label, t in (("box", truth), ("Gaussian", truth.get("gaussian"))):
+        if t and t.get("samples_cap"):
+            saved = t["samples_cap"] - t["samples"]
+            notes[f"truth samples ({label})"] = (
+                f"{saved:,} of {t['samples_cap']:,} sub-samples not taken ({100.0 * saved / t['samples_cap']:.0f} %): "
+                f"pixels stopped once their standard error met the target, {t['samples']:,} taken"
+            )
+    return notes
+
+
+def command_line(cmp: Comparison) -> tuple[str, bool]:
+    """The command that ran (``cmp.command``) or one rebuilt from the settings; True if rebuilt."""
+    given = getattr(cmp, "command", None)
+    if given:
+        return str(given), False
+    from sampling.report.configs import available_configs
+
+    s = cmp.settings
+    names = [r.config.name for r in cmp.runs]
+    filters = "all" if names == [c.name for c in available_configs()] else ",".join(names)
+    parts = ["texsim", "compare", "--scene", cmp.scene_name, "--size", f"{s['width']}x{s['height']}"]
+    parts += ["--filters", filters, "--repeats", str(s.get("repeats", 3)), "--device", cmp.device]
+    if "truth_max_strata" in s:
+        parts += ["--truth-strata", str(s["truth_max_strata"])]
+    return " ".join(parts), True
+
+
+def _summary_pick(rows: list[dict], key: str) -> dict | None:
+    i = cheapest_within(rows, key, GOOD_ENOUGH)
+    if i is None:
+        return None
+    best = min((r for r in rows if r.get(key) is not None), key=lambda r: r[key])
+    return {"name": rows[i]["name"], "best": best["name"], "tolerance": GOOD_ENOUGH}
 
 
 def write_report(cmp: Comparison, out_dir: str) -> dict:
     """Write the report into ``out_dir`` (created if needed); return the results.json content."""
-    os.makedirs(out_dir, exist_ok=True)
     img_dir = os.path.join(out_dir, "images")
     os.makedirs(img_dir, exist_ok=True)
-    rel = lambda name: f"images/{name}.png"  # noqa: E731
-    put = lambda name, rgb8: images.write_png(os.path.join(out_dir, rel(name)), rgb8)  # noqa: E731
+    jobs: list[tuple[str, np.ndarray]] = []
+
+    def put(name: str, rgb8: np.ndarray) -> str:
+        jobs.append((os.path.join(img_dir, f"{name}.png"), rgb8))
+        return f"images/{name}.png"
 
     truth = cmp.truth.reference
-    pictures: dict = {"truth": rel("truth"), "truth_stderr": rel("truth_stderr"), "plot": "time_vs_error.png"}
-    put("truth", images.to_srgb8(truth.image))
-    # scaled to the 99th percentile: a few HDR pixels (the sun) would otherwise leave the map black
-    top = max(float(np.percentile(truth.stderr, 99)), 1e-6)
-    put("truth_stderr", images.false_colour(truth.stderr, 0.0, top, "viridis"))
-    if cmp.truth_gaussian is not None:
-        pictures["truth_gaussian"] = rel("truth_gaussian")
-        put("truth_gaussian", images.to_srgb8(cmp.truth_gaussian.reference.image))
+    tv = metrics.display_range(truth.image)
+    truth8 = images.to_srgb8(truth.image)
+    shown = [metrics.display_range(r.image) for r in cmp.runs]
+    signed = [(s - tv).mean(axis=-1) for s in shown]
+    scales = map_scales(cmp, signed)
 
-    max_err = max(float(r.error_map.max()) for r in cmp.runs) or 1e-6
-    lods = np.concatenate([r.lod[np.isfinite(r.lod)] for r in cmp.runs] + [np.zeros(1)])
-    lod_lo, lod_hi = float(lods.min()), float(lods.max())
-    max_texels = max(int(r.texels.max()) for r in cmp.runs) or 1
-    max_probes = max(int(r.probes.max()) for r in cmp.runs) or 1
-    boxes = crop_boxes(cmp.base)
-    for r in cmp.runs:
+    scene = cmp.base.scene
+    zone = zone_plate_material(scene)
+    zone_id = scene.material_names.index(zone) if zone is not None else None
+    crops = choose_crops(shown, cmp.base.rays.material_id, zone_id)
+    crop_scale = crop_zoom(crops[0].x1 - crops[0].x0) if crops else 1
+
+    pictures: dict = {"truth": put("truth", truth8), "plot": "time_vs_error.png", "scales": scales}
+    pictures["truth_outlined"] = put("truth_crops_outlined", images.outline(truth8, [c.box for c in crops]))
+    stderr_top = _decade_above(float(np.percentile(truth.stderr, 99.9)))
+    scales["stderr"] = Scale("viridis", stderr_top * 1e-3, stderr_top, True, "standard error of the truth (linear)")
+    pictures["truth_stderr"] = put("truth_stderr", images.false_colour(truth.stderr, scales["stderr"]))
+    samples_map = getattr(cmp.truth, "samples_map", None)
+    if samples_map is not None:
+        scales["samples"] = Scale("magma", 1.0, float(max(int(np.max(samples_map)), 10)), True, "sub-samples/pixel")
+        pictures["truth_samples"] = put("truth_samples", images.false_colour(samples_map, scales["samples"]))
+    if cmp.truth_gaussian is not None:
+        pictures["truth_gaussian"] = put("truth_gaussian", images.to_srgb8(cmp.truth_gaussian.reference.image))
+    pictures["truth_crops"] = [
+        put(f"truth_crop{k}", images.zoom(truth8, c.box, crop_scale)) for k, c in enumerate(crops)
+    ]
+
+    for r, diff in zip(cmp.runs, signed, strict=True):
         name = r.config.name
         rgb = images.to_srgb8(r.image)
         worked = r.texels > 0
-        pics = {
-            "image": rel(name),
-            "error": rel(f"{name}_error"),
-            "lod": rel(f"{name}_lod"),
-            "texels": rel(f"{name}_texels"),
-            "probes": rel(f"{name}_probes"),
-            "crops": [],
+        pictures[name] = {
+            "image": put(name, rgb),
+            "error": put(f"{name}_error", images.false_colour(r.error_map, scales["error"])),
+            "signed": put(f"{name}_signed", images.false_colour(diff, scales["signed"])),
+            "lod": put(f"{name}_lod", images.false_colour(r.lod, scales["lod"], mask=np.isfinite(r.lod))),
+            "texels": put(f"{name}_texels", images.false_colour(r.texels, scales["texels"], mask=worked)),
+            "probes": put(f"{name}_probes", images.false_colour(r.probes, scales["probes"], mask=worked)),
+            "crops": [put(f"{name}_crop{k}", images.zoom(rgb, c.box, crop_scale)) for k, c in enumerate(crops)],
         }
-        put(name, rgb)
-        put(f"{name}_error", images.false_colour(r.error_map, 0.0, max_err, "inferno"))
-        put(f"{name}_lod", images.false_colour(r.lod, lod_lo, lod_hi, "viridis", mask=np.isfinite(r.lod)))
-        # log scale: texel counts span 1 (nearest) to thousands (EWA at the horizon)
-        put(
-            f"{name}_texels",
-            images.false_colour(np.log2(1.0 + r.texels), 0, np.log2(1.0 + max_texels), "magma", mask=worked),
-        )
-        put(f"{name}_probes", images.false_colour(r.probes, 0, max_probes, "cividis", mask=worked))
-        for k, (box, label) in enumerate(boxes):
-            put(f"{name}_crop{k}", images.zoom(rgb, box, CROP_SCALE))
-            pics["crops"].append((rel(f"{name}_crop{k}"), f"{label}, {CROP_SCALE}x"))
-        pictures[name] = pics
-    pictures["truth_crops"] = []
-    for k, (box, label) in enumerate(boxes):
-        put(f"truth_crop{k}", images.zoom(images.to_srgb8(truth.image), box, CROP_SCALE))
-        pictures["truth_crops"].append((rel(f"truth_crop{k}"), f"truth: {label}, {CROP_SCALE}x"))
+    images.write_pngs(jobs)
 
     rows = [r.numbers for r in cmp.runs]
-    front = plots.pareto_front([r["time_s"] for r in rows], [r["rmse"] for r in rows])
-    plots.time_error_plot(os.path.join(out_dir, "time_vs_error.png"), rows)
+    fronts = {"rmse": front_of_rows(rows, "rmse"), "rmse_gaussian": front_of_rows(rows, "rmse_gaussian")}
+    pictures["plot_size"] = plots.time_error_plot(os.path.join(out_dir, "time_vs_error.png"), rows, fronts)
+    truth_info = truth_details(cmp)
+    command, rebuilt = command_line(cmp)
     report = {
         "schema": "texsim-compare/1",
         "scene": cmp.scene_name,
         "device": cmp.device,
         "versions": cmp.versions,
+        "machine": machine_info(cmp.device, cmp.versions),
+        "command": command,
+        "command_rebuilt": rebuilt,
         "settings": cmp.settings,
-        "truth": {
-            "pixel_filter": cmp.truth.pixel_filter,
-            "samples_per_pixel": round(cmp.truth.samples_per_pixel, 1),
-            "stderr_max": float(truth.stderr.max()),
-            "stderr_mean": float(truth.stderr.mean()),
-            "pixels_at_strata_cap": cmp.truth.capped,
-            "gaussian_stderr_max": float(cmp.truth_gaussian.reference.stderr.max()) if cmp.truth_gaussian else None,
+        "scene_description": describe_scene(scene),
+        "truth": truth_info,
+        "warnings": list(getattr(cmp, "warnings", None) or []),
+        "skipped": skipped_with_truth(cmp, truth_info),
+        "crops": [
+            {"label": c.label, "x0": c.x0, "y0": c.y0, "x1": c.x1, "y1": c.y1, "zoom": crop_scale} for c in crops
+        ],
+        "error_scales": {
+            k: {"vmin": s.vmin, "vmax": s.vmax, "log": s.log, "label": s.label} for k, s in scales.items()
         },
-        "skipped": cmp.skipped,
-        "pareto_front": [rows[i]["name"] for i in front],
+        "pareto_front": [rows[i]["name"] for i in fronts["rmse"]],
+        "pareto_front_gaussian": [rows[i]["name"] for i in fronts["rmse_gaussian"]],
+        "good_enough": {"box": _summary_pick(rows, "rmse"), "gaussian": _summary_pick(rows, "rmse_gaussian")},
         "results": rows,
     }
     report = _json_safe(report)
     atomic_write_text(os.path.join(out_dir, "results.json"), json.dumps(report, indent=2))
+    pictures["crop_list"] = crops
+    pictures["crop_scale"] = crop_scale
     write_index(os.path.join(out_dir, "index.html"), report, pictures)
     return report

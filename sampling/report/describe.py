@@ -1,0 +1,156 @@
+"""What a comparison ran on, in words: the scene's surfaces, materials, camera and sky, and the filters.
+
+The report is read without the scene file at hand, so it restates the scene from the ``Scene``
+object itself (the one the images were rendered from), not from the file it was loaded from.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# One paragraph per configuration family; docs/filters.md has the formulas.
+FAMILY_TEXT = {
+    "gl": (
+        "The six OpenGL 4.6 filters (§8.14): nearest or bilinear on level 0, or on the mip level(s) chosen by "
+        "λ = log2 ρ, ρ the longer of the two screen derivatives in texels. Isotropic: one square footprint per "
+        "pixel, so along a receding surface they either alias (too small) or blur (trilinear: too big across)."
+    ),
+    "aniso": (
+        "Anisotropic filtering: N trilinear probes along the footprint's long axis, each at the level of the short "
+        "axis (λ' = log2(Pmax/N)). Schemes: gl (EXT_texture_filter_anisotropic: N = ceil(Pmax/Pmin) capped, axis = "
+        "the longer derivative), vulkan (real-valued η), ellipse (the footprint's true major axis)."
+    ),
+    "ewa": (
+        "Elliptical weighted average (Heckbert; PBRT-v4's blend of two levels): every texel inside the pixel's "
+        "ellipse, weighted by a Gaussian of its elliptical distance. The most accurate filter, and the slowest; its "
+        "weight is the Gaussian pixel filter, so it is judged fairly only against the Gaussian truth."
+    ),
+    "sat": (
+        "Summed-area table (Crow): the exact mean of level 0 over the footprint's axis-aligned bounding box, from "
+        "four table lookups per corner term. Exact for axis-aligned footprints, too blurry for diagonal ones."
+    ),
+    "cube": (
+        "Trilinear on the textures, with the mirror's cube-map lookups made without seamless filtering (each face "
+        "clamped at its edges): the same work as trilinear, a different result at cube-face seams."
+    ),
+    "profile": (
+        "Trilinear as a hardware implementation approximates it (docs/profiles.md): fixed-point weights, "
+        "brilinear level blending, quantised λ. Each row also gives its error against the exact (spec) trilinear."
+    ),
+}
+FAMILY_DOCS = {
+    "gl": "docs/filters.md#the-gl-filters-opengl-46-814815-samplingsample",
+    "aniso": "docs/filters.md#anisotropic-filtering-samplermax_anisotropy--1-anisotropy",
+    "ewa": "docs/filters.md#ewa-samplermin_filterewa-max_anisotropy",
+    "sat": "docs/filters.md#summed-area-table-samplermin_filtersat",
+    "cube": "docs/cubemaps.md",
+    "profile": "docs/profiles.md",
+}
+
+
+def _vec(v) -> str:
+    return "(" + ", ".join(f"{float(x):g}" for x in v) + ")"
+
+
+def _texture_text(tex) -> str:
+    chain = tex.mipmaps()
+    name = f"“{tex.name}” " if getattr(tex, "name", "") else ""
+    return f"{name}{tex.width}x{tex.height} texels, {tex.channels} channel(s), {chain.num_levels} mip levels"
+
+
+def material_rows(scene) -> list[dict]:
+    """One row per material: name, kind, and what it shows (texture and size, tint, albedo)."""
+    rows = []
+    for name, m in scene.materials.items():
+        kind = getattr(m, "kind", type(m).__name__.lower())
+        if kind == "textured":
+            what = _texture_text(m.texture)
+        elif kind == "mirror":
+            what = f"perfect mirror, tint {_vec(m.tint)}: reflects the environment through a cube map"
+        elif kind == "diffuse":
+            what = f"Lambertian, albedo {_vec(m.albedo)}: lit by the environment's irradiance map"
+        else:
+            what = ""
+        rows.append({"name": name, "kind": kind, "what": what})
+    return rows
+
+
+def primitive_rows(scene) -> list[dict]:
+    """One row per primitive: index, kind, where and how big, material, uv scale."""
+    rows = []
+    for k, p in enumerate(scene.primitives):
+        kind = type(p).__name__.lower()
+        if kind == "quad":
+            eu, ev = np.asarray(p.edge_u, float), np.asarray(p.edge_v, float)
+            size = f"{np.linalg.norm(eu):g} x {np.linalg.norm(ev):g}"
+            geo = f"corner {_vec(p.corner)}, {size} (edges {_vec(eu)}, {_vec(ev)})"
+        elif kind == "sphere":
+            geo = f"centre {_vec(p.center)}, radius {float(p.radius):g}"
+        elif kind == "plane":
+            geo = f"through {_vec(p.point)}, normal {_vec(p.normal)}, infinite"
+        else:
+            geo = ""
+        uv = getattr(p, "uv", None)
+        scale = getattr(uv, "scale", (1.0, 1.0))
+        tiling = f"texture repeated {float(scale[0]):g} x {float(scale[1]):g} times" if tuple(scale) != (1, 1) else ""
+        rows.append({"index": k, "kind": kind, "geometry": geo, "material": p.material, "uv": tiling})
+    return rows
+
+
+def camera_text(scene) -> str:
+    """The camera in one line."""
+    c = scene.camera
+    w, h = c.resolution
+    return (
+        f"pinhole at {_vec(c.position)} looking at {_vec(c.look_at)} (up {_vec(c.up)}), vertical field of view "
+        f"{float(c.fov_y):g}°, {w}x{h} pixels"
+    )
+
+
+def environment_text(scene) -> str:
+    """The environment and background in one line."""
+    env = scene.environment
+    bg = scene.background
+    if env is None:
+        sky = "no environment (mirrors and diffuse surfaces see black)"
+    else:
+        src = "the procedural sky (sun and sky dome, HDR)" if env.source == "sky" else f"the image {env.source}"
+        sky = f"environment: {src}, intensity {float(env.intensity):g}"
+    if getattr(bg, "kind", "") == "environment":
+        back = "background: the environment seen directly"
+    else:
+        back = f"background: flat colour {_vec(getattr(bg, 'color', (0, 0, 0)))}"
+    return f"{sky}; {back}"
+
+
+def scene_summary(scene) -> str:
+    """The scene in one sentence, as the summary at the top of a report says it."""
+    kinds: dict[str, list[str]] = {}
+    for p in scene.primitives:
+        kinds.setdefault(type(p).__name__.lower(), []).append(p.material)
+    parts = [f"{len(v)} {k}{'s' if len(v) > 1 else ''} ({', '.join(v)})" for k, v in kinds.items()]
+    textured = [n for n, m in scene.materials.items() if getattr(m, "kind", "") == "textured"]
+    tex = f"; textured materials: {', '.join(textured)}" if textured else ""
+    return f"“{scene.name}”: {', '.join(parts)}{tex}; {environment_text(scene)}."
+
+
+def zone_plate_material(scene) -> str | None:
+    """The textured material showing a zone plate: by name, else the second textured material."""
+    textured = [n for n, m in scene.materials.items() if getattr(m, "kind", "") == "textured"]
+    for n in textured:
+        tex_name = getattr(scene.materials[n].texture, "name", "") or ""
+        if "zone" in n.lower() or "zone" in tex_name.lower():
+            return n
+    return textured[1] if len(textured) > 1 else None
+
+
+def describe_scene(scene) -> dict:
+    """The scene for results.json and the page: summary, camera, environment, primitives, materials."""
+    return {
+        "name": scene.name,
+        "summary": scene_summary(scene),
+        "camera": camera_text(scene),
+        "environment": environment_text(scene),
+        "primitives": primitive_rows(scene),
+        "materials": material_rows(scene),
+    }
