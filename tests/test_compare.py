@@ -76,7 +76,8 @@ CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networki
                  "--disable-sync", "--no-first-run"]  # fmt: skip
 # Every image's displayed size over its natural size: 1 or a whole number, never a fraction.
 IMAGE_SIZES = """Array.from(document.images).map(i => ({src: i.getAttribute('src'), nw: i.naturalWidth,
-    nh: i.naturalHeight, cw: i.clientWidth, ch: i.clientHeight, shown: i.getClientRects().length > 0}))"""
+    nh: i.naturalHeight, cw: i.clientWidth, ch: i.clientHeight, shown: i.getClientRects().length > 0,
+    link: i.closest('a') ? i.closest('a').getAttribute('href') : null}))"""
 
 
 @pytest.fixture(scope="module")
@@ -119,30 +120,56 @@ def test_every_image_decodes_and_is_shown_unscaled_or_at_an_integer_zoom(browser
     overflow = page.evaluate("document.documentElement.scrollWidth - document.documentElement.clientWidth")
     page.close()
     _assert_integer_zoom(images)
+    viewer = {"images/truth.png"} | {i["src"] for i in images if i["link"] is None}
+    assert all(i["link"] == i["src"] for i in images if i["link"] is not None)  # a click opens the file
+    assert len(viewer) <= 3, viewer  # only the A/B viewer's two images are not links
     assert not errors, errors
     assert overflow <= 1, "the page itself scrolls sideways; only image boxes may"
     assert (report_dir / f"screenshot-{width}.png").stat().st_size > 10_000
 
 
-def test_the_ab_viewer_changes_the_image(browser, report_dir):
+def test_the_ab_viewer_shows_a_b_or_both_as_asked(browser, report_dir):
+    import imageio.v3 as iio
+    import numpy as np
+
     page, errors = _open(browser, report_dir, 1000)
     stage = page.locator("#ab-stage")
-    slid = stage.screenshot()
+    stage.scroll_into_view_if_needed()
+    zoom = int(page.get_attribute("#ab-img-a", "width")) // 48
+    src_a, src_b = page.get_attribute("#ab-img-a", "src"), page.get_attribute("#ab-img-b", "src")
+    loaded = "Array.from(document.querySelectorAll('#ab-stage img')).every(i => i.complete && i.naturalWidth > 0)"
+
+    def shot():
+        page.wait_for_function(loaded)
+        box = stage.bounding_box()  # images snap to whole pixels; the box may not (line heights)
+        clip = {"x": round(box["x"]), "y": round(box["y"]), "width": 48 * zoom, "height": 32 * zoom}
+        return iio.imread(page.screenshot(clip=clip))[..., :3].astype(float)
+
+    def file(src):
+        img = iio.imread(report_dir / src)[..., :3].astype(float)
+        return np.repeat(np.repeat(img, zoom, axis=0), zoom, axis=1)
+
+    a, b = file(src_a), file(src_b)
+    slid = shot()
     page.fill("#ab-pos", "0")  # B over the whole width
-    only_b = stage.screenshot()
+    only_b = shot()
     page.check("input[name=ab-mode][value=flip]")
-    flipped_b = stage.screenshot()
+    flipped_b = shot()
     page.click("#ab-flip")
-    flipped_a = stage.screenshot()
+    flipped_a = shot()
     page.select_option("#ab-b", index=3)
-    src_b = page.get_attribute("#ab-img-b", "src")
+    new_b = page.get_attribute("#ab-img-b", "src")
     page.select_option("#ab-zoom", "2")
     zoomed = page.evaluate(
         "[document.getElementById('ab-img-a').clientWidth, document.getElementById('ab-img-a').naturalWidth]"
     )
     page.close()
-    assert slid != only_b and only_b == flipped_b and flipped_b != flipped_a
-    assert src_b.endswith(".png") and "truth" not in src_b
+    close = lambda x, y: np.abs(x - y).mean() < 2.0  # noqa: E731 - colour management may move a code or two
+    half = 24 * zoom
+    assert src_a != src_b and not close(a, b)
+    assert close(slid[:, : half - zoom], a[:, : half - zoom]) and close(slid[:, half + zoom :], b[:, half + zoom :])
+    assert close(only_b, b) and close(flipped_b, b) and close(flipped_a, a)
+    assert new_b != src_b and new_b.endswith(".png")
     assert zoomed[0] == 2 * zoomed[1]
     assert not errors, errors
 

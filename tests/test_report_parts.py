@@ -47,7 +47,10 @@ def test_the_zone_plate_crop_lies_on_the_zone_plate_material():
     z = crops[0]
     assert z.label == "zone plate"
     assert (mat[z.y0 : z.y1, z.x0 : z.x1] == 1).mean() >= 0.75
-    assert [c.label for c in crops[1:]] == ["filters disagree most (1)", "filters disagree most (2)"]
+    assert [c.label[:24] for c in crops[1:]] == ["filters disagree most (1", "filters disagree most (2"]
+    names = ["checker", "zoneplate"]
+    labelled = choose_crops(imgs, mat, zone_material_id=1, count=1, material_names=names)
+    assert labelled[1].label.startswith("filters disagree most (1, on ") and labelled[1].label.endswith(")")
 
 
 def test_log_scale_colours_and_ticks():
@@ -61,11 +64,16 @@ def test_log_scale_colours_and_ticks():
     assert len(s.gradient_stops()) == 17 and all(c.startswith("#") and len(c) == 7 for c in s.gradient_stops())
 
 
-@pytest.mark.parametrize("vmin,vmax", [(-0.02, 0.02), (0.0, 3.0)])
-def test_linear_scale_is_symmetric_where_asked(vmin, vmax):
+@pytest.mark.parametrize("vmin,vmax,labels", [(-0.02, 0.02, ["-0.02", "-0.01", "0", "0.01", "0.02"]),
+                                              (0.0, 3.0, ["0", "1", "2", "3"]),
+                                              (-3.25, 21.0, ["0", "5", "10", "15", "20"])])  # fmt: skip
+def test_linear_scales_tick_at_round_values_inside_the_bar(vmin, vmax, labels):
     s = Scale("RdBu_r", vmin, vmax)
     np.testing.assert_allclose(s.normalise(np.array([vmin, (vmin + vmax) / 2, vmax])), [0, 0.5, 1])
-    assert s.ticks()[2][1] == f"{(vmin + vmax) / 2:.3g}"
+    ticks = s.ticks()
+    assert [label for _, label in ticks] == labels
+    for t, label in ticks:
+        assert 0 <= t <= 1 and abs(vmin + t * (vmax - vmin) - float(label)) < 1e-9
 
 
 def test_zoom_and_outline_keep_pixels_square():

@@ -26,6 +26,7 @@ th { background: #f0f0f0; position: sticky; top: 0; }
 table.sortable th { cursor: pointer; user-select: none; white-space: nowrap; }
 table.sortable th[aria-sort=ascending]::after { content: " ▲"; }
 table.sortable th[aria-sort=descending]::after { content: " ▼"; }
+table.sortable td { white-space: nowrap; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
 tr.front td:first-child { font-weight: bold; }
 .note { background: #f7f7e6; padding: 0.5em 1em; border-left: 3px solid #cc9; }

@@ -64,14 +64,28 @@ def disagreement(images: list[np.ndarray]) -> np.ndarray:
 
 
 def _take(scores: np.ndarray, side: int, taken: list[tuple[int, int]]) -> tuple[int, int] | None:
-    """Best top-left corner of ``scores`` not overlapping a window in ``taken``; None if none is left."""
+    """Best top-left corner of ``scores`` at least ``side`` / 2 away from every window in ``taken``.
+
+    The gap keeps two crops from showing the two halves of one feature side by side.
+    """
     s = scores.copy()
+    reach = side + side // 2
     for y, x in taken:
-        s[max(0, y - side + 1) : y + side, max(0, x - side + 1) : x + side] = -np.inf
+        s[max(0, y - reach + 1) : y + reach, max(0, x - reach + 1) : x + reach] = -np.inf
     if not np.isfinite(s).any():
         return None
     y, x = np.unravel_index(int(np.argmax(s)), s.shape)
     return int(y), int(x)
+
+
+def _materials_in(material_id: np.ndarray | None, names: list[str] | None, box) -> str:
+    """The materials covering at least a tenth of ``box``, most first ("background" for id -1)."""
+    if material_id is None or names is None:
+        return ""
+    x0, y0, x1, y1 = box
+    ids, counts = np.unique(material_id[y0:y1, x0:x1], return_counts=True)
+    keep = [(c, i) for i, c in zip(ids, counts, strict=True) if c >= 0.1 * counts.sum()]
+    return ", ".join(names[i] if 0 <= i < len(names) else "background" for _, i in sorted(keep, reverse=True))
 
 
 def choose_crops(
@@ -79,6 +93,7 @@ def choose_crops(
     material_id: np.ndarray | None = None,
     zone_material_id: int | None = None,
     count: int = 3,
+    material_names: list[str] | None = None,
 ) -> list[Crop]:
     """The zone plate's window (where its filters disagree most), then ``count`` windows of most disagreement.
 
@@ -87,6 +102,7 @@ def choose_crops(
         material_id: per-pixel material ids (H, W) of the base render (-1: background).
         zone_material_id: the zone plate material's id, None for no zone-plate crop.
         count: disagreement windows wanted (fewer when the image has no room for more).
+        material_names: names by material id: the labels then say which materials a window shows.
     """
     h, w = images[0].shape[:2]
     side = crop_side(w, h)
@@ -107,5 +123,6 @@ def choose_crops(
             break
         y, x = corner
         taken.append(corner)
-        crops.append(Crop(x, y, x + side, y + side, f"filters disagree most ({k + 1})"))
+        on = _materials_in(material_id, material_names, (x, y, x + side, y + side))
+        crops.append(Crop(x, y, x + side, y + side, f"filters disagree most ({k + 1}" + (f", on {on})" if on else ")")))
     return crops

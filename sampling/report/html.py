@@ -14,7 +14,6 @@ from sampling.report.sections import (
     display_zoom,
     esc,
     figure,
-    img_tag,
     ms,
     num,
     results_table,
@@ -65,9 +64,11 @@ def truth_section(report: dict, pictures: dict) -> list[str]:
         bar = colour_bar(scales["samples"], w * z)
         out.append(figure(pictures["truth_samples"], w * z, h * z, "sub-samples each pixel took (adaptive)", bar))
     out.append("</div>")
-    out.append(f"<p>Median standard error {num(t.get('stderr_median'), 2)}, max {num(t['stderr_max'], 2)} "
-               "(linear). Differences below the median standard error are truth noise: the |error| maps start "
-               "there.</p></section>")  # fmt: skip
+    out.append(
+        f"<p>Standard error: median {num(t.get('stderr_median'), 2)} over the pixels that hit a surface, max "
+        f"{num(t['stderr_max'], 2)} (linear). Differences below it are truth noise, so the |error| maps start at "
+        f"{num(scales['error'].vmin, 2)} (that median, or 10^-4 of the maps' top if larger).</p></section>"
+    )
     return out
 
 
@@ -220,12 +221,13 @@ def write_index(path: str, report: dict, pictures: dict) -> None:
     parts += toc()
     parts += viewer(report, pictures, w, h)
     parts.append(
-        "<section id='plot'><h2>Time against error</h2><p>Left: against the box truth; right: against the Gaussian "
-        "truth (EWA's own weight). Median texture time, bars q1–q3 of the interleaved repeats; rings: Pareto front "
-        "(dominated only by a filter at least as accurate and faster beyond both spreads).</p>"
+        "<section id='plot'><h2>Time against error</h2><p>Against the box truth and against the Gaussian truth "
+        "(EWA's own weight). Median texture time, bars q1–q3 of the interleaved repeats; rings: Pareto front "
+        "(dominated only by a filter at least as accurate and faster beyond both spreads).</p><div class='grid'>"
     )
-    pw, ph = pictures.get("plot_size", (0, 0))
-    parts.append(f"<div class='scroll'>{img_tag(pictures['plot'], pw, ph, 'time against error')}</div></section>")
+    for src, (pw, ph), caption in pictures.get("plots", []):
+        parts.append(figure(src, pw, ph, caption))
+    parts.append("</div></section>")
     parts += results_table(report)
     parts += crops_section(report, pictures)
     parts += truth_section(report, pictures)

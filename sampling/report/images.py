@@ -80,13 +80,13 @@ class Scale:
 
     def normalise(self, values: np.ndarray) -> np.ndarray:
         """Values → [0, 1] along the bar (clipped at both ends; NaN → 0)."""
-        v = np.asarray(values, np.float64)
+        v = np.asarray(values, np.float32)  # 256 colours: float32 is ample, and twice as fast
         lo, hi = self.vmin, self.vmax
         if self.log:
-            v = np.log10(np.maximum(v, lo))
+            v = np.log10(np.maximum(v, np.float32(lo)))
             lo, hi = math.log10(lo), math.log10(hi)
         span = hi - lo if hi > lo else 1.0
-        return np.clip((np.nan_to_num(v, nan=lo) - lo) / span, 0.0, 1.0)
+        return np.clip((np.nan_to_num(v, nan=lo) - np.float32(lo)) * np.float32(1.0 / span), 0.0, 1.0)
 
     def ticks(self, count: int = 5) -> list[tuple[float, str]]:
         """(position in [0, 1], label) of the bar's ticks: decades on a log scale, even steps otherwise."""
@@ -95,8 +95,12 @@ class Scale:
             decades = range(math.ceil(lo - 1e-9), math.floor(hi + 1e-9) + 1)
             span = hi - lo or 1.0
             return [((d - lo) / span, f"1e{d}" if d else "1") for d in decades]
-        values = np.linspace(self.vmin, self.vmax, count)
-        return [(k / (count - 1), f"{v:.3g}") for k, v in enumerate(values)]
+        from matplotlib.ticker import MaxNLocator
+
+        span = self.vmax - self.vmin or 1.0
+        values = [v for v in MaxNLocator(count, steps=[1, 2, 2.5, 5, 10]).tick_values(self.vmin, self.vmax)
+                  if self.vmin - 1e-9 * span <= v <= self.vmax + 1e-9 * span]  # fmt: skip
+        return [((v - self.vmin) / span, f"{0.0 if abs(v) < 1e-12 * span else v:.3g}") for v in values]
 
     def gradient_stops(self, count: int = 17) -> list[str]:
         """CSS colours along the bar, evenly spaced (for a ``linear-gradient``)."""

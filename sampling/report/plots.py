@@ -1,4 +1,4 @@
-"""The time-against-error plot of a report: one panel per ground truth, spreads as error bars.
+"""The time-against-error plots of a report: one per ground truth, spreads as error bars.
 
 Each point is a configuration's median texture time (its interquartile range of interleaved repeats
 as a horizontal error bar) against its RMSE; the noise-aware Pareto front (sampling.report.pareto)
@@ -57,9 +57,9 @@ def _panel(ax, rows: Sequence[dict], error_key: str, front: Sequence[int], title
     texts = [ax.text(x, y, rows[i]["name"], fontsize=7, zorder=5) for i, x, y in zip(ok, xs, ys, strict=True)]
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("texture time per frame (ms; median, bars: q1–q3 of the repeats; log)")
-    ax.set_ylabel(f"RMSE against the {title} truth (linear, display range; log)")
-    ax.set_title(f"against the ground truth with the {title}", fontsize=10)
+    ax.set_xlabel("texture time per frame (ms; median, bars: q1–q3 of repeats; log)")
+    ax.set_ylabel("RMSE (linear, display range; log)")
+    ax.set_title(f"time against RMSE: ground truth with the {title}", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     _label_minor_ticks(ax)
     if texts:
@@ -88,30 +88,30 @@ def _label_minor_ticks(ax) -> None:
             axis.set_tick_params(which="minor", labelsize=7)
 
 
-def time_error_plot(path: str, rows: Sequence[dict], fronts: dict[str, Sequence[int]]) -> tuple[int, int]:
-    """Write the plot to ``path`` (PNG); return its size in pixels (width, height).
+def time_error_plot(path: str, rows: Sequence[dict], error_key: str, front: Sequence[int]) -> tuple[int, int]:
+    """Write one truth's plot to ``path`` (PNG); return its size in pixels (width, height).
+
+    One figure per truth (not two panels of one) so that a narrow screen stacks them.
 
     Args:
         path: the PNG to write (atomically).
-        rows: results rows (``name``, ``family``, ``time_s``, optional ``time_s_q1``/``time_s_q3``,
-            ``rmse``, ``rmse_gaussian``).
-        fronts: error key → indices of its Pareto front.
+        rows: results rows (``name``, ``family``, ``time_s``, optional ``time_s_q1``/``time_s_q3``, ``error_key``).
+        error_key: ``"rmse"`` (box truth) or ``"rmse_gaussian"``.
+        front: indices of the Pareto front against that truth.
     """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    panels = [(k, title) for k, title in PANELS if any(r.get(k) is not None for r in rows)]
-    fig, axes = plt.subplots(1, len(panels), figsize=(7.2 * len(panels), 5.6), dpi=100, squeeze=False)
+    fig, ax = plt.subplots(figsize=(6.5, 5.6), dpi=100)
     palette = plt.get_cmap("tab10")
     families = list(dict.fromkeys(r["family"] for r in rows))
     colours = {fam: palette(k % 10) for k, fam in enumerate(families)}
-    for ax, (key, title) in zip(axes[0], panels, strict=True):
-        _panel(ax, rows, key, fronts.get(key, []), title, colours)
-    handles, labels = axes[0][0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8, frameon=False)
-    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    _panel(ax, rows, error_key, front, dict(PANELS)[error_key], colours)
+    handles, labels = ax.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
     atomic_write(path, lambda tmp: fig.savefig(tmp, format="png"), suffix=".png")
     size = fig.get_size_inches() * fig.dpi
     plt.close(fig)

@@ -83,7 +83,9 @@ def figure(src: str, w: int, h: int, caption: str, bar: str = "") -> str:
 
 def _front_words(report: dict, key: str, names: list[str]) -> str:
     rows = {r["name"]: r for r in report["results"]}
-    items = [f"<a href='#f-{esc(n)}'>{esc(n)}</a> ({ms(rows[n]['time_s'])}, {num(rows[n].get(key), 3)})" for n in names]
+    items = [
+        f"<a href='#f-{esc(n)}'>{esc(n)}</a> ({ms(rows[n]['time_s'])}, RMSE {num(rows[n].get(key), 3)})" for n in names
+    ]
     return " → ".join(items) if items else "–"
 
 
@@ -141,7 +143,7 @@ def viewer(report: dict, pictures: dict, w: int, h: int) -> list[str]:
             for k, (n, src) in enumerate(choices)
         )
 
-    z0 = display_zoom(w)
+    z0 = int(min(max(640 // max(w, 1), 1), 4))  # the viewer is for close looks: 2x at 320 px
     zooms = "".join(f"<option value='{z}'{' selected' if z == z0 else ''}>{z}x</option>" for z in (1, 2, 3, 4, 6, 8))
     return [
         "<section id='viewer'><h2>A/B viewer</h2><p>Compare any two images pixel for pixel (integer zoom, no "

@@ -9,10 +9,12 @@ from __future__ import annotations
 import json
 import math
 import os
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
 from sampling._files import atomic_write_text
+from sampling._launch import cpu_threads
 from sampling.report import images, metrics, plots
 from sampling.report.crops import choose_crops, crop_zoom
 from sampling.report.describe import describe_scene, zone_plate_material
@@ -26,6 +28,10 @@ from sampling.report.runner import Comparison
 GOOD_ENOUGH = 0.10
 # Decades the |error| maps span below their top.
 ERROR_DECADES = 4
+PLOTS = (
+    ("time_vs_error.png", "rmse", "against the box truth"),
+    ("time_vs_error_gaussian.png", "rmse_gaussian", "against the Gaussian truth (EWA's own weight)"),
+)
 
 
 def _json_safe(v):
@@ -53,16 +59,20 @@ def map_scales(cmp: Comparison, signed: list[np.ndarray]) -> dict[str, Scale]:
     runs = cmp.runs
     top = _decade_above(max(float(np.percentile(r.error_map, 99.9)) for r in runs))
     # Below the truth's own noise a difference means nothing: that is where the scale starts.
-    noise = float(np.median(cmp.truth.reference.stderr))
+    hit = cmp.base.rays.prim_id >= 0
+    stderr = cmp.truth.reference.stderr
+    noise = float(np.median(stderr[hit] if hit.any() else stderr))
     lo = min(max(noise, top * 10.0**-ERROR_DECADES), top * 0.1)
     # The median filter's 99th percentile: good filters show, the worst ones saturate.
     half = _two_digits(float(np.median([np.percentile(np.abs(d), 99) for d in signed])))
     lods = np.concatenate([r.lod[np.isfinite(r.lod)] for r in runs] + [np.zeros(1)])
+    # the horizon's few pixels reach λ ~ 20; the 0.5..99.5 % range leaves the ground's levels readable
+    lod_lo, lod_hi = (float(x) for x in np.percentile(lods, [0.5, 99.5]))
     max_texels = max(int(r.texels.max()) for r in runs)
     return {
         "error": Scale("inferno", lo, top, True, "|filter − box truth|, mean of R, G, B (linear, display range)"),
         "signed": Scale("RdBu_r", -half, half, False, "filter − box truth, mean of R, G, B (red: brighter)"),
-        "lod": Scale("viridis", float(lods.min()), float(lods.max()) or 1.0, False, "λ, mip level of detail"),
+        "lod": Scale("viridis", lod_lo, max(lod_hi, lod_lo + 1.0), False, "λ, mip level of detail"),
         "texels": Scale("magma", 1.0, float(max(max_texels, 10)), True, "texels read per pixel"),
         "probes": Scale("cividis", 0.0, float(max(max(int(r.probes.max()) for r in runs), 1)), False, "probes/pixel"),
     }
@@ -72,6 +82,7 @@ def truth_details(cmp: Comparison) -> dict:
     """The truth's numbers for results.json: samples, time, rate, target, cache, early stops."""
     t, ref = cmp.truth, cmp.truth.reference
     h, w = ref.stderr.shape
+    hit = cmp.base.rays.prim_id >= 0
     samples = getattr(t, "samples", None)
     if samples is None:
         samples = int(round(t.samples_per_pixel * h * w))
@@ -88,7 +99,7 @@ def truth_details(cmp: Comparison) -> dict:
         "stderr_target": getattr(t, "stderr_target", None),
         "stderr_max": float(ref.stderr.max()),
         "stderr_mean": float(ref.stderr.mean()),
-        "stderr_median": float(np.median(ref.stderr)),
+        "stderr_median": float(np.median(ref.stderr[hit] if hit.any() else ref.stderr)),
         "pixels_at_strata_cap": t.capped,
         "early_share": getattr(t, "early_share", None),
         "samples_cap": int(cap) if cap is not None else None,
@@ -147,6 +158,27 @@ def _summary_pick(rows: list[dict], key: str) -> dict | None:
     return {"name": rows[i]["name"], "best": best["name"], "tolerance": GOOD_ENOUGH}
 
 
+MAPS = ("image", "error", "signed", "lod", "texels", "probes")
+
+
+def filter_images(r, diff: np.ndarray, scales: dict[str, Scale], crops: list, crop_scale: int) -> dict:
+    """One filter's pictures, by file stem: image, maps on the shared scales, crops."""
+    name = r.config.name
+    rgb = images.to_srgb8(r.image)
+    worked = r.texels > 0
+    out = {
+        name: rgb,
+        f"{name}_error": images.false_colour(r.error_map, scales["error"]),
+        f"{name}_signed": images.false_colour(diff, scales["signed"]),
+        f"{name}_lod": images.false_colour(r.lod, scales["lod"], mask=np.isfinite(r.lod)),
+        f"{name}_texels": images.false_colour(r.texels, scales["texels"], mask=worked),
+        f"{name}_probes": images.false_colour(r.probes, scales["probes"], mask=worked),
+    }
+    for k, c in enumerate(crops):
+        out[f"{name}_crop{k}"] = images.zoom(rgb, c.box, crop_scale)
+    return out
+
+
 def write_report(cmp: Comparison, out_dir: str) -> dict:
     """Write the report into ``out_dir`` (created if needed); return the results.json content."""
     img_dir = os.path.join(out_dir, "images")
@@ -167,10 +199,10 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
     scene = cmp.base.scene
     zone = zone_plate_material(scene)
     zone_id = scene.material_names.index(zone) if zone is not None else None
-    crops = choose_crops(shown, cmp.base.rays.material_id, zone_id)
+    crops = choose_crops(shown, cmp.base.rays.material_id, zone_id, material_names=scene.material_names)
     crop_scale = crop_zoom(crops[0].x1 - crops[0].x0) if crops else 1
 
-    pictures: dict = {"truth": put("truth", truth8), "plot": "time_vs_error.png", "scales": scales}
+    pictures: dict = {"truth": put("truth", truth8), "scales": scales}
     pictures["truth_outlined"] = put("truth_crops_outlined", images.outline(truth8, [c.box for c in crops]))
     stderr_top = _decade_above(float(np.percentile(truth.stderr, 99.9)))
     scales["stderr"] = Scale("viridis", stderr_top * 1e-3, stderr_top, True, "standard error of the truth (linear)")
@@ -185,24 +217,30 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
         put(f"truth_crop{k}", images.zoom(truth8, c.box, crop_scale)) for k, c in enumerate(crops)
     ]
 
-    for r, diff in zip(cmp.runs, signed, strict=True):
-        name = r.config.name
-        rgb = images.to_srgb8(r.image)
-        worked = r.texels > 0
-        pictures[name] = {
-            "image": put(name, rgb),
-            "error": put(f"{name}_error", images.false_colour(r.error_map, scales["error"])),
-            "signed": put(f"{name}_signed", images.false_colour(diff, scales["signed"])),
-            "lod": put(f"{name}_lod", images.false_colour(r.lod, scales["lod"], mask=np.isfinite(r.lod))),
-            "texels": put(f"{name}_texels", images.false_colour(r.texels, scales["texels"], mask=worked)),
-            "probes": put(f"{name}_probes", images.false_colour(r.probes, scales["probes"], mask=worked)),
-            "crops": [put(f"{name}_crop{k}", images.zoom(rgb, c.box, crop_scale)) for k, c in enumerate(crops)],
-        }
     images.write_pngs(jobs)
+
+    def one_filter(run_and_diff) -> dict:
+        # colouring and PNG encoding of one filter, on a worker: NumPy and zlib release the GIL
+        r, diff = run_and_diff
+        files = filter_images(r, diff, scales, crops, crop_scale)
+        for stem, rgb8 in files.items():
+            images.write_png(os.path.join(img_dir, f"{stem}.png"), rgb8)
+        return {stem: f"images/{stem}.png" for stem in files}
+
+    with ThreadPoolExecutor(max_workers=cpu_threads()) as pool:
+        written = list(pool.map(one_filter, zip(cmp.runs, signed, strict=True)))
+    for r, files in zip(cmp.runs, written, strict=True):
+        name = r.config.name
+        pictures[name] = {k: files[name if k == "image" else f"{name}_{k}"] for k in MAPS}
+        pictures[name]["crops"] = [files[f"{name}_crop{k}"] for k in range(len(crops))]
 
     rows = [r.numbers for r in cmp.runs]
     fronts = {"rmse": front_of_rows(rows, "rmse"), "rmse_gaussian": front_of_rows(rows, "rmse_gaussian")}
-    pictures["plot_size"] = plots.time_error_plot(os.path.join(out_dir, "time_vs_error.png"), rows, fronts)
+    pictures["plots"] = [
+        (name, plots.time_error_plot(os.path.join(out_dir, name), rows, key, fronts[key]), title)
+        for name, key, title in PLOTS
+        if any(r.get(key) is not None for r in rows)
+    ]
     truth_info = truth_details(cmp)
     command, rebuilt = command_line(cmp)
     report = {
