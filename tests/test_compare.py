@@ -229,3 +229,35 @@ def test_texture_option_replaces_the_scene_textures(tmp_path):
     report = json.loads((out / "results.json").read_text())
     assert [r["name"] for r in report["results"]] == ["bilinear", "trilinear"]
     assert "of 6 mip levels" in report["skipped"]["mip levels of checker"]  # the 32x32 image, not the 512² raster
+
+
+def test_the_report_shows_timing_spreads_truth_details_warnings_and_the_command(tmp_path):
+    import numpy as np
+
+    from sampling.report import run_comparison, select_configs, write_report
+
+    cmp = run_comparison("plane", select_configs("nearest,trilinear"), size=(32, 24), repeats=1, truth_max_strata=16)
+    for k, r in enumerate(cmp.runs):  # the fields the timing replay records
+        t = r.numbers["time_s"]
+        r.numbers.update(
+            time_s_min=0.8 * t, time_s_q1=0.9 * t, time_s_q3=1.1 * t, ns_per_pixel=10.0 + k, overhead_s=1e-4
+        )
+    t = cmp.truth
+    t.samples_map = np.full(t.reference.stderr.shape, 64)
+    t.samples, t.samples_cap, t.seconds, t.stderr_target = int(t.samples_map.sum()), 10**6, 2.0, 1e-3
+    t.cached, t.early_share = True, 0.75
+    cmp.warnings = ["Warp: no CUDA driver, running on the CPU"]
+    cmp.command = "texsim compare --scene plane --filters nearest,trilinear --size 32x24"
+    report = write_report(cmp, str(tmp_path))
+    page = (tmp_path / "index.html").read_text()
+    assert report["command"] == cmp.command and not report["command_rebuilt"] and cmp.command in page
+    assert report["warnings"] == cmp.warnings and cmp.warnings[0] in page
+    truth = report["truth"]
+    assert truth["samples"] == 64 * 32 * 24 and truth["samples_per_second"] == truth["samples"] / 2.0
+    assert truth["cached"] is True and "read from the truth cache" in page and "75.0 %" in page
+    saved = report["skipped"]["truth samples (box)"]
+    assert f"{10**6 - 64 * 32 * 24:,} of {10**6:,}" in saved
+    assert (tmp_path / "images" / "truth_samples.png").is_file()
+    q1, q3 = (cmp.runs[0].numbers[k] * 1e3 for k in ("time_s_q1", "time_s_q3"))
+    assert f"{q1:.3g}–{q3:.3g}" in page
+    assert "no timing quartiles recorded" not in page

@@ -58,20 +58,30 @@ def _texture_text(tex) -> str:
     return f"{name}{tex.width}x{tex.height} texels, {tex.channels} channel(s), {chain.num_levels} mip levels"
 
 
+def _quad_text(p) -> str:
+    eu, ev = np.asarray(p.edge_u, float), np.asarray(p.edge_v, float)
+    return f"corner {_vec(p.corner)}, {np.linalg.norm(eu):g} x {np.linalg.norm(ev):g} (edges {_vec(eu)}, {_vec(ev)})"
+
+
+# What each kind of material and primitive is, in words; a kind missing here is shown by name only.
+MATERIAL_TEXT = {
+    "textured": lambda m: _texture_text(m.texture),
+    "mirror": lambda m: f"perfect mirror, tint {_vec(m.tint)}: reflects the environment through a cube map",
+    "diffuse": lambda m: f"Lambertian, albedo {_vec(m.albedo)}: lit by the environment's irradiance map",
+}
+PRIMITIVE_TEXT = {
+    "quad": _quad_text,
+    "sphere": lambda p: f"centre {_vec(p.center)}, radius {float(p.radius):g}",
+    "plane": lambda p: f"through {_vec(p.point)}, normal {_vec(p.normal)}, infinite",
+}
+
+
 def material_rows(scene) -> list[dict]:
     """One row per material: name, kind, and what it shows (texture and size, tint, albedo)."""
     rows = []
     for name, m in scene.materials.items():
         kind = getattr(m, "kind", type(m).__name__.lower())
-        if kind == "textured":
-            what = _texture_text(m.texture)
-        elif kind == "mirror":
-            what = f"perfect mirror, tint {_vec(m.tint)}: reflects the environment through a cube map"
-        elif kind == "diffuse":
-            what = f"Lambertian, albedo {_vec(m.albedo)}: lit by the environment's irradiance map"
-        else:
-            what = ""
-        rows.append({"name": name, "kind": kind, "what": what})
+        rows.append({"name": name, "kind": kind, "what": MATERIAL_TEXT.get(kind, lambda _m: "")(m)})
     return rows
 
 
@@ -80,19 +90,9 @@ def primitive_rows(scene) -> list[dict]:
     rows = []
     for k, p in enumerate(scene.primitives):
         kind = type(p).__name__.lower()
-        if kind == "quad":
-            eu, ev = np.asarray(p.edge_u, float), np.asarray(p.edge_v, float)
-            size = f"{np.linalg.norm(eu):g} x {np.linalg.norm(ev):g}"
-            geo = f"corner {_vec(p.corner)}, {size} (edges {_vec(eu)}, {_vec(ev)})"
-        elif kind == "sphere":
-            geo = f"centre {_vec(p.center)}, radius {float(p.radius):g}"
-        elif kind == "plane":
-            geo = f"through {_vec(p.point)}, normal {_vec(p.normal)}, infinite"
-        else:
-            geo = ""
-        uv = getattr(p, "uv", None)
-        scale = getattr(uv, "scale", (1.0, 1.0))
+        scale = getattr(getattr(p, "uv", None), "scale", (1.0, 1.0))
         tiling = f"texture repeated {float(scale[0]):g} x {float(scale[1]):g} times" if tuple(scale) != (1, 1) else ""
+        geo = PRIMITIVE_TEXT.get(kind, lambda _p: "")(p)
         rows.append({"index": k, "kind": kind, "geometry": geo, "material": p.material, "uv": tiling})
     return rows
 

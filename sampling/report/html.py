@@ -27,13 +27,14 @@ def crops_section(report: dict, pictures: dict) -> list[str]:
     """Every crop of the truth and of every filter, at the same place and zoom, with its pixel rectangle."""
     crops, scale = pictures.get("crop_list", []), pictures.get("crop_scale", 1)
     w, h = report["settings"]["width"], report["settings"]["height"]
+    overview = int(min(max(640 // max(w, 1), 1), 4))  # large enough to find the outlines
     out = [
         "<section id='crops'><h2>Crops where filters differ</h2><p>Windows chosen from the images: the zone plate "
         "(where its filters disagree most), then the windows where the filters' images vary most from one another "
         f"(non-overlapping). Each is shown {scale}x with square pixels, the truth first. Magenta outlines on the "
         "truth mark them.</p>",
         "<div class='grid'>",
-        figure(pictures["truth_outlined"], w * display_zoom(w), h * display_zoom(w), "truth with the crops outlined"),
+        figure(pictures["truth_outlined"], w * overview, h * overview, "truth with the crops outlined"),
         "</div>",
     ]
     for k, c in enumerate(crops):

@@ -61,7 +61,7 @@ def _panel(ax, rows: Sequence[dict], error_key: str, front: Sequence[int], title
     ax.set_ylabel("RMSE (linear, display range; log)")
     ax.set_title(f"time against RMSE: ground truth with the {title}", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
-    _label_minor_ticks(ax)
+    _plain_log_labels(ax)
     if texts:
         adjust_text(
             texts,
@@ -78,14 +78,18 @@ def _panel(ax, rows: Sequence[dict], error_key: str, front: Sequence[int], title
             ax.plot([x, tx], [y, ty], color="0.6", lw=0.5, zorder=1)
 
 
-def _label_minor_ticks(ax) -> None:
-    """Label the minor ticks of an axis spanning under a decade (else it shows one or two labels)."""
-    from matplotlib.ticker import FormatStrFormatter
+def _plain_log_labels(ax) -> None:
+    """Log axes labelled 20, 30, 0.05 rather than 2x10^1: matplotlib picks which ticks, we write them plainly."""
+    from matplotlib.ticker import LogFormatterSciNotation
 
-    for axis, (lo, hi) in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
-        if lo > 0 and hi / lo < 10.0:
-            axis.set_minor_formatter(FormatStrFormatter("%.3g"))
-            axis.set_tick_params(which="minor", labelsize=7)
+    class Plain(LogFormatterSciNotation):
+        def __call__(self, x, pos=None):
+            return f"{x:g}" if super().__call__(x, pos) else ""
+
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_formatter(Plain())
+        axis.set_minor_formatter(Plain(labelOnlyBase=False, minor_thresholds=(2, 0.5)))
+        axis.set_tick_params(which="minor", labelsize=7)
 
 
 def time_error_plot(path: str, rows: Sequence[dict], error_key: str, front: Sequence[int]) -> tuple[int, int]:
