@@ -82,7 +82,8 @@ def filters_section(report: dict, pictures: dict) -> list[str]:
     out = [
         "<section id='filters'><h2>Every filter: image and maps</h2><p>All maps of a kind share one colour scale, "
         "stated under each. |error| is on a log scale from the truth's median standard error up; the signed "
-        "difference is on a symmetric linear scale set by the median filter (worse filters saturate). Grey: no "
+        "difference is on a symmetric linear scale, ± the median filter's 90th percentile of |difference| (worse "
+        "filters saturate). Grey: no "
         f"texture lookup there. Shown at {z}x; click an image for the file itself.</p>"
     ]
     for r in report["results"]:

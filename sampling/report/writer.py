@@ -28,6 +28,7 @@ from sampling.report.runner import Comparison
 GOOD_ENOUGH = 0.10
 # Decades the |error| maps span below their top.
 ERROR_DECADES = 4
+SIGNED_PERCENTILE = 90
 PLOTS = (
     ("time_vs_error.png", "rmse", "against the box truth"),
     ("time_vs_error_gaussian.png", "rmse_gaussian", "against the Gaussian truth (EWA's own weight)"),
@@ -63,8 +64,9 @@ def map_scales(cmp: Comparison, signed: list[np.ndarray]) -> dict[str, Scale]:
     stderr = cmp.truth.reference.stderr
     noise = float(np.median(stderr[hit] if hit.any() else stderr))
     lo = min(max(noise, top * 10.0**-ERROR_DECADES), top * 0.1)
-    # The median filter's 99th percentile: good filters show, the worst ones saturate.
-    half = _two_digits(float(np.median([np.percentile(np.abs(d), 99) for d in signed])))
+    # The median filter's 90th percentile of |difference|: a higher one is set by the few pixels on
+    # texture edges and leaves the broad bias (blur, darkening toward the horizon) too pale to see.
+    half = _two_digits(float(np.median([np.percentile(np.abs(d), SIGNED_PERCENTILE) for d in signed])))
     lods = np.concatenate([r.lod[np.isfinite(r.lod)] for r in runs] + [np.zeros(1)])
     # the horizon's few pixels reach λ ~ 20; the 0.5..99.5 % range leaves the ground's levels readable
     lod_lo, lod_hi = (float(x) for x in np.percentile(lods, [0.5, 99.5]))
