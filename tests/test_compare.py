@@ -31,7 +31,28 @@ def test_results_json_has_every_filter_with_finite_numbers(report_dir):
         assert isinstance(r["psnr"], float)
     assert report["settings"]["width"] == 48 and report["settings"]["height"] == 32
     assert report["versions"]["texsim"] and report["device"] == "cpu"
-    assert report["skipped"] and report["pareto_front"]
+    assert report["skipped"] and report["pareto_front"] and report["pareto_front_gaussian"]
+
+
+def test_results_json_says_what_ran_and_where(report_dir):
+    from sampling.report.pareto import front_of_rows
+
+    report = json.loads((report_dir / "results.json").read_text())
+    rows = report["results"]
+    assert report["pareto_front"] == [rows[i]["name"] for i in front_of_rows(rows, "rmse")]
+    assert report["pareto_front_gaussian"] == [rows[i]["name"] for i in front_of_rows(rows, "rmse_gaussian")]
+    m = report["machine"]
+    assert m["cpu"] and m["texsim_threads"] >= 1 and m["versions"]["warp"]
+    assert "compare" in report["command"] and "plane" in report["command"] and "48x32" in report["command"]
+    desc = report["scene_description"]
+    assert [p["material"] for p in desc["primitives"]] == ["checker", "zoneplate"]
+    assert "512x512 texels" in desc["materials"][0]["what"]
+    t = report["truth"]
+    assert t["samples"] > 0 and t["samples_per_pixel"] > 0
+    crops = report["crops"]
+    assert crops[0]["label"] == "zone plate" and len(crops) >= 2
+    for c in crops:
+        assert 0 <= c["x0"] < c["x1"] <= 48 and 0 <= c["y0"] < c["y1"] <= 32
 
 
 def test_errors_fall_in_the_expected_order_on_the_plane(report_dir):
@@ -51,24 +72,124 @@ def test_every_referenced_image_exists(report_dir):
         assert not os.path.isabs(src) and (report_dir / src).is_file(), src
 
 
-def test_report_opens_in_a_browser_with_every_image_decoded(report_dir):
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+                 "--disable-sync", "--no-first-run"]  # fmt: skip
+# Every image's displayed size over its natural size: 1 or a whole number, never a fraction.
+IMAGE_SIZES = """Array.from(document.images).map(i => ({src: i.getAttribute('src'), nw: i.naturalWidth,
+    nh: i.naturalHeight, cw: i.clientWidth, ch: i.clientHeight, shown: i.getClientRects().length > 0,
+    link: i.closest('a') ? i.closest('a').getAttribute('href') : null}))"""
+
+
+@pytest.fixture(scope="module")
+def browser():
     chromium = shutil.which("chromium")
     if chromium is None:
-        pytest.skip("no chromium on this machine (.ci/run installs Debian's chromium)")
+        pytest.skip("no chromium on this machine: apt-get install chromium (README)")
     from playwright.sync_api import sync_playwright
 
-    args = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
-            "--disable-sync", "--no-first-run"]  # fmt: skip
     with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=chromium, args=args)
-        page = browser.new_page(viewport={"width": 1400, "height": 1000})
-        page.goto((report_dir / "index.html").as_uri())
-        page.wait_for_load_state("load")
-        images = page.evaluate("Array.from(document.images).map(i => [i.getAttribute('src'), i.naturalWidth])")
-        page.screenshot(path=str(report_dir / "screenshot.png"), full_page=True)
-        browser.close()
-    assert images and all(w > 0 for _, w in images), [s for s, w in images if w == 0]
-    assert (report_dir / "screenshot.png").stat().st_size > 10_000
+        b = p.chromium.launch(executable_path=chromium, args=CHROMIUM_ARGS)
+        yield b
+        b.close()
+
+
+def _open(browser, report_dir, width):
+    page = browser.new_page(viewport={"width": width, "height": 900})
+    errors = []
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto((report_dir / "index.html").as_uri())
+    page.wait_for_load_state("load")
+    return page, errors
+
+
+def _assert_integer_zoom(images):
+    assert images and all(i["nw"] > 0 and i["nh"] > 0 for i in images), [i["src"] for i in images if i["nw"] == 0]
+    for i in images:
+        if not i["shown"]:
+            continue
+        zx, zy = i["cw"] / i["nw"], i["ch"] / i["nh"]
+        assert zx == zy and zx >= 1 and zx == int(zx), i
+
+
+@pytest.mark.parametrize("width", [1400, 390])
+def test_every_image_decodes_and_is_shown_unscaled_or_at_an_integer_zoom(browser, report_dir, width):
+    page, errors = _open(browser, report_dir, width)
+    images = page.evaluate(IMAGE_SIZES)
+    page.screenshot(path=str(report_dir / f"screenshot-{width}.png"), full_page=True)
+    overflow = page.evaluate("document.documentElement.scrollWidth - document.documentElement.clientWidth")
+    page.close()
+    _assert_integer_zoom(images)
+    viewer = {"images/truth.png"} | {i["src"] for i in images if i["link"] is None}
+    assert all(i["link"] == i["src"] for i in images if i["link"] is not None)  # a click opens the file
+    assert len(viewer) <= 3, viewer  # only the A/B viewer's two images are not links
+    assert not errors, errors
+    assert overflow <= 1, "the page itself scrolls sideways; only image boxes may"
+    assert (report_dir / f"screenshot-{width}.png").stat().st_size > 10_000
+
+
+def test_the_ab_viewer_shows_a_b_or_both_as_asked(browser, report_dir):
+    import imageio.v3 as iio
+    import numpy as np
+
+    page, errors = _open(browser, report_dir, 1000)
+    stage = page.locator("#ab-stage")
+    stage.scroll_into_view_if_needed()
+    zoom = int(page.get_attribute("#ab-img-a", "width")) // 48
+    src_a, src_b = page.get_attribute("#ab-img-a", "src"), page.get_attribute("#ab-img-b", "src")
+    loaded = "Array.from(document.querySelectorAll('#ab-stage img')).every(i => i.complete && i.naturalWidth > 0)"
+
+    def shot():
+        page.wait_for_function(loaded)
+        box = stage.bounding_box()  # images snap to whole pixels; the box may not (line heights)
+        clip = {"x": round(box["x"]), "y": round(box["y"]), "width": 48 * zoom, "height": 32 * zoom}
+        return iio.imread(page.screenshot(clip=clip))[..., :3].astype(float)
+
+    def file(src):
+        img = iio.imread(report_dir / src)[..., :3].astype(float)
+        return np.repeat(np.repeat(img, zoom, axis=0), zoom, axis=1)
+
+    a, b = file(src_a), file(src_b)
+    slid = shot()
+    page.fill("#ab-pos", "0")  # B over the whole width
+    only_b = shot()
+    page.check("input[name=ab-mode][value=flip]")
+    flipped_b = shot()
+    page.click("#ab-flip")
+    flipped_a = shot()
+    page.select_option("#ab-b", index=3)
+    new_b = page.get_attribute("#ab-img-b", "src")
+    page.select_option("#ab-zoom", "2")
+    zoomed = page.evaluate(
+        "[document.getElementById('ab-img-a').clientWidth, document.getElementById('ab-img-a').naturalWidth]"
+    )
+    page.close()
+    close = lambda x, y: np.abs(x - y).mean() < 2.0  # noqa: E731 - colour management may move a code or two
+    half = 24 * zoom
+    assert src_a != src_b and not close(a, b)
+    assert close(slid[:, : half - zoom], a[:, : half - zoom]) and close(slid[:, half + zoom :], b[:, half + zoom :])
+    assert close(only_b, b) and close(flipped_b, b) and close(flipped_a, a)
+    assert new_b != src_b and new_b.endswith(".png")
+    assert zoomed[0] == 2 * zoomed[1]
+    assert not errors, errors
+
+
+def test_the_results_table_sorts_on_a_click(browser, report_dir):
+    page, errors = _open(browser, report_dir, 1400)
+    col = "#results-table tbody tr td:nth-child({})"
+    heads = page.locator("#results-table thead th").all_inner_texts()
+    rmse = heads.index("RMSE (box truth)") + 1
+    values = lambda: [float(v) for v in page.eval_on_selector_all(col.format(rmse), "t => t.map(c => c.dataset.v)")]  # noqa: E731
+    page.click(f"#results-table thead th:nth-child({rmse})")
+    up = values()
+    page.click(f"#results-table thead th:nth-child({rmse})")
+    down = values()
+    page.click("#results-table thead th:nth-child(1)")
+    names = page.eval_on_selector_all(col.format(1), "t => t.map(c => c.textContent)")
+    page.close()
+    assert up == sorted(up) and down == sorted(up, reverse=True) and len(set(up)) > 3
+    assert names == sorted(names)
+    assert not errors, errors
 
 
 @pytest.mark.parametrize(
@@ -108,3 +229,35 @@ def test_texture_option_replaces_the_scene_textures(tmp_path):
     report = json.loads((out / "results.json").read_text())
     assert [r["name"] for r in report["results"]] == ["bilinear", "trilinear"]
     assert "of 6 mip levels" in report["skipped"]["mip levels of checker"]  # the 32x32 image, not the 512² raster
+
+
+def test_the_report_shows_timing_spreads_truth_details_warnings_and_the_command(tmp_path):
+    import numpy as np
+
+    from sampling.report import run_comparison, select_configs, write_report
+
+    cmp = run_comparison("plane", select_configs("nearest,trilinear"), size=(32, 24), repeats=1, truth_max_strata=16)
+    for k, r in enumerate(cmp.runs):  # the fields the timing replay records
+        t = r.numbers["time_s"]
+        r.numbers.update(
+            time_s_min=0.8 * t, time_s_q1=0.9 * t, time_s_q3=1.1 * t, ns_per_pixel=10.0 + k, overhead_s=1e-4
+        )
+    t = cmp.truth
+    t.samples_map = np.full(t.reference.stderr.shape, 64)
+    t.samples, t.samples_cap, t.seconds, t.stderr_target = int(t.samples_map.sum()), 10**6, 2.0, 1e-3
+    t.cached, t.early_share = True, 0.75
+    cmp.warnings = ["Warp: no CUDA driver, running on the CPU"]
+    cmp.command = "texsim compare --scene plane --filters nearest,trilinear --size 32x24"
+    report = write_report(cmp, str(tmp_path))
+    page = (tmp_path / "index.html").read_text()
+    assert report["command"] == cmp.command and not report["command_rebuilt"] and cmp.command in page
+    assert report["warnings"] == cmp.warnings and cmp.warnings[0] in page
+    truth = report["truth"]
+    assert truth["samples"] == 64 * 32 * 24 and truth["samples_per_second"] == truth["samples"] / 2.0
+    assert truth["cached"] is True and "read from the truth cache" in page and "75.0 %" in page
+    saved = report["skipped"]["truth samples (box)"]
+    assert f"{10**6 - 64 * 32 * 24:,} of {10**6:,}" in saved
+    assert (tmp_path / "images" / "truth_samples.png").is_file()
+    q1, q3 = (cmp.runs[0].numbers[k] * 1e3 for k in ("time_s_q1", "time_s_q3"))
+    assert f"{q1:.3g}–{q3:.3g}" in page
+    assert "no timing quartiles recorded" not in page
