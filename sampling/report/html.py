@@ -124,9 +124,13 @@ def _truth_lines(t: dict) -> list[str]:
         + f"; pixels at the cap: {num(t.get('pixels_at_strata_cap'))}",
     ]
     if t.get("samples_cap"):
-        lines.append(f"samples had every pixel run to the cap: {num(t['samples_cap'])}")
+        lines.append(f"samples a fixed-strata truth at the cap would take: {num(t['samples_cap'])}")
     g = t.get("gaussian")
-    if g:
+    if g and t.get("one_pass"):
+        met = 100 * (g.get("early_share") or 0)
+        lines.append(f"Gaussian truth: the same sub-samples, weighted by its filter; max standard error "
+                     f"{num(g['stderr_max'], 2)}, pixels that met the target: {met:.1f} %")  # fmt: skip
+    elif g:
         lines.append(f"Gaussian truth: {num(g['samples'])} sub-samples, {num(g.get('seconds'), 3)} s, "
                      f"max standard error {num(g['stderr_max'], 2)}")  # fmt: skip
     return lines

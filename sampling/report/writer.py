@@ -106,18 +106,22 @@ def truth_details(cmp: Comparison) -> dict:
         "early_share": getattr(t, "early_share", None),
         "samples_cap": int(cap) if cap is not None else None,
         "cached": getattr(t, "cached", None),
+        "one_pass": bool(getattr(t, "one_pass", False)),
     }
     g = cmp.truth_gaussian
     if g is not None:
         out["gaussian"] = {
-            "samples": int(getattr(g, "samples", None) or round(g.samples_per_pixel * h * w)),
-            "seconds": getattr(g, "seconds", None),
             "stderr_max": float(g.reference.stderr.max()),
             "stderr_mean": float(g.reference.stderr.mean()),
             "early_share": getattr(g, "early_share", None),
-            "samples_cap": getattr(g, "samples_cap", None),
             "cached": getattr(g, "cached", None),
         }
+        if not out["one_pass"]:  # one pass: the box truth's samples are the Gaussian's too
+            out["gaussian"].update({
+                "samples": int(getattr(g, "samples", None) or round(g.samples_per_pixel * h * w)),
+                "seconds": getattr(g, "seconds", None),
+                "samples_cap": getattr(g, "samples_cap", None),
+            })  # fmt: skip
         out["gaussian_stderr_max"] = out["gaussian"]["stderr_max"]
     return out
 
