@@ -113,7 +113,12 @@ def _cube_level0(seamless: bool, channels: int):
 
 
 def _material_shader(spec: tuple, seamless: bool):
-    """``shade(inputs..., m, uv, n, r) -> rgb`` of one material spec (see :func:`truth_kernel`)."""
+    """``shade(maps..., m, kinds, params, prim, x, dv, n) -> rgb`` of one material spec at hit x of ray dv.
+
+    Each shader derives only what it reads (uv for a texture, the reflected direction for a mirror):
+    a sphere's uv costs two atan2 that a mirror sphere never needs.
+    """
+    sf = scene_funcs("float64")
     kind = spec[0]
     if kind == TEXTURE:
         _, wrap_u, wrap_v, channels = spec
@@ -124,8 +129,10 @@ def _material_shader(spec: tuple, seamless: bool):
         def shade(
             tex: wp.array(dtype=vec4), tex_levels: wp.array(dtype=wp.vec3i), env: wp.array(dtype=vec4),
             env_levels: wp.array(dtype=wp.vec3i), irr: wp.array(dtype=vec4), irr_levels: wp.array(dtype=wp.vec3i),
-            borders: wp.array(dtype=vec4), scales: wp.array(dtype=vec3), m: int, uv: vec2, n: vec3, r: vec3,
+            borders: wp.array(dtype=vec4), scales: wp.array(dtype=vec3), m: int, kinds: wp.array(dtype=wp.int32),
+            params: wp.array2d(dtype=F), prim: int, x: vec3, dv: vec3, n: vec3,
         ) -> vec3:
+            uv = sf.texcoord(kinds, params, prim, x)
             c = to_rgb(bilinear(tex, tex_levels[m], uv[0], uv[1], borders[m]))
             return wp.cw_mul(c, scales[m])
 
@@ -137,10 +144,11 @@ def _material_shader(spec: tuple, seamless: bool):
         def shade(
             tex: wp.array(dtype=vec4), tex_levels: wp.array(dtype=wp.vec3i), env: wp.array(dtype=vec4),
             env_levels: wp.array(dtype=wp.vec3i), irr: wp.array(dtype=vec4), irr_levels: wp.array(dtype=wp.vec3i),
-            borders: wp.array(dtype=vec4), scales: wp.array(dtype=vec3), m: int, uv: vec2, n: vec3, r: vec3,
+            borders: wp.array(dtype=vec4), scales: wp.array(dtype=vec3), m: int, kinds: wp.array(dtype=wp.int32),
+            params: wp.array2d(dtype=F), prim: int, x: vec3, dv: vec3, n: vec3,
         ) -> vec3:
             if wp.static(reflect):
-                return wp.cw_mul(lookup(env, env_levels, r), scales[m])
+                return wp.cw_mul(lookup(env, env_levels, sf.reflect(dv, n)), scales[m])
             return wp.cw_mul(lookup(irr, irr_levels, n), scales[m])
 
     elif kind == CONSTANT:
@@ -149,7 +157,8 @@ def _material_shader(spec: tuple, seamless: bool):
         def shade(
             tex: wp.array(dtype=vec4), tex_levels: wp.array(dtype=wp.vec3i), env: wp.array(dtype=vec4),
             env_levels: wp.array(dtype=wp.vec3i), irr: wp.array(dtype=vec4), irr_levels: wp.array(dtype=wp.vec3i),
-            borders: wp.array(dtype=vec4), scales: wp.array(dtype=vec3), m: int, uv: vec2, n: vec3, r: vec3,
+            borders: wp.array(dtype=vec4), scales: wp.array(dtype=vec3), m: int, kinds: wp.array(dtype=wp.int32),
+            params: wp.array2d(dtype=F), prim: int, x: vec3, dv: vec3, n: vec3,
         ) -> vec3:
             return scales[m]
 
@@ -185,14 +194,12 @@ def _radiance_func(materials: tuple, background: tuple, seamless: bool):
         n = sf.normal(kinds, params, prim, x)
         if wp.dot(dv, n) > F(0.0):
             n = -n
-        uv = sf.texcoord(kinds, params, prim, x)
-        r = sf.reflect(dv, n)
         m = prim_material[prim]
         c = vec3(F(0.0), F(0.0), F(0.0))
         for k in range(wp.static(n_mat)):
             if m == k:
                 c = wp.static(shaders[k])(
-                    tex, tex_levels, env, env_levels, irr, irr_levels, borders, scales, k, uv, n, r
+                    tex, tex_levels, env, env_levels, irr, irr_levels, borders, scales, k, kinds, params, prim, x, dv, n
                 )
         return c
 
@@ -239,7 +246,7 @@ def truth_box_kernel(materials: tuple, background: tuple, seamless: bool) -> Any
     level 0, tiled, one level-table row per material), ``env``/``env_levels`` and ``irr``/``irr_levels``
     (level 0 of the environment and irradiance cube maps, 6 rows each), ``borders``, ``scales``,
     ``bg_scale``; ``pixels`` (padded-image pixel indices, in the order threads take them), ``vw`` (the
-    padded width, W + 2), ``n_start`` (strata per axis to start with, even, per padded pixel),
+    padded width, W + 2), ``n_start`` (strata per axis to start with, a multiple of 4, per padded pixel),
     ``n_cap``, ``target``, ``seed``; outputs per padded pixel: ``box`` (mean), ``box_se`` (its
     standard error, display range), ``strata`` (n of the kept round), ``traced`` (sub-samples traced,
     added to), ``converged`` (1 when the target was reached), and nine Gaussian partial sums per
@@ -284,7 +291,9 @@ def truth_box_kernel(materials: tuple, background: tuple, seamless: bool) -> Any
             total = zero3
             var = zero3
             for j in range(n):
+                oy_lo = wp.where(2 * j < n, 0, 1)
                 for kx in range(n / 2):
+                    ox_lo = wp.where(4 * kx < n, 0, 1)
                     xa = (F(2 * kx) + F(wp.randf(state))) * step
                     ya = (F(j) + F(wp.randf(state))) * step
                     xb = (F(2 * kx + 1) + F(wp.randf(state))) * step
@@ -298,10 +307,12 @@ def truth_box_kernel(materials: tuple, background: tuple, seamless: bool) -> Any
                     total += fa + fb
                     d = ca - cb
                     var += wp.cw_mul(d, d)
-                    for oy in range(3):
+                    # n is a multiple of 4, so a pair of strata lies on one side of the square's middle
+                    # in x and in y: only the 2 x 2 pixels on that side can have it in their support.
+                    for oy in range(oy_lo, oy_lo + 2):
                         va = ya - F(oy) + F(0.5)  # offsets from the centre of the pixel at (ox - 1, oy - 1)
                         vb = yb - F(oy) + F(0.5)
-                        for ox in range(3):
+                        for ox in range(ox_lo, ox_lo + 2):
                             wa = gaussian_weight(xa - F(ox) + F(0.5), va)
                             wb = gaussian_weight(xb - F(ox) + F(0.5), vb)
                             if wa > F(0.0) or wb > F(0.0):
@@ -326,7 +337,7 @@ def truth_box_kernel(materials: tuple, background: tuple, seamless: bool) -> Any
             # Jump to the n the error predicts (se ~ n^-3/2 for an edge under jittered strata, the
             # slowest case; smooth content converges faster), at least doubling: fewer rounds thrown away.
             grow = F(1.1) * wp.pow(se / target, F(2.0 / 3.0))
-            n_next = 2 * int(wp.ceil(F(n) * wp.min(grow, F(64.0)) * F(0.5)))
+            n_next = 4 * int(wp.ceil(F(n) * wp.min(grow, F(64.0)) * F(0.25)))
             n = wp.min(wp.max(2 * n, n_next), n_cap)
         box[v] = mean
         box_se[v] = se

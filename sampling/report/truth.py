@@ -122,15 +122,19 @@ def footprint_extent(base) -> np.ndarray:
 
 
 def start_strata(base, settings: TruthSettings) -> np.ndarray:
-    """(H*W,) first-round strata per axis over each pixel's square: even, at most the cap."""
+    """(H*W,) first-round strata per axis over each pixel's square: a multiple of 4, at most the cap."""
     ext = footprint_extent(base).reshape(-1, 2).max(axis=1)
     n = np.maximum(settings.min_strata, np.ceil(settings.samples_per_texel * np.minimum(ext, 1e9)))
-    return np.minimum(2 * np.ceil(n / 2), cap_strata(settings)).astype(np.int64)
+    return np.minimum(4 * np.ceil(n / 4), cap_strata(settings)).astype(np.int64)
 
 
 def cap_strata(settings: TruthSettings) -> int:
-    """The strata cap per axis over a pixel's square (even: strata are taken in pairs)."""
-    return int(2 * math.ceil(settings.max_strata / 2))
+    """The strata cap per axis over a pixel's square, a multiple of 4.
+
+    Multiples of 4 keep every pair of strata on one side of the square's middle, so a pair reaches
+    the Gaussian supports of 2 x 2 neighbours only.
+    """
+    return int(4 * math.ceil(settings.max_strata / 4))
 
 
 def scene_truths(
