@@ -46,7 +46,7 @@ class TruthSettings:
 
     min_strata: int = 8
     samples_per_texel: float = 0.0
-    max_strata: int = 96
+    max_strata: int = 64
     stderr_target: float = DISPLAY_STEP / 4.0
     seed: int = 0
 
