@@ -8,7 +8,10 @@ Schemes (``Anisotropy``), with Px = |dx|, Py = |dy| in level-0 texels, Pmax/Pmin
 - ELLIPSE: as GL with the exact ellipse axes (major, minor) for (Pmax, Pmin) and d = major * direction
   (ratios within 1e-5 in float32, 1e-12 in float64, above an integer round down, so circles give N = 1).
 
-Pmin = 0 gives N = maxAniso (η = maxAniso), as Vulkan specifies. Probe i = 1..N is at
+Pmin = 0 gives N = maxAniso (η = maxAniso), as Vulkan specifies. maxAniso is first clamped to
+``MAX_ANISOTROPY_PROBES`` (GL lets an implementation clamp it to its own maximum), so N stays a
+bounded int32 whatever the sampler asks; the probes are summed in float64, so a constant texture
+stays constant to one rounding whatever N is. Probe i = 1..N is at
 uv + d (i / (N + 1) − 1/2), each the foundation's GL filter at λ' (bias and clamps applied to λ' as
 to λ, so each probe magnifies or minifies as GL 4.6 decides on λ'); the colour is their mean. When
 the isotropic λ = log2(Pmax) + bias (clamped) magnifies, one probe at λ: no mip work; N = 1 is the
@@ -24,7 +27,7 @@ from sampling.kernels.footprint import footprint_funcs
 from sampling.kernels.lod import make_lod_funcs
 from sampling.kernels.sample2d import make_gl_filter, scalar_type
 from sampling.kernels.texel import vector_types
-from sampling.sampler import Anisotropy, Filter, Wrap
+from sampling.sampler import MAX_ANISOTROPY_PROBES, Anisotropy, Filter, Wrap
 
 
 @functools.cache
@@ -38,10 +41,12 @@ def make_probe_plan(scheme: Anisotropy, precision: str):
     RATIO_SLACK = 1e-5 if precision == "float32" else 1e-12
     V2, _ = vector_types(F)
     (ellipse_axes,) = footprint_funcs(F)
+    probe_cap = F(MAX_ANISOTROPY_PROBES)
 
     @wp.func
-    def probe_plan(dx: V2, dy: V2, size: V2, max_aniso: F):
+    def probe_plan(dx: V2, dy: V2, size: V2, max_aniso_asked: F):
         """(N, ρ' whose log2 is λ', probe axis d in uv units)."""
+        max_aniso = wp.min(max_aniso_asked, probe_cap)
         ax = wp.cw_mul(dx, size)
         ay = wp.cw_mul(dy, size)
         # Products and squares in float64, exactly as lod.rho forms them: float32 squares overflow
@@ -133,17 +138,17 @@ def aniso_kernel(
             n, rho_n, d = probe_plan(dx, dy, size, params[3])
             if n > 1:
                 lam = lod.clamp_lod(lod.lod_base(rho_n), params[0], params[1], params[2])
-        c = V4()
+        total = wp.vec4d()
         texels_read = int(0)  # noqa: UP018 - Warp: a mutable local, not a constant
         levels_read = int(0)  # noqa: UP018 - Warp: a mutable local, not a constant
         inv = F(1.0) / F(n + 1)
         for i in range(1, n + 1):
             offset = F(i) * inv - F(0.5)
             ci, ni, li = gl_filter(texels, levels, q, p[0] + offset * d[0], p[1] + offset * d[1], lam, border)
-            c += ci
+            total += wp.vec4d(ci)
             texels_read += ni
             levels_read = wp.max(levels_read, li)
-        out[tid] = c / F(n)
+        out[tid] = V4(total / wp.float64(n))
         if wp.static(with_stats):
             st_lod[tid] = lam
             st_probes[tid] = n

@@ -331,6 +331,7 @@ def cube_aniso_kernel(
                     # the face's sign of ma: +1 on +X/+Y/+Z (even faces), −1 on the negative ones
                     ma = F(1.0) - F(2.0) * F(face % 2)
                     inv = F(1.0) / F(n + 1)
+                    total = wp.vec4d()  # float64 sums, as the 2D kernel: N may reach the probe cap
                     for i in range(1, n + 1):
                         offset = F(i) * inv - F(0.5)
                         ps = s + offset * axis[0]
@@ -341,10 +342,10 @@ def cube_aniso_kernel(
                             pf = fn.cube_face(v)
                             ps, pt, pa = fn.face_st(pf, v)
                         ci, ni, li = probe(texels, levels, q, pf, ps, pt, lam)
-                        c += ci
+                        total += wp.vec4d(ci)
                         texels_read += ni
                         levels_read = wp.max(levels_read, li)
-                    c = c / F(n)
+                    c = V4(total / wp.float64(n))
         out[tid] = c
         if wp.static(with_stats):
             st_lod[tid] = lam

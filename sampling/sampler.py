@@ -17,6 +17,15 @@ if TYPE_CHECKING:
 
 import numpy as np
 
+# The most probes one anisotropic lookup takes, whatever max_anisotropy asks (GL lets an
+# implementation clamp the degree to its MAX_TEXTURE_MAX_ANISOTROPY; hardware stops at 16). 1024
+# trilinear probes read at most 8192 texels, EWA's default bound twice over; the count must also
+# stay an int32 (2^31 probes wrapped to −2^31).
+MAX_ANISOTROPY_PROBES = 1024
+# The largest ewa_max_texels: texel counts are compared as float32 in the kernels, exact to 2^24
+# (a 4096² level), and the bound is passed as an int32.
+MAX_EWA_TEXELS = 1 << 24
+
 
 class Filter(enum.IntEnum):
     """Minification / magnification filters (GL 4.6 §8.14, §8.15)."""
@@ -95,9 +104,11 @@ class Sampler:
         min_lod: lower clamp of λ (GL's TEXTURE_MIN_LOD).
         max_lod: upper clamp of λ (GL's TEXTURE_MAX_LOD).
         max_anisotropy: EXT_texture_filter_anisotropic's maximum degree; 1 disables anisotropy.
-            For ``min_filter="ewa"`` it clamps the ellipse's eccentricity.
+            For ``min_filter="ewa"`` it clamps the ellipse's eccentricity. Anisotropic lookups take
+            at most ``MAX_ANISOTROPY_PROBES`` (1024) probes whatever the degree.
         anisotropy: probe scheme when ``max_anisotropy`` > 1: ``"gl"``, ``"vulkan"`` or ``"ellipse"``.
         ewa_max_texels: EWA's bound on texels visited per level; a lookup over it uses coarser levels.
+            At most ``MAX_EWA_TEXELS`` (2^24).
         profile: the implementation profile (``sampling.profiles``): ``"spec"`` (default, exact),
             ``"llvmpipe"``, ``"softpipe"``, ``"hw8"``, or a ``sampling.Profile`` with its own knobs.
     """
@@ -124,8 +135,9 @@ class Sampler:
         set_(self, "mag_filter", mag)
         set_(self, "anisotropy", parse_enum(Anisotropy, self.anisotropy, "anisotropy"))
         ewa = self.ewa_max_texels
-        if isinstance(ewa, (bool, np.bool_)) or not isinstance(ewa, (int, np.integer)) or ewa < 1:
-            raise ValueError(f"ewa_max_texels: expected an integer >= 1, got {self.ewa_max_texels!r}")
+        integer = isinstance(ewa, (int, np.integer)) and not isinstance(ewa, (bool, np.bool_))
+        if not integer or not 1 <= ewa <= MAX_EWA_TEXELS:
+            raise ValueError(f"ewa_max_texels: expected an integer in [1, {MAX_EWA_TEXELS}], got {ewa!r}")
         set_(self, "ewa_max_texels", int(ewa))
         set_(self, "wrap_u", parse_enum(Wrap, self.wrap_u, "wrap_u"))
         set_(self, "wrap_v", parse_enum(Wrap, self.wrap_v, "wrap_v"))

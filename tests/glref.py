@@ -6,6 +6,8 @@ float64, wraps from Table 8.20, levels from §8.14.3, mip levels from the box fi
 
 import numpy as np
 
+from sampling.sampler import MAX_ANISOTROPY_PROBES
+
 MAX_LOD_BIAS = 16.0
 
 
@@ -131,6 +133,7 @@ def aniso_probe_plan(dx, dy, size, scheme, max_aniso, bias):
     maxAniso) (Pmin = 0: maxAniso), λ' = log2(Pmax/N); Vulkan: η = min(Pmax/Pmin, maxAniso), N = ceil(η),
     λ' = log2(Pmax/η); ellipse: Pmax, Pmin the singular values, the axis along the major one.
     """
+    max_aniso = min(max_aniso, MAX_ANISOTROPY_PROBES)  # the implementation's maximum degree
     ax, ay = dx * size, dy * size
     px, py = np.hypot(*ax), np.hypot(*ay)
     pmax, pmin = max(px, py), min(px, py)

@@ -1,0 +1,102 @@
+"""Work limits and extreme-but-finite arguments: capped probe counts, texel bounds, tiny directions.
+
+Each test pins one input that used to give a silently wrong or non-finite result; the hypothesis
+tests draw the whole class (any finite value of the argument) so the next member is caught too.
+docs/stability.md lists the limits.
+"""
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import sampling
+from sampling import Sampler, Texture
+from sampling.cube import CubeMap
+from sampling.sample_cube import sample_cube
+from sampling.sampler import MAX_ANISOTROPY_PROBES, MAX_EWA_TEXELS
+
+SETTINGS = settings(max_examples=25, deadline=None, derandomize=True,
+                    suppress_health_check=[HealthCheck.too_slow])  # fmt: skip
+SCHEMES = ["gl", "vulkan", "ellipse"]
+C0 = np.float32(0.7)
+
+
+def log_floats(lo_exp: float, hi_exp: float):
+    """Finite floats spread over orders of magnitude: 10**x, x in [lo_exp, hi_exp]."""
+    return st.floats(lo_exp, hi_exp).map(lambda x: float(10.0**x))
+
+
+# ---- max_anisotropy: a capped probe count, summed so that a constant stays constant ------------
+
+
+def _line_footprint(n: int = 4) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Lookups whose minor axis is 0: every scheme takes max_anisotropy probes (before the cap)."""
+    uv = np.tile(np.array([[0.3, 0.4]], np.float32), (n, 1))
+    dx = np.tile(np.array([[0.5, 0.0]], np.float32), (n, 1))
+    return uv, dx, np.zeros_like(dx)
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+@pytest.mark.parametrize("max_aniso", [2.0**31, 2.0**40, 1e7, 3.0e38])
+def test_probe_count_is_capped_and_a_constant_stays_constant(scheme, max_aniso):
+    """N >= 2^31 wrapped to −2^31 (colour −0.0); N = 1e7 summed 1e7 float32 probes (0.634 for 0.7)."""
+    tex = Texture(np.full((64, 64, 1), C0))
+    uv, dx, dy = _line_footprint()
+    got, st_ = sampling.sample(tex, Sampler(max_anisotropy=max_aniso, anisotropy=scheme), uv, dx, dy, stats=True)
+    assert (st_.probes == MAX_ANISOTROPY_PROBES).all()
+    np.testing.assert_allclose(got, C0, rtol=1e-6, atol=0)
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_cube_probe_count_is_capped(scheme):
+    cube = CubeMap(np.full((6, 16, 16, 1), C0))
+    d = np.array([[1.0, 0.2, 0.3]], np.float32)
+    ddx = np.array([[0.0, 0.5, 0.0]], np.float32)
+    got, st_ = sample_cube(cube, Sampler(max_anisotropy=2.0**40, anisotropy=scheme), d, ddx, np.zeros_like(ddx),
+                           stats=True)  # fmt: skip
+    assert (st_.probes == MAX_ANISOTROPY_PROBES).all()
+    np.testing.assert_allclose(got, C0, rtol=1e-6, atol=0)
+
+
+@SETTINGS
+@given(max_aniso=log_floats(0.0, 38.5), scheme=st.sampled_from(SCHEMES), minor=st.sampled_from([0.0, 1e-6, 0.01]),
+       seed=st.integers(0, 2**32 - 1))  # fmt: skip
+def test_any_max_anisotropy_gives_a_bounded_probe_count(max_aniso, scheme, minor, seed):
+    """Property: for every finite max_anisotropy, 1 <= N <= the cap and a constant texture stays constant."""
+    rng = np.random.default_rng(seed)
+    tex = Texture(np.full((32, 32, 1), C0))
+    n = 3
+    ang = rng.uniform(0, 2 * np.pi, n)
+    dx = (np.stack([np.cos(ang), np.sin(ang)], -1) * 0.5).astype(np.float32)
+    dy = (np.stack([-np.sin(ang), np.cos(ang)], -1) * minor).astype(np.float32)
+    uv = rng.uniform(-3, 3, (n, 2)).astype(np.float32)
+    got, st_ = sampling.sample(tex, Sampler(max_anisotropy=max_aniso, anisotropy=scheme), uv, dx, dy, stats=True)
+    assert ((st_.probes >= 1) & (st_.probes <= MAX_ANISOTROPY_PROBES)).all()
+    np.testing.assert_allclose(got, C0, rtol=1e-6, atol=0)
+
+
+# ---- ewa_max_texels: an integer the kernels can hold ----------------------------------------------
+
+
+@pytest.mark.parametrize("value", [2**31, 2**32, 2**40, MAX_EWA_TEXELS + 1])
+def test_ewa_max_texels_beyond_the_limit_is_rejected(value):
+    """2^32 and 2^40 wrapped to 32 bits (NaN for every lookup), 2^31 to a negative bound (the last level)."""
+    with pytest.raises(ValueError, match=rf"^ewa_max_texels: expected an integer in \[1, {MAX_EWA_TEXELS}\]"):
+        Sampler(min_filter="ewa", ewa_max_texels=value)
+    with pytest.raises(ValueError, match="^filter: .*ewa_max_texels: "):  # the scene file's filter dict
+        from sampling.scene.render import sampler_overrides
+
+        sampler_overrides({"min_filter": "ewa", "ewa_max_texels": value})
+
+
+def test_ewa_max_texels_at_the_limit_works_in_both_kernels():
+    rng = np.random.default_rng(5)
+    s = Sampler(min_filter="ewa", ewa_max_texels=MAX_EWA_TEXELS)
+    tex = Texture(np.full((16, 16), C0))
+    uv = rng.random((4, 2)).astype(np.float32)
+    d = np.tile(np.array([[0.3, 0.0]], np.float32), (4, 1))
+    np.testing.assert_allclose(sampling.sample(tex, s, uv, d, d[:, ::-1].copy()), C0, rtol=1e-6)
+    cube = CubeMap(np.full((6, 8, 8, 1), C0))
+    dirs = rng.normal(size=(4, 3)).astype(np.float32)
+    np.testing.assert_allclose(sample_cube(cube, s, dirs, d[:, [0, 1, 1]], d[:, [1, 0, 1]]), C0, rtol=1e-6)
