@@ -18,8 +18,10 @@ from __future__ import annotations
 
 import functools
 
+import numpy as np
 import warp as wp
 
+FLT_MAX = float(np.finfo(np.float32).max)  # exactly a float32: survives Warp's float32 closure constants
 
 @functools.cache
 def footprint_funcs(F):
@@ -29,7 +31,8 @@ def footprint_funcs(F):
         A namespace-like tuple ``(ellipse_axes,)``; ``ellipse_axes(ux, vx, uy, vy)`` returns
         ``(major, minor, dir_u, dir_v)``: the semi-axis lengths (major >= minor >= 0, in texels) and
         the unit direction of the major axis in texel space. A zero Jacobian gives (0, 0, 1, 0);
-        a non-finite entry gives the same zero footprint (callers flag it separately).
+        a non-finite entry gives the same zero footprint (callers flag it separately). In float32
+        the axes saturate at FLT_MAX (a footprint that large reads the last level anyway).
     """
 
     @wp.func
@@ -58,6 +61,15 @@ def footprint_funcs(F):
         m22 = b * b + d * d
         m12 = a * b + c * d
         theta = F(0.5) * wp.atan2(F(2.0) * m12, m11 - m22)
+        if wp.static(F == wp.float32):
+            # The major axis can reach sqrt(2)·FLT_MAX for derivatives the boundary accepts (each
+            # component below FLT_MAX texels): saturate there, as a footprint of FLT_MAX texels
+            # already reads the last level, instead of returning inf (NaN weights downstream).
+            big = wp.float64(FLT_MAX)
+            scale = wp.float64(s)
+            major_s = F(wp.min(wp.float64(major) * scale, big))
+            minor_s = F(wp.min(wp.float64(wp.min(minor, major)) * scale, big))
+            return major_s, minor_s, wp.cos(theta), wp.sin(theta)
         return major * s, wp.min(minor, major) * s, wp.cos(theta), wp.sin(theta)
 
     return (ellipse_axes,)

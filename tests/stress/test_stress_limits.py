@@ -16,7 +16,7 @@ from sampling.cube import CubeMap
 from sampling.sample_cube import sample_cube
 from sampling.sampler import MAX_ANISOTROPY_PROBES, MAX_EWA_TEXELS
 
-SETTINGS = settings(max_examples=25, deadline=None, derandomize=True,
+SETTINGS = settings(max_examples=40, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.too_slow])  # fmt: skip
 SCHEMES = ["gl", "vulkan", "ellipse"]
 C0 = np.float32(0.7)
@@ -100,3 +100,50 @@ def test_ewa_max_texels_at_the_limit_works_in_both_kernels():
     cube = CubeMap(np.full((6, 8, 8, 1), C0))
     dirs = rng.normal(size=(4, 3)).astype(np.float32)
     np.testing.assert_allclose(sample_cube(cube, s, dirs, d[:, [0, 1, 1]], d[:, [1, 0, 1]]), C0, rtol=1e-6)
+
+
+# ---- derivatives that pass validation give finite colours in range ------------------------------
+
+FLT_MAX = float(np.finfo(np.float32).max)
+FOOTPRINT_SAMPLERS = [Sampler(min_filter="ewa", max_anisotropy=16.0), Sampler(min_filter="sat"), Sampler()] + [
+    Sampler(max_anisotropy=16.0, anisotropy=s) for s in SCHEMES]  # fmt: skip
+
+
+def test_ewa_with_parallel_derivatives_near_flt_max_is_finite():
+    """Each component 0.7·FLT_MAX texels: the ellipse's major axis (1.4·FLT_MAX) overflowed to inf, NaN colours."""
+    tex = Texture(np.random.default_rng(1).random((64, 64)).astype(np.float32))
+    v = np.array([[0.7 * FLT_MAX / 64] * 2], np.float32)
+    got = sampling.sample(tex, Sampler(min_filter="ewa"), [[0.3, 0.4]], v, v)
+    assert np.isfinite(got).all()
+    last = tex.mipmaps().level(tex.mipmaps().num_levels - 1)  # a footprint this large reads the 1x1 level
+    np.testing.assert_allclose(got, last.reshape(1, -1), rtol=1e-5)
+
+
+@SETTINGS
+@given(sampler=st.sampled_from(FOOTPRINT_SAMPLERS), log_len=st.one_of(st.floats(-40, 39), st.floats(37.8, 38.6)),
+       ratio=st.one_of(st.just(1.0), st.floats(0, 1.5)),
+       parallel=st.booleans(), seed=st.integers(0, 2**32 - 1))  # fmt: skip
+def test_derivatives_that_pass_validation_give_finite_colours_in_range(sampler, log_len, ratio, parallel, seed):
+    """Property: derivatives of any length and shape up to the float32 limit are rejected (naming the
+    argument) or give finite colours within the texels' range."""
+    rng = np.random.default_rng(seed)
+    data = rng.random((16, 24, 2)).astype(np.float32)
+    tex = Texture(data)
+    n = 4
+    ang = rng.uniform(0, 2 * np.pi, n)
+    rot = np.stack([np.cos(ang), np.sin(ang)], -1)
+    length = 10.0**log_len / 24
+    dx = rot * length
+    dy = dx * ratio if parallel else np.stack([-rot[:, 1], rot[:, 0]], -1) * length * ratio
+    with np.errstate(over="ignore", under="ignore"):
+        dx, dy = dx.astype(np.float32), dy.astype(np.float32)
+    if not (np.isfinite(dx).all() and np.isfinite(dy).all()):
+        return
+    uv = rng.uniform(-2, 3, (n, 2)).astype(np.float32)
+    try:
+        got = sampling.sample(tex, sampler, uv, dx, dy)
+    except ValueError as exc:
+        assert str(exc).startswith(("duv_dx: ", "duv_dy: "))
+        return
+    assert np.isfinite(got).all()
+    assert got.min() >= data.min() - 1e-5 and got.max() <= data.max() + 1e-5
