@@ -24,6 +24,10 @@ from typing import Any
 
 import warp as wp
 
+# The largest |∂s| or |∂t| (face widths per pixel) a lookup uses, 2^64: squares stay finite in
+# float32 texel space for any face size, and λ >= 64 − MAX_TEXTURE_LOD_BIAS is past every level.
+FACE_DERIVATIVE_MAX = 2.0**64
+
 
 @functools.cache
 def cube_funcs(F: Any) -> Any:
@@ -129,6 +133,15 @@ def cube_funcs(F: Any) -> Any:
         inv = wp.float64(0.5) / (ma * ma)
         ds = (ama * wp.float64(da[0]) - wp.float64(a[0]) * dama) * inv
         dt = (ama * wp.float64(da[1]) - wp.float64(a[1]) * dama) * inv
+        # A tiny direction with ordinary derivatives gives ∂(s, t) far beyond float32 (1e-20 and
+        # 1e20: 1e40 face widths per pixel), which the filters then turned into NaN. Scale the
+        # vector (its direction kept) down to FACE_DERIVATIVE_MAX: λ >= 64 − 16 (bias) there,
+        # beyond the last level of any cube map, so the lookup reads what the exact one does.
+        m = wp.max(wp.abs(ds), wp.abs(dt))
+        if m > wp.float64(FACE_DERIVATIVE_MAX):
+            k = wp.float64(FACE_DERIVATIVE_MAX) / m
+            ds = ds * k
+            dt = dt * k
         return vec2(F(ds), F(dt))
 
     @wp.func

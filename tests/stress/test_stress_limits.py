@@ -147,3 +147,49 @@ def test_derivatives_that_pass_validation_give_finite_colours_in_range(sampler, 
         return
     assert np.isfinite(got).all()
     assert got.min() >= data.min() - 1e-5 and got.max() <= data.max() + 1e-5
+
+
+# ---- cube maps: tiny or huge directions with any derivatives --------------------------------------
+
+CUBE_SAMPLERS = [Sampler(min_filter="ewa", max_anisotropy=16.0), Sampler()] + [
+    Sampler(max_anisotropy=16.0, anisotropy=s) for s in SCHEMES]  # fmt: skip
+
+
+def _cube(seed: int = 3) -> tuple[CubeMap, np.ndarray]:
+    faces = np.random.default_rng(seed).random((6, 16, 16, 3)).astype(np.float32)
+    return CubeMap(faces), faces
+
+
+@pytest.mark.parametrize("sampler", CUBE_SAMPLERS, ids=["ewa", "trilinear", *SCHEMES])
+@pytest.mark.parametrize(
+    "d,ddx,ddy",
+    [((-1e-38, 1e-38, 0.0), (0.0, 0.0, 0.0), (0.3, -0.7, 0.2)),
+     ((1e-20, 1e-20, 1e-20), (1e20, 1e20, 1e20), (1e20, -1e20, 3e19))],
+    ids=["tiny_dir", "tiny_dir_huge_derivatives"],
+)  # fmt: skip
+def test_cube_tiny_directions_with_large_derivatives_are_finite(sampler, d, ddx, ddy):
+    """∂(s, t) = ∂dir / |ma| overflowed float32 (1e37-1e40 face widths): NaN colours; float64 was fine."""
+    cube, faces = _cube()
+    args = [np.array([v], np.float32) for v in (d, ddx, ddy)]
+    got = sample_cube(cube, sampler, *args)
+    want = sample_cube(cube, sampler, *args, precision="float64")
+    assert np.isfinite(got).all() and faces.min() <= got.min() and got.max() <= faces.max()
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-5)
+
+
+@SETTINGS
+@given(sampler=st.sampled_from(CUBE_SAMPLERS), dir_exp=st.floats(-38, 38), d_exp=st.floats(-38, 38),
+       seed=st.integers(0, 2**32 - 1))  # fmt: skip
+def test_cube_any_direction_and_derivative_scale_gives_finite_colours(sampler, dir_exp, d_exp, seed):
+    """Property: directions and derivatives of any float32 scale (independently) give colours in range."""
+    rng = np.random.default_rng(seed)
+    cube, faces = _cube()
+    n = 4
+    d, ddx, ddy = rng.normal(size=(3, n, 3))
+    with np.errstate(over="ignore", under="ignore"):
+        d = (d * 10.0**dir_exp).astype(np.float32)
+        ddx, ddy = ((g * 10.0**d_exp).astype(np.float32) for g in (ddx, ddy))
+    ddy[0] = 0.0
+    got = sample_cube(cube, sampler, d, ddx, ddy)
+    assert np.isfinite(got).all()
+    assert faces.min() - 1e-6 <= got.min() and got.max() <= faces.max() + 1e-6
