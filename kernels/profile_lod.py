@@ -30,6 +30,12 @@ def log2_table() -> np.ndarray:
     return np.log2(1.0 + np.arange(257) / 256.0).astype(np.float32)
 
 
+# What the drivers' bit-level log2 reads from +inf (exponent field 255 − 127, mantissa 1.0): a ρ or
+# ρ² that overflows float32 (|d|·size beyond ~1.8e19 for ρ²) gives λ = 64 (ρ², llvmpipe) or 128
+# (ρ, softpipe), beyond every level, instead of −inf (level 0).
+INF_BITS_EXPONENT = 128
+
+
 @functools.cache
 def make_float_bits_funcs(F: type) -> SimpleNamespace:
     """``exponent(x) -> int`` = floor(log2 x) exactly, and ``mantissa(x, e) -> F`` = x / 2^e, for x > 0.
@@ -111,8 +117,9 @@ def make_profile_lod_funcs(F: type, rho: str, log2: str) -> SimpleNamespace:
     ``lod_base(dx, dy, size, table) -> F`` (λbase), ``exponent_level(dx, dy, size) -> int`` and
     ``lod_from_rho(rho, table) -> F`` (λbase of a given ρ).
 
-    ``table`` is the :func:`log2_table` array (read only by ``log2="table"``). Zero or non-finite ρ
-    gives −inf, as the foundation's ``lod_base`` does.
+    ``table`` is the :func:`log2_table` array (read only by ``log2="table"``). Zero or NaN ρ gives
+    −inf, as the foundation's ``lod_base`` does; a ρ (ρ²) that overflowed to +inf gives the
+    drivers' log2 of +inf's bits (``INF_BITS_EXPONENT``).
     """
     if log2 not in LOG2_MODES:
         raise ValueError(f"log2: expected one of {LOG2_MODES}, got {log2!r}")
@@ -133,8 +140,10 @@ def make_profile_lod_funcs(F: type, rho: str, log2: str) -> SimpleNamespace:
         @wp.func
         def lod_base(dx: V2, dy: V2, size: V2, table: wp.array(dtype=F)) -> F:
             r2 = rho2_f(dx, dy, size)
-            if not (r2 > F(0.0) and wp.isfinite(r2)):
+            if not r2 > F(0.0):  # zero or NaN
                 return F(-wp.inf)
+            if not wp.isfinite(r2):
+                return F(INF_BITS_EXPONENT) * F(0.5)
             e = bits.exponent(r2)
             return (F(e - 1) + bits.mantissa(r2, e)) * F(0.5)
 
@@ -143,8 +152,10 @@ def make_profile_lod_funcs(F: type, rho: str, log2: str) -> SimpleNamespace:
         @wp.func
         def lod_base(dx: V2, dy: V2, size: V2, table: wp.array(dtype=F)) -> F:
             r = rho_f(dx, dy, size)
-            if not (r > F(0.0) and wp.isfinite(r)):
+            if not r > F(0.0):
                 return F(-wp.inf)
+            if not wp.isfinite(r):
+                return F(INF_BITS_EXPONENT) + table[0]
             e = bits.exponent(r)
             index = int(wp.floor((bits.mantissa(r, e) - F(1.0)) * F(256.0) + F(0.5)))
             return F(e) + table[wp.clamp(index, 0, 256)]
@@ -158,6 +169,8 @@ def make_profile_lod_funcs(F: type, rho: str, log2: str) -> SimpleNamespace:
             return wp.log2(r)
         if wp.static(log2 == "piecewise"):
             r2 = r * r
+            if not wp.isfinite(r2):
+                return F(INF_BITS_EXPONENT) * F(0.5)
             e2 = bits.exponent(r2)
             return (F(e2 - 1) + bits.mantissa(r2, e2)) * F(0.5)
         e = bits.exponent(r)
@@ -167,8 +180,10 @@ def make_profile_lod_funcs(F: type, rho: str, log2: str) -> SimpleNamespace:
     @wp.func
     def exponent_level(dx: V2, dy: V2, size: V2) -> int:
         r2 = rho2_f(dx, dy, size)
-        if not (r2 > F(1.0) and wp.isfinite(r2)):
+        if not r2 > F(1.0):
             return 0
+        if not wp.isfinite(r2):
+            return (INF_BITS_EXPONENT + 1) // 2
         return (bits.exponent(r2) + 1) // 2
 
     return SimpleNamespace(lod_base=lod_base, exponent_level=exponent_level, lod_from_rho=lod_from_rho)

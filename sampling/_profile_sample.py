@@ -37,7 +37,7 @@ def sample_profiled(texture, sampler, uv: np.ndarray, duv_dx, duv_dy, lod, stats
     from sampling.kernels.profile_lod import log2_table, profile_lod_kernel
     from sampling.kernels.profile_sample2d import profile_sample_kernel
     from sampling.kernels.sample2d import scalar_type
-    from sampling.sample import LookupOutputs, explicit_lod
+    from sampling.sample import LookupOutputs, derivative_arrays, explicit_lod
 
     prof: Profile = sampler.profile
     if uses_footprint_filter(sampler, duv_dx is not None):
@@ -67,10 +67,7 @@ def sample_profiled(texture, sampler, uv: np.ndarray, duv_dx, duv_dy, lod, stats
 
     level_in = output_array((n if exponent else 1,), np.int32)
     if grads:
-        dx = _validate.coordinate_array(duv_dx, "duv_dx", last_dim=2, dtype=dtype)
-        dy = _validate.coordinate_array(duv_dy, "duv_dy", last_dim=2, dtype=dtype)
-        _validate.matching_shape(dx, "duv_dx", shape + (2,), "uv")
-        _validate.matching_shape(dy, "duv_dy", shape + (2,), "uv")
+        dx, dy = derivative_arrays(texture, shape, duv_dx, duv_dy, dtype)
         per_quad = prof.per_quad_lod and len(shape) >= 2
         if prof.per_quad_lod and not per_quad:
             # A flat list of samples (e.g. a scene's visible pixels) has no 2x2 quads; scenes get the
@@ -133,17 +130,14 @@ def _driver_ewa(texture, sampler, uv, duv_dx, duv_dy, stats: bool, precision: st
     from sampling._buffers import to_warp
     from sampling.kernels.profile_ewa import softpipe_ewa_kernel, weight_lut
     from sampling.kernels.profile_lod import log2_table
-    from sampling.sample import LookupOutputs
+    from sampling.sample import LookupOutputs, derivative_arrays
 
     if precision != "float32":
         raise ValueError("precision: the drivers' EWA profiles reproduce their float32 arithmetic only")
     f = np.float32
     uv = _validate.coordinate_array(uv, "uv", last_dim=2, dtype=f)
-    dx = _validate.coordinate_array(duv_dx, "duv_dx", last_dim=2, dtype=f)
-    dy = _validate.coordinate_array(duv_dy, "duv_dy", last_dim=2, dtype=f)
-    _validate.matching_shape(dx, "duv_dx", uv.shape, "uv")
-    _validate.matching_shape(dy, "duv_dy", uv.shape, "uv")
     shape, n = uv.shape[:-1], uv.size // 2
+    dx, dy = derivative_arrays(texture, shape, duv_dx, duv_dy, f)
     chain = texture.mipmaps()
     storage = chain.storage(chain.num_levels, precision, device)
     bias = effective_bias(sampler.profile, sampler.lod_bias, True)

@@ -193,3 +193,68 @@ def test_cube_any_direction_and_derivative_scale_gives_finite_colours(sampler, d
     got = sample_cube(cube, sampler, d, ddx, ddy)
     assert np.isfinite(got).all()
     assert faces.min() - 1e-6 <= got.min() and got.max() <= faces.max() + 1e-6
+
+
+# ---- profiles: hugely minified footprints read the last level; derivatives are checked ------------
+
+DRIVER_PROFILES = ["llvmpipe", "softpipe", "hw8"]
+
+
+def _levels_texture(size: int = 64) -> Texture:
+    """Every level a different constant (level k = (k + 1) / 8, in [0, 1] for hw8's unorm output)."""
+    from sampling.mipmap import level_sizes
+
+    levels = [np.full((h, w, 1), (k + 1.0) / 8, np.float32) for k, (w, h) in enumerate(level_sizes(size, size))]
+    return Texture(levels[0], mip_levels=levels[1:])
+
+
+@pytest.mark.parametrize("profile", ["llvmpipe", "softpipe"])
+@pytest.mark.parametrize("magnitude", [5e17, 1e20, 1e30, 5e36])
+def test_profiles_read_the_last_level_when_hugely_minified(profile, magnitude):
+    """llvmpipe's ρ² overflowed float32 from |d| = 5e17 on 64² (λ = −inf, clamped to −1000: level 0)."""
+    tex = _levels_texture()
+    q = tex.mipmaps().num_levels - 1
+    d = np.array([[magnitude, 0.0], [magnitude, magnitude]], np.float32)
+    uv = np.full((2, 2), 0.3, np.float32)
+    got, st_ = sampling.sample(tex, Sampler(profile=profile), uv, d, d[:, ::-1].copy(), stats=True)
+    assert (st_.lod >= q).all(), st_.lod
+    np.testing.assert_allclose(got, (q + 1.0) / 8, rtol=1e-6)
+
+
+@pytest.mark.parametrize("profile", DRIVER_PROFILES)
+def test_profiled_lookups_check_derivatives_in_texel_units(profile):
+    tex = Texture(np.zeros((23, 37)))
+    d = np.array([[1e37, 0.0]], np.float32)  # 1e37 · 37 texels > 3.4e38
+    with pytest.raises(ValueError, match="^duv_dx: .*exceeds the float32 range"):
+        sampling.sample(tex, Sampler(profile=profile), [[0.5, 0.5]], d, np.zeros((1, 2), np.float32))
+
+
+@SETTINGS
+@given(profile=st.sampled_from(DRIVER_PROFILES), log_len=st.floats(-30, 38.5), ratio=st.floats(0, 1),
+       seed=st.integers(0, 2**32 - 1))  # fmt: skip
+def test_profile_lambda_follows_the_spec_at_every_scale(profile, log_len, ratio, seed):
+    """Property: a profile's λ is the spec's within its approximations (ρ up to 1 level, log2 < 0.1), or
+    both are past the last level; the colour is then the last level's."""
+    rng = np.random.default_rng(seed)
+    tex = _levels_texture()
+    q = tex.mipmaps().num_levels - 1
+    n = 4
+    ang = rng.uniform(0, 2 * np.pi, n)
+    rot = np.stack([np.cos(ang), np.sin(ang)], -1)
+    dx = (rot * 10.0**log_len / 64).astype(np.float32)
+    dy = (np.stack([-rot[:, 1], rot[:, 0]], -1) * 10.0**log_len / 64 * ratio).astype(np.float32)
+    uv = rng.uniform(-2, 3, (n, 2)).astype(np.float32)
+    shape = (1, n, 2)  # a 1xN grid (hw8's per-quad λ needs one)
+    args = [a.reshape(shape) for a in (uv, dx, dy)]
+    try:
+        got, st_ = sampling.sample(tex, Sampler(profile=profile), *args, stats=True)
+    except ValueError as exc:
+        assert str(exc).startswith(("duv_dx: ", "duv_dy: "))
+        return
+    _, spec = sampling.sample(tex, Sampler(), *args, stats=True)
+    beyond = spec.lod >= q + 1
+    assert (st_.lod[beyond] >= q).all()
+    np.testing.assert_allclose(got[beyond], (q + 1.0) / 8, rtol=0, atol=0.51 / 255)  # hw8: 8-bit output
+    if profile != "hw8":  # hw8's per-quad λ is the quad's first sample's
+        near = ~beyond & (spec.lod > -20)
+        assert (np.abs(st_.lod[near] - spec.lod[near]) <= 1.1).all()
