@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from sampling.sampler import Filter
+
 TWO_PI = 2.0 * np.pi
 
 
@@ -231,6 +233,36 @@ class SphereMap(_EnvImage):
     """A GL sphere map (S, S, C); texels outside the unit disc are never the nearest to a direction."""
 
 
+def _project_scaled(project, d: np.ndarray, derivs: tuple) -> tuple[np.ndarray, list[np.ndarray]]:
+    """``project(d, derivs)`` for directions of any length, as the cube path does it.
+
+    |d|² overflows float64 from |d| ~ 1e154 and underflows below ~1e-154 (another direction's
+    colour): d is divided by its largest component first, and each derivative by its own (the
+    projected derivative is linear in g and of degree −1 in d, so the ratio is applied last).
+    ∂(u, v) longer than ``FACE_DERIVATIVE_MAX`` per pixel (a tiny direction with an ordinary
+    derivative) is scaled down to it, its direction kept: λ is past the last level either way.
+    """
+    from sampling.kernels.cube import FACE_DERIVATIVE_MAX
+
+    m = np.max(np.abs(d), axis=-1, keepdims=True)
+    m = np.where(m > 0, m, 1.0)
+    unit, ratios = [], []
+    for g in derivs:
+        mg = np.max(np.abs(g), axis=-1, keepdims=True)
+        unit.append(g / np.where(mg > 0, mg, 1.0))
+        with np.errstate(over="ignore"):
+            ratios.append(mg / m)
+    uv, duv = project(d / m, tuple(unit))
+    scaled = []
+    for dv, ratio in zip(duv, ratios, strict=True):
+        length = np.linalg.norm(dv, axis=-1, keepdims=True)
+        safe = np.where(length > 0, length, 1.0)
+        with np.errstate(over="ignore", invalid="ignore"):
+            factor = np.where(length * ratio > FACE_DERIVATIVE_MAX, FACE_DERIVATIVE_MAX / safe, ratio)
+            scaled.append(np.where(length > 0, dv * factor, 0.0))
+    return uv, scaled
+
+
 def _sample_env(env: _EnvImage, project, sampler, direction, ddir_dx, ddir_dy, lod, stats, precision, device):
     from sampling import _validate
     from sampling.cubeface import check_directions
@@ -245,10 +277,12 @@ def _sample_env(env: _EnvImage, project, sampler, direction, ddir_dx, ddir_dy, l
         for g, name in zip(derivs, ("ddir_dx", "ddir_dy"), strict=True):
             _validate.matching_shape(g, name, d.shape, "direction")
     zero = ~np.any(d != 0, axis=-1)
-    uv, duv = project(np.where(zero[..., None], 1.0, d), derivs)
-    res = sample(
-        env.texture, env.sampler_for(sampler), uv, *duv, lod=lod, stats=stats, precision=precision, device=device
-    )
+    env_sampler = env.sampler_for(sampler)
+    if not derivs and env_sampler.min_filter in (Filter.EWA, Filter.SAT):
+        name = env_sampler.min_filter.name.lower()
+        raise ValueError(f"ddir_dx: min_filter={name!r} needs the derivatives ddir_dx, ddir_dy")
+    uv, duv = _project_scaled(project, np.where(zero[..., None], 1.0, d), derivs)
+    res = sample(env.texture, env_sampler, uv, *duv, lod=lod, stats=stats, precision=precision, device=device)
     colours = res[0] if stats else res
     colours[zero] = 0.0
     return res

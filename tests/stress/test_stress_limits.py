@@ -258,3 +258,55 @@ def test_profile_lambda_follows_the_spec_at_every_scale(profile, log_len, ratio,
     if profile != "hw8":  # hw8's per-quad λ is the quad's first sample's
         near = ~beyond & (spec.lod > -20)
         assert (np.abs(st_.lod[near] - spec.lod[near]) <= 1.1).all()
+
+
+# ---- lat-long and sphere maps: any direction length ----------------------------------------------
+
+ENV_KINDS = ["latlong", "sphere"]
+
+
+def _env(kind: str):
+    from sampling.envmap import LatLongMap, SphereMap
+
+    data = np.random.default_rng(8).random((16, 32 if kind == "latlong" else 16, 3)).astype(np.float32)
+    if kind == "latlong":
+        return LatLongMap(data), sampling.sample_latlong
+    return SphereMap(data), sampling.sample_sphere
+
+
+@pytest.mark.parametrize("kind", ENV_KINDS)
+@pytest.mark.parametrize("scale", [1e-300, 1e-310, 1e160, 1e300])
+def test_env_maps_give_the_same_colour_at_any_direction_length(kind, scale):
+    """|d| <= 1e-300 (squares underflow to 0) or >= 1e160 (overflow): another direction's colour."""
+    env, lookup = _env(kind)
+    rng = np.random.default_rng(4)
+    d = rng.normal(size=(16, 3))
+    g = rng.normal(size=(16, 3)) * 0.01
+    want = lookup(env, None, d, g, g[:, ::-1].copy())
+    np.testing.assert_allclose(lookup(env, None, d * scale, g * scale, g[:, ::-1] * scale), want, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(lookup(env, None, d * scale), lookup(env, None, d), rtol=0, atol=1e-6)
+
+
+@SETTINGS
+@given(kind=st.sampled_from(ENV_KINDS), scale_exp=st.floats(-300, 307), seed=st.integers(0, 2**32 - 1))
+def test_env_lookups_depend_on_the_direction_only(kind, scale_exp, seed):
+    """Property: scaling a direction and its derivatives together changes nothing (down to 1e-300:
+    float64 denormals below that are other directions)."""
+    env, lookup = _env(kind)
+    rng = np.random.default_rng(seed)
+    d = rng.normal(size=(4, 3))
+    g = rng.normal(size=(4, 3)) * 0.02
+    k = 10.0**scale_exp
+    got = lookup(env, None, d * k, g * k, g[:, ::-1] * k)
+    np.testing.assert_allclose(got, lookup(env, None, d, g, g[:, ::-1].copy()), rtol=0, atol=1e-6)
+
+
+@pytest.mark.parametrize("kind", ENV_KINDS)
+def test_env_errors_name_the_callers_arguments(kind):
+    """The 2D lookup's messages named duv_dx, which a lat-long caller never passed."""
+    env, lookup = _env(kind)
+    with pytest.raises(ValueError, match="^ddir_dx: min_filter='ewa' needs the derivatives"):
+        lookup(env, Sampler(min_filter="ewa"), [[0.0, 0.0, 1.0]])
+    tiny = np.array([[1e-300, 0.0, 1e-300]])
+    got = lookup(env, None, tiny, [[1e10, 1e10, 0.0]], [[0.0, 1e10, 1e10]])  # a huge footprint: finite
+    assert np.isfinite(got).all()
