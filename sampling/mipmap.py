@@ -73,7 +73,10 @@ def downsample(level: np.ndarray, filter: str = "box") -> np.ndarray:
     """The next mip level of ``level`` (H, W, C), computed in float64, returned as float32."""
     axis_filter = _AXIS_FILTERS[filter]
     x = level.astype(np.float64)
-    return axis_filter(axis_filter(x, 1), 0).astype(np.float32)
+    # Lanczos rings past its input (negative lobes): near FLT_MAX that is beyond float32, so the
+    # level saturates at ±FLT_MAX instead of holding inf. The box filter never overshoots.
+    flt_max = np.finfo(np.float32).max
+    return np.clip(axis_filter(axis_filter(x, 1), 0), -flt_max, flt_max).astype(np.float32)
 
 
 @dataclass(frozen=True)

@@ -147,6 +147,10 @@ class Sampler:
             border = ()
         if len(border) != 4 or not all(math.isfinite(c) for c in border):
             raise ValueError(f"border_color: expected 4 finite floats (RGBA), got {self.border_color!r}")
+        flt_max = float(np.finfo(np.float32).max)
+        if any(abs(c) > flt_max for c in border):  # the kernels hold it as float32: inf there
+            raise ValueError(f"border_color: expected 4 finite floats within the float32 range (±{flt_max:g}), "
+                             f"got {self.border_color!r}")  # fmt: skip
         set_(self, "border_color", border)
         for name in ("lod_bias", "min_lod", "max_lod", "max_anisotropy"):
             value = getattr(self, name)

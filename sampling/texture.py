@@ -61,6 +61,10 @@ def to_linear_float(data: object, name: str, color_space: str | None) -> np.ndar
     if color_space == "srgb":
         colour = values.shape[2] if values.shape[2] <= 2 else 3
         values[..., :colour] = srgb_to_linear(values[..., :colour])
+        if values.size and not np.abs(values).max() <= np.finfo(np.float32).max:  # float texels above ~1.2e16
+            largest = float(np.abs(data[..., :colour]).max())
+            raise ValueError(f"{name}: sRGB decoding of texel values up to {largest:g} exceeds the float32 range "
+                             "(sRGB float values above about 1.2e16 decode beyond 3.4e38)")  # fmt: skip
     return np.ascontiguousarray(values, dtype=np.float32)
 
 

@@ -21,6 +21,9 @@ def vector(name: str, value: object, length: int = 3) -> tuple[float, ...]:
     return tuple(number(f"{name}[{k}]", v) for k, v in enumerate(value))
 
 
+FLT_MAX = float(np.finfo(np.float32).max)
+
+
 def number(name: str, value: object) -> float:
     """A finite real number (bools are rejected: ``true`` in a scene file is a mistake)."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
@@ -28,6 +31,14 @@ def number(name: str, value: object) -> float:
     if not math.isfinite(float(value)):
         raise ValueError(f"{name}: must be finite, got {value}")
     return float(value)
+
+
+def radiance(name: str, value: object) -> float:
+    """A finite number that the renderer's float32 images can hold (|value| <= FLT_MAX)."""
+    v = number(name, value)
+    if abs(v) > FLT_MAX:
+        raise ValueError(f"{name}: {v:g} is beyond the float32 range (±{FLT_MAX:g}) the renderer's images hold")
+    return v
 
 
 def positive(name: str, value: object) -> float:
@@ -63,6 +74,8 @@ def nonzero_vector(name: str, value: object) -> np.ndarray:
 def color(name: str, value: object) -> tuple[float, float, float]:
     """A linear RGB colour: three finite numbers >= 0."""
     c = vector(name, value, 3)
+    for k, v in enumerate(c):
+        radiance(f"{name}[{k}]", v)
     if min(c) < 0.0:
         raise ValueError(f"{name}: colour components must be >= 0, got {c}")
     return c  # type: ignore[return-value]

@@ -83,7 +83,7 @@ class Environment:
     def __post_init__(self) -> None:
         if not isinstance(self.source, str) or not self.source:
             raise TypeError(f"source: expected 'sky' or a file path, got {self.source!r}")
-        object.__setattr__(self, "intensity", _checks.number("intensity", self.intensity))
+        object.__setattr__(self, "intensity", _checks.radiance("intensity", self.intensity))
         object.__setattr__(self, "fallback_color", _checks.color("fallback_color", self.fallback_color))
 
 

@@ -310,3 +310,55 @@ def test_env_errors_name_the_callers_arguments(kind):
     tiny = np.array([[1e-300, 0.0, 1e-300]])
     got = lookup(env, None, tiny, [[1e10, 1e10, 0.0]], [[0.0, 1e10, 1e10]])  # a huge footprint: finite
     assert np.isfinite(got).all()
+
+
+# ---- finite values beyond float32: rejected (user values) or saturated (filter overshoot) ---------
+
+BEYOND = [1e39, -1e39, 1e300]
+
+
+@pytest.mark.parametrize("value", BEYOND)
+def test_border_color_beyond_float32_is_rejected(value):
+    with pytest.raises(ValueError, match=r"^border_color: expected 4 finite floats.*float32 range"):
+        Sampler(border_color=(value, 0.0, 0.0, 1.0))
+
+
+@pytest.mark.parametrize("value", [1e17, 1e20, 3e38])
+def test_srgb_float_texels_that_decode_beyond_float32_are_rejected(value):
+    """((x + 0.055)/1.055)^2.4 of 1e20 is 1e48: inf texels."""
+    data = np.full((2, 2, 3), 0.5, np.float32)
+    data[0, 0, 0] = value
+    with pytest.raises(ValueError, match=r"^data: sRGB decoding .*float32 range"):
+        Texture(data, color_space="srgb")
+    data[0, 0, 0] = 1e16  # decodes to 1.5e38: still finite
+    assert np.isfinite(Texture(data, color_space="srgb").data).all()
+
+
+@pytest.mark.parametrize(
+    "make",
+    [lambda v: sampling.scene.materials.Mirror(tint=(v, 1.0, 1.0)),
+     lambda v: sampling.scene.materials.Diffuse(albedo=(0.5, v, 0.5)),
+     lambda v: sampling.scene.materials.ColorBackground(color=(0.0, 0.0, v)),
+     lambda v: sampling.scene.materials.Environment(intensity=v),
+     lambda v: sampling.scene.materials.Environment(fallback_color=(v, 0.0, 0.0))],
+    ids=["tint", "albedo", "background", "intensity", "fallback_color"],
+)  # fmt: skip
+def test_scene_values_beyond_float32_are_rejected(make):
+    """The renderer's float32 images turned 1e39 into inf pixels."""
+    import sampling.scene.materials  # noqa: F401 - the lambdas above reach it as an attribute
+
+    with pytest.raises(ValueError, match=r"^(tint|albedo|color|intensity|fallback_color)(\[\d\])?: .*float32 range"):
+        make(1e39)
+    make(1e30)  # large but representable: accepted
+
+
+@SETTINGS
+@given(exp=st.floats(30, 308), sign=st.sampled_from([1.0, -1.0]), seed=st.integers(0, 2**32 - 1))
+def test_lanczos_levels_stay_finite_for_any_float32_texels(exp, sign, seed):
+    """Property: Lanczos ringing past FLT_MAX saturates there; the levels stay finite."""
+    rng = np.random.default_rng(seed)
+    flt_max = np.finfo(np.float32).max
+    data = (np.clip(rng.choice([-1.0, 1.0], (16, 16)) * sign * 10.0**exp, -flt_max, flt_max)).astype(np.float32)
+    chain = Texture(data).mipmaps("lanczos")
+    for k in range(chain.num_levels):
+        assert np.isfinite(chain.level(k)).all()
