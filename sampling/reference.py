@@ -72,12 +72,26 @@ def wrap_index(i: np.ndarray, n: int, mode: str) -> tuple[np.ndarray, np.ndarray
     raise ValueError(f"wrap: unknown wrap mode {mode!r}; valid: {list(WRAPS)}")
 
 
+def _one_period(u: np.ndarray, mode: str) -> np.ndarray:
+    """A coordinate addressing the same texels as ``u`` under ``mode``, small enough for int64 indices.
+
+    |u|·W beyond 9.2e18 overflowed the int64 texel index. Reducing is exact in float64: u − floor(u)
+    (and u − 2·floor(u/2)) of any float is representable, and every |u| > 2 of a clamping mode
+    clamps to the same edge (or border) texels as ±2.
+    """
+    if mode == "repeat":
+        return u - np.floor(u)
+    if mode == "mirrored_repeat":
+        return u - 2.0 * np.floor(u * 0.5)
+    return np.clip(u, -2.0, 2.0)
+
+
 def bilinear_level0(level0: np.ndarray, uv: np.ndarray, wrap=("repeat", "repeat"), border=None) -> np.ndarray:
     """GL LINEAR on level 0 in float64: (N, 2) uv -> (N, C) values."""
     h, w, c = level0.shape
     border = np.zeros(c) if border is None else np.asarray(border, float)[:c]
-    x = uv[:, 0] * w - 0.5
-    y = uv[:, 1] * h - 0.5
+    x = _one_period(uv[:, 0], wrap[0]) * w - 0.5
+    y = _one_period(uv[:, 1], wrap[1]) * h - 0.5
     i0 = np.floor(x).astype(np.int64)
     j0 = np.floor(y).astype(np.int64)
     a = (x - i0)[:, None]

@@ -362,3 +362,41 @@ def test_lanczos_levels_stay_finite_for_any_float32_texels(exp, sign, seed):
     chain = Texture(data).mipmaps("lanczos")
     for k in range(chain.num_levels):
         assert np.isfinite(chain.level(k)).all()
+
+
+# ---- the reference model at any coordinate --------------------------------------------------------
+
+REF_WRAPS = ["repeat", "mirrored_repeat", "clamp_to_edge", "clamp_to_border", "mirror_clamp_to_edge"]
+
+
+def _equivalent_coordinate(u: np.ndarray, wrap: str) -> np.ndarray:
+    """A small coordinate that addresses the same texels as u under ``wrap`` (exact in float64)."""
+    if wrap == "repeat":
+        return u - np.floor(u)
+    if wrap == "mirrored_repeat":
+        return u - 2 * np.floor(u / 2)
+    return np.clip(u, -2.0, 2.0)
+
+
+@pytest.mark.parametrize("wrap", REF_WRAPS)
+def test_reference_bilinear_at_huge_coordinates(wrap):
+    """|u|·W > 9.2e18 overflowed int64 texel indices: 3.7e30 for texels in [0, 1]."""
+    from sampling.reference import bilinear_level0
+
+    data = np.random.default_rng(6).random((8, 16, 2))
+    u = np.array([1e19 + 2048.0, -3e30, 1.5e300, -7.25e18, 0.3])
+    uv = np.stack([u, np.full_like(u, 0.4)], -1)
+    got = bilinear_level0(data, uv, (wrap, wrap), border=(0.25, 0.5))
+    small = np.stack([_equivalent_coordinate(u, wrap), uv[:, 1]], -1)
+    np.testing.assert_allclose(got, bilinear_level0(data, small, (wrap, wrap), border=(0.25, 0.5)), rtol=0, atol=1e-12)
+
+
+@SETTINGS
+@given(wrap=st.sampled_from(REF_WRAPS), u=st.floats(-1e300, 1e300), v=st.floats(-1e300, 1e300))
+def test_reference_bilinear_stays_in_the_texel_range(wrap, u, v):
+    """Property: the reference's bilinear lookup is a convex combination of texels (and border) anywhere."""
+    from sampling.reference import bilinear_level0
+
+    data = np.random.default_rng(7).random((5, 7, 1))
+    got = bilinear_level0(data, np.array([[u, v]]), (wrap, wrap), border=(0.5,))
+    assert np.isfinite(got).all() and min(data.min(), 0.5) - 1e-12 <= got.min() <= got.max() <= 1.0
