@@ -78,3 +78,36 @@ def texel_scaled(arr: np.ndarray, name: str, size: int) -> None:
             raise ValueError(
                 f"{name}: |derivative| {worst:g} times the texture size {size} exceeds the {arr.dtype} range"
             )
+
+
+def flag(value: object, name: str) -> bool:
+    """Check that ``value`` is True or False (NumPy bools too)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name}: expected True or False, got {value!r}")
+    return bool(value)
+
+
+def warp_device(device: object) -> None:
+    """Check that Warp knows ``device`` ("cpu", "cuda:0", None for the default).
+
+    Warp's own message does not say which argument it is about.
+    """
+    import warp as wp
+
+    from sampling._warp import init_warp
+
+    init_warp()
+    try:
+        wp.get_device(device)
+    except (ValueError, RuntimeError, TypeError) as exc:
+        raise ValueError(f"device: {exc}") from None
+
+
+def existing_file(path: str) -> None:
+    """Check that ``path`` names a regular file (a folder is not "not found": it says so)."""
+    import os
+
+    if os.path.isdir(path):
+        raise FileNotFoundError(f"path: {path} is a folder, not an image file")
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"path: no such file: {path}")

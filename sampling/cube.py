@@ -96,6 +96,9 @@ class CubeMap:
         items = _face_list(faces, "faces")
         explicit: list[list[np.ndarray]] = [[] for _ in range(6)]
         if mip_levels is not None:
+            if not isinstance(mip_levels, (list, tuple)):
+                kind = type(mip_levels).__name__
+                raise TypeError(f"mip_levels: expected a list of arrays (6, S_k, S_k, C), got {kind}")
             for k, level in enumerate(mip_levels):
                 level_faces = _face_list(level, f"mip_levels[{k}]")
                 for f in range(6):

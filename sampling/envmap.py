@@ -271,6 +271,8 @@ def _sample_env(env: _EnvImage, project, sampler, direction, ddir_dx, ddir_dy, l
     d = check_directions(direction, "direction")
     if (ddir_dx is None) != (ddir_dy is None):
         raise ValueError("ddir_dx, ddir_dy: give both derivatives or neither")
+    if ddir_dx is not None and lod is not None:
+        raise ValueError("lod: give either lod or the derivatives ddir_dx/ddir_dy, not both")
     derivs = ()
     if ddir_dx is not None:
         derivs = (check_directions(ddir_dx, "ddir_dx"), check_directions(ddir_dy, "ddir_dy"))

@@ -62,6 +62,9 @@ class Footprint:
 def _level0_size(texture) -> tuple[int, int]:
     """(W, H) of level 0 from a Texture, or from a ``(W, H)`` pair."""
     if isinstance(texture, tuple | list) and len(texture) == 2:
+        for v in texture:  # int() would truncate 2.5 to 2
+            if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
+                raise TypeError(f"texture: a (width, height) pair needs integers, got {tuple(texture)!r}")
         width, height = int(texture[0]), int(texture[1])
     else:
         try:
@@ -71,6 +74,8 @@ def _level0_size(texture) -> tuple[int, int]:
             raise TypeError(f"texture: expected a Texture or a (width, height) pair, got {kind}") from None
     if width < 1 or height < 1:
         raise ValueError(f"texture: size must be positive, got {width}x{height}")
+    if max(width, height) > 2**31 - 1:
+        raise ValueError("texture: size must be below 2**31 texels per axis")
     return width, height
 
 

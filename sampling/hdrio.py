@@ -33,8 +33,9 @@ def read_hdr(path: str | os.PathLike) -> np.ndarray:
     """
     path = os.fspath(path)
     kind = _kind(path)
-    if not os.path.isfile(path):
-        raise FileNotFoundError(f"path: no such file: {path}")
+    from sampling import _validate
+
+    _validate.existing_file(path)
     try:
         if kind == "hdr":
             import imagecodecs

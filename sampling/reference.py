@@ -26,6 +26,8 @@ mean and ``stderr`` the standard error of that mean (std / sqrt(replicates), max
 
 from __future__ import annotations
 
+import math
+import numbers
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -173,6 +175,57 @@ def _estimate(evaluate_xy, pixels, nxy, pixel_filter, replicates, rng):
     return np.stack(results)
 
 
+def _integer(value: object, name: str, lowest: int, what: str = "") -> int:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{name}: expected an integer{what}, got {value!r}")
+    if value < lowest:
+        raise ValueError(f"{name}: expected an integer >= {lowest}{what}, got {value}")
+    return int(value)
+
+
+def _positive_real(value: object, name: str) -> float:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name}: expected a number > 0, got {value!r}")
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{name}: expected a finite number > 0, got {value!r}")
+    return float(value)
+
+
+def _pair(value: object, name: str) -> tuple:
+    if isinstance(value, (str, bytes)) or not isinstance(value, (tuple, list)) or len(value) != 2:
+        raise TypeError(f"{name}: expected a pair, got {value!r}")
+    return tuple(value)
+
+
+def _check_reference_args(uv_fn, shape, pixel_filter, samples, samples_per_texel, replicates, target_error,
+                          max_rounds, wrap, border_color, seed, signal_size) -> None:  # fmt: skip
+    """The checks of :func:`reference`'s arguments; every message starts with the argument's name."""
+    if not callable(uv_fn):
+        raise TypeError(f"uv_fn: expected a function (x, y) -> uv, got {type(uv_fn).__name__}")
+    for v in _pair(shape, "shape"):
+        _integer(v, "shape", 1, " (height, width)")
+    if pixel_filter not in ("box", "gaussian"):
+        raise ValueError(f"pixel_filter: expected 'box' or 'gaussian', got {pixel_filter!r}")
+    _integer(samples, "samples", 16, " (strata per axis: at least 16 are required)")
+    _positive_real(samples_per_texel, "samples_per_texel")
+    _integer(replicates, "replicates", 2, " (at least 2 are needed for a standard error)")
+    if target_error is not None:
+        _positive_real(target_error, "target_error")
+    _integer(max_rounds, "max_rounds", 1)
+    for mode in _pair(wrap, "wrap"):
+        if mode not in WRAPS:
+            raise ValueError(f"wrap: unknown wrap mode {mode!r}; valid: {list(WRAPS)}")
+    if border_color is not None:
+        from sampling import _validate
+
+        border = _validate.coordinate_array(border_color, "border_color", last_dim=None, dtype=np.float64)
+        if border.ndim != 1 or not 1 <= border.size <= 4:
+            raise ValueError(f"border_color: expected 1 to 4 numbers (one per channel), got {border_color!r}")
+    _integer(seed, "seed", 0)
+    for v in _pair(signal_size, "signal_size"):
+        _integer(v, "signal_size", 1, " (width, height)")
+
+
 def reference(
     source,
     uv_fn: UVFunction,
@@ -212,17 +265,8 @@ def reference(
     Returns:
         A :class:`Reference`.
     """
-    if pixel_filter not in ("box", "gaussian"):
-        raise ValueError(f"pixel_filter: expected 'box' or 'gaussian', got {pixel_filter!r}")
-    if samples < 16:
-        raise ValueError(f"samples: at least 16 strata per axis are required, got {samples}")
-    if replicates < 2:
-        raise ValueError(f"replicates: at least 2 are needed for a standard error, got {replicates}")
-    if len(shape) != 2 or min(shape) < 1:
-        raise ValueError(f"shape: expected (height, width) >= 1, got {shape}")
-    for mode in wrap:
-        if mode not in WRAPS:
-            raise ValueError(f"wrap: unknown wrap mode {mode!r}; valid: {list(WRAPS)}")
+    _check_reference_args(uv_fn, shape, pixel_filter, samples, samples_per_texel, replicates, target_error,
+                          max_rounds, wrap, border_color, seed, signal_size)  # fmt: skip
     if isinstance(source, Procedural):
         texel_size = signal_size
 

@@ -16,7 +16,6 @@ import numpy as np
 from sampling import _validate
 from sampling._buffers import from_warp, output_array, to_warp
 from sampling._launch import parallel_launch
-from sampling._warp import init_warp
 from sampling.sampler import Sampler
 from sampling.texture import Texture
 
@@ -215,13 +214,8 @@ def sample(
         raise ValueError("duv_dx, duv_dy: give both derivatives or neither")
     if duv_dx is not None and lod is not None:
         raise ValueError("lod: give either lod or the derivatives duv_dx/duv_dy, not both")
-    if not isinstance(stats, (bool, np.bool_)):
-        raise TypeError(f"stats: expected True or False, got {stats!r}")
-    init_warp()
-    try:
-        wp.get_device(device)
-    except (ValueError, RuntimeError) as exc:  # Warp's message does not say which argument
-        raise ValueError(f"device: {exc}") from None
+    _validate.flag(stats, "stats")
+    _validate.warp_device(device)
     if not sampler.profile.is_spec:  # issue 8's implementation profiles
         from sampling._profile_sample import sample_profiled
 

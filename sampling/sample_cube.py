@@ -113,7 +113,9 @@ def sample_cube(
         raise NotImplementedError("sampler: min_filter='sat' is not implemented for cube maps yet")
     if not isinstance(seamless, (bool, np.bool_)):
         raise TypeError(f"seamless: expected a bool, got {type(seamless).__name__}")
+    _validate.flag(stats, "stats")
     _validate.choice(precision, "precision", PRECISIONS)
+    _validate.warp_device(device)
     if (ddir_dx is None) != (ddir_dy is None):
         raise ValueError("ddir_dx, ddir_dy: give both derivatives or neither")
     if ddir_dx is not None and lod is not None:

@@ -155,9 +155,16 @@ class Sampler:
         for name in ("lod_bias", "min_lod", "max_lod", "max_anisotropy"):
             value = getattr(self, name)
             # numbers.Real: NumPy scalars (np.float32(1.0), np.int64(2)) are numbers too; bools are not
-            if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real) or math.isnan(value):
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
                 raise ValueError(f"{name}: expected a number, got {value!r}")
-            set_(self, name, float(value))
+            try:
+                as_float = float(value)
+            except OverflowError:  # an int beyond the float range (10**400)
+                bits = abs(int(value)).bit_length()  # str() of a 5000-digit int raises
+                raise ValueError(f"{name}: expected a number within ±1.8e308, got an integer of {bits} bits") from None
+            if math.isnan(as_float):
+                raise ValueError(f"{name}: expected a number, got {value!r}")
+            set_(self, name, as_float)
         if not math.isfinite(self.lod_bias):
             raise ValueError(f"lod_bias: must be finite, got {self.lod_bias}")
         if self.min_lod > self.max_lod:

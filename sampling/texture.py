@@ -127,8 +127,9 @@ class Texture:
         import imageio.v3 as iio
 
         path = os.fspath(path)
-        if not os.path.isfile(path):
-            raise FileNotFoundError(f"path: no such file: {path}")
+        from sampling import _validate
+
+        _validate.existing_file(path)
         try:
             data = np.asarray(iio.imread(path))
         except Exception as exc:  # imageio raises many types for unreadable files
