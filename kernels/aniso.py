@@ -5,8 +5,9 @@ Schemes (``Anisotropy``), with Px = |dx|, Py = |dy| in level-0 texels, Pmax/Pmin
 - GL (ARB_texture_filter_anisotropic): N = min(ceil(Pmax / Pmin), floor(maxAniso)), λ' = log2(Pmax / N),
   probes along the longer derivative d.
 - VULKAN: η = min(Pmax / Pmin, maxAniso) (real), λ' = log2(Pmax / η), N = ceil(η), along d.
-- ELLIPSE: as GL with the exact ellipse axes (major, minor) for (Pmax, Pmin) and d = major * direction
-  (ratios within 1e-5 in float32, 1e-12 in float64, above an integer round down, so circles give N = 1).
+- ELLIPSE: as GL with the exact ellipse axes (major, minor) for (Pmax, Pmin) and d = major * direction,
+  decomposed in float64 in both precisions (ratios within 1e-12 above an integer round down, so circles
+  give N = 1, and float32 and float64 lookups take the same N).
 
 Pmin = 0 gives N = maxAniso (η = maxAniso), as Vulkan specifies. maxAniso is first clamped to
 ``MAX_ANISOTROPY_PROBES`` (GL lets an implementation clamp it to its own maximum), so N stays a
@@ -26,8 +27,28 @@ import warp as wp
 from sampling.kernels.footprint import footprint_funcs
 from sampling.kernels.lod import make_lod_funcs
 from sampling.kernels.sample2d import make_gl_filter, scalar_type
-from sampling.kernels.texel import vector_types
+from sampling.kernels.texel import make_reduce_func, vector_types
 from sampling.sampler import MAX_ANISOTROPY_PROBES, Anisotropy, Filter, Wrap
+
+RATIO_SLACK = 1e-12  # the ellipse scheme's float64 ratios within this above an integer round down
+
+
+@functools.cache
+def make_period_func(F: type, wrap: Wrap):
+    """``period(s) -> s'``: s reduced to one period for REPEAT / MIRRORED_REPEAT, else s itself.
+
+    The reduction (kernels/texel.py's, exact) moves s by whole periods, so every probe at s' + t·d
+    addresses the texels it would at s + t·d; clamping modes keep s, whose offsets may still reach
+    into the texture from outside.
+    """
+    if wrap in (Wrap.REPEAT, Wrap.MIRRORED_REPEAT):
+        return make_reduce_func(F, wrap)
+
+    @wp.func
+    def same(s: F) -> F:
+        return s
+
+    return same
 
 
 @functools.cache
@@ -38,17 +59,19 @@ def make_probe_plan(scheme: Anisotropy, precision: str):
     probe axis in the units of dx, dy and log2 ρ' is λ' before bias and clamps.
     """
     F = scalar_type(precision)
-    RATIO_SLACK = 1e-5 if precision == "float32" else 1e-12
     V2, _ = vector_types(F)
-    (ellipse_axes,) = footprint_funcs(F)
-    probe_cap = F(MAX_ANISOTROPY_PROBES)
+    # N is decided in float64 in both precisions, from the exact products of the (float32)
+    # derivatives and sizes (and the ellipse decomposed in float64): both precisions then see the
+    # same axis ratio and take the same N. A float32 ratio (and the ellipse's float32
+    # eigen-decomposition with its 1e-5 slack) disagreed with float64 just above integer ratios, by
+    # up to 7.8e-3 in colour.
+    (ellipse_axes64,) = footprint_funcs(wp.float64)
+    probe_cap = wp.float64(MAX_ANISOTROPY_PROBES)
 
     @wp.func
     def probe_plan(dx: V2, dy: V2, size: V2, max_aniso_asked: F):
         """(N, ρ' whose log2 is λ', probe axis d in uv units)."""
-        max_aniso = wp.min(max_aniso_asked, probe_cap)
-        ax = wp.cw_mul(dx, size)
-        ay = wp.cw_mul(dy, size)
+        max_aniso = wp.min(wp.float64(max_aniso_asked), probe_cap)
         # Products and squares in float64, exactly as lod.rho forms them: float32 squares overflow
         # past ~1.8e19 texels (N = maxAniso and λ' = max_lod instead of log2(Pmax / N)) and underflow
         # below ~1e-19.
@@ -58,30 +81,31 @@ def make_probe_plan(scheme: Anisotropy, precision: str):
         ay1 = wp.float64(dy[1]) * wp.float64(size[1])
         lx = ax0 * ax0 + ax1 * ax1
         ly = ay0 * ay0 + ay1 * ay1
-        pmax = F(wp.sqrt(wp.max(lx, ly)))
-        pmin = F(wp.sqrt(wp.min(lx, ly)))
+        pmax = wp.sqrt(wp.max(lx, ly))
+        pmin = wp.sqrt(wp.min(lx, ly))
         d = dx
         if ly > lx:
             d = dy
-        slack = F(0.0)
+        slack = wp.float64(0.0)
         if wp.static(scheme == Anisotropy.ELLIPSE):
-            major, minor, cu, cv = ellipse_axes(ax[0], ax[1], ay[0], ay[1])
+            major, minor, cu, cv = ellipse_axes64(ax0, ax1, ay0, ay1)
             pmax = major
             pmin = minor
-            d = V2(cu * major / size[0], cv * major / size[1])
-            slack = F(RATIO_SLACK)  # the eigen-decomposition rounds: a circle must not give N = 2
+            d = V2(F(cu * major / wp.float64(size[0])), F(cv * major / wp.float64(size[1])))
+            slack = wp.float64(RATIO_SLACK)  # the eigen-decomposition rounds: a circle must not give N = 2
+        one = wp.float64(1.0)
         if wp.static(scheme == Anisotropy.VULKAN):
             eta = max_aniso
-            if pmin > F(0.0):
+            if pmin > wp.float64(0.0):
                 eta = wp.min(pmax / pmin, max_aniso)
-            eta = wp.max(eta, F(1.0))
-            return int(wp.ceil(eta)), pmax / eta, d
+            eta = wp.max(eta, one)
+            return int(wp.ceil(eta)), F(pmax / eta), d
         cap = wp.floor(max_aniso)
         n = cap
-        if pmin > F(0.0):
+        if pmin > wp.float64(0.0):
             n = wp.min(wp.ceil(pmax / pmin - slack), cap)
-        n = wp.max(n, F(1.0))
-        return int(n), pmax / n, d
+        n = wp.max(n, one)
+        return int(n), F(pmax / n), d
 
     return probe_plan
 
@@ -108,6 +132,8 @@ def aniso_kernel(
     lod = make_lod_funcs(F)
     probe_plan = make_probe_plan(scheme, precision)
     gl_filter = make_gl_filter(F, min_filter, mag_filter, wrap_u, wrap_v)
+    period_u = make_period_func(F, wrap_u)
+    period_v = make_period_func(F, wrap_v)
 
     @wp.kernel(enable_backward=False, module="unique")
     def sample_aniso(
@@ -128,7 +154,9 @@ def aniso_kernel(
         start: int,
     ):
         tid = wp.tid() + start
-        p = uv[tid]
+        # One period first (exact): probes at uv + t·d were rounded at the magnitude of uv (1.9e-3
+        # at |uv| = 1e3), while the lookup itself only needs uv's texel-space position.
+        p = V2(period_u(uv[tid][0]), period_v(uv[tid][1]))
         dx = duv_dx[tid]
         dy = duv_dy[tid]
         lam = lod.clamp_lod(lod.lod_base(lod.rho(dx, dy, size)), params[0], params[1], params[2])
