@@ -20,7 +20,7 @@ from collections.abc import Callable
 import numpy as np
 
 from sampling.mipmap import level_sizes
-from sampling.sampler import Sampler
+from sampling.sampler import MAX_ANISOTROPY_PROBES, Sampler
 from sampling.stress import (
     TRILINEAR_ULP,
     StressCase,
@@ -36,7 +36,7 @@ ECCENTRICITIES = (1.0, 16.0, 1e3, 1e6, 1e12, math.inf)
 
 
 def _footprint_bound(
-    sampler: Sampler, uv_extent: float, d_extent: float, level_size: int, size: int = SIZE
+    sampler: Sampler, uv_extent: float, d_extent: float, level_size: int, size: int = SIZE, probes: int | None = None
 ) -> float:
     """The float32 bound in ulp(S) (S < 1) of one footprint case (docs/stability.md).
 
@@ -49,7 +49,7 @@ def _footprint_bound(
     if sampler.min_filter.name == "EWA":
         sums = 2 * 2 * sampler.ewa_max_texels
     else:
-        sums = sampler.max_anisotropy
+        sums = sampler.max_anisotropy if probes is None else probes
     delta = 2 * _ulp(uv_extent + d_extent)
     moved = 0.0 if level_size <= 1 else 4 * delta * level_size
     q = len(level_sizes(size, size)) - 1
@@ -84,6 +84,35 @@ def _footprint_case(sampler: Sampler, kind: str, value: float, n: int = 1500) ->
         dx, dy = _footprints(kind, n, rng, value)
         uv = rng.uniform(0, 1, (n, 2)).astype(np.float32)
         return StressInputs(_random_texture(9, SIZE, SIZE), sampler, uv, dx, dy)
+
+    return build
+
+
+def _large_uv_case(sampler: Sampler, magnitude: float, n: int = 1500) -> Callable[[], StressInputs]:
+    """Eccentricity-16 footprints at |uv| ∈ magnitude·[1, 2), both signs (repeat: reduced to one period)."""
+
+    def build() -> StressInputs:
+        rng = np.random.default_rng(zlib.crc32(repr((sampler, "large_uv", magnitude)).encode()))
+        dx, dy = _footprints("eccentricity", n, rng, 16.0)
+        uv = (rng.choice([-1.0, 1.0], (n, 2)) * magnitude * rng.uniform(1, 2, (n, 2))).astype(np.float32)
+        return StressInputs(_random_texture(9, SIZE, SIZE), sampler, uv, dx, dy)
+
+    return build
+
+
+def _ratio_case(sampler: Sampler, eps: float, n: int = 1400) -> Callable[[], StressInputs]:
+    """Orthogonal derivatives with |dx| / |dy| = k·(1 + eps), k = 2..15: N just above an integer."""
+
+    def build() -> StressInputs:
+        rng = np.random.default_rng(zlib.crc32(repr((sampler, "ratio", eps)).encode()))
+        ratios = np.resize(np.arange(2.0, 16.0), n) * (1 + eps)
+        minor = 2.0 ** rng.uniform(-1, 1, n) / SIZE
+        phi = rng.uniform(0, 2 * np.pi, n)
+        c, s = np.cos(phi), np.sin(phi)
+        dx = np.stack([c, s], -1) * (minor * ratios)[:, None]
+        dy = np.stack([-s, c], -1) * minor[:, None]
+        uv = rng.uniform(0, 1, (n, 2)).astype(np.float32)
+        return StressInputs(_random_texture(9, SIZE, SIZE), sampler, uv, dx.astype(np.float32), dy.astype(np.float32))
 
     return build
 
@@ -162,6 +191,24 @@ def filter_cases() -> list[StressCase]:
             cases.append(StressCase(f"{prefix}/larger_than_texture/{big:g}", group, f"|d| ≈ {big:g} textures",
                                     "ulp", _footprint_bound(s, 1.0, big, min(level_size, SIZE)),
                                     _footprint_case(s, "large", big)))  # fmt: skip
+    # Probes start from uv reduced to one period, so the position term is that of |uv| <= 1.
+    for name, s in [(scheme, Sampler(max_anisotropy=16.0, anisotropy=scheme)) for scheme in ("gl", "vulkan", "ellipse")
+                    ] + [("ewa", ewa)]:  # fmt: skip
+        group, prefix = ("ewa", "ewa") if name == "ewa" else ("aniso", f"aniso/{name}")
+        for m in (1e3, 1e4):
+            cases.append(StressCase(f"{prefix}/large_uv/{m:g}", group, f"|uv| ≈ {m:g}, repeat, {name}", "ulp",
+                                    _footprint_bound(s, 1.0, major, SIZE), _large_uv_case(s, m)))  # fmt: skip
+    for scheme in ("gl", "vulkan", "ellipse"):
+        s = Sampler(max_anisotropy=16.0, anisotropy=scheme)
+        for eps in (1e-7, 1e-6):
+            cases.append(StressCase(f"aniso/{scheme}/ratio=k(1+{eps:g})", "aniso",
+                                    f"|dx|/|dy| just above an integer k, {scheme}: the same N in both",
+                                    "ulp", _footprint_bound(s, 1.0, 30.0 / SIZE, SIZE),
+                                    _ratio_case(s, eps)))  # fmt: skip
+    capped = Sampler(max_anisotropy=2.0**40)
+    cases.append(StressCase("aniso/gl/max_anisotropy=2^40", "aniso", "probe count capped at 1024, float64 sums",
+                            "ulp", _footprint_bound(capped, 1.0, 32.0 / SIZE, SIZE, probes=MAX_ANISOTROPY_PROBES),
+                            _footprint_case(capped, "eccentricity", math.inf, n=200)))  # fmt: skip
     # 8-bit steps: the exact box mean vs the float32 lookup (float64 table, float32 coordinates)
     cases.append(StressCase("sat/4096x4096_uint8", "sat", "SAT box means near the far corner vs exact integer sums",
                             "q8", 0.01, None, measure=_sat_case()))  # fmt: skip

@@ -76,7 +76,8 @@ def _ratio_footprints(ratios: np.ndarray, rng, conjugate: bool = True) -> tuple[
     major = minor * ratios
     rot = np.stack([np.cos(ang), np.sin(ang)], -1)
     perp = np.stack([-rot[:, 1], rot[:, 0]], -1)
-    mix = rng.uniform(0, 2 * np.pi, (n, 1)) if conjugate else np.zeros((n, 1))  # dx, dy = J·(cos, sin), J·(−sin, cos): any pair of conjugate radii
+    # dx, dy = J·(cos, sin), J·(−sin, cos): any pair of conjugate radii of the same ellipse
+    mix = rng.uniform(0, 2 * np.pi, (n, 1)) if conjugate else np.zeros((n, 1))
     a, b = rot * major[:, None], perp * minor[:, None]
     dx = a * np.cos(mix) + b * np.sin(mix)
     dy = -a * np.sin(mix) + b * np.cos(mix)
