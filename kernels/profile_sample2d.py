@@ -7,6 +7,8 @@ Variants (each chosen when the kernel is built and part of its cache key; docs/p
   pre-pass computed from ρ²'s exponent (llvmpipe without bias or LOD clamps).
 - fixed-point filtering: bilinear weights round(w·2^b)/2^b and the mip fraction floor(f·2^b)/2^b,
   output rounded to ``output_bits``-bit unorm.
+- texel coordinates (``coords``): ``float32`` forms s·size − 1/2 in float32 on the unreduced s
+  under REPEAT, as softpipe does.
 - brilinear: levels blend only in a band of width 1/factor around λ = d + 1/2 (llvmpipe's
   lp_build_brilinear_lod); elsewhere one level is read, which is the taps it saves.
 
@@ -28,26 +30,83 @@ from sampling.sampler import Filter, Wrap
 
 
 @functools.cache
-def make_quantized_level_filter(F: type, linear: bool, wrap_u: Wrap, wrap_v: Wrap, weight_bits: int):
-    """As the foundation's level filter, with bilinear weights rounded to ``weight_bits`` fraction bits."""
-    if weight_bits == 0 or not linear:
+def make_axis_coord_func(F: type, wrap: Wrap, coords: str):
+    """``axis_coord(s, size, half) -> (i, alpha)`` along one axis under the profile's ``coords``.
+
+    ``"exact"``: the foundation's (s reduced, s·size − half formed in float64). ``"float32"`` under
+    REPEAT: softpipe's wrap_linear_repeat / wrap_nearest_repeat, u = s·size − half in float32 on
+    the unreduced s; the product is formed in float64 (exact) and rounded once, so no fused
+    multiply-add can skip that rounding. |u| >= 2^24 is an integer: reduced modulo size there
+    (alpha 0), so the index stays an int32. Other wraps keep the exact arithmetic (softpipe's
+    mirror and clamp wraps reduce or clamp first; measured against it).
+    """
+    tx = make_texel_funcs(F, wrap, wrap)
+    texel_coord, reduce_s = tx.texel_coord, tx.reduce_u
+    if coords == "exact" or wrap != Wrap.REPEAT:
+
+        @wp.func
+        def axis_coord(s: F, size: int, half: F):
+            return texel_coord(reduce_s(s), size, half)
+
+        return axis_coord
+
+    @wp.func
+    def axis_coord(s: F, size: int, half: F):
+        u = wp.float32(wp.float32(wp.float64(s) * wp.float64(size)) - wp.float32(half))
+        if not wp.isfinite(u):
+            return 0, F(0.0)
+        x = wp.float64(u)
+        if wp.abs(x) >= wp.float64(16777216.0):
+            return int(x - wp.float64(size) * wp.floor(x / wp.float64(size))), F(0.0)
+        fx = wp.floor(x)
+        return int(fx), F(x - fx)
+
+    return axis_coord
+
+
+@functools.cache
+def make_quantized_level_filter(F: type, linear: bool, wrap_u: Wrap, wrap_v: Wrap, weight_bits: int,
+                                coords: str = "exact"):  # fmt: skip
+    """As the foundation's level filter, with the profile's weight rounding and coordinates.
+
+    Bilinear weights are rounded to ``weight_bits`` fraction bits (0: exact) and texel coordinates
+    formed as ``coords`` says (:func:`make_axis_coord_func`).
+    """
+    plain = coords == "exact" or Wrap.REPEAT not in (wrap_u, wrap_v)
+    if plain and (weight_bits == 0 or not linear):
         return make_level_filter(F, linear, wrap_u, wrap_v)
     tx = make_texel_funcs(F, wrap_u, wrap_v)
     V4 = tx.V4
-    wrap_i, wrap_j, reduce_s, reduce_t = tx.wrap_u, tx.wrap_v, tx.reduce_u, tx.reduce_v
-    texel_coord = tx.texel_coord
+    wrap_i, wrap_j = tx.wrap_u, tx.wrap_v
+    coord_s = make_axis_coord_func(F, wrap_u, coords)
+    coord_t = make_axis_coord_func(F, wrap_v, coords)
     scale = float(2**weight_bits)
+    rounds = weight_bits > 0
+
+    if not linear:
+
+        @wp.func
+        def nearest_filter(
+            texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, s: F, t: F, border: V4
+        ):
+            lvl = levels[k]
+            iu, au = coord_s(s, lvl[1], F(0.0))
+            jv, av = coord_t(t, lvl[2], F(0.0))
+            return tx.fetch(texels, lvl, wrap_i(iu, lvl[1]), wrap_j(jv, lvl[2]), border), 1
+
+        return nearest_filter
 
     @wp.func
     def level_filter(texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, s: F, t: F, border: V4):
         lvl = levels[k]
         w = lvl[1]
         h = lvl[2]
-        i0, a = texel_coord(reduce_s(s), w, F(0.5))
-        j0, b = texel_coord(reduce_t(t), h, F(0.5))
-        # A weight of 1 after rounding moves the whole tap to the next texel, as fixed-point hardware does.
-        a = wp.floor(a * F(scale) + F(0.5)) / F(scale)
-        b = wp.floor(b * F(scale) + F(0.5)) / F(scale)
+        i0, a = coord_s(s, w, F(0.5))
+        j0, b = coord_t(t, h, F(0.5))
+        if wp.static(rounds):
+            # A weight of 1 after rounding moves the whole tap to the next texel, as fixed-point hardware does.
+            a = wp.floor(a * F(scale) + F(0.5)) / F(scale)
+            b = wp.floor(b * F(scale) + F(0.5)) / F(scale)
         i1 = wrap_i(i0 + 1, w)
         j1 = wrap_j(j0 + 1, h)
         i0 = wrap_i(i0, w)
@@ -124,14 +183,14 @@ def make_mip_blend_func(F: type, fraction_bits: int, brilinear: bool):
 def profile_sample_kernel(
     min_filter: Filter, mag_filter: Filter, wrap_u: Wrap, wrap_v: Wrap, precision: str, with_stats: bool,
     mip_rounding: str = "spec", weight_bits: int = 0, fraction_bits: int = 0, brilinear: bool = False,
-    output_bits: int = 0,
+    output_bits: int = 0, coords: str = "exact",
 ):
     """The lookup kernel of one sampler configuration under one set of profile variants."""
     F = scalar_type(precision)
     V2, V4 = vector_types(F)
     lod = make_lod_funcs(F)
-    mag = make_quantized_level_filter(F, mag_filter == Filter.LINEAR, wrap_u, wrap_v, weight_bits)
-    minf = make_quantized_level_filter(F, min_filter.texel_filter_is_linear, wrap_u, wrap_v, weight_bits)
+    mag = make_quantized_level_filter(F, mag_filter == Filter.LINEAR, wrap_u, wrap_v, weight_bits, coords)
+    minf = make_quantized_level_filter(F, min_filter.texel_filter_is_linear, wrap_u, wrap_v, weight_bits, coords)
     nearest_level = make_nearest_level_func(F, mip_rounding)
     blend = make_mip_blend_func(F, fraction_bits, brilinear)
     blends, mipmapped = min_filter.blends_levels, min_filter.uses_mipmaps

@@ -99,7 +99,7 @@ def sample_profiled(texture, sampler, uv: np.ndarray, duv_dx, duv_dy, lod, stats
     outputs = LookupOutputs(n, precision, device, "fii", stats)
     kernel = profile_sample_kernel(
         sampler.min_filter, sampler.mag_filter, sampler.wrap_u, sampler.wrap_v, precision, stats,
-        rounding, prof.weight_bits, prof.mip_fraction_bits, prof.brilinear > 0, prof.output_bits,
+        rounding, prof.weight_bits, prof.mip_fraction_bits, prof.brilinear > 0, prof.output_bits, prof.coords,
     )
     inputs = [
         storage.texels, storage.levels, storage.num_levels - 1,

@@ -24,6 +24,7 @@ ANISO_MODES = ("none", "softpipe", "llvmpipe")
 CUBE_RHO_MODES = ("face", "max_component")
 CUBE_CORNERS = ("mean", "across_s")
 CUBE_FACE_TIES = ("zyx", "xyz")
+COORD_MODES = ("exact", "float32")
 
 # llvmpipe applies TEXTURE_MAX_LOD in the shader only below this (lp_sampler_static_sampler_state:
 # max_lod < PIPE_MAX_TEXTURE_LEVELS - 1); its exponent shortcut for nearest mips needs no clamp at all.
@@ -65,6 +66,10 @@ class Profile:
             (GL) or ``"across_s"``, the texel across the s edge with t clamped (softpipe).
         cube_face_ties: which face a direction with two equal largest components takes: ``"zyx"``
             (z over y over x, Vulkan's rule and texsim's) or ``"xyz"`` (softpipe).
+        coords: texel-coordinate arithmetic under ``repeat``: ``"exact"`` (s reduced to one period,
+            s·size − 1/2 exact; spec, llvmpipe, hw8) or ``"float32"`` (s·size rounded to float32
+            and 1/2 subtracted in float32, no reduction: softpipe's wrap_*_repeat, whose bilinear
+            weights then move by up to half an ulp of s·size, ~5e-5 at |s| = 40 on a 37-wide level).
     """
 
     name: str = dataclasses.field(default="custom", compare=False)
@@ -82,12 +87,13 @@ class Profile:
     cube_rho: str = "face"
     cube_corner: str = "mean"
     cube_face_ties: str = "zyx"
+    coords: str = "exact"
 
     def __post_init__(self) -> None:
         for field, valid in (("rho", RHO_MODES), ("log2", LOG2_MODES),
                              ("mip_rounding", (*MIP_ROUNDINGS[:-1], "llvmpipe")), ("aniso", ANISO_MODES),
                              ("cube_rho", CUBE_RHO_MODES), ("cube_corner", CUBE_CORNERS),
-                             ("cube_face_ties", CUBE_FACE_TIES)):
+                             ("cube_face_ties", CUBE_FACE_TIES), ("coords", COORD_MODES)):
             if getattr(self, field) not in valid:
                 raise ValueError(f"{field}: unknown value {getattr(self, field)!r}; valid values are {valid}")
         for field in ("weight_bits", "mip_fraction_bits", "output_bits", "lod_bias_bits"):
@@ -116,7 +122,7 @@ PROFILES: dict[str, Profile] = {
                         aniso="llvmpipe"),
     "softpipe": Profile(name="softpipe", rho="max_abs", log2="table", mip_rounding="half_up",
                         bias_under_grad=False, lod_bias_bits=8, aniso="softpipe", cube_rho="max_component",
-                        cube_corner="across_s", cube_face_ties="xyz"),
+                        cube_corner="across_s", cube_face_ties="xyz", coords="float32"),
     "hw8": Profile(name="hw8", weight_bits=8, mip_fraction_bits=8, output_bits=8, per_quad_lod=True),
 }
 

@@ -80,7 +80,10 @@ WRAPS = {
 K_GRID = 2.0**-13  # ∂coord/∂x and the per-row slopes: multiples of this
 L_GRID = 2.0**-14  # per-row offsets
 TIE_OFFSET = 2.0**-15  # added to the origin: coordinates become odd multiples of 2^-15
-MAX_COORD = 8.0  # |coord| < 8: 18 significant bits, so coord·W is exact for W <= 64
+# |coord| < 512 on the 2^-15 grid: at most 24 significant bits, so the shader's coordinate is exact.
+# coord·W is then exact for power-of-two W <= 64 but not for 37 or 23 once |coord| >= 8: where the
+# drivers form texel coordinates in float32 (softpipe under repeat) that rounding is theirs to show.
+MAX_COORD = 512.0
 
 
 def quantize(x: np.ndarray | float, bits: int) -> np.ndarray:
@@ -143,7 +146,7 @@ class RowMapping:
             if not np.array_equal(a64, np.asarray(a32, dtype=np.float64)):
                 raise AssertionError(f"mapping {name} is not exact in float32; use fewer bits")
         if np.abs(coord).max() >= MAX_COORD or np.any(np.mod(coord, 2.0**-15) != 0):
-            raise AssertionError("coordinates must be multiples of 2^-15 below 8 in magnitude")
+            raise AssertionError(f"coordinates must be multiples of 2^-15 below {MAX_COORD:g} in magnitude")
         return coord, np.array(ddx), ddy
 
 

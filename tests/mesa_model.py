@@ -188,16 +188,24 @@ def _fetch(level: np.ndarray, i: np.ndarray, j: np.ndarray, border: np.ndarray) 
     return np.where(((i < 0) | (j < 0))[..., None], border, out)
 
 
+def _texel_space(s: np.ndarray, size: int, half: float, wrap: str, driver: str) -> np.ndarray:
+    """s·size − half: exact (float64), or softpipe's float32 product and difference under REPEAT
+    (its wrap_linear_repeat / wrap_nearest_repeat do not reduce s first; llvmpipe does)."""
+    if driver == "softpipe" and wrap == "repeat":
+        return (s.astype(f32) * f32(size)).astype(f32).astype(np.float64) - half  # both exact in float64
+    return s.astype(np.float64) * size - half
+
+
 def filter_level(level: np.ndarray, uv: np.ndarray, filt: str, wrap_s: str, wrap_t: str,
-                 border: np.ndarray) -> np.ndarray:
+                 border: np.ndarray, driver: str = "spec") -> np.ndarray:
     """NEAREST or LINEAR lookup of one level at normalised ``uv`` (..., 2), float64 result."""
     h, w = level.shape[:2]
-    su = uv[..., 0].astype(np.float64) * w
-    sv = uv[..., 1].astype(np.float64) * h
+    half = 0.0 if filt == "nearest" else 0.5
+    x = _texel_space(uv[..., 0], w, half, wrap_s, driver)
+    y = _texel_space(uv[..., 1], h, half, wrap_t, driver)
     if filt == "nearest":
-        i, j = np.floor(su).astype(int), np.floor(sv).astype(int)
+        i, j = np.floor(x).astype(np.int64), np.floor(y).astype(np.int64)
         return _fetch(level, _wrap(i, w, wrap_s), _wrap(j, h, wrap_t), border)
-    x, y = su - 0.5, sv - 0.5
     i0, j0 = np.floor(x).astype(int), np.floor(y).astype(int)
     a, b = (x - i0)[..., None], (y - j0)[..., None]
     i1, j1 = _wrap(i0 + 1, w, wrap_s), _wrap(j0 + 1, h, wrap_t)
@@ -217,10 +225,11 @@ def sample(levels, uv, ddx, ddy, *, min_filter="linear_mipmap_linear", mag_filte
     img_min = min_filter.split("_")[0]
     out = np.zeros(uv.shape[:-1] + (4,))
     if np.any(magnify):
-        out[magnify] = filter_level(levels[0], uv[magnify], mag_filter, wrap_s, wrap_t, border)
+        out[magnify] = filter_level(levels[0], uv[magnify], mag_filter, wrap_s, wrap_t, border, driver)
     for k, level in enumerate(levels):
         for lvl, wgt in ((l0, 1 - frac), (l1, frac)):
             mask = ~magnify & (lvl == k) & (wgt > 0)
             if np.any(mask):
-                out[mask] += wgt[mask][:, None] * filter_level(level, uv[mask], img_min, wrap_s, wrap_t, border)
+                out[mask] += wgt[mask][:, None] * filter_level(level, uv[mask], img_min, wrap_s, wrap_t, border,
+                                                               driver)
     return out

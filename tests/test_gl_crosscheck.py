@@ -7,8 +7,10 @@ non-anisotropic filters, max abs error <= 1e-5 for llvmpipe and <= 1e-6 for soft
 
 The cases: perspective ground planes at 45, 60, 70 and 85 degrees (rotated in texture space),
 magnification and an affine minification, all six GL filters, every wrap mode, LOD bias and
-clamps, a 64x64 and a non-power-of-two 37x23 texture. Kernels compiled: about 9 lookup kernels
-and 2 LOD pre-passes per profile (cached by Warp after the first run).
+clamps, a 64x64 and a non-power-of-two 37x23 texture; and magnification and a 60 degree plane at
+|uv| from 10 to 300 (repeat, mirrored_repeat, clamp_to_edge), where s·37 rounds in float32.
+Kernels compiled: about 9 lookup kernels and 2 LOD pre-passes per profile (cached by Warp after
+the first run).
 """
 
 import functools
@@ -62,6 +64,15 @@ def cases() -> list[tuple[str, gh.GLCase]]:
             for name, mapping in (("plane70", planes[70]), ("magnify", magnify)):
                 out.append((f"{tex_name} {name} {ws}/{wt}", gh.GLCase(
                     tex, mapping, wrap_s=ws, wrap_t=wt, border_color=(0.25, 0.5, 0.75, 1.0))))
+        # Far from [0, 1]: |uv| from 10 to 300, where s·37 is no longer exact in float32
+        for origin in ((9.3, -10.7), (-40.2, 33.9), (-300.7, 211.3)):
+            far = {"magnify": gh.affine_mapping(SIZE, origin, (1 / 256, 1 / 1024), (-1 / 1024, 1 / 256)),
+                   "plane60": gh.ground_plane_mapping(SIZE, 60, 2.0, origin=origin, yaw=(0.8, 0.6))}
+            for name, mapping in far.items():
+                for wrap in ("repeat", "mirrored_repeat", "clamp_to_edge"):
+                    for flt, mag in (("linear_mipmap_linear", "linear"), ("nearest_mipmap_nearest", "nearest")):
+                        out.append((f"{tex_name} {name} at {origin} {wrap} {flt}", gh.GLCase(
+                            tex, mapping, min_filter=flt, mag_filter=mag, wrap_s=wrap, wrap_t=wrap)))
         for kw in ({"lod_bias": 0.3}, {"lod_bias": -0.7}, {"min_lod": 0.75, "max_lod": 2.5}):
             for flt in ("linear_mipmap_linear", "nearest_mipmap_nearest"):
                 label = " ".join(f"{k}={v}" for k, v in kw.items())

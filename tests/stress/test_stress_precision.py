@@ -110,3 +110,25 @@ def test_probe_count_is_the_same_in_both_precisions(scheme, k, log_eps, seed):
     _, st32 = sampling.sample(TEX, FILTERS[scheme], uv, dx, dy, stats=True)
     _, st64 = sampling.sample(TEX, FILTERS[scheme], uv, dx, dy, stats=True, precision="float64")
     np.testing.assert_array_equal(st32.probes, st64.probes)
+
+
+# ---- profiles: the drivers' own coordinate arithmetic ---------------------------------------------
+
+
+def test_softpipe_forms_repeat_coordinates_in_float32():
+    """softpipe computes s·size − 1/2 in float32 on the unreduced s: at |uv| = 300 on a 37-wide level
+    its bilinear weights move by 4e-4 from the exact ones (Mesa cross-check: tests/test_gl_crosscheck.py)."""
+    import gl_harness as gh
+    import mesa_model
+
+    rng = np.random.default_rng(3)
+    levels = [rng.random((23, 37, 4), dtype=np.float32)]
+    uv, dx, dy = gh.affine_mapping(16, (-300.7, 211.3), (1 / 256, 1 / 1024), (-1 / 1024, 1 / 256)).coordinates()
+    tex = Texture(levels[0])
+    for prof, want_close in (("softpipe", True), ("llvmpipe", False)):
+        got = sampling.sample(tex, Sampler(profile=prof), *(a.astype(np.float32) for a in (uv, dx, dy)))
+        model = mesa_model.sample(levels, uv, dx, dy, driver="softpipe")
+        err = float(np.abs(got - model).max())
+        assert (err <= 1e-6) if want_close else (err > 1e-5), (prof, err)
+    with pytest.raises(ValueError, match="^coords: unknown value"):
+        sampling.profile("softpipe", coords="float16")
