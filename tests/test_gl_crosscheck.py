@@ -213,6 +213,10 @@ def test_anisotropic_profiles_match_driver(driver):
                            lookup=lookup, max_anisotropy=aniso, lod_bias=bias))
                 for lv in textures for tilt in (45, 70, 85) for aniso in (4.0, 16.0) for bias in (0.0, 0.5)
                 for lookup in lookups]
+    labelled += [(f"{lv[0].shape[1]}x{lv[0].shape[0]} plane70 aniso=16 at {origin} {lookup}",
+                  gh.GLCase(lv, gh.ground_plane_mapping(SIZE, 70, 2.0, origin=origin, yaw=(0.8, 0.6)),
+                            lookup=lookup, max_anisotropy=16.0))
+                 for lv in textures for origin in ((9.3, -10.7), (-40.2, 33.9)) for lookup in lookups]  # far out
     prof = sampling.profile(driver, bias_under_grad=True)
     worst = {}
     for (label, case), img in zip(labelled, gh.render(driver, [c for _, c in labelled]), strict=True):
