@@ -102,6 +102,29 @@ def _lod_scale(scale: float):
     return measure
 
 
+def _tiny_direction(sampler: Sampler):
+    """|d| from 1e-38 to 1e-20 with ordinary to huge derivatives (1e-2 to 1e20): ∂(s, t) far past float32."""
+
+    def measure() -> tuple[float, int, dict[str, float]]:
+        from sampling.cube import CubeMap
+        from sampling.sample_cube import sample_cube
+
+        rng = np.random.default_rng(4)
+        cube = CubeMap(rng.random((6, SIZE, SIZE, 3)).astype(np.float32))
+        n = 400
+        d, gx, gy = rng.normal(size=(3, n, 3))
+        with np.errstate(under="ignore", over="ignore"):
+            d = (d * 10.0 ** rng.uniform(-38, -20, (n, 1))).astype(np.float32)
+            gx, gy = ((g * 10.0 ** rng.uniform(-2, 20, (n, 1))).astype(np.float32) for g in (gx, gy))
+        c32 = sample_cube(cube, sampler, d, gx, gy).astype(np.float64)
+        c64 = sample_cube(cube, sampler, d, gx, gy, precision="float64")
+        if not np.isfinite(c32).all():
+            return float("inf"), n, {}
+        return float(np.abs(c32 - c64).max()) / _ulp(float(cube.faces.max())), n, {}
+
+    return measure
+
+
 def cube_cases() -> list[StressCase]:
     """The cube-map cases, in report order."""
     cases = []
@@ -118,6 +141,13 @@ def cube_cases() -> list[StressCase]:
     for scale in (1e-30, 1e-20, 1.0, 1e20, 1e30):
         cases.append(StressCase(f"cube/lod/x{scale:g}", "cube", f"λ of (d, ∂d)·{scale:g} (LOD pre-pass)",
                                 "lod_ulp", LOD_ULP, None, measure=_lod_scale(scale)))  # fmt: skip
+    # ∂(s, t) saturates at 2^64 face widths: the last level in both precisions; trilinear's bound
+    # plus the mean of up to 16 probes (aniso) or EWA's float64 sums rounded once.
+    for name, s in (("trilinear", Sampler()), ("aniso16", Sampler(max_anisotropy=16.0)),
+                    ("ewa", Sampler(min_filter="ewa", max_anisotropy=16.0))):  # fmt: skip
+        cases.append(StressCase(f"cube/tiny_dir/{name}", "cube", f"|d| 1e-38..1e-20, |∂d| 1e-2..1e20, {name}",
+                                "ulp", TRILINEAR_ULP + 8.0 * SIZE + 2.0 + 16.0, None,
+                                measure=_tiny_direction(s)))  # fmt: skip
     cases.append(StressCase("cube/zero_vector", "cube", "d = 0: zeros, no texel read", "ulp", 0.0, None,
                             measure=_zero_vector()))  # fmt: skip
     return cases
