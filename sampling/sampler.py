@@ -17,6 +17,15 @@ if TYPE_CHECKING:
 
 import numpy as np
 
+# The most probes one anisotropic lookup takes, whatever max_anisotropy asks (GL lets an
+# implementation clamp the degree to its MAX_TEXTURE_MAX_ANISOTROPY; hardware stops at 16). 1024
+# trilinear probes read at most 8192 texels, EWA's default bound twice over; the count must also
+# stay an int32 (2^31 probes wrapped to −2^31).
+MAX_ANISOTROPY_PROBES = 1024
+# The largest ewa_max_texels: texel counts are compared as float32 in the kernels, exact to 2^24
+# (a 4096² level), and the bound is passed as an int32.
+MAX_EWA_TEXELS = 1 << 24
+
 
 class Filter(enum.IntEnum):
     """Minification / magnification filters (GL 4.6 §8.14, §8.15)."""
@@ -95,9 +104,11 @@ class Sampler:
         min_lod: lower clamp of λ (GL's TEXTURE_MIN_LOD).
         max_lod: upper clamp of λ (GL's TEXTURE_MAX_LOD).
         max_anisotropy: EXT_texture_filter_anisotropic's maximum degree; 1 disables anisotropy.
-            For ``min_filter="ewa"`` it clamps the ellipse's eccentricity.
+            For ``min_filter="ewa"`` it clamps the ellipse's eccentricity. Anisotropic lookups take
+            at most ``MAX_ANISOTROPY_PROBES`` (1024) probes whatever the degree.
         anisotropy: probe scheme when ``max_anisotropy`` > 1: ``"gl"``, ``"vulkan"`` or ``"ellipse"``.
         ewa_max_texels: EWA's bound on texels visited per level; a lookup over it uses coarser levels.
+            At most ``MAX_EWA_TEXELS`` (2^24).
         profile: the implementation profile (``sampling.profiles``): ``"spec"`` (default, exact),
             ``"llvmpipe"``, ``"softpipe"``, ``"hw8"``, or a ``sampling.Profile`` with its own knobs.
     """
@@ -124,8 +135,9 @@ class Sampler:
         set_(self, "mag_filter", mag)
         set_(self, "anisotropy", parse_enum(Anisotropy, self.anisotropy, "anisotropy"))
         ewa = self.ewa_max_texels
-        if isinstance(ewa, (bool, np.bool_)) or not isinstance(ewa, (int, np.integer)) or ewa < 1:
-            raise ValueError(f"ewa_max_texels: expected an integer >= 1, got {self.ewa_max_texels!r}")
+        integer = isinstance(ewa, (int, np.integer)) and not isinstance(ewa, (bool, np.bool_))
+        if not integer or not 1 <= ewa <= MAX_EWA_TEXELS:
+            raise ValueError(f"ewa_max_texels: expected an integer in [1, {MAX_EWA_TEXELS}], got {ewa!r}")
         set_(self, "ewa_max_texels", int(ewa))
         set_(self, "wrap_u", parse_enum(Wrap, self.wrap_u, "wrap_u"))
         set_(self, "wrap_v", parse_enum(Wrap, self.wrap_v, "wrap_v"))
@@ -135,13 +147,24 @@ class Sampler:
             border = ()
         if len(border) != 4 or not all(math.isfinite(c) for c in border):
             raise ValueError(f"border_color: expected 4 finite floats (RGBA), got {self.border_color!r}")
+        flt_max = float(np.finfo(np.float32).max)
+        if any(abs(c) > flt_max for c in border):  # the kernels hold it as float32: inf there
+            raise ValueError(f"border_color: expected 4 finite floats within the float32 range (±{flt_max:g}), "
+                             f"got {self.border_color!r}")  # fmt: skip
         set_(self, "border_color", border)
         for name in ("lod_bias", "min_lod", "max_lod", "max_anisotropy"):
             value = getattr(self, name)
             # numbers.Real: NumPy scalars (np.float32(1.0), np.int64(2)) are numbers too; bools are not
-            if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real) or math.isnan(value):
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
                 raise ValueError(f"{name}: expected a number, got {value!r}")
-            set_(self, name, float(value))
+            try:
+                as_float = float(value)
+            except OverflowError:  # an int beyond the float range (10**400)
+                bits = abs(int(value)).bit_length()  # str() of a 5000-digit int raises
+                raise ValueError(f"{name}: expected a number within ±1.8e308, got an integer of {bits} bits") from None
+            if math.isnan(as_float):
+                raise ValueError(f"{name}: expected a number, got {value!r}")
+            set_(self, name, as_float)
         if not math.isfinite(self.lod_bias):
             raise ValueError(f"lod_bias: must be finite, got {self.lod_bias}")
         if self.min_lod > self.max_lod:
