@@ -2,13 +2,62 @@
 
 from __future__ import annotations
 
-import functools
+import os
+import re
+import sys
+import tempfile
+
+# Warp's native library prints this (C stdio, straight to file descriptor 2) from wp.init() on
+# every machine without libcuda, whether or not a CUDA device is ever used.
+_CUDA_DRIVER_NOTICE = re.compile(r"^Warp CUDA (warning|error).*(CUDA driver|libcuda)", re.IGNORECASE)
+_initialised = False
 
 
-@functools.cache
-def init_warp() -> None:
-    """Initialise Warp once, with only warnings logged (no banner on every call)."""
+def wants_cuda(device: object) -> bool:
+    """True when ``device`` names a CUDA device (``"cuda"``, ``"cuda:0"``, a Warp CUDA device)."""
+    if device is None:
+        return False
+    return str(getattr(device, "alias", device)).strip().lower().startswith("cuda")
+
+
+def init_warp(device: object = None) -> None:
+    """Initialise Warp once, with only warnings logged (no banner on every call).
+
+    Args:
+        device: the device the caller is about to use. Unless it is a CUDA device, Warp's notice
+            that no CUDA driver could be loaded is dropped: on a CPU-only machine it says nothing
+            the user asked about. Every other line Warp prints at initialisation is kept.
+    """
+    global _initialised
+    if _initialised:
+        return
     import warp as wp
 
     wp.config.log_level = wp.LOG_WARNING
-    wp.init()
+    if wants_cuda(device):
+        wp.init()
+    else:
+        _init_without_driver_notice(wp)
+    _initialised = True
+
+
+def _init_without_driver_notice(wp) -> None:
+    """``wp.init()`` with file descriptor 2 captured, and its output written back minus the notice."""
+    try:
+        saved = os.dup(2)
+    except OSError:  # no stderr descriptor at all: nothing to filter
+        wp.init()
+        return
+    sys.stderr.flush()
+    with tempfile.TemporaryFile() as captured:
+        os.dup2(captured.fileno(), 2)
+        try:
+            wp.init()
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+        captured.seek(0)
+        text = captured.read().decode("utf-8", errors="replace")
+    kept = [line for line in text.splitlines() if not _CUDA_DRIVER_NOTICE.search(line)]
+    if kept:
+        sys.stderr.write("\n".join(kept) + "\n")

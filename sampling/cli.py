@@ -47,6 +47,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
+        args.argv = list(sys.argv[1:] if argv is None else argv)  # for reports that say how to rerun them
         if args.command is None:
             parser.print_help()
             return 0

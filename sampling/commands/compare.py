@@ -4,7 +4,11 @@ from __future__ import annotations
 
 import argparse
 import os
+import shlex
 import sys
+import time
+
+DEFAULT_SIZE = "640x400"
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -15,25 +19,36 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--texture", default=None, help="an image file replacing the textures of the scene's textured materials"
     )
     p.add_argument("--filters", default="all", help="comma-separated filter names or families, or 'all'")
-    p.add_argument("--size", default="160x112", help="image size WxH (default 160x112)")
-    p.add_argument("--repeats", type=int, default=3, help="timed renders per filter after a warm-up (median)")
+    p.add_argument(
+        "--size",
+        default=DEFAULT_SIZE,
+        metavar="WxH",
+        help=f"image size, width x height in pixels; the x may be written X (default {DEFAULT_SIZE})",
+    )
+    p.add_argument(
+        "--repeats",
+        type=int,
+        default=None,
+        help="timed replays of the scene's texture lookups per filter, interleaved across filters "
+        f"(default {_default_repeats()}; median and quartiles reported)",
+    )
     p.add_argument("--device", default="cpu", help="Warp device: cpu or cuda:0")
     p.add_argument("--out", default="report", help="output folder (default ./report)")
     p.add_argument("--truth-strata", type=int, default=96, help="cap of the ground truth's strata per axis")
     p.set_defaults(run=run)
 
 
-def parse_size(text: str) -> tuple[int, int]:
-    """``"WxH"`` → (W, H), both >= 1."""
-    from sampling.cli import UsageError
+def _default_repeats() -> int:
+    from sampling.report.runner import DEFAULT_REPEATS
 
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise UsageError(f"--size: expected WxH such as 192x128, got {text!r}") from None
-    if w < 1 or h < 1:
-        raise UsageError(f"--size: width and height must be >= 1, got {text!r}")
-    return w, h
+    return DEFAULT_REPEATS
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """``"WxH"`` (or ``"WXH"``) → (W, H), both >= 1; the same rule as ``texsim render --size``."""
+    from sampling.commands.render import parse_size as parse_render_size
+
+    return parse_render_size(text)
 
 
 def check_out_dir(path: str) -> None:
@@ -58,6 +73,8 @@ def prepare(args: argparse.Namespace):
     from sampling.scene.render import resolve_scene
 
     size = parse_size(args.size)
+    if args.repeats is None:
+        args.repeats = _default_repeats()
     if args.repeats < 1:
         raise UsageError(f"--repeats: must be >= 1, got {args.repeats}")
     if args.truth_strata < 16:
@@ -70,7 +87,7 @@ def prepare(args: argparse.Namespace):
 
     from sampling._warp import init_warp
 
-    init_warp()
+    init_warp(args.device)
     try:
         wp.get_device(args.device)
     except Exception:
@@ -95,10 +112,14 @@ def prepare(args: argparse.Namespace):
 
 def print_table(report: dict) -> None:
     """A compact results table on stdout."""
-    print(f"{'filter':22s} {'time ms':>9s} {'texels/px':>9s} {'RMSE':>8s} {'PSNR':>7s} {'SSIM':>6s} {'FLIP':>6s}")
+    print(
+        f"{'filter':22s} {'time ms':>9s} {'q1-q3 ms':>13s} {'texels/px':>9s} {'RMSE':>8s} {'PSNR':>7s} "
+        f"{'SSIM':>6s} {'FLIP':>6s}"
+    )
     for r in report["results"]:
+        quartiles = f"{r['time_s_q1'] * 1e3:.2f}-{r['time_s_q3'] * 1e3:.2f}"
         print(
-            f"{r['name']:22s} {r['time_s'] * 1e3:9.2f} {r['texels_per_pixel']:9.1f} {r['rmse']:8.4f} "
+            f"{r['name']:22s} {r['time_s'] * 1e3:9.2f} {quartiles:>13s} {r['texels_per_pixel']:9.1f} {r['rmse']:8.4f} "
             f"{r['psnr'] if isinstance(r['psnr'], str) else round(r['psnr'], 2):>7} {r['ssim']:6.3f} {r['flip']:6.3f}"
         )
 
@@ -108,28 +129,48 @@ def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from sampling.report import run_comparison, write_report
+    from sampling.report.progress import WorkProgress
 
     scene, configs = prepare(args)
-    steps = ["geometry", "ground truth (box)", "ground truth (gaussian)"] + [c.name for c in configs]
-    with tqdm(total=len(steps), desc="texsim compare", unit="step", file=sys.stderr) as bar:
-        seen = []
+    fmt = "{desc}: {percentage:3.0f}%|{bar}| {elapsed}{postfix}"
+    with tqdm(total=1000, desc="texsim compare", bar_format=fmt, file=sys.stderr) as bar:
+        shown = {"label": None, "at": 0.0}
 
-        def progress(label: str) -> None:
-            if seen:
-                bar.update(1)
-            seen.append(label)
-            bar.set_postfix_str(label)
+        def show(work: WorkProgress) -> None:
+            now = time.monotonic()
+            if work.label == shown["label"] and now - shown["at"] < 0.25:
+                return  # a redraw per timed replay would flood a log file
+            shown.update(label=work.label, at=now)
+            bar.n = int(1000 * work.done_s / work.total_s) if work.total_s > 0 else 0
+            bar.set_postfix_str(f"~{work.remaining_s:.0f} s left, {work.label or '...'}", refresh=False)
+            bar.refresh()
 
+        work = WorkProgress(show)
+        work.plan("report", REPORT_S_PER_IMAGE * len(configs))
         cmp = run_comparison(
             scene,
             configs,
             repeats=args.repeats,
             device=args.device,
             truth_max_strata=args.truth_strata,
-            progress=progress,
+            progress=work,
+            on_warning=lambda text: bar.write(f"warning: {text}", file=sys.stderr),
+            command=command_line(getattr(args, "argv", sys.argv[1:])),
         )
-        bar.update(1)
+        work.start("report")
         report = write_report(cmp, args.out)
+        work.finish()
+        if os.environ.get("TEXSIM_STAGES"):  # development aid: where the time went
+            bar.write("stages (s): " + ", ".join(f"{k} {v:.2f}" for k, v in work.durations().items()), file=sys.stderr)
     print_table(report)
     print(f"report: {os.path.join(args.out, 'index.html')}")
     return 0
+
+
+REPORT_S_PER_IMAGE = 0.1
+"""Estimated seconds of report writing per filter (images, maps, crops), for the progress bar."""
+
+
+def command_line(argv: list[str]) -> str:
+    """The command line as the user could type it again: ``texsim`` and the arguments, quoted."""
+    return "texsim " + shlex.join(argv)

@@ -7,6 +7,8 @@ import re
 import sys
 from pathlib import Path
 
+DEFAULT_OUT = "render.png"
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register ``texsim render``."""
@@ -29,12 +31,18 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="override every textured material's filter: nearest, bilinear, trilinear, "
         "the GL *_mipmap_* names, aniso<N>[-vulkan|-ellipse], ewa, sat",
     )
-    p.add_argument("--size", default=None, metavar="WxH", help="image size (default: the scene camera's)")
+    p.add_argument(
+        "--size",
+        default=None,
+        metavar="WxH",
+        help="image size, width x height in pixels; the x may be written X (default: the scene camera's)",
+    )
     p.add_argument(
         "--out",
-        default="render.png",
+        default=None,
         metavar="FILE",
-        help="output image: .png (8-bit sRGB), .exr or .npy (linear float32); default render.png",
+        help=f"output image: .png (8-bit sRGB), .exr or .npy (linear float32); default {DEFAULT_OUT} in the "
+        "current folder (the full path is printed)",
     )
     p.add_argument(
         "--derivatives",
@@ -48,7 +56,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def parse_size(text: str | None) -> tuple[int, int] | None:
-    """``"640x480"`` -> (640, 480); None stays None.
+    """``"640x480"`` (or ``"640X480"``, spaces allowed around the x) -> (640, 480); None stays None.
 
     Raises:
         UsageError: naming --size.
@@ -65,13 +73,14 @@ def parse_size(text: str | None) -> tuple[int, int] | None:
 
 def run(args: argparse.Namespace) -> int:
     """Validate every argument and the scene, render, then write the image (nothing on failure)."""
+    from sampling._console import collect_warnings, print_warning
     from sampling.cli import UsageError
     from sampling.scene import SceneError, load_scene, render, sampler_overrides, write_image
     from sampling.scene.output import check_output_path
 
     size = parse_size(args.size)
     try:
-        out = check_output_path(args.out)
+        out = check_output_path(args.out or DEFAULT_OUT)
     except ValueError as exc:
         raise UsageError(f"--{exc}") from None
     try:
@@ -83,27 +92,30 @@ def run(args: argparse.Namespace) -> int:
 
         from sampling._warp import init_warp
 
-        init_warp()
+        init_warp(args.device)
         if args.device not in {d.alias for d in wp.get_devices()}:
             raise UsageError(f"--device: {args.device!r} is not available; have {[d.alias for d in wp.get_devices()]}")
     try:
         scene = load_scene(args.scene)
     except SceneError as exc:
         raise UsageError(f"--scene: {exc}") from None
-    result = render(
-        scene,
-        filter=args.filter,
-        size=size,
-        derivatives=args.derivatives,
-        precision=args.precision,
-        device=args.device,
-        progress=sys.stderr.isatty(),
-    )
+    with collect_warnings(print_warning):
+        result = render(
+            scene,
+            filter=args.filter,
+            size=size,
+            derivatives=args.derivatives,
+            precision=args.precision,
+            device=args.device,
+            progress=sys.stderr.isatty(),
+        )
     write_image(out, result.image)
     h, w = result.image.shape[:2]
     textured = sum(n for name, n in result.shaded.items() if name in result.stats)
+    where = Path(out).resolve()
     print(
-        f"wrote {Path(out)} ({w}x{h}, scene {result.scene.name}, {result.timings['total']:.2f} s; "
+        f"wrote {where} ({w}x{h}, scene {result.scene.name}, {result.timings['total']:.2f} s; "
         f"{textured} textured pixels of {w * h})"
+        + ("" if args.out else f"; no --out given, so {DEFAULT_OUT} in the current folder")
     )
     return 0

@@ -12,6 +12,7 @@ does not carry its own versions of them.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -39,10 +40,29 @@ def psnr(image: np.ndarray, truth: np.ndarray, mask: np.ndarray | None = None, p
 
 def ssim(image: np.ndarray, truth: np.ndarray) -> float:
     """Mean structural similarity (scikit-image), on the sRGB-encoded images, as people see them."""
+    return _ssim_srgb(_srgb32(image), _srgb32(truth))
+
+
+def flip(image: np.ndarray, truth: np.ndarray) -> tuple[float, np.ndarray]:
+    """Mean FLIP error (flip-evaluator, LDR, sRGB inputs) and the per-pixel FLIP map (H, W)."""
+    return _flip_srgb(_srgb32(image), _srgb32(truth))
+
+
+def perceptual_scores(image: np.ndarray, truth: np.ndarray) -> tuple[float, float, np.ndarray]:
+    """(SSIM, mean FLIP, FLIP map) of ``image`` against ``truth``, both sRGB-encoded once."""
+    a, b = _srgb32(image), _srgb32(truth)
+    mean, error_map = _flip_srgb(a, b)
+    return _ssim_srgb(a, b), mean, error_map
+
+
+def _srgb32(image: np.ndarray) -> np.ndarray:
+    # float32 halves SSIM's filtering time; its mean moves by ~1e-6, far below any filter's difference.
+    return linear_to_srgb(image).astype(np.float32)
+
+
+def _ssim_srgb(a: np.ndarray, b: np.ndarray) -> float:
     from skimage.metrics import structural_similarity
 
-    a = linear_to_srgb(image)
-    b = linear_to_srgb(truth)
     win = min(7, *a.shape[:2])
     win -= 1 - win % 2  # odd window that fits small images
     if win < 3:
@@ -50,14 +70,72 @@ def ssim(image: np.ndarray, truth: np.ndarray) -> float:
     return float(structural_similarity(b, a, channel_axis=-1, data_range=1.0, win_size=win))
 
 
-def flip(image: np.ndarray, truth: np.ndarray) -> tuple[float, np.ndarray]:
-    """Mean FLIP error (flip-evaluator, LDR, sRGB inputs) and the per-pixel FLIP map (H, W)."""
+def _flip_srgb(test: np.ndarray, ref: np.ndarray) -> tuple[float, np.ndarray]:
     import flip_evaluator
 
-    ref = linear_to_srgb(truth).astype(np.float32)
-    test = linear_to_srgb(image).astype(np.float32)
     error_map, mean, _ = flip_evaluator.evaluate(ref, test, "LDR", inputsRGB=True, applyMagma=False)
     error_map = np.asarray(error_map, np.float32)
     if error_map.ndim == 3:
         error_map = error_map[..., 0]
     return float(mean), error_map
+
+
+class ScoreWorkers:
+    """SSIM and FLIP of many images against their truths, computed beside the caller.
+
+    FLIP's implementation runs on one thread and holds the GIL (about 0.4 s for 640x400 here), so a
+    report's 27 filters would spend longer in FLIP than in all their renders; worker processes
+    score the images while the caller renders the next ones. With ``workers=0`` every score is
+    computed at once in the caller (for small images a process's start costs more than it saves).
+
+    Args:
+        workers: worker processes (0: none).
+    """
+
+    def __init__(self, workers: int = 0):
+        self._pool = None
+        self._pending: dict[str, Any] = {}
+        if workers > 0:
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor
+
+            # spawn, not fork: the caller has Warp's launch threads running, which fork would copy mid-state.
+            self._pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+            for _ in range(workers):  # start the workers (and their imports) now, while the caller works
+                self._pool.submit(_warm_up)
+
+    def submit(self, key: str, image: np.ndarray, truth: np.ndarray) -> None:
+        """Score display-range ``image`` against ``truth`` under ``key``."""
+        if self._pool is None:
+            self._pending[key] = perceptual_scores(image, truth)
+        else:
+            self._pending[key] = self._pool.submit(perceptual_scores, image.astype(np.float32),
+                                                   truth.astype(np.float32))  # fmt: skip
+
+    def result(self, key: str) -> tuple[float, float, np.ndarray]:
+        """(SSIM, mean FLIP, FLIP map) of the image submitted under ``key`` (waits for it)."""
+        value = self._pending[key]
+        return value if isinstance(value, tuple) else value.result()
+
+    def done(self) -> float:
+        """Share in [0, 1] of the submitted images already scored."""
+        if not self._pending:
+            return 1.0
+        return sum(isinstance(v, tuple) or v.done() for v in self._pending.values()) / len(self._pending)
+
+    def close(self) -> None:
+        """Stop the workers (after the scores still pending)."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
+
+    def __enter__(self) -> ScoreWorkers:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _warm_up() -> None:
+    import flip_evaluator  # noqa: F401
+    import skimage.metrics  # noqa: F401

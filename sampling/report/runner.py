@@ -1,9 +1,14 @@
-"""Run a filter comparison: render the scene with every configuration, time it, measure its error."""
+"""Run a filter comparison: render the scene with every configuration, time it, measure its error.
+
+Stages: the geometry (one base render, whose lookups are recorded), the ground truth, one image
+per configuration (its warm-up: kernels compile here; SSIM and FLIP are scored on worker processes
+meanwhile), then the timing rounds, which replay the recorded lookups with every configuration in
+turn, alone on the machine.
+"""
 
 from __future__ import annotations
 
 import platform
-import statistics
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -11,9 +16,26 @@ from typing import Any
 
 import numpy as np
 
+from sampling._console import collect_warnings
 from sampling.report import metrics
 from sampling.report.configs import FilterConfig
+from sampling.report.progress import WorkProgress
+from sampling.report.replay import LookupBatch, record_lookups, replay_frame
+from sampling.report.timing import Spread, interleaved, spread
 from sampling.report.truth import SceneTruth, scene_truth
+
+DEFAULT_REPEATS = 5
+"""Timed replays per configuration (see docs/performance.md for why five)."""
+OVERHEAD_LOOKUPS = 16
+"""Lookups per material in the tiny batch that measures a replay's fixed per-call cost."""
+SCORE_WORKERS_MIN_PIXELS = 40_000
+"""From this many pixels on, SSIM and FLIP run on worker processes beside the renders."""
+# Estimates for the progress bar, seconds, measured on the 2-core development machine; each is
+# replaced by what the run itself measures as soon as it has measured it.
+_GEOMETRY_S_PER_PIXEL = 2e-6
+_RENDER_S_PER_PIXEL = 4e-7
+_SCORE_S_PER_PIXEL = 2e-6
+_TRUTH_S_PER_PIXEL = 1.6e-4
 
 
 @dataclass
@@ -24,8 +46,9 @@ class ConfigRun:
         config: the configuration.
         image: linear RGB (H, W, 3).
         lod, texels, probes: per-pixel maps (H, W) from the render.
-        numbers: the results.json entry (name, time_s, compile_s, texels_per_pixel, rmse, ...).
-        error_map: |image − truth| averaged over channels (H, W).
+        numbers: the results.json entry (name, time_s, time_s_q1, ..., texels_per_pixel, rmse, ...).
+        error_map: |image − truth| averaged over channels (H, W), display range.
+        flip_map: the per-pixel FLIP error against the box truth (H, W).
     """
 
     config: FilterConfig
@@ -35,11 +58,17 @@ class ConfigRun:
     probes: np.ndarray
     numbers: dict[str, Any]
     error_map: np.ndarray
+    flip_map: np.ndarray | None = None
 
 
 @dataclass
 class Comparison:
-    """Everything a report shows."""
+    """Everything a report shows.
+
+    Attributes:
+        warnings: every distinct warning raised during the run, one line each, in order.
+        command: the command line that ran it ("" when called as a library).
+    """
 
     scene_name: str
     settings: dict[str, Any]
@@ -50,33 +79,8 @@ class Comparison:
     versions: dict[str, str]
     device: str
     base: Any = field(repr=False, default=None)
-
-
-def _texture_time(result) -> float:
-    """Seconds the render spent in texture work: the shaders of materials and background."""
-    return sum(v for k, v in result.timings.items() if k.startswith("shade:"))
-
-
-def time_config(scene, config: FilterConfig, size, repeats: int, device) -> tuple[Any, float, float]:
-    """(render, median texture seconds, compile-and-first-touch seconds) for one configuration."""
-    from sampling.scene import render
-
-    first = render(scene, filter=config.sampler, size=size, device=device, **_cube_kwargs(config))
-    times = []
-    last = first
-    for _ in range(repeats):
-        last = render(scene, filter=config.sampler, size=size, device=device, **_cube_kwargs(config))
-        times.append(_texture_time(last))
-    median = statistics.median(times)
-    return last, median, max(0.0, _texture_time(first) - median)
-
-
-def _cube_kwargs(config: FilterConfig) -> dict:
-    import inspect
-
-    from sampling.scene import render
-
-    return {"seamless": config.seamless} if "seamless" in inspect.signature(render).parameters else {}
+    warnings: list[str] = field(default_factory=list)
+    command: str = ""
 
 
 def skipped_work(base) -> dict[str, str]:
@@ -150,10 +154,13 @@ def run_comparison(
     configs: list[FilterConfig],
     *,
     size: tuple[int, int] | None = None,
-    repeats: int = 3,
+    repeats: int = DEFAULT_REPEATS,
     device: str = "cpu",
     truth_max_strata: int = 96,
-    progress: Callable[[str], None] | None = None,
+    progress: WorkProgress | None = None,
+    on_warning: Callable[[str], None] | None = None,
+    command: str = "",
+    clock: Callable[[], float] = time.perf_counter,
 ) -> Comparison:
     """Render ``scene_ref`` with every configuration and measure time and error against the truth.
 
@@ -161,36 +168,105 @@ def run_comparison(
         scene_ref: a ``Scene``, an embedded scene name or a scene file.
         configs: the configurations, in report order.
         size: (width, height) of the images; the scene camera's resolution by default.
-        repeats: timed renders per configuration (median reported) after one warm-up render.
+        repeats: timed replays of the scene's lookups per configuration, interleaved round-robin
+            across configurations, after the configuration's image render (its untimed warm-up).
         device: Warp device.
         truth_max_strata: cap of the truth's strata per axis.
-        progress: called with a short label before each step.
+        progress: stages are planned on it, with estimated seconds, and reported as they run.
+        on_warning: called once with each distinct warning's one-line text (None: Python's display).
+        command: the command line, kept in the result for the report.
+        clock: the timing clock, seconds (injected by tests).
     """
+    with collect_warnings(on_warning) as caught:
+        cmp = _run(scene_ref, configs, size, repeats, device, truth_max_strata, progress or WorkProgress(), clock)
+    cmp.warnings = list(caught)
+    cmp.command = command
+    return cmp
+
+
+def _run(scene_ref, configs, size, repeats, device, truth_max_strata, work: WorkProgress, clock) -> Comparison:
+    from sampling._launch import cpu_threads
     from sampling.scene import render
     from sampling.scene.render import resolve_scene
 
-    say = progress or (lambda _label: None)
     scene = resolve_scene(scene_ref)
     if size is not None:
         scene = scene.with_resolution(*size)
-    say("geometry")
-    base = render(scene, filter="bilinear", device=device)
-    say("ground truth (box)")
-    t0 = time.perf_counter()
-    truth = scene_truth(base, pixel_filter="box", max_strata=truth_max_strata, device=device)
-    truth_s = time.perf_counter() - t0
-    say("ground truth (gaussian)")
-    truth_g = scene_truth(base, pixel_filter="gaussian", max_strata=truth_max_strata // 2, device=device)
-    mask = np.ones(base.rays.prim_id.shape, bool)
-    runs = []
+    pixels = scene.camera.resolution[0] * scene.camera.resolution[1]
+    pooled = pixels >= SCORE_WORKERS_MIN_PIXELS and cpu_threads() > 1
+    work.plan("geometry", 0.3 + _GEOMETRY_S_PER_PIXEL * pixels)
+    work.plan("ground truth", _TRUTH_S_PER_PIXEL * pixels * (truth_max_strata / 96) ** 2)
+    per_render = _RENDER_S_PER_PIXEL * pixels + (0.0 if pooled else _SCORE_S_PER_PIXEL * pixels)
     for config in configs:
-        say(config.name)
-        result, t_med, t_compile = time_config(scene, config, None, repeats, device)
-        image = result.image.astype(np.float64)
+        work.plan(f"render {config.name}", per_render)
+    work.plan("scores", _SCORE_S_PER_PIXEL * pixels * len(configs) / 2 if pooled else 0.0)
+    work.plan("timing", 0.0)
+    with metrics.ScoreWorkers(2 if pooled else 0) as scorer:
+        work.start("geometry")
+        base = render(scene, filter="bilinear", device=device)
+        batches = record_lookups(base, device=device)
+        tiny = record_lookups(base, device=device, limit=OVERHEAD_LOOKUPS)
+        work.start("ground truth")
+        t0 = time.perf_counter()
+        truth = scene_truth(base, pixel_filter="box", max_strata=truth_max_strata, device=device)
+        work.fraction(0.5)
+        truth_g = scene_truth(base, pixel_filter="gaussian", max_strata=truth_max_strata // 2, device=device)
+        truth_s = time.perf_counter() - t0
+        work.finish()
+        runs = _render_configs(configs, batches, (truth, truth_g), scorer, work, clock)
+        work.plan("timing", repeats * sum(_replay_estimate(r, batches) for r in runs))
+        work.start("scores")
+        for r in runs:
+            ssim, flip_mean, r.flip_map = scorer.result(r.config.name)
+            r.numbers["ssim"], r.numbers["flip"] = ssim, flip_mean
+            work.fraction(scorer.done())
+    work.start("timing")
+    timing = time_replays(configs, batches, tiny, repeats, clock, work)
+    work.finish()
+    for r, numbers in zip(runs, timing, strict=True):
+        first_s = r.numbers.pop("_first_replay_s")
+        r.numbers.update(numbers)
+        r.numbers["compile_s"] = max(0.0, first_s - numbers["time_s"])
+    compare_with_spec(runs)
+    lookups = sum(b.lookups for b in batches)
+    settings = {
+        "width": int(base.image.shape[1]),
+        "height": int(base.image.shape[0]),
+        "repeats": repeats,
+        "truth_seconds": truth_s,
+        "truth_max_strata": truth_max_strata,
+        "timing": {
+            "what": "the scene's recorded texture lookups replayed, one batch per material, per configuration",
+            "lookups": lookups,
+            "lookups_by_material": {b.name: b.lookups for b in batches},
+            "overhead_lookups_per_material": OVERHEAD_LOOKUPS,
+            "order": "round-robin: every configuration once per round, after its untimed first replay (the image)",
+            "clock": "wall clock (time.perf_counter)",
+            "threads": cpu_threads(),
+            "ns_per_pixel": "(time_s - overhead_s) / lookups, in ns",
+        },
+    }
+    return Comparison(scene.name, settings, truth, truth_g, runs, skipped_work(base), versions(), device, base)
+
+
+def _render_configs(configs, batches, truths, scorer, work: WorkProgress, clock) -> list[ConfigRun]:
+    """Each configuration's image: its first replay of the recorded lookups, scored against the truths.
+
+    That replay is also the configuration's warm-up: it compiles (or loads from Warp's cache) every
+    kernel the configuration uses; its time over the timed replays' median is ``compile_s``.
+    """
+    tv = metrics.display_range(truths[0].reference.image)
+    tg = metrics.display_range(truths[1].reference.image)
+    runs = []
+    for k, config in enumerate(configs):
+        work.start(f"render {config.name}")
+        t0 = clock()
+        frame = replay_frame(batches, config.sampler, config.seamless)
+        first_s = clock() - t0
+        image = frame.image.astype(np.float64)
         shown = metrics.display_range(image)
-        tv = metrics.display_range(truth.reference.image)
-        flip_mean, _ = metrics.flip(shown, tv)
-        worked = result.texels > 0
+        scorer.submit(config.name, shown, tv)
+        worked = frame.texels > 0
         numbers = {
             "name": config.name,
             "family": config.family,
@@ -199,27 +275,82 @@ def run_comparison(
                 k: (v if isinstance(v, (int, float, str, bool)) else str(v)) for k, v in config.sampler.items()
             },
             "seamless": config.seamless,
-            "time_s": t_med,
-            "compile_s": t_compile,
-            "texels_per_pixel": float(result.texels[worked].mean()) if worked.any() else 0.0,
-            "probes_per_pixel": float(result.probes[worked].mean()) if worked.any() else 0.0,
-            "rmse": metrics.rmse(shown, tv, mask),
-            "psnr": metrics.psnr(shown, tv, mask),
-            "ssim": metrics.ssim(shown, tv),
-            "flip": flip_mean,
-            "rmse_gaussian": metrics.rmse(shown, metrics.display_range(truth_g.reference.image), mask),
+            "texels_per_pixel": float(frame.texels[worked].mean()) if worked.any() else 0.0,
+            "probes_per_pixel": float(frame.probes[worked].mean()) if worked.any() else 0.0,
+            "rmse": metrics.rmse(shown, tv),
+            "psnr": metrics.psnr(shown, tv),
+            "rmse_gaussian": metrics.rmse(shown, tg),
+            "_first_replay_s": first_s,
         }
-        runs.append(
-            ConfigRun(
-                config, image, result.lod, result.texels, result.probes, numbers, np.abs(shown - tv).mean(axis=-1)
-            )
-        )
-    compare_with_spec(runs)
-    settings = {
-        "width": int(base.image.shape[1]),
-        "height": int(base.image.shape[0]),
-        "repeats": repeats,
-        "truth_seconds": truth_s,
-        "truth_max_strata": truth_max_strata,
+        error_map = np.abs(shown - tv).mean(axis=-1)
+        runs.append(ConfigRun(config, image, frame.lod, frame.texels, frame.probes, numbers, error_map))
+        elapsed = work.finish()
+        done = [work.finished(f"render {c.name}") for c in configs[: k + 1]]
+        for c in configs[k + 1 :]:  # the renders still to come cost what these did, on average
+            work.plan(f"render {c.name}", sum(done) / len(done) if done else elapsed)
+    return runs
+
+
+def _replay_estimate(run: ConfigRun, batches: list[LookupBatch]) -> float:
+    """Seconds one replay of ``run``'s configuration should take (for the progress bar only)."""
+    lookups = sum(b.lookups for b in batches)
+    ns = 60.0 + 5.0 * run.numbers["texels_per_pixel"]
+    return lookups * ns * 1e-9 * (3.0 if run.config.family == "ewa" else 1.0)
+
+
+def time_replays(
+    configs: list[FilterConfig],
+    batches: list[LookupBatch],
+    tiny: list[LookupBatch],
+    repeats: int,
+    clock: Callable[[], float] = time.perf_counter,
+    work: WorkProgress | None = None,
+) -> list[dict[str, Any]]:
+    """Time every configuration's replay of ``batches`` (and of ``tiny``, its fixed cost), round-robin.
+
+    Each round replays, for every configuration in turn, each material's batch (timed one by one),
+    then the tiny batches (timed together). A configuration's time in a round is the sum over its
+    materials.
+
+    Returns:
+        Per configuration, its results.json timing entries: ``time_s`` (median), ``time_s_min``,
+        ``time_s_q1``, ``time_s_q3``, ``overhead_s`` (median of the tiny replays), ``ns_per_pixel``,
+        ``lookups`` and ``time_s_by_material`` (medians).
+    """
+    items: list[tuple[FilterConfig, list[LookupBatch]]] = []
+    for config in configs:
+        items += [(config, [b]) for b in batches] + [(config, tiny)]
+    per_config = len(batches) + 1
+
+    def run(item) -> None:
+        config, group = item
+        for batch in group:
+            batch.replay(config.sampler, config.seamless)
+
+    def after_each(r: int, k: int) -> None:
+        if work is not None:
+            work.fraction((r * len(items) + k + 1) / (repeats * len(items)))
+
+    times = interleaved(items, run, repeats, clock=clock, after_each=after_each)
+    lookups = sum(b.lookups for b in batches)
+    out = []
+    for c in range(len(configs)):
+        mine = times[c * per_config : (c + 1) * per_config]
+        total = spread([sum(round_) for round_ in zip(*mine[:-1], strict=True)])
+        overhead = spread(mine[-1]).median
+        by_material = {b.name: spread(t).median for b, t in zip(batches, mine[:-1], strict=True)}
+        out.append(_timing_numbers(total, overhead, lookups, by_material))
+    return out
+
+
+def _timing_numbers(total: Spread, overhead: float, lookups: int, by_material: dict[str, float]) -> dict[str, Any]:
+    return {
+        "time_s": total.median,
+        "time_s_min": total.min,
+        "time_s_q1": total.q1,
+        "time_s_q3": total.q3,
+        "overhead_s": overhead,
+        "ns_per_pixel": max(0.0, total.median - overhead) / max(lookups, 1) * 1e9,
+        "lookups": lookups,
+        "time_s_by_material": by_material,
     }
-    return Comparison(scene.name, settings, truth, truth_g, runs, skipped_work(base), versions(), device, base)

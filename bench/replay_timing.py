@@ -1,0 +1,99 @@
+"""The report's time axis on its own: the scene's recorded lookups replayed per filter, several runs.
+
+Usage: ``python bench/replay_timing.py [--scene default] [--size 640x400] [--repeats 5] [--runs 3]
+[--filters all] [--threads 2]``.
+
+Each run is what ``texsim compare`` does for its time axis (the same ``record_lookups`` and
+``time_replays``, without the ground truth): every filter's first replay untimed, then ``--repeats``
+rounds, round-robin over the filters. It prints every run's medians and quartiles, whether the
+orderings ``docs/performance.md`` states held in each run, and a markdown table of the runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+
+ORDER = ("nearest_mipmap_nearest", "trilinear", "aniso16-gl", "ewa")
+SAME_WORK = ("trilinear", "cube-clamped")
+
+
+def one_run(scene_name: str, size: tuple[int, int], filters: str, repeats: int) -> dict:
+    from sampling.report import select_configs
+    from sampling.report.replay import record_lookups, replay_frame
+    from sampling.report.runner import OVERHEAD_LOOKUPS, time_replays
+    from sampling.scene import render
+    from sampling.scene.render import resolve_scene
+
+    scene = resolve_scene(scene_name).with_resolution(*size)
+    configs = select_configs(filters)
+    base = render(scene, filter="bilinear")
+    batches = record_lookups(base)
+    tiny = record_lookups(base, limit=OVERHEAD_LOOKUPS)
+    for c in configs:
+        replay_frame(batches, c.sampler, c.seamless)
+    t0 = time.perf_counter()
+    numbers = time_replays(configs, batches, tiny, repeats)
+    return {"seconds": time.perf_counter() - t0, "rows": {c.name: n for c, n in zip(configs, numbers, strict=True)}}
+
+
+def checks(rows: dict) -> list[tuple[str, bool]]:
+    from sampling.report.timing import Spread, same_work_agrees
+
+    out = []
+    present = [n for n in ORDER if n in rows]
+    if len(present) > 1:
+        med = [rows[n]["time_s"] for n in present]
+        out.append((" < ".join(present), all(a < b for a, b in zip(med, med[1:], strict=False))))
+    if all(n in rows for n in SAME_WORK):
+        a, b = (Spread(rows[n]["time_s"], rows[n]["time_s_q1"], rows[n]["time_s_q3"], rows[n]["time_s_min"], 0)
+                for n in SAME_WORK)  # fmt: skip
+        out.append((f"{SAME_WORK[0]} ≈ {SAME_WORK[1]} (spread or 15 %)", same_work_agrees(a, b)))
+    return out
+
+
+def _cell(row: dict) -> str:
+    return f"{row['time_s'] * 1e3:.1f} [{row['time_s_q1'] * 1e3:.1f}-{row['time_s_q3'] * 1e3:.1f}]"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scene", default="default")
+    ap.add_argument("--size", default="640x400")
+    ap.add_argument("--repeats", type=int, default=None)
+    ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--filters", default="all")
+    ap.add_argument("--threads", default=None, help="TEXSIM_THREADS for the lookups (default: every core)")
+    args = ap.parse_args()
+    if args.threads:
+        os.environ["TEXSIM_THREADS"] = args.threads
+    from sampling._warp import init_warp
+    from sampling.commands.render import parse_size
+    from sampling.report.runner import DEFAULT_REPEATS
+
+    init_warp()
+    repeats = args.repeats or DEFAULT_REPEATS
+    size = parse_size(args.size)
+    runs = []
+    for k in range(args.runs):
+        got = one_run(args.scene, size, args.filters, repeats)
+        runs.append(got)
+        print(f"run {k + 1}: {got['seconds']:.1f} s of timing; load average {os.getloadavg()[0]:.1f}")
+        for name, ok in checks(got["rows"]):
+            print(f"  {'held' if ok else 'FAILED'}: {name}")
+    names = list(runs[0]["rows"])
+    print(f"\n{args.scene} at {size[0]}x{size[1]}, {repeats} repeats, {platform.processor() or platform.machine()}, "
+          f"{os.cpu_count()} CPUs; ms: median [q1-q3] per run; ns/px of run 1; overhead ms of run 1\n")  # fmt: skip
+    head = " | ".join(f"run {k + 1}" for k in range(len(runs)))
+    print(f"| filter | {head} | ns/px | overhead |")
+    print("|---|" + "---|" * (len(runs) + 2))
+    for n in names:
+        cells = " | ".join(_cell(r["rows"][n]) for r in runs)
+        first = runs[0]["rows"][n]
+        print(f"| {n} | {cells} | {first['ns_per_pixel']:.0f} | {first['overhead_s'] * 1e3:.1f} |")
+
+
+if __name__ == "__main__":
+    main()
