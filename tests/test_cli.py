@@ -3,6 +3,8 @@
 import subprocess
 import sys
 
+import pytest
+
 from sampling.cli import main
 
 
@@ -26,3 +28,50 @@ def test_unknown_subcommand_is_one_line_exit_2(capsys):
 def test_console_script_runs():
     out = subprocess.run([sys.executable, "-m", "sampling.cli", "--help"], capture_output=True, text=True, check=True)
     assert "texsim" in out.stdout
+
+
+@pytest.mark.parametrize("text,size", [("640x400", (640, 400)), ("640X480", (640, 480)), (" 32 x 24 ", (32, 24))])
+def test_size_accepts_a_capital_x_on_purpose(text, size):
+    from sampling.commands import compare, render
+
+    assert compare.parse_size(text) == size
+    assert render.parse_size(text) == size
+
+
+@pytest.mark.parametrize("text", ["640", "640x", "0x10", "640*480", "-4x4"])
+def test_size_rejects_anything_else_naming_the_option(text):
+    from sampling.cli import UsageError
+    from sampling.commands import compare
+
+    with pytest.raises(UsageError, match="--size"):
+        compare.parse_size(text)
+
+
+def test_help_says_the_size_may_use_a_capital_x(capsys):
+    with pytest.raises(SystemExit):
+        main(["compare", "--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    assert "may be written X" in out and "default 640x400" in out
+
+
+def test_render_without_out_says_where_it_wrote(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["render", "--scene", "plane", "--size", "8X6"]) == 0
+    out = capsys.readouterr().out
+    written = tmp_path / "render.png"
+    assert written.is_file()
+    assert str(written.resolve()) in out and "no --out given" in out
+
+
+def test_render_with_out_prints_the_full_path(tmp_path, capsys):
+    target = tmp_path / "img.npy"
+    assert main(["render", "--scene", "plane", "--size", "8x6", "--out", str(target)]) == 0
+    out = capsys.readouterr().out
+    assert str(target.resolve()) in out and "no --out given" not in out
+
+
+def test_no_cuda_driver_notice_unless_cuda_is_asked_for():
+    code = "from sampling._warp import init_warp; init_warp('cpu'); import warp; print(len(warp.get_devices()))"
+    got = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert "CUDA driver" not in got.stderr and "libcuda" not in got.stderr, got.stderr
+    assert int(got.stdout) >= 1

@@ -16,7 +16,7 @@ SIZE = "48x32"
 @pytest.fixture(scope="module")
 def report_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("report")
-    argv = ["compare", "--scene", "plane", "--size", SIZE, "--repeats", "1", "--truth-strata", "32", "--out", str(out)]
+    argv = ["compare", "--scene", "plane", "--size", SIZE, "--repeats", "2", "--truth-strata", "32", "--out", str(out)]
     assert main(argv) == 0
     return out
 
@@ -26,8 +26,11 @@ def test_results_json_has_every_filter_with_finite_numbers(report_dir):
     names = [r["name"] for r in report["results"]]
     assert names == [c.name for c in available_configs()]
     for r in report["results"]:
-        for key in ("time_s", "compile_s", "texels_per_pixel", "rmse", "ssim", "flip", "rmse_gaussian"):
+        timing = ("time_s", "time_s_min", "time_s_q1", "time_s_q3", "ns_per_pixel", "overhead_s", "compile_s")
+        for key in (*timing, "texels_per_pixel", "rmse", "ssim", "flip", "rmse_gaussian"):
             assert isinstance(r[key], float) and math.isfinite(r[key]), (r["name"], key)
+        assert r["time_s_min"] <= r["time_s_q1"] <= r["time_s"] <= r["time_s_q3"], r["name"]
+        assert r["lookups"] == 48 * 32
         assert isinstance(r["psnr"], float)
     assert report["settings"]["width"] == 48 and report["settings"]["height"] == 32
     assert report["versions"]["texsim"] and report["device"] == "cpu"
@@ -108,3 +111,13 @@ def test_texture_option_replaces_the_scene_textures(tmp_path):
     report = json.loads((out / "results.json").read_text())
     assert [r["name"] for r in report["results"]] == ["bilinear", "trilinear"]
     assert "of 6 mip levels" in report["skipped"]["mip levels of checker"]  # the 32x32 image, not the 512² raster
+
+
+def test_warnings_print_once_as_one_line(tmp_path, capsys):
+    argv = ["compare", "--scene", "default", "--filters", "trilinear,sat", "--size", "24x16", "--repeats", "1",
+            "--truth-strata", "16", "--out", str(tmp_path / "rep")]  # fmt: skip
+    assert main(argv) == 0
+    lines = [ln.strip("\r ") for ln in capsys.readouterr().err.replace("\r", "\n").splitlines()]
+    sat = [ln for ln in lines if "no SAT filter" in ln]
+    assert sat == ["warning: cube maps have no SAT filter yet: mirror and background lookups use trilinear"], sat
+    assert not any("CUDA driver" in ln or ln.startswith(("  ", "return ", "color, st")) for ln in lines)

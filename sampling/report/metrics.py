@@ -105,12 +105,12 @@ class ScoreWorkers:
                 self._pool.submit(_warm_up)
 
     def submit(self, key: str, image: np.ndarray, truth: np.ndarray) -> None:
-        """Score display-range ``image`` against ``truth`` under ``key``."""
+        """Score display-range ``image`` against ``truth`` under ``key`` (both sent as float32)."""
+        image, truth = image.astype(np.float32), truth.astype(np.float32)
         if self._pool is None:
             self._pending[key] = perceptual_scores(image, truth)
         else:
-            self._pending[key] = self._pool.submit(perceptual_scores, image.astype(np.float32),
-                                                   truth.astype(np.float32))  # fmt: skip
+            self._pending[key] = self._pool.submit(perceptual_scores, image, truth)
 
     def result(self, key: str) -> tuple[float, float, np.ndarray]:
         """(SSIM, mean FLIP, FLIP map) of the image submitted under ``key`` (waits for it)."""
