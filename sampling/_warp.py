@@ -61,3 +61,14 @@ def _init_without_driver_notice(wp) -> None:
     kept = [line for line in text.splitlines() if not _CUDA_DRIVER_NOTICE.search(line)]
     if kept:
         sys.stderr.write("\n".join(kept) + "\n")
+
+
+def cached_modules() -> int:
+    """How many compiled modules Warp's kernel cache holds (0 for an empty or missing cache)."""
+    import warp as wp
+
+    init_warp()
+    try:
+        return sum(1 for entry in os.scandir(wp.config.kernel_cache_dir) if entry.is_dir())
+    except (OSError, TypeError):
+        return 0

@@ -24,8 +24,8 @@ from sampling.report.replay import LookupBatch, record_lookups, replay_frame
 from sampling.report.timing import Spread, interleaved, spread
 from sampling.report.truth import SceneTruth, scene_truth
 
-DEFAULT_REPEATS = 5
-"""Timed replays per configuration (see docs/performance.md for why five)."""
+DEFAULT_REPEATS = 3
+"""Timed replays per configuration (docs/performance.md: why three)."""
 OVERHEAD_LOOKUPS = 16
 """Lookups per material in the tiny batch that measures a replay's fixed per-call cost."""
 SCORE_WORKERS_MIN_PIXELS = 40_000
@@ -35,7 +35,12 @@ SCORE_WORKERS_MIN_PIXELS = 40_000
 _GEOMETRY_S_PER_PIXEL = 2e-6
 _RENDER_S_PER_PIXEL = 4e-7
 _SCORE_S_PER_PIXEL = 2e-6
-_TRUTH_S_PER_PIXEL = 1.6e-4
+_TRUTH_S_PER_PIXEL = 1.6e-4  # an uncached truth at 640x400 in about 40 s; a cached one ends at once
+# With an empty Warp kernel cache the kernels compile on first use (about 45 s for the default
+# scene and every filter): most of it in the first render, and about a second per filter.
+_COLD_CACHE_MODULES = 30
+_COLD_GEOMETRY_S = 20.0
+_COLD_CONFIG_S = 1.2
 
 
 @dataclass
@@ -186,6 +191,7 @@ def run_comparison(
 
 def _run(scene_ref, configs, size, repeats, device, truth_max_strata, work: WorkProgress, clock) -> Comparison:
     from sampling._launch import cpu_threads
+    from sampling._warp import cached_modules
     from sampling.scene import render
     from sampling.scene.render import resolve_scene
 
@@ -194,9 +200,11 @@ def _run(scene_ref, configs, size, repeats, device, truth_max_strata, work: Work
         scene = scene.with_resolution(*size)
     pixels = scene.camera.resolution[0] * scene.camera.resolution[1]
     pooled = pixels >= SCORE_WORKERS_MIN_PIXELS and cpu_threads() > 1
-    work.plan("geometry", 0.3 + _GEOMETRY_S_PER_PIXEL * pixels)
-    work.plan("ground truth", _TRUTH_S_PER_PIXEL * pixels * (truth_max_strata / 96) ** 2)
+    cold = cached_modules() < _COLD_CACHE_MODULES
+    work.plan("geometry", 0.3 + _GEOMETRY_S_PER_PIXEL * pixels + (_COLD_GEOMETRY_S if cold else 0.0))
+    work.plan("ground truth", _TRUTH_S_PER_PIXEL * pixels)
     per_render = _RENDER_S_PER_PIXEL * pixels + (0.0 if pooled else _SCORE_S_PER_PIXEL * pixels)
+    per_render += _COLD_CONFIG_S if cold else 0.0
     for config in configs:
         work.plan(f"render {config.name}", per_render)
     work.plan("scores", _SCORE_S_PER_PIXEL * pixels * len(configs) / 2 if pooled else 0.0)
@@ -295,7 +303,7 @@ def _replay_estimate(run: ConfigRun, batches: list[LookupBatch]) -> float:
     """Seconds one replay of ``run``'s configuration should take (for the progress bar only)."""
     lookups = sum(b.lookups for b in batches)
     ns = 60.0 + 5.0 * run.numbers["texels_per_pixel"]
-    return lookups * ns * 1e-9 * (3.0 if run.config.family == "ewa" else 1.0)
+    return 0.003 + lookups * ns * 1e-9 * (3.0 if run.config.family == "ewa" else 1.0)
 
 
 def time_replays(
@@ -327,9 +335,14 @@ def time_replays(
         for batch in group:
             batch.replay(config.sampler, config.seamless)
 
+    started = clock()
+
     def after_each(r: int, k: int) -> None:
-        if work is not None:
-            work.fraction((r * len(items) + k + 1) / (repeats * len(items)))
+        if work is None:
+            return
+        if r == 0 and k == len(items) - 1:  # the first round measured: the others cost as much
+            work.plan("timing", (clock() - started) * repeats)
+        work.fraction((r * len(items) + k + 1) / (repeats * len(items)))
 
     times = interleaved(items, run, repeats, clock=clock, after_each=after_each)
     lookups = sum(b.lookups for b in batches)
