@@ -6,7 +6,8 @@ Usage: ``python bench/replay_timing.py [--scene default] [--size 640x400] [--rep
 Each run is what ``texsim compare`` does for its time axis (the same ``record_lookups`` and
 ``time_replays``, without the ground truth): every filter's first replay untimed, then ``--repeats``
 rounds, round-robin over the filters. It prints every run's medians and quartiles, whether the
-orderings ``docs/performance.md`` states held in each run, and a markdown table of the runs.
+orderings ``docs/performance.md`` states held in each run (on the wall clock and on CPU time), and
+a markdown table of the runs.
 """
 
 from __future__ import annotations
@@ -39,18 +40,18 @@ def one_run(scene_name: str, size: tuple[int, int], filters: str, repeats: int) 
     return {"seconds": time.perf_counter() - t0, "rows": {c.name: n for c, n in zip(configs, numbers, strict=True)}}
 
 
-def checks(rows: dict) -> list[tuple[str, bool]]:
+def checks(rows: dict, key: str = "time_s") -> list[tuple[str, bool]]:
+    """The orderings docs/performance.md states, on the ``key`` timings (``time_s`` or ``cpu_s``)."""
     from sampling.report.timing import Spread, same_work_agrees
 
     out = []
     present = [n for n in ORDER if n in rows]
     if len(present) > 1:
-        med = [rows[n]["time_s"] for n in present]
-        out.append((" < ".join(present), all(a < b for a, b in zip(med, med[1:], strict=False))))
+        med = [rows[n][key] for n in present]
+        out.append((f"{key}: " + " < ".join(present), all(a < b for a, b in zip(med, med[1:], strict=False))))
     if all(n in rows for n in SAME_WORK):
-        a, b = (Spread(rows[n]["time_s"], rows[n]["time_s_q1"], rows[n]["time_s_q3"], rows[n]["time_s_min"], 0)
-                for n in SAME_WORK)  # fmt: skip
-        out.append((f"{SAME_WORK[0]} ≈ {SAME_WORK[1]} (spread or 15 %)", same_work_agrees(a, b)))
+        a, b = (Spread(rows[n][key], rows[n][f"{key}_q1"], rows[n][f"{key}_q3"], 0.0, 0) for n in SAME_WORK)
+        out.append((f"{key}: {SAME_WORK[0]} ≈ {SAME_WORK[1]} (spread or 15 %)", same_work_agrees(a, b)))
     return out
 
 
@@ -81,18 +82,19 @@ def main() -> None:
         got = one_run(args.scene, size, args.filters, repeats)
         runs.append(got)
         print(f"run {k + 1}: {got['seconds']:.1f} s of timing; load average {os.getloadavg()[0]:.1f}")
-        for name, ok in checks(got["rows"]):
+        for name, ok in checks(got["rows"]) + checks(got["rows"], "cpu_s"):
             print(f"  {'held' if ok else 'FAILED'}: {name}")
     names = list(runs[0]["rows"])
     print(f"\n{args.scene} at {size[0]}x{size[1]}, {repeats} repeats, {platform.processor() or platform.machine()}, "
-          f"{os.cpu_count()} CPUs; ms: median [q1-q3] per run; ns/px of run 1; overhead ms of run 1\n")  # fmt: skip
+          f"{os.cpu_count()} CPUs; wall ms: median [q1-q3] per run; CPU ms, ns/px, overhead ms: run 1\n")  # fmt: skip
     head = " | ".join(f"run {k + 1}" for k in range(len(runs)))
-    print(f"| filter | {head} | ns/px | overhead |")
-    print("|---|" + "---|" * (len(runs) + 2))
+    print(f"| filter | {head} | CPU | ns/px | overhead |")
+    print("|---|" + "---|" * (len(runs) + 3))
     for n in names:
         cells = " | ".join(_cell(r["rows"][n]) for r in runs)
         first = runs[0]["rows"][n]
-        print(f"| {n} | {cells} | {first['ns_per_pixel']:.0f} | {first['overhead_s'] * 1e3:.1f} |")
+        print(f"| {n} | {cells} | {first['cpu_s'] * 1e3:.1f} | {first['ns_per_pixel']:.0f} | "
+              f"{first['overhead_s'] * 1e3:.1f} |")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -50,12 +50,12 @@ def test_same_work_agrees_within_spread_or_tolerance():
 
 def test_interleaved_runs_every_item_once_per_round_in_order():
     calls, seen = [], []
-    times = interleaved(
-        ["a", "b", "c"], calls.append, 3, clock=counting_clock(), after_each=lambda r, k: seen.append((r, k))
-    )
+    clocks = (counting_clock(), counting_clock(0.25))
+    wall, cpu = interleaved(["a", "b", "c"], calls.append, 3, clocks=clocks, after_each=lambda *rk: seen.append(rk))
     assert calls == ["a", "b", "c"] * 3
     assert seen == [(r, k) for r in range(3) for k in range(3)]
-    assert times == [[1.0] * 3] * 3  # each timing spans one tick of the injected clock
+    assert wall == [[1.0] * 3] * 3  # each timing spans one tick of each injected clock
+    assert cpu == [[0.25] * 3] * 3
 
 
 def test_replayed_frame_is_the_render(small_default):
@@ -84,7 +84,7 @@ def test_time_replays_structure_with_an_injected_clock(small_default):
     _, base = small_default
     configs = select_configs("nearest,trilinear")
     batches, tiny = record_lookups(base), record_lookups(base, limit=4)
-    rows = time_replays(configs, batches, tiny, repeats=3, clock=counting_clock(0.5))
+    rows = time_replays(configs, batches, tiny, repeats=3, clock=counting_clock(0.5), cpu_clock=counting_clock(2.0))
     lookups = sum(b.lookups for b in batches)
     for row in rows:
         # every material's batch is one tick; the tiny batches together are one tick
@@ -94,6 +94,8 @@ def test_time_replays_structure_with_an_injected_clock(small_default):
         assert row["lookups"] == lookups
         assert row["ns_per_pixel"] == pytest.approx((row["time_s"] - row["overhead_s"]) / lookups * 1e9)
         assert set(row["time_s_by_material"]) == {b.name for b in batches}
+        assert row["cpu_s_q1"] <= row["cpu_s"] <= row["cpu_s_q3"]
+        assert row["cpu_s"] == pytest.approx(2.0 * len(batches))
 
 
 def test_work_progress_counts_seconds_of_work():

@@ -231,6 +231,7 @@ def _run(scene_ref, configs, size, repeats, device, truth_max_strata, work: Work
     work.start("timing")
     timing = time_replays(configs, batches, tiny, repeats, clock, work)
     work.finish()
+    load = _check_load()
     for r, numbers in zip(runs, timing, strict=True):
         first_s = r.numbers.pop("_first_replay_s")
         r.numbers.update(numbers)
@@ -252,9 +253,35 @@ def _run(scene_ref, configs, size, repeats, device, truth_max_strata, work: Work
             "clock": "wall clock (time.perf_counter)",
             "threads": cpu_threads(),
             "ns_per_pixel": "(time_s - overhead_s) / lookups, in ns",
+            "cpu_s": "this process's CPU time over all threads (time.process_time), which competing processes do not "
+            "lengthen",
+            "load_average": load,
         },
     }
     return Comparison(scene.name, settings, truth, truth_g, runs, skipped_work(base), versions(), device, base)
+
+
+def _check_load() -> float | None:
+    """The 1-minute load average after the timing; a warning when other processes competed for the cores."""
+    import os
+    import warnings
+
+    from sampling._launch import cpu_threads
+
+    try:
+        load = os.getloadavg()[0]
+    except OSError:  # pragma: no cover - not Unix
+        return None
+    cores = os.cpu_count() or 1
+    if load > 1.5 * cores:
+        warnings.warn(
+            f"the timing ran with a load average of {load:.1f} on {cores} cores ({cpu_threads()} threads used): "
+            "other processes competed for the CPU, so wall-clock times (time_s) are noisier than usual; "
+            "cpu_s (CPU time) is not lengthened by them",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+    return round(load, 2)
 
 
 def _render_configs(configs, batches, truths, scorer, work: WorkProgress, clock) -> list[ConfigRun]:
@@ -313,17 +340,20 @@ def time_replays(
     repeats: int,
     clock: Callable[[], float] = time.perf_counter,
     work: WorkProgress | None = None,
+    cpu_clock: Callable[[], float] = time.process_time,
 ) -> list[dict[str, Any]]:
     """Time every configuration's replay of ``batches`` (and of ``tiny``, its fixed cost), round-robin.
 
     Each round replays, for every configuration in turn, each material's batch (timed one by one),
     then the tiny batches (timed together). A configuration's time in a round is the sum over its
-    materials.
+    materials. Every replay is read on two clocks: the wall clock (``clock``), which is what a
+    frame takes, and this process's CPU time over all threads (``cpu_clock``), which other
+    processes competing for the cores do not lengthen.
 
     Returns:
         Per configuration, its results.json timing entries: ``time_s`` (median), ``time_s_min``,
         ``time_s_q1``, ``time_s_q3``, ``overhead_s`` (median of the tiny replays), ``ns_per_pixel``,
-        ``lookups`` and ``time_s_by_material`` (medians).
+        ``lookups``, ``time_s_by_material`` (medians), and ``cpu_s``, ``cpu_s_q1``, ``cpu_s_q3``.
     """
     items: list[tuple[FilterConfig, list[LookupBatch]]] = []
     for config in configs:
@@ -344,15 +374,18 @@ def time_replays(
             work.plan("timing", (clock() - started) * repeats)
         work.fraction((r * len(items) + k + 1) / (repeats * len(items)))
 
-    times = interleaved(items, run, repeats, clock=clock, after_each=after_each)
+    wall, cpu = interleaved(items, run, repeats, clocks=(clock, cpu_clock), after_each=after_each)
     lookups = sum(b.lookups for b in batches)
     out = []
     for c in range(len(configs)):
-        mine = times[c * per_config : (c + 1) * per_config]
-        total = spread([sum(round_) for round_ in zip(*mine[:-1], strict=True)])
-        overhead = spread(mine[-1]).median
-        by_material = {b.name: spread(t).median for b, t in zip(batches, mine[:-1], strict=True)}
-        out.append(_timing_numbers(total, overhead, lookups, by_material))
+        mine = slice(c * per_config, (c + 1) * per_config - 1)
+        total = spread([sum(round_) for round_ in zip(*wall[mine], strict=True)])
+        cpu_total = spread([sum(round_) for round_ in zip(*cpu[mine], strict=True)])
+        overhead = spread(wall[(c + 1) * per_config - 1]).median
+        by_material = {b.name: spread(t).median for b, t in zip(batches, wall[mine], strict=True)}
+        numbers = _timing_numbers(total, overhead, lookups, by_material)
+        numbers.update(cpu_s=cpu_total.median, cpu_s_q1=cpu_total.q1, cpu_s_q3=cpu_total.q3)
+        out.append(numbers)
     return out
 
 

@@ -63,27 +63,30 @@ def interleaved(
     run: Callable[[T], None],
     repeats: int,
     *,
-    clock: Callable[[], float] = time.perf_counter,
+    clocks: Sequence[Callable[[], float]] = (time.perf_counter,),
     after_each: Callable[[int, int], None] | None = None,
-) -> list[list[float]]:
+) -> list[list[list[float]]]:
     """Time ``run(item)`` ``repeats`` times per item, round-robin: every item once per round.
 
     Args:
         items: what to time, in the order each round runs them.
         run: does one item's work.
         repeats: rounds.
-        clock: seconds (injected by tests).
+        clocks: seconds, each read before and after every item (e.g. wall clock and CPU time;
+            injected by tests).
         after_each: called with (round, item index) after each timing, untimed (e.g. progress).
 
     Returns:
-        Per item, its ``repeats`` durations in round order.
+        Per clock, per item, its ``repeats`` durations in round order.
     """
-    times: list[list[float]] = [[] for _ in items]
+    times: list[list[list[float]]] = [[[] for _ in items] for _ in clocks]
     for r in range(repeats):
         for k, item in enumerate(items):
-            t0 = clock()
+            t0 = [clock() for clock in clocks]
             run(item)
-            times[k].append(clock() - t0)
+            t1 = [clock() for clock in clocks]
+            for c in range(len(clocks)):
+                times[c][k].append(t1[c] - t0[c])
             if after_each is not None:
                 after_each(r, k)
     return times
