@@ -12,6 +12,10 @@ does not carry its own versions of them.
 from __future__ import annotations
 
 import math
+import sys
+from collections.abc import Iterator
+from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
@@ -95,27 +99,39 @@ class ScoreWorkers:
     def __init__(self, workers: int = 0):
         self._pool = None
         self._pending: dict[str, Any] = {}
+        self._images: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         if workers > 0:
             import multiprocessing
             from concurrent.futures import ProcessPoolExecutor
 
             # spawn, not fork: the caller has Warp's launch threads running, which fork would copy mid-state.
             self._pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
-            for _ in range(workers):  # start the workers (and their imports) now, while the caller works
-                self._pool.submit(_warm_up)
+            with _main_module_hidden():
+                for _ in range(workers):  # start the workers (and their imports) now, while the caller works
+                    self._pool.submit(_warm_up)
 
     def submit(self, key: str, image: np.ndarray, truth: np.ndarray) -> None:
         """Score display-range ``image`` against ``truth`` under ``key`` (both sent as float32)."""
         image, truth = image.astype(np.float32), truth.astype(np.float32)
-        if self._pool is None:
-            self._pending[key] = perceptual_scores(image, truth)
-        else:
-            self._pending[key] = self._pool.submit(perceptual_scores, image, truth)
+        if self._pool is not None:
+            try:
+                self._pending[key] = self._pool.submit(perceptual_scores, image, truth)
+                self._images[key] = (image, truth)
+                return
+            except BrokenProcessPool:
+                self._pool = None
+        self._pending[key] = perceptual_scores(image, truth)
 
     def result(self, key: str) -> tuple[float, float, np.ndarray]:
         """(SSIM, mean FLIP, FLIP map) of the image submitted under ``key`` (waits for it)."""
         value = self._pending[key]
-        return value if isinstance(value, tuple) else value.result()
+        if isinstance(value, tuple):
+            return value
+        try:
+            return value.result()
+        except BrokenProcessPool:  # a worker could not start or died: score here instead
+            self._pending[key] = perceptual_scores(*self._images[key])
+            return self._pending[key]
 
     def done(self) -> float:
         """Share in [0, 1] of the submitted images already scored."""
@@ -126,14 +142,37 @@ class ScoreWorkers:
     def close(self) -> None:
         """Stop the workers (after the scores still pending)."""
         if self._pool is not None:
-            self._pool.shutdown(wait=True)
+            self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
+        self._images.clear()
 
     def __enter__(self) -> ScoreWorkers:
         return self
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+@contextmanager
+def _main_module_hidden() -> Iterator[None]:
+    """Start worker processes without making them import the caller's ``__main__``.
+
+    A spawned worker normally re-runs the main script (as ``__mp_main__``) before it takes any
+    work; a script that calls ``run_comparison`` at top level, without an ``if __name__ ==
+    "__main__"`` guard, would then start a comparison in every worker. The workers only need this
+    module, so the main script is hidden from the start-up while they are started.
+    """
+    main = sys.modules.get("__main__")
+    saved = {k: main.__dict__.pop(k) for k in ("__file__",) if main is not None and k in main.__dict__}
+    spec = getattr(main, "__spec__", None)
+    if main is not None:
+        main.__spec__ = None
+    try:
+        yield
+    finally:
+        if main is not None:
+            main.__dict__.update(saved)
+            main.__spec__ = spec
 
 
 def _warm_up() -> None:
