@@ -187,3 +187,23 @@ def test_run_comparison_collects_warnings_and_the_command():
         assert r.numbers["lookups"] == 24 * 16
         assert r.flip_map is not None and r.flip_map.shape == (16, 24)
     assert cmp.settings["timing"]["lookups"] == 24 * 16
+
+
+def test_kernel_warmer_runs_the_lookups_and_stops():
+    import pickle
+    import threading
+
+    from sampling.report.workers import KernelWarmer, scene_pickle, warm_kernels
+
+    scene = resolve_scene("plane").with_resolution(16, 12)
+    data = scene_pickle(scene)
+    assert pickle.loads(data).camera.resolution == (16, 12)
+    stop = threading.Event()
+    configs = [(c.sampler, c.seamless) for c in select_configs("trilinear,nearest")]
+    warm_kernels(data, configs, "cpu", stop)  # in this process: it must simply run through
+    stop.set()
+    warm_kernels(data, configs, "cpu", stop)  # stopped: returns after the base render
+    assert scene_pickle(threading.Lock()) is None
+    warmer = KernelWarmer(data, select_configs("trilinear,nearest"), "cpu")
+    warmer.stop(timeout_s=0.5)
+    assert not warmer._process.is_alive()

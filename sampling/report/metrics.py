@@ -12,10 +12,7 @@ does not carry its own versions of them.
 from __future__ import annotations
 
 import math
-import sys
-from collections.abc import Iterator
 from concurrent.futures.process import BrokenProcessPool
-from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
@@ -101,12 +98,12 @@ class ScoreWorkers:
         self._pending: dict[str, Any] = {}
         self._images: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         if workers > 0:
-            import multiprocessing
             from concurrent.futures import ProcessPoolExecutor
 
-            # spawn, not fork: the caller has Warp's launch threads running, which fork would copy mid-state.
-            self._pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
-            with _main_module_hidden():
+            from sampling.report.workers import main_module_hidden, spawn_context
+
+            self._pool = ProcessPoolExecutor(workers, mp_context=spawn_context())
+            with main_module_hidden():
                 for _ in range(workers):  # start the workers (and their imports) now, while the caller works
                     self._pool.submit(_warm_up)
 
@@ -151,28 +148,6 @@ class ScoreWorkers:
 
     def __exit__(self, *exc) -> None:
         self.close()
-
-
-@contextmanager
-def _main_module_hidden() -> Iterator[None]:
-    """Start worker processes without making them import the caller's ``__main__``.
-
-    A spawned worker normally re-runs the main script (as ``__mp_main__``) before it takes any
-    work; a script that calls ``run_comparison`` at top level, without an ``if __name__ ==
-    "__main__"`` guard, would then start a comparison in every worker. The workers only need this
-    module, so the main script is hidden from the start-up while they are started.
-    """
-    main = sys.modules.get("__main__")
-    saved = {k: main.__dict__.pop(k) for k in ("__file__",) if main is not None and k in main.__dict__}
-    spec = getattr(main, "__spec__", None)
-    if main is not None:
-        main.__spec__ = None
-    try:
-        yield
-    finally:
-        if main is not None:
-            main.__dict__.update(saved)
-            main.__spec__ = spec
 
 
 def _warm_up() -> None:

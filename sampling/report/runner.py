@@ -23,6 +23,7 @@ from sampling.report.progress import WorkProgress
 from sampling.report.replay import LookupBatch, record_lookups, replay_frame
 from sampling.report.timing import Spread, interleaved, spread
 from sampling.report.truth import SceneTruth, scene_truth
+from sampling.report.workers import KernelWarmer, scene_pickle
 
 DEFAULT_REPEATS = 3
 """Timed replays per configuration (docs/performance.md: why three)."""
@@ -36,8 +37,9 @@ _GEOMETRY_S_PER_PIXEL = 2e-6
 _RENDER_S_PER_PIXEL = 4e-7
 _SCORE_S_PER_PIXEL = 2e-6
 _TRUTH_S_PER_PIXEL = 1.6e-4  # an uncached truth at 640x400 in about 40 s; a cached one ends at once
-# With an empty Warp kernel cache the kernels compile on first use (about 45 s for the default
-# scene and every filter): most of it in the first render, and about a second per filter.
+# With an empty Warp kernel cache the kernels compile on first use (about 45 s of one core for the
+# default scene and every filter): a third in the first render, the rest about a second per
+# filter, which a second process (KernelWarmer) shares from the other end of the list.
 _COLD_CACHE_MODULES = 30
 _COLD_GEOMETRY_S = 20.0
 _COLD_CONFIG_S = 1.2
@@ -201,6 +203,8 @@ def _run(scene_ref, configs, size, repeats, device, truth_max_strata, work: Work
     pixels = scene.camera.resolution[0] * scene.camera.resolution[1]
     pooled = pixels >= SCORE_WORKERS_MIN_PIXELS and cpu_threads() > 1
     cold = cached_modules() < _COLD_CACHE_MODULES
+    # Kernels compile on one core: with a cold cache a second process compiles from the other end.
+    pickled = scene_pickle(scene) if cold and cpu_threads() > 1 and len(configs) > 2 else None
     work.plan("geometry", 0.3 + _GEOMETRY_S_PER_PIXEL * pixels + (_COLD_GEOMETRY_S if cold else 0.0))
     work.plan("ground truth", _TRUTH_S_PER_PIXEL * pixels)
     per_render = _RENDER_S_PER_PIXEL * pixels + (0.0 if pooled else _SCORE_S_PER_PIXEL * pixels)
@@ -221,7 +225,12 @@ def _run(scene_ref, configs, size, repeats, device, truth_max_strata, work: Work
         truth_g = scene_truth(base, pixel_filter="gaussian", max_strata=truth_max_strata // 2, device=device)
         truth_s = time.perf_counter() - t0
         work.finish()
-        runs = _render_configs(configs, batches, (truth, truth_g), scorer, work, clock)
+        warmer = KernelWarmer(pickled, configs, device) if pickled is not None else None
+        try:
+            runs = _render_configs(configs, batches, (truth, truth_g), scorer, work, clock)
+        finally:
+            if warmer is not None:
+                warmer.stop()
         work.plan("timing", repeats * sum(_replay_estimate(r, batches) for r in runs))
         work.start("scores")
         for r in runs:

@@ -1,0 +1,109 @@
+"""Worker processes beside a comparison: starting them safely, and compiling kernels ahead of the renders.
+
+Warp compiles a module on one core the first time one of its kernels launches; with an empty
+kernel cache a comparison's filters cost about 45 s of compiling, one filter after another,
+while the second core mostly waits. :class:`KernelWarmer` runs every filter's lookups once, on a
+few pixels and in reverse order, on a second process: what it compiles lands in Warp's kernel
+cache (which Warp keeps consistent between processes), and the comparison, working forwards,
+loads it from there instead of compiling it.
+"""
+
+from __future__ import annotations
+
+import sys
+import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any
+
+
+def spawn_context():
+    """The multiprocessing context for texsim's workers: spawn (fork would copy Warp's threads mid-state)."""
+    import multiprocessing
+
+    return multiprocessing.get_context("spawn")
+
+
+@contextmanager
+def main_module_hidden() -> Iterator[None]:
+    """Start worker processes without making them import the caller's ``__main__``.
+
+    A spawned worker normally re-runs the main script (as ``__mp_main__``) before it takes any
+    work; a script that calls ``run_comparison`` at top level, without an ``if __name__ ==
+    "__main__"`` guard, would then start a comparison in every worker. The workers only need
+    texsim's own modules, so the main script is hidden while they start.
+    """
+    main = sys.modules.get("__main__")
+    saved = {k: main.__dict__.pop(k) for k in ("__file__",) if main is not None and k in main.__dict__}
+    spec = getattr(main, "__spec__", None)
+    if main is not None:
+        main.__spec__ = None
+    try:
+        yield
+    finally:
+        if main is not None:
+            main.__dict__.update(saved)
+            main.__spec__ = spec
+
+
+def warm_kernels(scene_pickle: bytes, configs: list[tuple[dict[str, Any], bool]], device: str | None, stop) -> None:
+    """Run each (sampler fields, seamless) configuration's lookups on a few pixels per material, in order.
+
+    Args:
+        scene_pickle: the comparison's scene (at its size, so that the same materials are on
+            screen), pickled.
+        configs: the configurations, in the order to compile them.
+        device: the Warp device.
+        stop: a multiprocessing Event; set, the worker ends after the configuration it is on.
+    """
+    import pickle
+
+    from sampling._warp import init_warp
+    from sampling.report.replay import record_lookups
+    from sampling.scene import render
+
+    warnings.simplefilter("ignore")  # the comparison itself reports every warning these lookups raise
+    init_warp(device)
+    base = render(pickle.loads(scene_pickle), filter="bilinear", device=device)
+    tiny = record_lookups(base, device=device, limit=4)
+    for sampler, seamless in configs:
+        if stop.is_set():
+            return
+        for batch in tiny:
+            batch.replay(sampler, seamless)
+
+
+def scene_pickle(scene) -> bytes | None:
+    """The scene pickled for a worker, or None when it cannot be (then no worker is started)."""
+    import pickle
+
+    try:
+        return pickle.dumps(scene)
+    except (pickle.PicklingError, TypeError, AttributeError):  # e.g. Warp arrays cached on its textures
+        return None
+
+
+class KernelWarmer:
+    """Compiles the configurations' kernels, last first, on a second process until :meth:`stop`.
+
+    Args:
+        scene: the comparison's scene, pickled (:func:`scene_pickle`) before any render touched it.
+        configs: the configurations (``FilterConfig``), in report order.
+        device: the Warp device.
+    """
+
+    def __init__(self, scene: bytes, configs, device: str | None):
+        ctx = spawn_context()
+        self._stop = ctx.Event()
+        order = [(c.sampler, c.seamless) for c in reversed(configs)]
+        self._process = ctx.Process(target=warm_kernels, args=(scene, order, device, self._stop), daemon=True)
+        with main_module_hidden():
+            self._process.start()
+
+    def stop(self, timeout_s: float = 5.0) -> None:
+        """End the worker: after the kernel it is compiling, or at once after ``timeout_s``."""
+        self._stop.set()
+        self._process.join(timeout_s)
+        if self._process.is_alive():
+            self._process.terminate()  # an unfinished build leaves only its own temporary folder
+            self._process.join()
