@@ -6,8 +6,8 @@ Usage: ``python bench/replay_timing.py [--scene default] [--size 640x400] [--rep
 Each run is what ``texsim compare`` does for its time axis (the same ``record_lookups`` and
 ``time_replays``, without the ground truth): every filter's first replay untimed, then ``--repeats``
 rounds, round-robin over the filters. It prints every run's medians and quartiles, whether the
-orderings ``docs/performance.md`` states held in each run (on the wall clock and on CPU time), and
-a markdown table of the runs.
+orderings ``docs/performance.md`` states held in each run (on CPU time, what ``time_s`` is, and on
+the wall clock, ``wall_s``), and a markdown table of the runs.
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ def one_run(scene_name: str, size: tuple[int, int], filters: str, repeats: int) 
 
 
 def checks(rows: dict, key: str = "time_s") -> list[tuple[str, bool]]:
-    """The orderings docs/performance.md states, on the ``key`` timings (``time_s`` or ``cpu_s``)."""
+    """The orderings docs/performance.md states, on the ``key`` timings (``time_s``: CPU, ``wall_s``: wall clock)."""
     from sampling.report.timing import Spread, same_work_agrees
 
     out = []
@@ -82,18 +82,18 @@ def main() -> None:
         got = one_run(args.scene, size, args.filters, repeats)
         runs.append(got)
         print(f"run {k + 1}: {got['seconds']:.1f} s of timing; load average {os.getloadavg()[0]:.1f}")
-        for name, ok in checks(got["rows"]) + checks(got["rows"], "cpu_s"):
+        for name, ok in checks(got["rows"]) + checks(got["rows"], "wall_s"):
             print(f"  {'held' if ok else 'FAILED'}: {name}")
     names = list(runs[0]["rows"])
     print(f"\n{args.scene} at {size[0]}x{size[1]}, {repeats} repeats, {platform.processor() or platform.machine()}, "
-          f"{os.cpu_count()} CPUs; wall ms: median [q1-q3] per run; CPU ms, ns/px, overhead ms: run 1\n")  # fmt: skip
+          f"{os.cpu_count()} CPUs; CPU ms: median [q1-q3] per run; wall ms, ns/px, overhead ms: run 1\n")  # fmt: skip
     head = " | ".join(f"run {k + 1}" for k in range(len(runs)))
-    print(f"| filter | {head} | CPU | ns/px | overhead |")
+    print(f"| filter | {head} | wall | ns/px | overhead |")
     print("|---|" + "---|" * (len(runs) + 3))
     for n in names:
         cells = " | ".join(_cell(r["rows"][n]) for r in runs)
         first = runs[0]["rows"][n]
-        print(f"| {n} | {cells} | {first['cpu_s'] * 1e3:.1f} | {first['ns_per_pixel']:.0f} | "
+        print(f"| {n} | {cells} | {first['wall_s'] * 1e3:.1f} | {first['ns_per_pixel']:.0f} | "
               f"{first['overhead_s'] * 1e3:.1f} |")  # fmt: skip
 
 

@@ -26,7 +26,7 @@ def test_results_json_has_every_filter_with_finite_numbers(report_dir):
     names = [r["name"] for r in report["results"]]
     assert names == [c.name for c in available_configs()]
     for r in report["results"]:
-        timing = ("time_s", "time_s_min", "time_s_q1", "time_s_q3", "ns_per_pixel", "overhead_s", "compile_s")
+        timing = ("time_s", "time_s_min", "time_s_q1", "time_s_q3", "ns_per_pixel", "overhead_s", "compile_s", "wall_s")
         for key in (*timing, "texels_per_pixel", "rmse", "ssim", "flip", "rmse_gaussian"):
             assert isinstance(r[key], float) and math.isfinite(r[key]), (r["name"], key)
         assert r["time_s_min"] <= r["time_s_q1"] <= r["time_s"] <= r["time_s_q3"], r["name"]

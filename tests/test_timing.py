@@ -87,15 +87,15 @@ def test_time_replays_structure_with_an_injected_clock(small_default):
     rows = time_replays(configs, batches, tiny, repeats=3, clock=counting_clock(0.5), cpu_clock=counting_clock(2.0))
     lookups = sum(b.lookups for b in batches)
     for row in rows:
-        # every material's batch is one tick; the tiny batches together are one tick
-        assert row["time_s"] == pytest.approx(0.5 * len(batches))
+        # every material's batch is one tick of each clock; the tiny batches together are one tick
+        assert row["time_s"] == pytest.approx(2.0 * len(batches))
         assert row["time_s_min"] <= row["time_s_q1"] <= row["time_s"] <= row["time_s_q3"]
-        assert row["overhead_s"] == pytest.approx(0.5)
+        assert row["overhead_s"] == pytest.approx(2.0)
         assert row["lookups"] == lookups
         assert row["ns_per_pixel"] == pytest.approx((row["time_s"] - row["overhead_s"]) / lookups * 1e9)
         assert set(row["time_s_by_material"]) == {b.name for b in batches}
-        assert row["cpu_s_q1"] <= row["cpu_s"] <= row["cpu_s_q3"]
-        assert row["cpu_s"] == pytest.approx(2.0 * len(batches))
+        assert row["wall_s_q1"] <= row["wall_s"] <= row["wall_s_q3"]
+        assert row["wall_s"] == pytest.approx(0.5 * len(batches))
 
 
 def test_work_progress_counts_seconds_of_work():
@@ -181,7 +181,8 @@ def test_run_comparison_collects_warnings_and_the_command():
     assert cmp.command == "texsim compare --size 24x16"
     assert sum("no SAT filter" in w for w in cmp.warnings) == 1
     assert all("\n" not in w for w in cmp.warnings)
-    keys = {"time_s", "time_s_min", "time_s_q1", "time_s_q3", "ns_per_pixel", "overhead_s", "compile_s", "lookups"}
+    keys = {"time_s", "time_s_min", "time_s_q1", "time_s_q3", "ns_per_pixel", "overhead_s", "compile_s", "lookups",
+            "wall_s", "wall_s_q1", "wall_s_q3"}  # fmt: skip
     for r in cmp.runs:
         assert keys <= set(r.numbers)
         assert r.numbers["lookups"] == 24 * 16

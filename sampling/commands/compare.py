@@ -113,7 +113,7 @@ def prepare(args: argparse.Namespace):
 def print_table(report: dict) -> None:
     """A compact results table on stdout."""
     print(
-        f"{'filter':22s} {'time ms':>9s} {'q1-q3 ms':>13s} {'texels/px':>9s} {'RMSE':>8s} {'PSNR':>7s} "
+        f"{'filter':22s} {'CPU ms':>9s} {'q1-q3 ms':>13s} {'texels/px':>9s} {'RMSE':>8s} {'PSNR':>7s} "
         f"{'SSIM':>6s} {'FLIP':>6s}"
     )
     for r in report["results"]:

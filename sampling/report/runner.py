@@ -244,7 +244,7 @@ def _run(scene_ref, configs, size, repeats, device, truth_max_strata, work: Work
     for r, numbers in zip(runs, timing, strict=True):
         first_s = r.numbers.pop("_first_replay_s")
         r.numbers.update(numbers)
-        r.numbers["compile_s"] = max(0.0, first_s - numbers["time_s"])
+        r.numbers["compile_s"] = max(0.0, first_s - numbers["wall_s"])
     compare_with_spec(runs)
     lookups = sum(b.lookups for b in batches)
     settings = {
@@ -259,11 +259,10 @@ def _run(scene_ref, configs, size, repeats, device, truth_max_strata, work: Work
             "lookups_by_material": {b.name: b.lookups for b in batches},
             "overhead_lookups_per_material": OVERHEAD_LOOKUPS,
             "order": "round-robin: every configuration once per round, after its untimed first replay (the image)",
-            "clock": "wall clock (time.perf_counter)",
+            "clock": "time_s: this process's CPU time over all threads (time.process_time), which competing "
+            "processes do not lengthen; wall_s: the wall clock (time.perf_counter)",
             "threads": cpu_threads(),
-            "ns_per_pixel": "(time_s - overhead_s) / lookups, in ns",
-            "cpu_s": "this process's CPU time over all threads (time.process_time), which competing processes do not "
-            "lengthen",
+            "ns_per_pixel": "(time_s - overhead_s) / lookups, in ns of CPU time",
             "load_average": load,
         },
     }
@@ -285,8 +284,8 @@ def _check_load() -> float | None:
     if load > 1.5 * cores:
         warnings.warn(
             f"the timing ran with a load average of {load:.1f} on {cores} cores ({cpu_threads()} threads used): "
-            "other processes competed for the CPU, so wall-clock times (time_s) are noisier than usual; "
-            "cpu_s (CPU time) is not lengthened by them",
+            "other processes competed for the CPU, so the wall-clock times (wall_s) are noisier than usual; "
+            "time_s is CPU time, which they do not lengthen",
             RuntimeWarning,
             stacklevel=2,
         )
@@ -355,14 +354,15 @@ def time_replays(
 
     Each round replays, for every configuration in turn, each material's batch (timed one by one),
     then the tiny batches (timed together). A configuration's time in a round is the sum over its
-    materials. Every replay is read on two clocks: the wall clock (``clock``), which is what a
-    frame takes, and this process's CPU time over all threads (``cpu_clock``), which other
-    processes competing for the cores do not lengthen.
+    materials. Every replay is read on two clocks: this process's CPU time over all threads
+    (``cpu_clock``), which is what the filtering costs and which other processes competing for the
+    cores do not lengthen, and the wall clock (``clock``), which is what the frame took here.
 
     Returns:
-        Per configuration, its results.json timing entries: ``time_s`` (median), ``time_s_min``,
-        ``time_s_q1``, ``time_s_q3``, ``overhead_s`` (median of the tiny replays), ``ns_per_pixel``,
-        ``lookups``, ``time_s_by_material`` (medians), and ``cpu_s``, ``cpu_s_q1``, ``cpu_s_q3``.
+        Per configuration, its results.json timing entries, CPU seconds: ``time_s`` (median),
+        ``time_s_min``, ``time_s_q1``, ``time_s_q3``, ``overhead_s`` (median of the tiny replays),
+        ``ns_per_pixel``, ``lookups``, ``time_s_by_material`` (medians); wall-clock seconds:
+        ``wall_s`` (median), ``wall_s_q1``, ``wall_s_q3``.
     """
     items: list[tuple[FilterConfig, list[LookupBatch]]] = []
     for config in configs:
@@ -388,12 +388,12 @@ def time_replays(
     out = []
     for c in range(len(configs)):
         mine = slice(c * per_config, (c + 1) * per_config - 1)
-        total = spread([sum(round_) for round_ in zip(*wall[mine], strict=True)])
-        cpu_total = spread([sum(round_) for round_ in zip(*cpu[mine], strict=True)])
-        overhead = spread(wall[(c + 1) * per_config - 1]).median
-        by_material = {b.name: spread(t).median for b, t in zip(batches, wall[mine], strict=True)}
+        total = spread([sum(round_) for round_ in zip(*cpu[mine], strict=True)])
+        wall_total = spread([sum(round_) for round_ in zip(*wall[mine], strict=True)])
+        overhead = spread(cpu[(c + 1) * per_config - 1]).median
+        by_material = {b.name: spread(t).median for b, t in zip(batches, cpu[mine], strict=True)}
         numbers = _timing_numbers(total, overhead, lookups, by_material)
-        numbers.update(cpu_s=cpu_total.median, cpu_s_q1=cpu_total.q1, cpu_s_q3=cpu_total.q3)
+        numbers.update(wall_s=wall_total.median, wall_s_q1=wall_total.q1, wall_s_q3=wall_total.q3)
         out.append(numbers)
     return out
 
