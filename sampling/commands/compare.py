@@ -167,7 +167,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-REPORT_S_PER_IMAGE = 0.1
+REPORT_S_PER_IMAGE = 0.2
 """Estimated seconds of report writing per filter (images, maps, crops), for the progress bar."""
 
 

@@ -193,7 +193,7 @@ def run_comparison(
 
 def _run(scene_ref, configs, size, repeats, device, truth_max_strata, work: WorkProgress, clock) -> Comparison:
     from sampling._launch import cpu_threads
-    from sampling._warp import cached_modules
+    from sampling._warp import cached_modules, wants_cuda
     from sampling.scene import render
     from sampling.scene.render import resolve_scene
 
@@ -238,7 +238,10 @@ def _run(scene_ref, configs, size, repeats, device, truth_max_strata, work: Work
             r.numbers["ssim"], r.numbers["flip"] = ssim, flip_mean
             work.fraction(scorer.done())
     work.start("timing")
-    timing = time_replays(configs, batches, tiny, repeats, clock, work)
+    # A CUDA lookup's work is not this process's CPU time: on a GPU both clocks are the wall clock.
+    on_gpu = wants_cuda(device)
+    cpu_clock = clock if on_gpu else time.process_time
+    timing = time_replays(configs, batches, tiny, repeats, clock, work, cpu_clock=cpu_clock)
     work.finish()
     load = _check_load()
     for r, numbers in zip(runs, timing, strict=True):
@@ -259,7 +262,9 @@ def _run(scene_ref, configs, size, repeats, device, truth_max_strata, work: Work
             "lookups_by_material": {b.name: b.lookups for b in batches},
             "overhead_lookups_per_material": OVERHEAD_LOOKUPS,
             "order": "round-robin: every configuration once per round, after its untimed first replay (the image)",
-            "clock": "time_s: this process's CPU time over all threads (time.process_time), which competing "
+            "clock": "time_s and wall_s: the wall clock (time.perf_counter), on a CUDA device"
+            if on_gpu
+            else "time_s: this process's CPU time over all threads (time.process_time), which competing "
             "processes do not lengthen; wall_s: the wall clock (time.perf_counter)",
             "threads": cpu_threads(),
             "ns_per_pixel": "(time_s - overhead_s) / lookups, in ns of CPU time",
