@@ -8,8 +8,10 @@ turn, alone on the machine.
 
 from __future__ import annotations
 
+import os
 import platform
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -176,13 +178,13 @@ def run_comparison(
         configs: the configurations, in report order.
         size: (width, height) of the images; the scene camera's resolution by default.
         repeats: timed replays of the scene's lookups per configuration, interleaved round-robin
-            across configurations, after the configuration's image render (its untimed warm-up).
+            across configurations, after each configuration's first replay (its image, untimed).
         device: Warp device.
         truth_max_strata: cap of the truth's strata per axis.
         progress: stages are planned on it, with estimated seconds, and reported as they run.
         on_warning: called once with each distinct warning's one-line text (None: Python's display).
         command: the command line, kept in the result for the report.
-        clock: the timing clock, seconds (injected by tests).
+        clock: the wall clock, seconds (injected by tests); CPU time is read as well (``time_s``).
     """
     with collect_warnings(on_warning) as caught:
         cmp = _run(scene_ref, configs, size, repeats, device, truth_max_strata, progress or WorkProgress(), clock)
@@ -276,9 +278,6 @@ def _run(scene_ref, configs, size, repeats, device, truth_max_strata, work: Work
 
 def _check_load() -> float | None:
     """The 1-minute load average after the timing; a warning when other processes competed for the cores."""
-    import os
-    import warnings
-
     from sampling._launch import cpu_threads
 
     try:
