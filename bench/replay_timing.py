@@ -37,7 +37,11 @@ def one_run(scene_name: str, size: tuple[int, int], filters: str, repeats: int) 
         replay_frame(batches, c.sampler, c.seamless)
     t0 = time.perf_counter()
     numbers = time_replays(configs, batches, tiny, repeats)
-    return {"seconds": time.perf_counter() - t0, "rows": {c.name: n for c, n in zip(configs, numbers, strict=True)}}
+    from sampling.scene.materials import Textured
+
+    textured = [name for name, m in scene.materials.items() if isinstance(m, Textured)]
+    rows = {c.name: n for c, n in zip(configs, numbers, strict=True)}
+    return {"seconds": time.perf_counter() - t0, "rows": rows, "textured": textured}
 
 
 def checks(rows: dict, key: str = "time_s") -> list[tuple[str, bool]]:
@@ -84,6 +88,13 @@ def main() -> None:
         print(f"run {k + 1}: {got['seconds']:.1f} s of timing; load average {os.getloadavg()[0]:.1f}")
         for name, ok in checks(got["rows"]) + checks(got["rows"], "wall_s"):
             print(f"  {'held' if ok else 'FAILED'}: {name}")
+        if all(n in got["rows"] for n in SAME_WORK):
+            a, b = (sum(got["rows"][n]["time_s_by_material"].get(m, 0.0) for m in got["textured"]) for n in SAME_WORK)
+            cube = [got["rows"][n]["time_s"] * 1e3 - v * 1e3 for n, v in zip(SAME_WORK, (a, b), strict=True)]
+            print(
+                f"  {SAME_WORK[0]} / {SAME_WORK[1]}: 2D lookups {a * 1e3:.1f} / {b * 1e3:.1f} ms "
+                f"({abs(a - b) / min(a, b):.0%} apart); cube and irradiance {cube[0]:.1f} / {cube[1]:.1f} ms"
+            )
     names = list(runs[0]["rows"])
     print(f"\n{args.scene} at {size[0]}x{size[1]}, {repeats} repeats, {platform.processor() or platform.machine()}, "
           f"{os.cpu_count()} CPUs; CPU ms: median [q1-q3] per run; wall ms, ns/px, overhead ms: run 1\n")  # fmt: skip

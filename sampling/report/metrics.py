@@ -51,9 +51,27 @@ def flip(image: np.ndarray, truth: np.ndarray) -> tuple[float, np.ndarray]:
 
 def perceptual_scores(image: np.ndarray, truth: np.ndarray) -> tuple[float, float, np.ndarray]:
     """(SSIM, mean FLIP, FLIP map) of ``image`` against ``truth``, both sRGB-encoded once."""
-    a, b = _srgb32(image), _srgb32(truth)
+    a, b = _srgb32(image), _truth_srgb32(truth)
     mean, error_map = _flip_srgb(a, b)
     return _ssim_srgb(a, b), mean, error_map
+
+
+_TRUTH_SRGB: dict[bytes, np.ndarray] = {}
+
+
+def _truth_srgb32(truth: np.ndarray) -> np.ndarray:
+    # A report scores every filter against the same truth: its encoding (~35 ms at 640x400) is
+    # kept, keyed by a digest of its bytes (~2 ms), for the next filter on the same process.
+    import hashlib
+
+    key = (
+        hashlib.blake2b(np.ascontiguousarray(truth).view(np.uint8), digest_size=16).digest() + str(truth.shape).encode()
+    )
+    cached = _TRUTH_SRGB.get(key)
+    if cached is None:
+        _TRUTH_SRGB.clear()  # one truth at a time (box); the Gaussian one is not scored perceptually
+        cached = _TRUTH_SRGB[key] = _srgb32(truth)
+    return cached
 
 
 def _srgb32(image: np.ndarray) -> np.ndarray:
