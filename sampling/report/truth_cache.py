@@ -96,6 +96,11 @@ def truth_key(scene, settings: dict[str, Any]) -> str:
     return hashlib.sha256(json.dumps(desc, sort_keys=True).encode()).hexdigest()
 
 
+def is_cached(scene, settings: dict[str, Any]) -> bool:
+    """Whether a truth of ``scene`` with ``settings`` is in the cache (it may still be unreadable)."""
+    return _path(truth_key(scene, settings)).is_file()
+
+
 def _path(key: str) -> Path:
     return cache_dir() / "truth" / f"{key}.npz"
 
