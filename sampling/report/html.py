@@ -226,10 +226,12 @@ def write_index(path: str, report: dict, pictures: dict) -> None:
     parts += summary(report)
     parts += toc()
     parts += viewer(report, pictures, w, h)
+    time_kind = esc(report.get("settings", {}).get("timing", {}).get("time_kind", "time"))
     parts.append(
         "<section id='plot'><h2>Time against error</h2><p>Against the box truth and against the Gaussian truth "
-        "(EWA's own weight). Median texture time, bars q1–q3 of the interleaved repeats; rings: Pareto front "
-        "(dominated only by a filter at least as accurate and faster beyond both spreads).</p><div class='grid'>"
+        f"(EWA's own weight). Median texture {time_kind} per frame, bars q1–q3 of the interleaved repeats; "
+        "rings: Pareto front (dominated only by a filter at least as accurate and faster beyond both spreads)."
+        "</p><div class='grid'>"
     )
     for src, (pw, ph), caption in pictures.get("plots", []):
         parts.append(figure(src, pw, ph, caption))

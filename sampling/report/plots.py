@@ -18,7 +18,9 @@ LABEL_SECONDS = 0.5
 PANELS = (("rmse", "box pixel filter"), ("rmse_gaussian", "Gaussian pixel filter"))
 
 
-def _panel(ax, rows: Sequence[dict], error_key: str, front: Sequence[int], title: str, colours: dict) -> None:
+def _panel(
+    ax, rows: Sequence[dict], error_key: str, front: Sequence[int], title: str, colours: dict, time_kind: str
+) -> None:
     from adjustText import adjust_text
 
     t = [timing_of(r, error_key) for r in rows]
@@ -57,7 +59,7 @@ def _panel(ax, rows: Sequence[dict], error_key: str, front: Sequence[int], title
     texts = [ax.text(x, y, rows[i]["name"], fontsize=7, zorder=5) for i, x, y in zip(ok, xs, ys, strict=True)]
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("texture time per frame (ms; median, bars: q1–q3 of repeats; log)")
+    ax.set_xlabel(f"texture {time_kind} per frame (ms; median, bars: q1–q3 of repeats; log)")
     ax.set_ylabel("RMSE (linear, display range; log)")
     ax.set_title(f"time against RMSE: ground truth with the {title}", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
@@ -92,7 +94,9 @@ def _plain_log_labels(ax) -> None:
         axis.set_tick_params(which="minor", labelsize=7)
 
 
-def time_error_plot(path: str, rows: Sequence[dict], error_key: str, front: Sequence[int]) -> tuple[int, int]:
+def time_error_plot(
+    path: str, rows: Sequence[dict], error_key: str, front: Sequence[int], time_kind: str = "time"
+) -> tuple[int, int]:
     """Write one truth's plot to ``path`` (PNG); return its size in pixels (width, height).
 
     One figure per truth (not two panels of one) so that a narrow screen stacks them.
@@ -102,6 +106,7 @@ def time_error_plot(path: str, rows: Sequence[dict], error_key: str, front: Sequ
         rows: results rows (``name``, ``family``, ``time_s``, optional ``time_s_q1``/``time_s_q3``, ``error_key``).
         error_key: ``"rmse"`` (box truth) or ``"rmse_gaussian"``.
         front: indices of the Pareto front against that truth.
+        time_kind: what the times are (e.g. "CPU time, all threads"), for the axis label.
     """
     import matplotlib
 
@@ -112,7 +117,7 @@ def time_error_plot(path: str, rows: Sequence[dict], error_key: str, front: Sequ
     palette = plt.get_cmap("tab10")
     families = list(dict.fromkeys(r["family"] for r in rows))
     colours = {fam: palette(k % 10) for k, fam in enumerate(families)}
-    _panel(ax, rows, error_key, front, dict(PANELS)[error_key], colours)
+    _panel(ax, rows, error_key, front, dict(PANELS)[error_key], colours, time_kind)
     handles, labels = ax.get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=8, frameon=False)
     fig.tight_layout(rect=(0, 0.08, 1, 1))

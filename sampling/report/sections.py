@@ -170,6 +170,7 @@ COLUMNS = [
     ("family", "family", None),
     ("time_s", "time (ms, median)", lambda v: f"{v * 1e3:.3g}"),
     ("spread", "q1–q3 (ms)", None),
+    ("wall_s", "wall (ms, median)", lambda v: f"{v * 1e3:.3g}"),
     ("ns_per_pixel", "ns/pixel", lambda v: f"{v:.3g}"),
     ("overhead_s", "overhead (ms)", lambda v: f"{v * 1e3:.3g}"),
     ("compile_s", "compile (ms)", lambda v: f"{v * 1e3:.3g}"),
@@ -211,8 +212,9 @@ def results_table(report: dict) -> list[str]:
     heads = "".join(f"<th scope='col'>{esc(h)}</th>" for _, h, _ in COLUMNS)
     out = [
         "<section id='results'><h2>Results table</h2><p>Click a heading to sort (again to reverse). Times: texture "
-        "work per frame; ns/pixel: that time per pixel with texture work; overhead: fixed cost per call, excluded "
-        "from the time. Bold: on a Pareto front.</p>",
+        f"work per frame, {esc(report.get('settings', {}).get('timing', {}).get('time_kind', 'time'))}, the scene's "
+        "lookups replayed; wall: the same on the wall clock; ns/pixel: that time per lookup; overhead: fixed cost "
+        "per call, excluded from ns/pixel. Bold: on a Pareto front.</p>",
         f"<div class='scroll'><table class='sortable' id='results-table'><thead><tr>{heads}</tr></thead><tbody>",
     ]
     for r in report["results"]:

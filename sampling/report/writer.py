@@ -241,9 +241,10 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
         pictures[name]["crops"] = [files[f"{name}_crop{k}"] for k in range(len(crops))]
 
     rows = [r.numbers for r in cmp.runs]
+    time_kind = cmp.settings.get("timing", {}).get("time_kind", "time")
     fronts = {"rmse": front_of_rows(rows, "rmse"), "rmse_gaussian": front_of_rows(rows, "rmse_gaussian")}
     pictures["plots"] = [
-        (name, plots.time_error_plot(os.path.join(out_dir, name), rows, key, fronts[key]), title)
+        (name, plots.time_error_plot(os.path.join(out_dir, name), rows, key, fronts[key], time_kind), title)
         for name, key, title in PLOTS
         if any(r.get(key) is not None for r in rows)
     ]
