@@ -230,13 +230,15 @@ def _run(
         base = render(scene, filter="bilinear", device=device)
         batches = record_lookups(base, device=device)
         tiny = record_lookups(base, device=device, limit=OVERHEAD_LOOKUPS)
-        work.start("ground truth")
-        t0 = time.perf_counter()
-        truth, truth_g = scene_truths(base, settings, device=device, cache=truth_cache, progress=work.fraction)
-        truth_s = time.perf_counter() - t0
-        work.finish()
+        # Started before the truth: while this process compiles and runs the truth's kernel, the
+        # filters' kernels compile on the other core (the geometry's are in the cache by now).
         warmer = KernelWarmer(pickled, configs, device) if pickled is not None else None
         try:
+            work.start("ground truth")
+            t0 = time.perf_counter()
+            truth, truth_g = scene_truths(base, settings, device=device, cache=truth_cache, progress=work.fraction)
+            truth_s = time.perf_counter() - t0
+            work.finish()
             runs = _render_configs(configs, batches, (truth, truth_g), scorer, work, clock)
         finally:
             if warmer is not None:
