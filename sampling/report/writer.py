@@ -195,6 +195,22 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
         jobs.append((os.path.join(img_dir, f"{name}.png"), rgb8))
         return f"images/{name}.png"
 
+    rows = [r.numbers for r in cmp.runs]
+    time_kind = cmp.settings.get("timing", {}).get("time_kind", "time")
+    fronts = {"rmse": front_of_rows(rows, "rmse"), "rmse_gaussian": front_of_rows(rows, "rmse_gaussian")}
+
+    def draw_plots() -> list:
+        return [
+            (name, plots.time_error_plot(os.path.join(out_dir, name), rows, key, fronts[key], time_kind), title)
+            for name, key, title in PLOTS
+            if any(r.get(key) is not None for r in rows)
+        ]
+
+    # The plots' label placement is single-threaded Python: it runs on its own thread (the only
+    # one using pyplot) while the image pool colours and encodes, which mostly releases the GIL.
+    plotter = ThreadPoolExecutor(max_workers=1, thread_name_prefix="texsim-plots")
+    plotted = plotter.submit(draw_plots)
+
     truth = cmp.truth.reference
     tv = metrics.display_range(truth.image)
     truth8 = images.to_srgb8(truth.image)
@@ -240,14 +256,8 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
         pictures[name] = {k: files[name if k == "image" else f"{name}_{k}"] for k in MAPS}
         pictures[name]["crops"] = [files[f"{name}_crop{k}"] for k in range(len(crops))]
 
-    rows = [r.numbers for r in cmp.runs]
-    time_kind = cmp.settings.get("timing", {}).get("time_kind", "time")
-    fronts = {"rmse": front_of_rows(rows, "rmse"), "rmse_gaussian": front_of_rows(rows, "rmse_gaussian")}
-    pictures["plots"] = [
-        (name, plots.time_error_plot(os.path.join(out_dir, name), rows, key, fronts[key], time_kind), title)
-        for name, key, title in PLOTS
-        if any(r.get(key) is not None for r in rows)
-    ]
+    pictures["plots"] = plotted.result()
+    plotter.shutdown()
     truth_info = truth_details(cmp)
     command, rebuilt = command_line(cmp)
     report = {
