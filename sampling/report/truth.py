@@ -28,6 +28,8 @@ from sampling.reference import Reference, integrate
 # Level 0, bilinear: the reconstruction the truth integrates (no mip level, no anisotropy).
 TRUTH_FILTER = {"min_filter": "linear", "mag_filter": "linear"}
 DISPLAY_STEP = 1.0 / 255.0
+GAUSSIAN_ROUNDS = 7
+"""Most resamplings of a 3x3 neighbourhood for a Gaussian that misses its target (each doubles n)."""
 
 
 @dataclass(frozen=True)
@@ -246,7 +248,7 @@ def _run_fused(base, packed, settings: TruthSettings, device, say) -> tuple[Scen
     # Gaussian refinement: a pixel whose Gaussian misses the target gets its 3x3 neighbourhood
     # (whose samples it weights) resampled with twice the strata, until it converges or hits the cap.
     strata = pad["strata"].reshape(vh, vw)
-    for round_ in range(1, 8):
+    for round_ in range(1, GAUSSIAN_ROUNDS + 1):
         bad = (real["gauss_se"] > settings.stderr_target).reshape(h, w)
         grow = np.zeros((vh, vw), bool)
         for dy in range(3):
@@ -258,7 +260,8 @@ def _run_fused(base, packed, settings: TruthSettings, device, say) -> tuple[Scen
         n_start.reshape(vh, vw)[grow] = np.minimum(2 * strata[grow], n_cap)
         if dev.is_cuda:
             w_start.assign(n_start)
-        sample(np.flatnonzero(grow.reshape(-1)), settings.seed + 7919 * round_, (0.9, 0.9 + 0.1 * round_ / 7))
+        span = (0.9 + 0.1 * (round_ - 1) / GAUSSIAN_ROUNDS, 0.9 + 0.1 * round_ / GAUSSIAN_ROUNDS)
+        sample(np.flatnonzero(grow.reshape(-1)), settings.seed + 7919 * round_, span)
         for k in pad:
             from_warp(w_pad[k], pad[k])
         strata = pad["strata"].reshape(vh, vw)
