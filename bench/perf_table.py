@@ -44,6 +44,15 @@ def run(repeats: int) -> dict:
                             n / measure(fn, repeats) / 1e6
                         )
                     os.environ.pop("TEXSIM_THREADS")
+                elif name == "drjit":
+                    import drjit as dr
+
+                    default = dr.thread_count()
+                    for threads in (1, 2):
+                        dr.set_thread_count(threads)
+                        label = f"Dr.Jit llvm.Texture2f ({threads} thread{'s' if threads == 2 else ''})"
+                        rates[(f, pat, label)] = n / measure(fn, repeats) / 1e6
+                    dr.set_thread_count(default)
                 else:
                     rates[(f, pat, name)] = n / measure(fn, repeats) / 1e6
                 print(f"{f:9s} {pat:8s} {name:18s} done", flush=True)
@@ -117,7 +126,7 @@ def main() -> None:
             repeats=args.repeats,
         ))  # fmt: skip
         fh.write(table(rates))
-        fh.write("\n## Requirements from the foundation issue (same run)\n\n" + "\n".join(checks(rates)) + "\n")
+        fh.write("\n## Requirements (same run)\n\n" + "\n".join(checks(rates)) + "\n")
         fh.write(NOTES)
     print(table(rates))
     print("\n".join(checks(rates)))

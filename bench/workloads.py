@@ -1,4 +1,4 @@
-"""The foundation benchmark workload and its peers (shared by the pytest-benchmark suite and
+"""The benchmark workload and its peers (shared by the pytest-benchmark suite and
 ``bench/perf_table.py``).
 
 Workload: a 2048x2048 RGBA float32 texture sampled over a 1920x1080 grid with three UV patterns:
@@ -148,6 +148,24 @@ def cv2_remap(pat: str):
     return lambda: cv2.remap(img, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP)
 
 
+def drjit_texture(pat: str):
+    """Dr.Jit's LLVM texture (``drjit.llvm.Texture2f``): linear filter, repeat wrap, GL's texel centres."""
+    import drjit as dr
+    from drjit.llvm import Array2f, TensorXf, Texture2f
+
+    tex = Texture2f(TensorXf(texture_data()), filter_mode=dr.FilterMode.Linear, wrap_mode=dr.WrapMode.Repeat)
+    uv = pattern(pat)[0]
+    pos = Array2f(np.ascontiguousarray(uv[:, 0]), np.ascontiguousarray(uv[:, 1]))
+
+    def run():
+        out = tex.eval(pos)
+        dr.eval(out)
+        dr.sync_thread()
+        return out
+
+    return run
+
+
 def torch_grid_sample(pat: str):
     import torch
 
@@ -176,6 +194,10 @@ def peers(filter_name: str, pat: str) -> dict:
             pass
         try:
             impls["torch grid_sample"] = torch_grid_sample(pat)
+        except ImportError:
+            pass
+        try:
+            impls["drjit"] = drjit_texture(pat)
         except ImportError:
             pass
     return impls

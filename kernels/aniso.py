@@ -13,7 +13,7 @@ Pmin = 0 gives N = maxAniso (η = maxAniso), as Vulkan specifies. maxAniso is fi
 ``MAX_ANISOTROPY_PROBES`` (GL lets an implementation clamp it to its own maximum), so N stays a
 bounded int32 whatever the sampler asks; the probes are summed in float64, so a constant texture
 stays constant to one rounding whatever N is. Probe i = 1..N is at
-uv + d (i / (N + 1) − 1/2), each the foundation's GL filter at λ' (bias and clamps applied to λ' as
+uv + d (i / (N + 1) − 1/2), each GL's filter (kernels/sample2d.py) at λ' (bias and clamps applied to λ' as
 to λ, so each probe magnifies or minifies as GL 4.6 decides on λ'); the colour is their mean. When
 the isotropic λ = log2(Pmax) + bias (clamped) magnifies, one probe at λ: no mip work; N = 1 is the
 plain GL lookup at λ, bit for bit.
@@ -26,9 +26,9 @@ import warp as wp
 
 from sampling.kernels.footprint import footprint_funcs
 from sampling.kernels.lod import make_lod_funcs
-from sampling.kernels.sample2d import make_gl_filter, scalar_type
+from sampling.kernels.sample2d import make_gl_filter
 from sampling.kernels.texel import make_reduce_func, vector_types
-from sampling.sampler import MAX_ANISOTROPY_PROBES, Anisotropy, Filter, Wrap
+from sampling.kernels.types import MAX_ANISOTROPY_PROBES, Anisotropy, Filter, Precision, Wrap
 
 RATIO_SLACK = 1e-12  # the ellipse scheme's float64 ratios within this above an integer round down
 
@@ -58,7 +58,7 @@ def make_probe_plan(scheme: Anisotropy, precision: str):
     dx, dy are derivatives in normalised units, ``size`` scales them to level-0 texels; d is the
     probe axis in the units of dx, dy and log2 ρ' is λ' before bias and clamps.
     """
-    F = scalar_type(precision)
+    F = Precision(precision).warp
     V2, _ = vector_types(F)
     # N is decided in float64 in both precisions, from the exact products of the (float32)
     # derivatives and sizes (and the ellipse decomposed in float64): both precisions then see the
@@ -127,7 +127,7 @@ def aniso_kernel(
     max_anisotropy), border, out (N vec4), stats lam (N), probes, texels_read, levels_read (N int32;
     length 1 and unwritten without stats), start index.
     """
-    F = scalar_type(precision)
+    F = Precision(precision).warp
     V2, V4 = vector_types(F)
     lod = make_lod_funcs(F)
     probe_plan = make_probe_plan(scheme, precision)
@@ -172,7 +172,7 @@ def aniso_kernel(
         inv = F(1.0) / F(n + 1)
         for i in range(1, n + 1):
             offset = F(i) * inv - F(0.5)
-            ci, ni, li = gl_filter(texels, levels, q, p[0] + offset * d[0], p[1] + offset * d[1], lam, border)
+            ci, ni, li = gl_filter(texels, levels, q, p[0] + offset * d[0], p[1] + offset * d[1], lam, border, 0)
             total += wp.vec4d(ci)
             texels_read += ni
             levels_read = wp.max(levels_read, li)

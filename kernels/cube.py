@@ -60,7 +60,7 @@ def cube_funcs(F: Any) -> Any:
 
     @wp.func
     def cube_face_xyz(d: vec3) -> int:
-        """As cube_face with ties broken x over y over z (Mesa softpipe's convert_cube; issue 8)."""
+        """As cube_face with ties broken x over y over z (Mesa softpipe's convert_cube)."""
         ax = wp.abs(d[0])
         ay = wp.abs(d[1])
         az = wp.abs(d[2])

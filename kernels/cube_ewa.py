@@ -22,7 +22,7 @@ import warp as wp
 from sampling.kernels.cube import cube_funcs
 from sampling.kernels.ewa import make_ewa_box, make_ewa_filter
 from sampling.kernels.texel import make_coord_func, texel_address, vector_types
-from sampling.sampler import Wrap
+from sampling.kernels.types import Precision, Wrap
 
 
 @functools.cache
@@ -68,7 +68,7 @@ def cube_ewa_kernel(seamless: bool, precision: str, with_stats: bool) -> Any:
     stats lam, probes, texels_read, levels_read, coarser (N; length 1 and unwritten without stats),
     start. The zero direction returns zeros, reads nothing and reports λ = 0, 0 probes and 0 levels.
     """
-    F = wp.float32 if precision == "float32" else wp.float64
+    F = Precision(precision).warp
     fn = cube_funcs(F)
     V2, V4 = vector_types(F)
     # Clamping "wraps" only pick ewa_box's coordinate reduction: a no-op for face coordinates in [0, 1].

@@ -1,11 +1,11 @@
-"""Cube-map lookups: the cube-specific texel fetch (seamless or clamped) on the foundation's pieces.
+"""Cube-map lookups: the cube-specific texel fetch (seamless or clamped) on the 2D lookup's pieces.
 
-Reused from the foundation: ``texel_coord`` (GL texel coordinate and bilinear fraction, with its
+Shared with the 2D lookup: ``texel_coord`` (GL texel coordinate and bilinear fraction, with its
 float32 care), ``rho`` / ``lod_base`` / ``clamp_lod`` / ``nearest_level`` (λ and §8.14.3 level
 selection). Cube-specific: face selection, ∂(s, t) from direction derivatives (kernels/cube.py), and
 the fetch below.
 
-Texel storage: the foundation's flat vec4 array; the level table has 6 entries per level, entry
+Texel storage: the flat vec4 array of docs/architecture.md; the level table has 6 entries per level, entry
 6k + f = (offset, S_k, S_k) of face f at level k.
 
 Seamless (ARB_seamless_cube_map, GL 4.6 §8.14.2.1): a bilinear tap that falls one texel off a face
@@ -24,9 +24,9 @@ import warp as wp
 
 from sampling.kernels.aniso import make_probe_plan
 from sampling.kernels.cube import cube_funcs
-from sampling.kernels.lod import make_lod_funcs
+from sampling.kernels.lod import make_lod_funcs, make_profile_lod_funcs
 from sampling.kernels.texel import make_coord_func, texel_address, vector_types
-from sampling.sampler import Anisotropy, Filter
+from sampling.kernels.types import Anisotropy, CubeCorner, CubeFaceTies, CubeRho, Filter, Log2, Precision, Rho
 
 
 @functools.cache
@@ -34,7 +34,7 @@ def make_cube_fetch(F: Any, seamless: bool, corner: str = "mean") -> Any:
     """``cube_fetch(texels, levels, k, face, i, j) -> vec4`` for i, j in [−1, S] (clamped there first).
 
     ``corner``: the seamless corner texel, ``"mean"`` of the three that exist (GL), or ``"across_s"``,
-    the texel across the s edge with t clamped (softpipe's get_texel_cube_seamless; issue 8 profiles).
+    the texel across the s edge with t clamped (softpipe's get_texel_cube_seamless).
     """
     fn = cube_funcs(F)
     V4 = vector_types(F)[1]
@@ -71,7 +71,7 @@ def make_cube_fetch(F: Any, seamless: bool, corner: str = "mean") -> Any:
         off_i = ii != ci
         off_j = jj != cj
         if off_i and off_j:
-            if wp.static(corner == "across_s"):
+            if wp.static(corner == CubeCorner.ACROSS_S):
                 return across(texels, levels, k, face, ii, cj)
             t0 = read(texels, levels, k, face, ci, cj)
             t1 = across(texels, levels, k, face, ii, cj)
@@ -174,15 +174,27 @@ def make_cube_probe(F: Any, min_filter: Filter, mag_filter: Filter, seamless: bo
 
 
 @functools.cache
-def cube_lod_kernel(precision: str) -> Any:
-    """λbase per direction from its derivatives (the LOD pre-pass): ρ from S·∂(s, t), log2.
+def cube_lod_kernel(precision: str, rho: Rho = Rho.EXACT, log2: Log2 = Log2.EXACT, cube_rho: CubeRho = CubeRho.FACE,
+                    face_ties: CubeFaceTies = CubeFaceTies.ZYX) -> Any:  # fmt: skip
+    """λbase per direction from its derivatives (the cube LOD pre-pass), under the LOD knobs.
 
-    Arguments: dirs, ddx, ddy (N vec3), size (level-0 face size S), out (N scalar), start.
+    ``cube_rho="face"``: GL's ρ from S·∂(s, t) on the selected face (``face_st_derivative``), then
+    the ``rho`` and ``log2`` knobs as in 2D (llvmpipe does this per pixel, docs/profiles.md).
+    ``"max_component"``: softpipe's compute_lambda_cube_explicit_gradients, ρ = the largest
+    |component| of ∂direction/∂x and ∂direction/∂y times S/2, with no division by |ma| and no
+    projection on the face; then the ``log2`` knob.
+
+    Arguments: dirs, ddx, ddy (N vec3), size (level-0 face size S), table (the 257 scalars of
+    ``lod.log2_table``, read by ``log2="table"`` only), out (N scalar), start.
     """
-    F = wp.float32 if precision == "float32" else wp.float64
+    if cube_rho not in tuple(CubeRho):
+        raise ValueError(f"cube_rho: expected one of {tuple(CubeRho)}, got {cube_rho!r}")
+    F = Precision(precision).warp
     fn = cube_funcs(F)
-    lod = make_lod_funcs(F)
+    lod = make_profile_lod_funcs(F, rho, log2)
     V2 = fn.vec2
+    max_component = cube_rho == CubeRho.MAX_COMPONENT
+    cube_face = fn.cube_face_xyz if face_ties == CubeFaceTies.XYZ else fn.cube_face
 
     @wp.kernel(enable_backward=False, module="unique")
     def cube_lod(
@@ -190,19 +202,25 @@ def cube_lod_kernel(precision: str) -> Any:
         ddx: wp.array(dtype=fn.vec3),
         ddy: wp.array(dtype=fn.vec3),
         size: int,
+        table: wp.array(dtype=F),
         out: wp.array(dtype=F),
         start: int,
     ):
         tid = wp.tid() + start
         d = dirs[tid]
-        face = fn.cube_face(d)
+        face = cube_face(d)
         if face < 0:
             out[tid] = F(-wp.inf)
             return
-        sz = V2(F(size), F(size))
-        gx = fn.face_st_derivative(face, d, ddx[tid])
-        gy = fn.face_st_derivative(face, d, ddy[tid])
-        out[tid] = lod.lod_base(lod.rho(gx, gy, sz))
+        gx = ddx[tid]
+        gy = ddy[tid]
+        if wp.static(max_component):
+            m = wp.max(wp.max(wp.abs(gx[0]), wp.abs(gy[0])), wp.max(wp.abs(gx[1]), wp.abs(gy[1])))
+            m = wp.max(m, wp.max(wp.abs(gx[2]), wp.abs(gy[2])))
+            out[tid] = lod.lod_from_rho(m * F(size) / F(2.0), table)
+        else:
+            sz = V2(F(size), F(size))
+            out[tid] = lod.lod_base(fn.face_st_derivative(face, d, gx), fn.face_st_derivative(face, d, gy), sz, table)
 
     return cube_lod
 
@@ -220,13 +238,13 @@ def cube_sample_kernel(
     levels_read (N int32) (length 1 and unwritten without stats), start. The zero direction (and,
     for direct callers, one whose (s, t) is NaN) returns (0, 0, 0, 0) and reads nothing.
     """
-    F = wp.float32 if precision == "float32" else wp.float64
+    F = Precision(precision).warp
     fn = cube_funcs(F)
     lod = make_lod_funcs(F)
     V4 = vector_types(F)[1]
     probe = make_cube_probe(F, min_filter, mag_filter, seamless, corner)
-    # Issue 8 profiles: "xyz" breaks face ties as softpipe does; "zyx" is texsim's (Vulkan's) rule.
-    cube_face = fn.cube_face_xyz if face_ties == "xyz" else fn.cube_face
+    # "xyz" breaks face ties as softpipe does; "zyx" is texsim's (Vulkan's) rule.
+    cube_face = fn.cube_face_xyz if face_ties == CubeFaceTies.XYZ else fn.cube_face
 
     @wp.kernel(enable_backward=False, module="unique")
     def sample_cube(
@@ -279,7 +297,7 @@ def cube_aniso_kernel(
     clamped bias, min_lod, max_lod, max_anisotropy), out, stats lam, probes, texels_read,
     levels_read (N; length 1 and unwritten without stats), start.
     """
-    F = wp.float32 if precision == "float32" else wp.float64
+    F = Precision(precision).warp
     fn = cube_funcs(F)
     lod = make_lod_funcs(F)
     V4 = vector_types(F)[1]

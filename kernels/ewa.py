@@ -30,9 +30,8 @@ import warp as wp
 
 from sampling.kernels.footprint import footprint_funcs
 from sampling.kernels.lod import make_lod_funcs
-from sampling.kernels.sample2d import scalar_type
 from sampling.kernels.texel import make_coord_func, make_reduce_func, make_texel_funcs, make_wrap_func, vector_types
-from sampling.sampler import Wrap
+from sampling.kernels.types import Precision, Wrap
 
 EWA_ALPHA = 2.0
 _MAX_HALF_EXTENT = 1.0e6  # keeps float-to-int conversions of the box defined for any input
@@ -232,7 +231,7 @@ def ewa_kernel(wrap_u: Wrap, wrap_v: Wrap, precision: str, with_stats: bool):
     min_lod, max_lod, max_anisotropy), max_texels (int), border, out, stats lam, probes, texels_read,
     levels_read, coarser (N int32; length 1 and unwritten without stats), start index.
     """
-    F = scalar_type(precision)
+    F = Precision(precision).warp
     V2, V4 = vector_types(F)
     ewa_lookup = make_ewa_funcs(F, wrap_u, wrap_v)[2]
 

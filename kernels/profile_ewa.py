@@ -20,9 +20,9 @@ import functools
 import numpy as np
 import warp as wp
 
-from sampling.kernels.profile_lod import make_float_bits_funcs
+from sampling.kernels.lod import make_float_bits_funcs
 from sampling.kernels.texel import make_texel_funcs, vector_types
-from sampling.sampler import Wrap
+from sampling.kernels.types import Wrap
 
 WEIGHT_LUT_SIZE = 1024
 
@@ -60,9 +60,7 @@ def softpipe_ewa_kernel(wrap_u: Wrap, wrap_v: Wrap, with_stats: bool, variant: s
         # util_fast_log2: exponent + table[mantissa rounded to 8 bits]
         if not (x > F(0.0) and wp.isfinite(x)):
             return F(-wp.inf)
-        e = bits.exponent(x)
-        index = int(wp.floor((bits.mantissa(x, e) - F(1.0)) * F(256.0) + F(0.5)))
-        return F(e) + table[wp.clamp(index, 0, 256)]
+        return bits.table_log2(x, table)
 
     wrap_i, wrap_j = tx.wrap_u, tx.wrap_v
     repeat_u, repeat_v = wrap_u == Wrap.REPEAT, wrap_v == Wrap.REPEAT
@@ -97,8 +95,7 @@ def softpipe_ewa_kernel(wrap_u: Wrap, wrap_v: Wrap, with_stats: bool, variant: s
         # lp_build_fast_log2: (exponent − 1) + mantissa
         if not (x > F(0.0) and wp.isfinite(x)):
             return F(-wp.inf)
-        e = bits.exponent(x)
-        return F(e - 1) + bits.mantissa(x, e)
+        return bits.piecewise_log2(x)
 
     @wp.kernel(enable_backward=False, module="unique")
     def softpipe_ewa(

@@ -1,8 +1,22 @@
-"""2D texture lookups: one kernel per (min filter, mag filter, wrap u, wrap v, precision, stats).
+"""2D texture lookups: one kernel per sampler configuration (filters, wraps, precision, stats, knobs).
 
 The kernel receives λbase per sample (from ``textureLod``'s lod, or from the LOD pre-pass of
-``lod_kernel`` for ``textureGrad``), applies bias and clamps, picks magnification or minification,
+``kernels.lod.lod_kernel``) or computes it from the derivatives in the same pass
+(:func:`sample_grad_kernel`), applies bias and clamps, picks magnification or minification,
 selects mip levels and filters. Only the code of the configured filters is compiled in.
+
+Implementation profiles are knobs of the same kernels (:class:`~sampling.kernels.types.FilterKnobs`,
+docs/profiles.md), each a variant chosen when the kernel is built; the defaults compile to GL's:
+
+- nearest-mip rounding: ``spec`` ceil(λ + 1/2) − 1, ``half_up`` floor(λ + 1/2) (softpipe, Warp's
+  builtin), ``even`` round half to even (llvmpipe's lp_build_iround), ``exponent`` the level the LOD
+  pre-pass computed from ρ²'s exponent (llvmpipe without bias or LOD clamps).
+- fixed-point filtering: bilinear weights round(w·2^b)/2^b and the mip fraction floor(f·2^b)/2^b,
+  output rounded to ``output_bits``-bit unorm.
+- texel coordinates (``coords``): ``float32`` forms s·size − 1/2 in float32 on the unreduced s
+  under REPEAT, as softpipe does.
+- brilinear: levels blend only in a band of width 1/factor around λ = d + 1/2.
+- blend order (``lerp_blend``): the drivers' c1 + f·(c2 − c1) instead of GL's (1 − f)·c1 + f·c2.
 """
 
 
@@ -12,129 +26,299 @@ import warp as wp
 
 from sampling.kernels.lod import make_lod_funcs
 from sampling.kernels.texel import make_texel_funcs, vector_types
-from sampling.sampler import Filter, Wrap
-
-
-def scalar_type(precision: str) -> type:
-    """wp.float32 or wp.float64 for ``precision`` "float32" / "float64"."""
-    return {"float32": wp.float32, "float64": wp.float64}[precision]
+from sampling.kernels.types import SPEC_KNOBS, Coords, Filter, FilterKnobs, MipRounding, Precision, Wrap
 
 
 @functools.cache
-def lod_kernel(precision: str):
-    """λbase = log2 ρ per sample from uv derivatives (the LOD pre-pass).
+def make_axis_coord_func(F: type, wrap: Wrap, coords: str):
+    """``axis_coord(s, size, half) -> (i, alpha)`` along one axis under the profile's ``coords``.
 
-    Inputs: dx, dy (N vec2), size (W, H) of level 0 as vec2, out (N scalar), start index.
+    ``"exact"``: GL's (s reduced, s·size − half formed in float64; kernels/texel.py). ``"float32"`` under
+    REPEAT: softpipe's wrap_linear_repeat / wrap_nearest_repeat, u = s·size − half in float32 on
+    the unreduced s; the product is formed in float64 (exact) and rounded once, so no fused
+    multiply-add can skip that rounding. |u| >= 2^24 is an integer: reduced modulo size there
+    (alpha 0), so the index stays an int32. Other wraps keep the exact arithmetic (softpipe's
+    mirror and clamp wraps reduce or clamp first; measured against it).
     """
-    F = scalar_type(precision)
-    V2, _ = vector_types(F)
-    lod = make_lod_funcs(F)
-
-    @wp.kernel(enable_backward=False, module="unique")
-    def lod_from_grads(
-        dx: wp.array(dtype=V2), dy: wp.array(dtype=V2), size: V2, out: wp.array(dtype=F), start: int
-    ):
-        tid = wp.tid() + start
-        out[tid] = lod.lod_base(lod.rho(dx[tid], dy[tid], size))
-
-    return lod_from_grads
-
-
-@functools.cache
-def make_level_filter(F: type, linear: bool, wrap_u: Wrap, wrap_v: Wrap):
-    """``filter(texels, levels, k, s, t, border) -> (color, texels_read)`` within mip level k."""
-    tx = make_texel_funcs(F, wrap_u, wrap_v)
-    V4 = tx.V4
-    texel_filter = tx.bilinear if linear else tx.nearest
-    taps = 4 if linear else 1
-
-    @wp.func
-    def level_filter(texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, s: F, t: F, border: V4):
-        return texel_filter(texels, levels[k], s, t, border), taps
-
-    return level_filter
-
-
-@functools.cache
-def make_gl_filter(F: type, min_filter: Filter, mag_filter: Filter, wrap_u: Wrap, wrap_v: Wrap):
-    """``gl_filter(texels, levels, q, s, t, lam, border) -> (color, texels, levels_touched)``.
-
-    GL 4.6 §8.14: magnification (λ <= 0) filters level 0 with ``mag_filter``; minification uses
-    ``min_filter``, choosing and blending mip levels as §8.14.3 says. ``q`` is the last level.
-    """
-    lod = make_lod_funcs(F)
-    mag = make_level_filter(F, mag_filter == Filter.LINEAR, wrap_u, wrap_v)
-    minf = make_level_filter(F, min_filter.texel_filter_is_linear, wrap_u, wrap_v)
-    V4 = vector_types(F)[1]
-
-    if min_filter.blends_levels:
+    tx = make_texel_funcs(F, wrap, wrap)
+    texel_coord, reduce_s = tx.texel_coord, tx.reduce_u
+    if coords == Coords.EXACT or wrap != Wrap.REPEAT:
 
         @wp.func
-        def minify(
-            texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), q: int, s: F, t: F, lam: F, border: V4
+        def axis_coord(s: F, size: int, half: F):
+            return texel_coord(reduce_s(s), size, half)
+
+        return axis_coord
+
+    @wp.func
+    def axis_coord(s: F, size: int, half: F):
+        u = wp.float32(wp.float32(wp.float64(s) * wp.float64(size)) - wp.float32(half))
+        if not wp.isfinite(u):
+            return 0, F(0.0)
+        x = wp.float64(u)
+        if wp.abs(x) >= wp.float64(16777216.0):
+            return int(x - wp.float64(size) * wp.floor(x / wp.float64(size))), F(0.0)
+        fx = wp.floor(x)
+        return int(fx), F(x - fx)
+
+    return axis_coord
+
+
+@functools.cache
+def make_level_filter(F: type, linear: bool, wrap_u: Wrap, wrap_v: Wrap, weight_bits: int = 0,
+                      coords: Coords = Coords.EXACT):  # fmt: skip
+    """``filter(texels, levels, k, s, t, border) -> (color, texels_read)`` within mip level k.
+
+    GL's NEAREST or LINEAR (kernels/texel.py) by default; bilinear weights rounded to
+    ``weight_bits`` fraction bits and texel coordinates formed as ``coords`` says
+    (:func:`make_axis_coord_func`) under those profile knobs.
+    """
+    plain = coords == Coords.EXACT or Wrap.REPEAT not in (wrap_u, wrap_v)
+    if plain and (weight_bits == 0 or not linear):
+        tx = make_texel_funcs(F, wrap_u, wrap_v)
+        V4 = tx.V4
+        texel_filter = tx.bilinear if linear else tx.nearest
+        taps = 4 if linear else 1
+
+        @wp.func
+        def level_filter(texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, s: F, t: F, border: V4):
+            return texel_filter(texels, levels[k], s, t, border), taps
+
+        return level_filter
+    tx = make_texel_funcs(F, wrap_u, wrap_v)
+    V4 = tx.V4
+    wrap_i, wrap_j = tx.wrap_u, tx.wrap_v
+    coord_s = make_axis_coord_func(F, wrap_u, coords)
+    coord_t = make_axis_coord_func(F, wrap_v, coords)
+    scale = float(2**weight_bits)
+    rounds = weight_bits > 0
+
+    if not linear:
+
+        @wp.func
+        def nearest_filter(
+            texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, s: F, t: F, border: V4
         ):
-            if lam >= F(q):
-                c, n = minf(texels, levels, q, s, t, border)
-                return c, n, 1
-            d1 = int(wp.floor(lam))
-            f = lam - F(d1)
+            lvl = levels[k]
+            iu, au = coord_s(s, lvl[1], F(0.0))
+            jv, av = coord_t(t, lvl[2], F(0.0))
+            return tx.fetch(texels, lvl, wrap_i(iu, lvl[1]), wrap_j(jv, lvl[2]), border), 1
+
+        return nearest_filter
+
+    @wp.func
+    def rounded_level_filter(
+        texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, s: F, t: F, border: V4
+    ):
+        lvl = levels[k]
+        w = lvl[1]
+        h = lvl[2]
+        i0, a = coord_s(s, w, F(0.5))
+        j0, b = coord_t(t, h, F(0.5))
+        if wp.static(rounds):
+            # A weight of 1 after rounding moves the whole tap to the next texel, as fixed-point hardware does.
+            a = wp.floor(a * F(scale) + F(0.5)) / F(scale)
+            b = wp.floor(b * F(scale) + F(0.5)) / F(scale)
+        i1 = wrap_i(i0 + 1, w)
+        j1 = wrap_j(j0 + 1, h)
+        i0 = wrap_i(i0, w)
+        j0 = wrap_j(j0, h)
+        one = F(1.0)
+        c = ((one - a) * (one - b)) * tx.fetch(texels, lvl, i0, j0, border)
+        c += (a * (one - b)) * tx.fetch(texels, lvl, i1, j0, border)
+        c += ((one - a) * b) * tx.fetch(texels, lvl, i0, j1, border)
+        c += (a * b) * tx.fetch(texels, lvl, i1, j1, border)
+        return c, 4
+
+    return rounded_level_filter
+
+
+@functools.cache
+def make_nearest_level_func(F: type, mip_rounding: str):
+    """``nearest_level(lam, q, level_in) -> int`` for one rounding rule (λ > 0 here)."""
+    if mip_rounding == MipRounding.SPEC:
+        spec = make_lod_funcs(F).nearest_level
+
+        @wp.func
+        def nearest_level(lam: F, q: int, level_in: int) -> int:
+            return spec(lam, q)
+
+    elif mip_rounding in (MipRounding.HALF_UP, MipRounding.EVEN):
+        to_even = mip_rounding == MipRounding.EVEN
+
+        @wp.func
+        def nearest_level(lam: F, q: int, level_in: int) -> int:
+            x = wp.min(lam, F(q + 1))
+            r = wp.floor(x + F(0.5))
+            if wp.static(to_even):
+                if r - x == F(0.5) and int(r) % 2 != 0:
+                    r -= F(1.0)
+            return wp.clamp(int(r), 0, q)
+
+    elif mip_rounding == MipRounding.EXPONENT:
+
+        @wp.func
+        def nearest_level(lam: F, q: int, level_in: int) -> int:
+            return wp.clamp(level_in, 0, q)
+
+    else:
+        raise ValueError(f"mip_rounding: expected one of {tuple(MipRounding)}, got {mip_rounding!r}")
+    return nearest_level
+
+
+@functools.cache
+def make_mip_blend_func(F: type, fraction_bits: int, brilinear: float):
+    """``blend(lam, q) -> (d1, f)``: the first level and the weight of level d1 + 1, for λ > 0.
+
+    GL: d1 = floor(λ), f = frac(λ), (q, 0) once λ >= q. ``fraction_bits`` floors f to that many
+    bits; ``brilinear`` (a factor > 1) blends only within 1/(2·factor) of frac(λ) = 1/2 (llvmpipe's
+    lp_build_brilinear_lod) and reads one level elsewhere, which is the taps it saves.
+    """
+    scale = float(2**fraction_bits)
+    factor = max(brilinear, 1.0)
+
+    @wp.func
+    def blend(lam: F, q: int):
+        x = lam
+        if wp.static(brilinear > 0.0):
+            x = lam + ((F(factor) - F(0.5)) / F(factor) - F(0.5))
+        if x >= F(q):
+            return q, F(0.0)
+        d1 = int(wp.floor(x))
+        f = x - F(d1)
+        if wp.static(brilinear > 0.0):
+            f = wp.max(f * F(factor) + (F(1.0) - F(factor)), F(0.0))
+        if wp.static(fraction_bits > 0):
+            f = wp.floor(f * F(scale)) / F(scale)
+        return d1, f
+
+    return blend
+
+
+@functools.cache
+def make_gl_filter(F: type, min_filter: Filter, mag_filter: Filter, wrap_u: Wrap, wrap_v: Wrap,
+                   knobs: FilterKnobs = SPEC_KNOBS):  # fmt: skip
+    """``gl_filter(texels, levels, q, s, t, lam, border, level_in) -> (color, texels, levels_touched)``.
+
+    GL 4.6 §8.14: magnification (λ <= 0) filters level 0 with ``mag_filter``; minification uses
+    ``min_filter``, choosing and blending mip levels as §8.14.3 says. ``q`` is the last level;
+    ``level_in`` is the pre-pass's level, read by ``mip_rounding="exponent"`` only. ``knobs``: the
+    profile's variants of each step (defaults: GL's).
+    """
+    mag = make_level_filter(F, mag_filter == Filter.LINEAR, wrap_u, wrap_v, knobs.weight_bits, knobs.coords)
+    minf = make_level_filter(F, min_filter.texel_filter_is_linear, wrap_u, wrap_v, knobs.weight_bits, knobs.coords)
+    nearest_level = make_nearest_level_func(F, knobs.mip_rounding)
+    blend = make_mip_blend_func(F, knobs.fraction_bits, knobs.brilinear)
+    V4 = vector_types(F)[1]
+    blends, mipmapped, lerp = min_filter.blends_levels, min_filter.uses_mipmaps, knobs.lerp_blend
+
+    @wp.func
+    def minify(texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), q: int, s: F, t: F, lam: F,
+               border: V4, level_in: int):  # fmt: skip
+        if wp.static(blends):
+            d1, f = blend(lam, q)
             c1, n1 = minf(texels, levels, d1, s, t, border)
             if f == F(0.0):  # the second level has weight 0: GL's sum is the first level alone
                 return c1, n1, 1
             c2, n2 = minf(texels, levels, d1 + 1, s, t, border)
+            if wp.static(lerp):  # the drivers' operation order (bit-exact against Mesa), not GL's sum
+                return c1 + f * (c2 - c1), n1 + n2, 2
             return (F(1.0) - f) * c1 + f * c2, n1 + n2, 2
-
-    elif min_filter.uses_mipmaps:
-
-        @wp.func
-        def minify(
-            texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), q: int, s: F, t: F, lam: F, border: V4
-        ):
-            c, n = minf(texels, levels, lod.nearest_level(lam, q), s, t, border)
-            return c, n, 1
-
-    else:
-
-        @wp.func
-        def minify(
-            texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), q: int, s: F, t: F, lam: F, border: V4
-        ):
-            c, n = minf(texels, levels, 0, s, t, border)
-            return c, n, 1
+        d = int(0)  # noqa: UP018 (Warp: a mutable int variable)
+        if wp.static(mipmapped):
+            d = nearest_level(lam, q, level_in)
+        c, n = minf(texels, levels, d, s, t, border)
+        return c, n, 1
 
     @wp.func
-    def gl_filter(
-        texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), q: int, s: F, t: F, lam: F, border: V4
-    ):
+    def gl_filter(texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), q: int, s: F, t: F, lam: F,
+                  border: V4, level_in: int):  # fmt: skip
         if lam <= F(0.0):
             c, n = mag(texels, levels, 0, s, t, border)
             return c, n, 1
-        cm, nm, lm = minify(texels, levels, q, s, t, lam, border)
+        cm, nm, lm = minify(texels, levels, q, s, t, lam, border, level_in)
         return cm, nm, lm
 
     return gl_filter
 
 
 @functools.cache
+def make_output_func(F: type, output_bits: int):
+    """``finish(c) -> c``: the result rounded to ``output_bits``-bit unorm, as an RGBAn texture returns it."""
+    V4 = vector_types(F)[1]
+    out_scale = float(2**output_bits - 1)
+
+    @wp.func
+    def finish(c: V4) -> V4:
+        if wp.static(output_bits > 0):
+            r = c
+            for k in range(4):
+                r[k] = wp.floor(wp.clamp(c[k], F(0.0), F(1.0)) * F(out_scale) + F(0.5)) / F(out_scale)
+            return r
+        return c
+
+    return finish
+
+
+@functools.cache
 def sample_kernel(
-    min_filter: Filter, mag_filter: Filter, wrap_u: Wrap, wrap_v: Wrap, precision: str, with_stats: bool
+    min_filter: Filter, mag_filter: Filter, wrap_u: Wrap, wrap_v: Wrap, precision: str, with_stats: bool,
+    knobs: FilterKnobs = SPEC_KNOBS,
 ):
-    """The lookup kernel of one sampler configuration.
+    """The lookup kernel of one sampler configuration (``knobs``: a profile's variants; defaults GL's).
 
     Arguments, in order: texels (vec4 array of all built levels), levels (vec3i (offset, w, h) per
     built level), q (last usable level), uv (N vec2), lod_base (λbase array), lod_stride (0 to
     broadcast lod_base[0], 1 for one per sample), lod_params (vec4: clamped bias, min_lod, max_lod,
     unused), border (vec4), out (N vec4), stats arrays lam (N), texels_read (N int32), levels_read
-    (N int32) (length 1 and unwritten without stats), start index.
+    (N int32) (length 1 and unwritten without stats), then, for ``mip_rounding="exponent"`` only,
+    level_in (the pre-pass's levels, strided as lod_base), and the start index.
     """
-    F = scalar_type(precision)
+    F = Precision(precision).warp
     V2, V4 = vector_types(F)
     lod = make_lod_funcs(F)
-    gl_filter = make_gl_filter(F, min_filter, mag_filter, wrap_u, wrap_v)
+    gl_filter = make_gl_filter(F, min_filter, mag_filter, wrap_u, wrap_v, knobs)
+    finish = make_output_func(F, knobs.output_bits)
     # With one non-mipmap filter for both magnification and minification λ changes nothing: the
     # kernel skips it (lod_base is not read; st_lod gets λ all the same when stats are asked for).
     lod_free = not min_filter.uses_mipmaps and min_filter == mag_filter
-    level0 = make_level_filter(F, min_filter == Filter.LINEAR, wrap_u, wrap_v)
+    level0 = make_level_filter(F, min_filter == Filter.LINEAR, wrap_u, wrap_v, knobs.weight_bits, knobs.coords)
+
+    @wp.func
+    def lookup(texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), q: int, p: V2, lam: F, border: V4,
+               level_in: int):  # fmt: skip
+        c, n, nl = gl_filter(texels, levels, q, p[0], p[1], lam, border, level_in)
+        return finish(c), n, nl
+
+    if knobs.mip_rounding == MipRounding.EXPONENT:
+
+        @wp.kernel(enable_backward=False, module="unique")
+        def sample_2d_levels(
+            texels: wp.array(dtype=V4),
+            levels: wp.array(dtype=wp.vec3i),
+            q: int,
+            uv: wp.array(dtype=V2),
+            lod_base: wp.array(dtype=F),
+            lod_stride: int,
+            lod_params: V4,
+            border: V4,
+            out: wp.array(dtype=V4),
+            st_lod: wp.array(dtype=F),
+            st_texels: wp.array(dtype=wp.int32),
+            st_levels: wp.array(dtype=wp.int32),
+            level_in: wp.array(dtype=wp.int32),
+            start: int,
+        ):
+            tid = wp.tid() + start
+            lam = lod.clamp_lod(lod_base[tid * lod_stride], lod_params[0], lod_params[1], lod_params[2])
+            c, n, nl = lookup(texels, levels, q, uv[tid], lam, border, level_in[tid * lod_stride])
+            out[tid] = c
+            if wp.static(with_stats):
+                st_lod[tid] = lam
+                st_texels[tid] = n
+                st_levels[tid] = nl
+
+        return sample_2d_levels
 
     @wp.kernel(enable_backward=False, module="unique")
     def sample_2d(
@@ -156,10 +340,10 @@ def sample_kernel(
         p = uv[tid]
         if wp.static(lod_free and not with_stats):
             c0, n0 = level0(texels, levels, 0, p[0], p[1], border)
-            out[tid] = c0
+            out[tid] = finish(c0)
             return
         lam = lod.clamp_lod(lod_base[tid * lod_stride], lod_params[0], lod_params[1], lod_params[2])
-        c, n, nl = gl_filter(texels, levels, q, p[0], p[1], lam, border)
+        c, n, nl = lookup(texels, levels, q, p, lam, border, 0)
         out[tid] = c
         if wp.static(with_stats):
             st_lod[tid] = lam
@@ -217,7 +401,7 @@ def sample_grad_kernel(
     builds the missing levels and launches again, so the result is exact and no level is built
     that no sample reads.
     """
-    F = scalar_type(precision)
+    F = Precision(precision).warp
     V2, V4 = vector_types(F)
     lod = make_lod_funcs(F)
     gl_filter = make_gl_filter(F, min_filter, mag_filter, wrap_u, wrap_v)
@@ -249,7 +433,7 @@ def sample_grad_kernel(
         d = needed_level(lam, q_chain)
         if d > q:
             wp.atomic_max(need, 0, d)
-        c, n, nl = gl_filter(texels, levels, q, p[0], p[1], lam, border)
+        c, n, nl = gl_filter(texels, levels, q, p[0], p[1], lam, border, 0)
         out[tid] = c
         if wp.static(with_stats):
             st_lod[tid] = lam

@@ -22,9 +22,8 @@ import functools
 
 import warp as wp
 
-from sampling.kernels.sample2d import scalar_type
 from sampling.kernels.texel import vector_types
-from sampling.sampler import Wrap
+from sampling.kernels.types import Precision, Wrap
 
 V4D = wp.vec4d
 
@@ -89,7 +88,7 @@ def sat_kernel(wrap_u: Wrap, wrap_v: Wrap, precision: str, with_stats: bool):
     vec4), stats lam, probes, texels_read, levels_read (N; length 1 and unwritten without stats),
     start index.
     """
-    F = scalar_type(precision)
+    F = Precision(precision).warp
     V2, V4 = vector_types(F)
     f64 = wp.float64
     ku, terms_u = make_axis_terms(wrap_u)

@@ -16,7 +16,7 @@ from types import SimpleNamespace
 
 import warp as wp
 
-from sampling.sampler import Wrap
+from sampling.kernels.types import Wrap
 
 # Texels are stored in TILE x TILE tiles, row-major tiles of row-major texels (docs/architecture.md):
 # a footprint that walks diagonally across a level then stays within few cache lines, as GPU

@@ -19,7 +19,7 @@ from sampling.texture import Texture
 
 __version__ = "0.1.0"
 
-# Scene names (issue 4) load on first use: sampling.scene imports Warp, `import sampling` stays light.
+# Scene names load on first use: sampling.scene imports Warp, `import sampling` stays light.
 _SCENE_NAMES = ("Camera", "RenderResult", "Scene", "SceneError", "load_scene", "render")
 
 __all__ = [

@@ -1,7 +1,7 @@
 """Cube maps: six square faces in GL order (+X, −X, +Y, −Y, +Z, −Z), per-face mip chains, equirect conversion.
 
 Each face is a :class:`sampling.Texture` (so colour space, dtype handling and explicit mip levels work
-exactly as for 2D textures) whose mip chain is the foundation's :class:`MipChain`. ``data[j, i]`` of
+exactly as for 2D textures) whose mip chain is a 2D texture's :class:`MipChain`. ``data[j, i]`` of
 face f is the texel centred at s = (i + ½)/S, t = (j + ½)/S of Table 8.19's face coordinates.
 """
 
@@ -12,7 +12,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from sampling.cubeface import FACE_NAMES, cube_texel_directions, face_st_axes, face_st_to_direction
+from sampling.cubeface import FACE_NAMES, CubeFaces, cube_texel_directions, face_st_axes, face_st_to_direction
 from sampling.hdrio import EXR_SUFFIXES, HDR_SUFFIXES, read_hdr
 
 
@@ -70,7 +70,7 @@ def check_faces(faces: object, name: str = "faces") -> np.ndarray:
     return np.stack([to_linear_float(f, f"{name}[{k}]", "linear") for k, f in enumerate(items)])
 
 
-class CubeMap:
+class CubeMap(CubeFaces):
     """A cube map: six square faces and their mip chains.
 
     Args:

@@ -49,7 +49,7 @@ def cube_texel_directions(size: int) -> np.ndarray:
 
 
 def check_directions(value: object, name: str, dtype: type = np.float64) -> np.ndarray:
-    """Directions of shape (..., 3), finite (the foundation's check, messages naming ``name``)."""
+    """Directions of shape (..., 3), finite (``_validate``'s check, messages naming ``name``)."""
     from sampling._validate import coordinate_array
 
     return coordinate_array(value, name, last_dim=3, dtype=dtype)
@@ -96,3 +96,10 @@ def cube_face_coords(
         )
     shape = d.shape[:-1]
     return faces.numpy().reshape(shape), st.numpy().reshape(shape + (2,)), dst.numpy().reshape(shape + (2,))
+
+
+class CubeFaces:
+    """The base of :class:`sampling.CubeMap`: what the cube lookup (``sample_cube``) checks a cube map against.
+
+    The lookup sits below the cube map's equirect conversions, which call it; it needs the type only.
+    """

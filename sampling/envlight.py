@@ -1,6 +1,6 @@
 """Environment lighting for scenes: mirror pixels by reflection mapping, diffuse pixels by an irradiance map.
 
-Hooks for the scene renderer (issue 4): it computes, per pixel, the world-space reflected direction R
+Hooks for the scene renderer: it computes, per pixel, the world-space reflected direction R
 and its ray differentials ∂R/∂x, ∂R/∂y (Igehy 1999), or the world-space normal, and calls
 :meth:`EnvironmentLighting.shade_mirror` / :meth:`EnvironmentLighting.shade_diffuse` only for the
 pixels of those materials. The irradiance map is built the first time a diffuse pixel is shaded,

@@ -1,4 +1,4 @@
-"""The scene renderer's mirror, diffuse and environment-background shaders (issue 4's registry).
+"""The scene renderer's mirror, diffuse and environment-background shaders.
 
 Registered over the scene's flat fallbacks (``sampling.scene.materials``) when this module is
 imported (``sampling.scene`` imports it). Per pixel:

@@ -16,15 +16,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-RHO_MODES = ("exact", "max_abs", "sum")
-LOG2_MODES = ("exact", "piecewise", "table")
-# Kernel variants of the nearest-mip rule; a Profile also accepts "llvmpipe" (resolved per sampler).
-MIP_ROUNDINGS = ("spec", "half_up", "even", "exponent")
-ANISO_MODES = ("none", "softpipe", "llvmpipe")
-CUBE_RHO_MODES = ("face", "max_component")
-CUBE_CORNERS = ("mean", "across_s")
-CUBE_FACE_TIES = ("zyx", "xyz")
-COORD_MODES = ("exact", "float32")
+from sampling.kernels.types import (
+    MAX_TEXTURE_LOD_BIAS,
+    AnisoMode,
+    Coords,
+    CubeCorner,
+    CubeFaceTies,
+    CubeRho,
+    Log2,
+    MipRounding,
+    Rho,
+)
+
+_USER_ROUNDINGS = tuple(m.value for m in MipRounding if m != MipRounding.EXPONENT)
 
 # llvmpipe applies TEXTURE_MAX_LOD in the shader only below this (lp_sampler_static_sampler_state:
 # max_lod < PIPE_MAX_TEXTURE_LEVELS - 1); its exponent shortcut for nearest mips needs no clamp at all.
@@ -61,7 +65,7 @@ class Profile:
             filter; kernels/profile_ewa.py).
         cube_rho: cube-map ρ: ``"face"`` (GL: from ∂(s, t) on the face, then ``rho`` and ``log2``) or
             ``"max_component"`` (softpipe: the largest |component| of the direction derivatives
-            times S/2, then ``log2``); kernels/profile_cube.py.
+            times S/2, then ``log2``); kernels/cube_sample.py (cube_lod_kernel).
         cube_corner: the missing texel at a seamless cube corner: ``"mean"`` of the three that exist
             (GL) or ``"across_s"``, the texel across the s edge with t clamped (softpipe).
         cube_face_ties: which face a direction with two equal largest components takes: ``"zyx"``
@@ -73,9 +77,9 @@ class Profile:
     """
 
     name: str = dataclasses.field(default="custom", compare=False)
-    rho: str = "exact"
-    log2: str = "exact"
-    mip_rounding: str = "spec"
+    rho: Rho | str = Rho.EXACT
+    log2: Log2 | str = Log2.EXACT
+    mip_rounding: MipRounding | str = MipRounding.SPEC
     weight_bits: int = 0
     mip_fraction_bits: int = 0
     output_bits: int = 0
@@ -83,19 +87,19 @@ class Profile:
     per_quad_lod: bool = False
     bias_under_grad: bool = True
     lod_bias_bits: int = 0
-    aniso: str = "none"
-    cube_rho: str = "face"
-    cube_corner: str = "mean"
-    cube_face_ties: str = "zyx"
-    coords: str = "exact"
+    aniso: AnisoMode | str = AnisoMode.NONE
+    cube_rho: CubeRho | str = CubeRho.FACE
+    cube_corner: CubeCorner | str = CubeCorner.MEAN
+    cube_face_ties: CubeFaceTies | str = CubeFaceTies.ZYX
+    coords: Coords | str = Coords.EXACT
 
     def __post_init__(self) -> None:
-        for field, valid in (("rho", RHO_MODES), ("log2", LOG2_MODES),
-                             ("mip_rounding", (*MIP_ROUNDINGS[:-1], "llvmpipe")), ("aniso", ANISO_MODES),
-                             ("cube_rho", CUBE_RHO_MODES), ("cube_corner", CUBE_CORNERS),
-                             ("cube_face_ties", CUBE_FACE_TIES), ("coords", COORD_MODES)):
-            if getattr(self, field) not in valid:
-                raise ValueError(f"{field}: unknown value {getattr(self, field)!r}; valid values are {valid}")
+        for field, knob in (("rho", Rho), ("log2", Log2), ("mip_rounding", MipRounding), ("aniso", AnisoMode),
+                            ("cube_rho", CubeRho), ("cube_corner", CubeCorner), ("cube_face_ties", CubeFaceTies),
+                            ("coords", Coords)):  # fmt: skip
+            object.__setattr__(self, field, knob.parse(getattr(self, field), field))
+        if self.mip_rounding == MipRounding.EXPONENT:  # a kernel variant that "llvmpipe" resolves to
+            raise ValueError(f"mip_rounding: unknown value 'exponent'; valid values are {_USER_ROUNDINGS}")
         for field in ("weight_bits", "mip_fraction_bits", "output_bits", "lod_bias_bits"):
             value = getattr(self, field)
             if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 16:
@@ -107,7 +111,7 @@ class Profile:
 
     @property
     def is_spec(self) -> bool:
-        """True when every knob is off: lookups take the foundation's exact path."""
+        """True when every knob is off: lookups take GL's exact path."""
         return self == SPEC
 
     def replace(self, **knobs) -> Profile:
@@ -152,89 +156,17 @@ def effective_bias(prof: Profile, lod_bias: float, derivatives: bool) -> float:
     """The bias a lookup adds to λbase under ``prof`` (clamped to ±16 as GL requires)."""
     if derivatives and not prof.bias_under_grad:
         return 0.0
-    b = float(np.clip(lod_bias, -16.0, 16.0))
+    b = float(np.clip(lod_bias, -MAX_TEXTURE_LOD_BIAS, MAX_TEXTURE_LOD_BIAS))
     if prof.lod_bias_bits:
         scale = float(2**prof.lod_bias_bits)
         b = float(np.sign(b) * np.floor(abs(b) * scale + 0.5) / scale)
     return b
 
 
-def kernel_mip_rounding(prof: Profile, bias: float, min_lod: float, max_lod: float) -> str:
+def kernel_mip_rounding(prof: Profile, bias: float, min_lod: float, max_lod: float) -> MipRounding:
     """The kernel variant of ``prof.mip_rounding`` for one sampler state."""
-    if prof.mip_rounding != "llvmpipe":
+    if prof.mip_rounding != MipRounding.LLVMPIPE:
         return prof.mip_rounding
     if bias == 0.0 and min_lod <= 0.0 and max_lod >= _LLVMPIPE_MAX_LOD_APPLIED:
-        return "exponent"
-    return "even"
-
-
-@dataclass(frozen=True)
-class ProfileCost:
-    """What one profile saves and costs on one workload (a row of the report's profile section).
-
-    Attributes:
-        profile: the profile's name.
-        max_err_spec: max abs difference from the ``spec`` profile's result.
-        mean_err_spec: mean abs difference from ``spec``.
-        max_err_truth: max abs difference from the ground truth (NaN when none was given).
-        mean_err_truth: mean abs difference from the ground truth (NaN when none was given).
-        texels: texel reads per sample (mean); the taps a knob such as brilinear saves.
-        levels: mip levels read per sample (mean).
-        seconds: best wall time of the lookup over the repeats.
-    """
-
-    profile: str
-    max_err_spec: float
-    mean_err_spec: float
-    max_err_truth: float
-    mean_err_truth: float
-    texels: float
-    levels: float
-    seconds: float
-
-
-def compare_profiles(texture, sampler, uv, duv_dx=None, duv_dy=None, *, lod=None, profiles=tuple(PROFILES),
-                     ground_truth: np.ndarray | None = None, repeats: int = 3) -> list[ProfileCost]:
-    """Run one lookup under several profiles and measure each against ``spec`` and the ground truth.
-
-    Args:
-        texture: as for ``sampling.sample``.
-        sampler: the sampler state; its own profile is replaced by each of ``profiles``.
-        uv: as for ``sampling.sample``.
-        duv_dx: as for ``sampling.sample``.
-        duv_dy: as for ``sampling.sample``.
-        lod: as for ``sampling.sample``.
-        profiles: names or :class:`Profile` objects.
-        ground_truth: optional reference colours of the result's shape (e.g. a supersampled render).
-        repeats: timing repeats (the best is kept; the first call also compiles).
-
-    Returns:
-        One :class:`ProfileCost` per profile, in order.
-    """
-    import time
-
-    from sampling.sample import sample
-
-    def run(prof: Profile):
-        s = dataclasses.replace(sampler, profile=prof)
-        best = float("inf")
-        for _ in range(max(1, repeats)):
-            t0 = time.perf_counter()
-            colours, st = sample(texture, s, uv, duv_dx, duv_dy, lod=lod, stats=True)
-            best = min(best, time.perf_counter() - t0)
-        return colours.astype(np.float64), st, best
-
-    spec_colours = run(SPEC)[0]
-    rows = []
-    for p in profiles:
-        prof = resolve(p)
-        colours, st, seconds = run(prof)
-        err = np.abs(colours - spec_colours)
-        if ground_truth is None:
-            truth_max = truth_mean = float("nan")
-        else:
-            e = np.abs(colours - np.asarray(ground_truth, dtype=np.float64))
-            truth_max, truth_mean = float(e.max()), float(e.mean())
-        rows.append(ProfileCost(prof.name, float(err.max()), float(err.mean()), truth_max, truth_mean,
-                                float(st.texels.mean()), float(st.levels.mean()), seconds))
-    return rows
+        return MipRounding.EXPONENT
+    return MipRounding.EVEN

@@ -10,67 +10,17 @@ import enum
 import math
 import numbers
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
-
-if TYPE_CHECKING:
-    from sampling.profiles import Profile
 
 import numpy as np
 
-# The most probes one anisotropic lookup takes, whatever max_anisotropy asks (GL lets an
-# implementation clamp the degree to its MAX_TEXTURE_MAX_ANISOTROPY; hardware stops at 16). 1024
-# trilinear probes read at most 8192 texels, EWA's default bound twice over; the count must also
-# stay an int32 (2^31 probes wrapped to −2^31).
-MAX_ANISOTROPY_PROBES = 1024
+from sampling.kernels.types import MAX_ANISOTROPY_PROBES, Anisotropy, Filter, Wrap
+from sampling.profiles import Profile, resolve
+
+__all__ = ["MAX_ANISOTROPY_PROBES", "MAX_EWA_TEXELS", "Anisotropy", "Filter", "Sampler", "Wrap", "parse_enum"]
+
 # The largest ewa_max_texels: texel counts are compared as float32 in the kernels, exact to 2^24
 # (a 4096² level), and the bound is passed as an int32.
 MAX_EWA_TEXELS = 1 << 24
-
-
-class Filter(enum.IntEnum):
-    """Minification / magnification filters (GL 4.6 §8.14, §8.15)."""
-
-    NEAREST = 0
-    LINEAR = 1
-    NEAREST_MIPMAP_NEAREST = 2
-    LINEAR_MIPMAP_NEAREST = 3
-    NEAREST_MIPMAP_LINEAR = 4
-    LINEAR_MIPMAP_LINEAR = 5
-    EWA = 6  # elliptical weighted average (issue 3, docs/filters.md); min_filter only
-    SAT = 7  # summed-area table box filter over level 0 (issue 3); min_filter only
-
-    @property
-    def uses_mipmaps(self) -> bool:
-        """True for the four ``*_mipmap_*`` filters and EWA."""
-        return Filter.NEAREST_MIPMAP_NEAREST <= self <= Filter.LINEAR_MIPMAP_LINEAR or self == Filter.EWA
-
-    @property
-    def texel_filter_is_linear(self) -> bool:
-        """True when the filter within one level is bilinear (LINEAR, LINEAR_MIPMAP_*)."""
-        return self in (Filter.LINEAR, Filter.LINEAR_MIPMAP_NEAREST, Filter.LINEAR_MIPMAP_LINEAR)
-
-    @property
-    def blends_levels(self) -> bool:
-        """True for ``*_MIPMAP_LINEAR``: two levels blended by frac(λ)."""
-        return self in (Filter.NEAREST_MIPMAP_LINEAR, Filter.LINEAR_MIPMAP_LINEAR)
-
-
-class Wrap(enum.IntEnum):
-    """Texture wrap modes (GL 4.6 Table 8.20)."""
-
-    REPEAT = 0
-    CLAMP_TO_EDGE = 1
-    MIRRORED_REPEAT = 2
-    CLAMP_TO_BORDER = 3
-    MIRROR_CLAMP_TO_EDGE = 4
-
-
-class Anisotropy(enum.IntEnum):
-    """Anisotropic probe placement (docs/filters.md): ARB/GL, Vulkan, or along the ellipse's major axis."""
-
-    GL = 0
-    VULKAN = 1
-    ELLIPSE = 2
 
 
 def parse_enum(enum_type: type[enum.IntEnum], value: object, argument: str) -> enum.IntEnum:
@@ -171,8 +121,6 @@ class Sampler:
             raise ValueError(f"min_lod ({self.min_lod}) must be <= max_lod ({self.max_lod})")
         if not (self.max_anisotropy >= 1.0 and math.isfinite(self.max_anisotropy)):
             raise ValueError(f"max_anisotropy: must be a finite number >= 1, got {self.max_anisotropy}")
-        from sampling.profiles import resolve  # noqa: PLC0415 - profiles imports the kernels, which import us
-
         set_(self, "profile", resolve(self.profile))
 
     @property

@@ -22,101 +22,42 @@ from __future__ import annotations
 import math
 import zlib
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from sampling.mipmap import level_sizes
-from sampling.sample import lod_base_array, sample
+from sampling.sample import lod_base_array
 from sampling.sampler import Sampler
-from sampling.texture import Texture
+from sampling.stress_base import (
+    BILINEAR_ULP,
+    BORDER,
+    FILTERS,
+    LOD_ULP,
+    NEAREST_ULP,
+    TRILINEAR_ULP,
+    UNITS,
+    WRAPS,
+    StressCase,
+    StressInputs,
+    StressResult,
+    bound_for,
+    full_scale,
+    grazing,
+    lookup_colours,
+    mag_for,
+    random_texture,
+    ulp,
+)
+from sampling.stress_cube import cube_cases
+from sampling.stress_filters import filter_cases
 
-UNITS = ("ulp", "q8", "lod_ulp")
-WRAPS = ("repeat", "clamp_to_edge", "mirrored_repeat", "clamp_to_border", "mirror_clamp_to_edge")
-FILTERS = (
-    "nearest", "linear", "nearest_mipmap_nearest", "linear_mipmap_nearest",
-    "nearest_mipmap_linear", "linear_mipmap_linear",
-)  # fmt: skip
-BORDER = (0.25, 0.75, 0.5, 1.0)
+_full_scale, _ulp = full_scale, ulp  # this module's own spellings (tests/stress read them)
 
-# Bounds in ulp(S) (docs/stability.md): NEAREST copies a texel (exact); one bilinear lookup rounds
-# α and β once each, four weights, four products and three sums (<= 5.5 u·S, u = 2^-24, i.e. < 6
-# ulp); the level blend adds 1 − f, two products and a sum (< 8 ulp).
-NEAREST_ULP = 0.0
-BILINEAR_ULP = 6.0
-TRILINEAR_ULP = 8.0
-LOD_ULP = 2.0  # ρ rounded once to float32 (0.5 u), log2f within 1 ulp: < 1.4 ulp(max(|λ|, 1))
-
-
-@dataclass(frozen=True)
-class StressInputs:
-    """One lookup: ``sample(texture, sampler, uv, duv_dx, duv_dy, lod=lod)`` with float32 arrays."""
-
-    texture: Texture
-    sampler: Sampler
-    uv: np.ndarray
-    duv_dx: np.ndarray | None = None
-    duv_dy: np.ndarray | None = None
-    lod: np.ndarray | float | None = None
-    exact_uv: np.ndarray | None = None  # float64 coordinates before their float32 rounding
-
-
-@dataclass(frozen=True)
-class StressCase:
-    """A named stress case: how to build its inputs, what to measure, and the bound.
-
-    Attributes:
-        name: unique identifier (``group/...``).
-        group: "grazing", "derivatives", "large_uv", "lod", "sizes", "aniso", "ewa", "sat" or "cube".
-        description: what the case pushes, in a few words.
-        unit: one of :data:`UNITS`; ``"lod_ulp"`` measures λbase, the others the colour.
-        bound: the largest error allowed, in ``unit``.
-        build: returns the inputs (seeded: the same every call), for the float32-vs-float64 runner.
-        measure: instead of ``build``, a custom measurement returning (max error in ``unit``,
-            samples, extra columns), e.g. against an exact reference.
-    """
-
-    name: str
-    group: str
-    description: str
-    unit: str
-    bound: float
-    build: Callable[[], StressInputs] | None
-    measure: Callable[[], tuple[float, int, dict[str, float]]] | None = None
-
-
-@dataclass
-class StressResult:
-    """The measured outcome of one case."""
-
-    name: str
-    group: str
-    description: str
-    unit: str
-    bound: float
-    max_error: float
-    samples: int
-    extra: dict[str, float] = field(default_factory=dict)
-
-    @property
-    def passed(self) -> bool:
-        """True when the error is within the bound."""
-        return bool(self.max_error <= self.bound)
-
-
-def _full_scale(inp: StressInputs) -> float:
-    border = max(abs(c) for c in inp.sampler.border_color)
-    return max(float(np.abs(inp.texture.data).max()), border)
-
-
-def _ulp(x: float) -> float:
-    return float(np.spacing(np.float32(abs(x))))
-
-
-def _colours(inp: StressInputs, precision: str, uv: np.ndarray | None = None) -> np.ndarray:
-    uv = inp.uv if uv is None else uv
-    out = sample(inp.texture, inp.sampler, uv, inp.duv_dx, inp.duv_dy, lod=inp.lod, precision=precision)
-    return np.asarray(out, dtype=np.float64)
+__all__ = [
+    "BILINEAR_ULP", "BORDER", "FILTERS", "LOD_ULP", "NEAREST_ULP", "StressCase", "StressInputs",
+    "StressResult", "TRILINEAR_ULP", "UNITS", "WRAPS", "bound_for", "full_scale", "grazing", "lookup_colours",
+    "mag_for", "random_texture", "run_case", "run_suite", "stress_cases", "to_markdown", "to_records", "ulp"
+]  # fmt: skip
 
 
 def run_case(case: StressCase, device: str = "cpu") -> StressResult:
@@ -127,9 +68,8 @@ def run_case(case: StressCase, device: str = "cpu") -> StressResult:
     inp = case.build()
     extra: dict[str, float] = {}
     if case.unit == "lod_ulp":
-        shape = inp.uv.shape[:-1]
-        lam32, _ = lod_base_array(inp.texture, shape, inp.duv_dx, inp.duv_dy, None, np.float32, device)
-        lam64, _ = lod_base_array(inp.texture, shape, inp.duv_dx, inp.duv_dy, None, np.float64, device)
+        lam32 = lod_base_array(inp.texture, inp.uv, inp.duv_dx, inp.duv_dy, "float32", device).reshape(-1)
+        lam64 = lod_base_array(inp.texture, inp.uv, inp.duv_dx, inp.duv_dy, "float64", device).reshape(-1)
         with np.errstate(invalid="ignore"):  # −inf − (−inf) where ρ = 0 in both: no error
             diff = np.where(lam32 == lam64, 0.0, np.abs(lam32.astype(np.float64) - lam64))
         scale = np.spacing(np.maximum(np.abs(lam64), 1.0).astype(np.float32)).astype(np.float64)
@@ -138,12 +78,12 @@ def run_case(case: StressCase, device: str = "cpu") -> StressResult:
         if finite.size:
             extra["lambda_min"], extra["lambda_max"] = float(finite.min()), float(finite.max())
     else:
-        diff = np.abs(_colours(inp, "float32") - _colours(inp, "float64"))
+        diff = np.abs(lookup_colours(inp, "float32") - lookup_colours(inp, "float64"))
         worst = float(diff.max()) if diff.size else 0.0
-        err = worst * 255.0 if case.unit == "q8" else worst / _ulp(_full_scale(inp))
+        err = worst * 255.0 if case.unit == "q8" else worst / ulp(full_scale(inp))
         if inp.exact_uv is not None:
-            exact = _colours(inp, "float64", inp.exact_uv)
-            extra["input_q8"] = float(np.abs(exact - _colours(inp, "float64")).max()) * 255.0
+            exact = lookup_colours(inp, "float64", inp.exact_uv)
+            extra["input_q8"] = float(np.abs(exact - lookup_colours(inp, "float64")).max()) * 255.0
     return StressResult(case.name, case.group, case.description, case.unit, case.bound, err, inp.uv.size // 2, extra)
 
 
@@ -154,48 +94,6 @@ def run_suite(cases: Sequence[StressCase] | None = None, groups: Sequence[str] |
 
 
 # ---- the cases ---------------------------------------------------------------------------------
-
-
-def _random_texture(seed: int, w: int, h: int, channels: int = 4) -> Texture:
-    """Independent random texels in [0, 1) on every level, so a wrong level cannot agree."""
-    rng = np.random.default_rng(seed)
-    levels = [rng.random((lh, lw, channels)).astype(np.float32) for lw, lh in level_sizes(w, h)]
-    return Texture(levels[0], mip_levels=levels[1:])
-
-
-def _mag_for(min_filter: str) -> str:
-    return "linear" if min_filter.startswith("linear") else "nearest"
-
-
-def _bound_for(min_filter: str) -> float:
-    if min_filter.startswith("nearest") and not min_filter.endswith("mipmap_linear"):
-        return NEAREST_ULP
-    if min_filter.endswith("mipmap_linear"):
-        return TRILINEAR_ULP if min_filter.startswith("linear") else BILINEAR_ULP
-    return BILINEAR_ULP
-
-
-def _grazing(
-    theta_deg: float, n: int = 4096, size: int = 256, sampler: Sampler | None = None
-) -> Callable[[], StressInputs]:
-    """A plane tilted by θ seen orthographically: the v footprint stretches by 1/cos θ.
-
-    Each sample gets a random in-plane rotation φ and pixel scale p ∈ 2^[−12, 2] (texture units),
-    so the derivatives are dx = R(φ)(p, 0), dy = R(φ)(0, p / cos θ), rounded to float32.
-    """
-
-    def build() -> StressInputs:
-        rng = np.random.default_rng(int(theta_deg * 100) + 17)
-        phi = rng.uniform(0, 2 * np.pi, n)
-        p = 2.0 ** rng.uniform(-12, 2, n) / size
-        c, s = np.cos(phi), np.sin(phi)
-        stretch = p / math.cos(math.radians(theta_deg))
-        dx = np.stack([c * p, s * p], axis=-1).astype(np.float32)
-        dy = np.stack([-s * stretch, c * stretch], axis=-1).astype(np.float32)
-        uv = rng.uniform(-2, 3, (n, 2)).astype(np.float32)
-        return StressInputs(_random_texture(1, size, size), sampler or Sampler(), uv, dx, dy)
-
-    return build
 
 
 def _derivatives(magnitude: float, n: int = 2048, size: int = 256) -> Callable[[], StressInputs]:
@@ -210,7 +108,7 @@ def _derivatives(magnitude: float, n: int = 2048, size: int = 256) -> Callable[[
         with np.errstate(under="ignore"):
             dx, dy = d.astype(np.float32)
         uv = rng.uniform(0, 1, (n, 2)).astype(np.float32)
-        return StressInputs(_random_texture(2, size, size), Sampler(), uv, dx, dy)
+        return StressInputs(random_texture(2, size, size), Sampler(), uv, dx, dy)
 
     return build
 
@@ -222,7 +120,7 @@ def _large_uv(wrap: str, magnitude: float, n: int = 4096, size: int = 64) -> Cal
         rng = np.random.default_rng(int(math.log10(magnitude) * 10) + WRAPS.index(wrap))
         exact = rng.choice([-1.0, 1.0], (n, 2)) * magnitude * rng.uniform(1, 2, (n, 2))
         s = Sampler(min_filter="linear_mipmap_linear", wrap_u=wrap, wrap_v=wrap, border_color=BORDER)
-        return StressInputs(_random_texture(3, size, size), s, exact.astype(np.float32), lod=0.0, exact_uv=exact)
+        return StressInputs(random_texture(3, size, size), s, exact.astype(np.float32), lod=0.0, exact_uv=exact)
 
     return build
 
@@ -240,8 +138,8 @@ def _lod_case(min_filter: str, sampler_kw: dict, size: int = 64, reps: int = 40)
         q = len(level_sizes(size, size)) - 1
         lam = np.tile(_lod_points(q), reps)
         uv = rng.uniform(-3, 4, (lam.size, 2)).astype(np.float32)
-        s = Sampler(min_filter=min_filter, mag_filter=_mag_for(min_filter), **sampler_kw)
-        return StressInputs(_random_texture(4, size, size), s, uv, lod=lam)
+        s = Sampler(min_filter=min_filter, mag_filter=mag_for(min_filter), **sampler_kw)
+        return StressInputs(random_texture(4, size, size), s, uv, lod=lam)
 
     return build
 
@@ -252,9 +150,9 @@ def _size_case(w: int, h: int, min_filter: str, lod_range: tuple[float, float], 
         lam = rng.uniform(*lod_range, n).astype(np.float32)
         lam[: n // 4] = np.round(lam[: n // 4] * 2) / 2  # integers and k + 1/2
         uv = rng.uniform(-3, 4, (n, 2)).astype(np.float32)
-        s = Sampler(min_filter=min_filter, mag_filter=_mag_for(min_filter), wrap_u="repeat", wrap_v="clamp_to_border",
+        s = Sampler(min_filter=min_filter, mag_filter=mag_for(min_filter), wrap_u="repeat", wrap_v="clamp_to_border",
                     border_color=BORDER)  # fmt: skip
-        return StressInputs(_random_texture(5 + w + h, w, h), s, uv, lod=lam)
+        return StressInputs(random_texture(5 + w + h, w, h), s, uv, lod=lam)
 
     return build
 
@@ -265,16 +163,16 @@ def stress_cases() -> list[StressCase]:
     size = 256
     q = len(level_sizes(size, size)) - 1
     # λ error δλ <= LOD_ULP·ulp(q) moves the trilinear blend by δλ·(c2 − c1), |c2 − c1| < S.
-    grazing_bound = TRILINEAR_ULP + LOD_ULP * _ulp(q) / _ulp(0.99999)
+    grazing_bound = TRILINEAR_ULP + LOD_ULP * ulp(q) / ulp(0.99999)
     for theta in (0.0, 45.0, 80.0, 89.0, 89.9, 89.99):
         cases.append(StressCase(f"grazing/{theta:g}deg", "grazing", f"plane tilted {theta:g}°, trilinear",
-                                "ulp", grazing_bound, _grazing(theta, size=size)))  # fmt: skip
+                                "ulp", grazing_bound, grazing(theta, size=size)))  # fmt: skip
     for m in (1e-30, 1e-20, 1e-10, 1e-3, 1.0, 1e3, 1e10, 1e20, 1e30):
         cases.append(StressCase(f"derivatives/{m:g}", "derivatives", f"|∂uv| ≈ {m:g}: λ = log2 ρ",
                                 "lod_ulp", LOD_ULP, _derivatives(m)))  # fmt: skip
     for m in (1e-38, 1e-40, 1e-45):  # ρ denormal in float32: fewer bits, |Δλ| <= log2(1 + 2^-150/ρ)
         rho = m * size  # the smallest ρ of the case
-        bound = LOD_ULP + math.log2(1 + 2.0**-150 / rho) / _ulp(math.log2(1 / rho) - 1)
+        bound = LOD_ULP + math.log2(1 + 2.0**-150 / rho) / ulp(math.log2(1 / rho) - 1)
         cases.append(StressCase(f"derivatives/{m:g}", "derivatives", f"|∂uv| ≈ {m:g} (denormal ρ): λ",
                                 "lod_ulp", bound, _derivatives(m)))  # fmt: skip
     for wrap in WRAPS:
@@ -283,7 +181,7 @@ def stress_cases() -> list[StressCase]:
                                     "ulp", BILINEAR_ULP, _large_uv(wrap, m)))  # fmt: skip
     for f in FILTERS:
         cases.append(StressCase(f"lod/{f}", "lod", f"λ at integers, k + 1/2 and ±1 ulp, {f}",
-                                "ulp", _bound_for(f), _lod_case(f, {})))  # fmt: skip
+                                "ulp", bound_for(f), _lod_case(f, {})))  # fmt: skip
     for name, kw in (("bias+1000", {"lod_bias": 1000.0}), ("bias-1000", {"lod_bias": -1000.0}),
                      ("min_lod=max_lod=2.5", {"min_lod": 2.5, "max_lod": 2.5}),
                      ("min_lod=1,max_lod=4", {"min_lod": 1.0, "max_lod": 4.0})):  # fmt: skip
@@ -292,12 +190,9 @@ def stress_cases() -> list[StressCase]:
     for w, h in ((1, 1), (1, 7), (7, 1), (1, 1000), (1000, 1)):
         for f in ("linear_mipmap_linear", "nearest_mipmap_nearest"):
             cases.append(StressCase(f"sizes/{w}x{h}/{f}", "sizes", f"{w}x{h} texture, λ ∈ [−2, 12], {f}",
-                                    "ulp", _bound_for(f), _size_case(w, h, f, (-2.0, 12.0))))  # fmt: skip
+                                    "ulp", bound_for(f), _size_case(w, h, f, (-2.0, 12.0))))  # fmt: skip
     cases.append(StressCase("sizes/last_level", "sizes", "λ ∈ [q, q + 1000]: the 1x1 level", "ulp",
                             TRILINEAR_ULP, _size_case(37, 23, "linear_mipmap_linear", (5.0, 1005.0))))  # fmt: skip
-    from sampling.stress_cube import cube_cases  # issue 5's cube maps
-    from sampling.stress_filters import filter_cases  # issue 3's filters: anisotropic, EWA, SAT
-
     return cases + filter_cases() + cube_cases()
 
 

@@ -1,4 +1,4 @@
-"""Stress cases for issue 5's cube maps: edges, corners, their 1-ulp neighbours, and direction scale.
+"""Stress cases for cube maps: edges, corners, their 1-ulp neighbours, and direction scale.
 
 Directions exactly on the 12 edges and 8 corners and every direction one float32 ulp away in any
 component (27 per point), scaled by 1e-30, 1 and 1e30, looked up with seamless and clamped
@@ -17,7 +17,7 @@ import itertools
 import numpy as np
 
 from sampling.sampler import Sampler
-from sampling.stress import BILINEAR_ULP, LOD_ULP, NEAREST_ULP, TRILINEAR_ULP, StressCase, _ulp
+from sampling.stress_base import BILINEAR_ULP, LOD_ULP, NEAREST_ULP, TRILINEAR_ULP, StressCase, ulp
 
 SIZE = 16
 
@@ -61,7 +61,7 @@ def _edge_case(min_filter: str, seamless: bool, scale: float):
         c64 = sample_cube(cube, s, d, lod=lam, seamless=seamless, precision="float64")
         if not np.isfinite(c32).all():
             return float("inf"), len(d), {}
-        return float(np.abs(c32 - c64).max()) / _ulp(float(cube.faces.max())), len(d), {}
+        return float(np.abs(c32 - c64).max()) / ulp(float(cube.faces.max())), len(d), {}
 
     return measure
 
@@ -73,7 +73,7 @@ def _zero_vector():
 
         cube = CubeMap(np.random.default_rng(2).random((6, SIZE, SIZE, 3)).astype(np.float32))
         got, st = sample_cube(cube, Sampler(), np.zeros((16, 3), np.float32), stats=True)
-        return float(np.abs(got).max()) / _ulp(1.0) + float(st.texels.max()), 16, {}
+        return float(np.abs(got).max()) / ulp(1.0) + float(st.texels.max()), 16, {}
 
     return measure
 
@@ -120,7 +120,7 @@ def _tiny_direction(sampler: Sampler):
         c64 = sample_cube(cube, sampler, d, gx, gy, precision="float64")
         if not np.isfinite(c32).all():
             return float("inf"), n, {}
-        return float(np.abs(c32 - c64).max()) / _ulp(float(cube.faces.max())), n, {}
+        return float(np.abs(c32 - c64).max()) / ulp(float(cube.faces.max())), n, {}
 
     return measure
 

@@ -1,4 +1,4 @@
-"""Stress cases for issue 3's footprint filters: anisotropic, EWA and the summed-area table.
+"""Stress cases for the footprint filters: anisotropic, EWA and the summed-area table.
 
 Anisotropy and EWA are pushed to eccentricity → ∞ (one derivative shrinking to 0), zero-area
 footprints (both derivatives 0, or parallel) and footprints larger than the texture. The summed-area
@@ -21,13 +21,13 @@ import numpy as np
 
 from sampling.mipmap import level_sizes
 from sampling.sampler import MAX_ANISOTROPY_PROBES, Sampler
-from sampling.stress import (
+from sampling.stress_base import (
     TRILINEAR_ULP,
     StressCase,
     StressInputs,
-    _grazing,
-    _random_texture,
-    _ulp,
+    grazing,
+    random_texture,
+    ulp,
 )
 from sampling.texture import Texture
 
@@ -50,10 +50,10 @@ def _footprint_bound(
         sums = 2 * 2 * sampler.ewa_max_texels
     else:
         sums = sampler.max_anisotropy if probes is None else probes
-    delta = 2 * _ulp(uv_extent + d_extent)
+    delta = 2 * ulp(uv_extent + d_extent)
     moved = 0.0 if level_size <= 1 else 4 * delta * level_size
     q = len(level_sizes(size, size)) - 1
-    return TRILINEAR_ULP + sums + (moved + 2 * _ulp(q)) / _ulp(0.99999)
+    return TRILINEAR_ULP + sums + (moved + 2 * ulp(q)) / ulp(0.99999)
 
 
 def _footprints(kind: str, n: int, rng: np.random.Generator, value: float) -> tuple[np.ndarray, np.ndarray]:
@@ -83,7 +83,7 @@ def _footprint_case(sampler: Sampler, kind: str, value: float, n: int = 1500) ->
         rng = np.random.default_rng(zlib.crc32(repr((sampler, kind, value)).encode()))
         dx, dy = _footprints(kind, n, rng, value)
         uv = rng.uniform(0, 1, (n, 2)).astype(np.float32)
-        return StressInputs(_random_texture(9, SIZE, SIZE), sampler, uv, dx, dy)
+        return StressInputs(random_texture(9, SIZE, SIZE), sampler, uv, dx, dy)
 
     return build
 
@@ -95,7 +95,7 @@ def _large_uv_case(sampler: Sampler, magnitude: float, n: int = 1500) -> Callabl
         rng = np.random.default_rng(zlib.crc32(repr((sampler, "large_uv", magnitude)).encode()))
         dx, dy = _footprints("eccentricity", n, rng, 16.0)
         uv = (rng.choice([-1.0, 1.0], (n, 2)) * magnitude * rng.uniform(1, 2, (n, 2))).astype(np.float32)
-        return StressInputs(_random_texture(9, SIZE, SIZE), sampler, uv, dx, dy)
+        return StressInputs(random_texture(9, SIZE, SIZE), sampler, uv, dx, dy)
 
     return build
 
@@ -112,7 +112,7 @@ def _ratio_case(sampler: Sampler, eps: float, n: int = 1400) -> Callable[[], Str
         dx = np.stack([c, s], -1) * (minor * ratios)[:, None]
         dy = np.stack([-s, c], -1) * minor[:, None]
         uv = rng.uniform(0, 1, (n, 2)).astype(np.float32)
-        return StressInputs(_random_texture(9, SIZE, SIZE), sampler, uv, dx.astype(np.float32), dy.astype(np.float32))
+        return StressInputs(random_texture(9, SIZE, SIZE), sampler, uv, dx.astype(np.float32), dy.astype(np.float32))
 
     return build
 
@@ -173,7 +173,7 @@ def filter_cases() -> list[StressCase]:
             d_extent = 4.0 / 256 / math.cos(math.radians(theta))
             bound = _footprint_bound(s, 3.0, d_extent, 256, size=256)
             cases.append(StressCase(f"{group}/grazing/{name}/{theta:g}deg", group, f"plane tilted {theta:g}°, {name}",
-                                    "ulp", bound, _grazing(theta, 1500, 256, s)))  # fmt: skip
+                                    "ulp", bound, grazing(theta, 1500, 256, s)))  # fmt: skip
     for e in ECCENTRICITIES:
         cases.append(StressCase(f"ewa/ecc={e:g}", "ewa", f"EWA (max_anisotropy 16), major/minor = {e:g}",
                                 "ulp", _footprint_bound(ewa, 1.0, major, SIZE),

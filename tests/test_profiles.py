@@ -215,7 +215,7 @@ def test_bias_rules():
 
 
 def test_compare_profiles_reports_error_and_cost():
-    from sampling.profiles import compare_profiles
+    from sampling.profile_costs import compare_profiles
 
     rng = np.random.default_rng(87)
     tex = sampling.Texture(rng.random((32, 32, 3), dtype=np.float32))

@@ -160,7 +160,7 @@ def test_two_threads_give_the_same_result_as_one():
     import warp as wp
 
     from sampling._launch import parallel_launch
-    from sampling.kernels.sample2d import lod_kernel
+    from sampling.kernels.lod import lod_kernel
 
     rng = np.random.default_rng(2)
     n = 50_000

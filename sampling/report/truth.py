@@ -165,7 +165,7 @@ def scene_truths(
     say = progress or (lambda _f: None)
     key = truth_cache.truth_key(base.scene, asdict(settings)) if cache else None
     if key is not None:
-        hit = truth_cache.load(key)
+        hit = truth_cache.load(key, SceneTruth)
         if hit is not None:
             say(1.0)
             return hit

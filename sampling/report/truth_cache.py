@@ -122,10 +122,8 @@ def store(key: str, truths) -> None:
         pass  # a read-only or full cache folder costs a recomputation next time, nothing else
 
 
-def load(key: str):
-    """The cached (box, gaussian) pair of ``SceneTruth`` for ``key``, or None."""
-    from sampling.report.truth import SceneTruth
-
+def load(key: str, truth_type: type):
+    """The cached (box, gaussian) pair of ``truth_type`` (the report's ``SceneTruth``) for ``key``, or None."""
     path = _path(key)
     if not path.is_file():
         return None
@@ -136,7 +134,7 @@ def load(key: str):
             out = []
             for pixel_filter in ("box", "gaussian"):
                 ref = Reference(*(data[f"{pixel_filter}_{f}"] for f in _REF_FIELDS))
-                out.append(SceneTruth(ref, pixel_filter, samples_map=spp, cached=True, **meta[pixel_filter]))
+                out.append(truth_type(ref, pixel_filter, samples_map=spp, cached=True, **meta[pixel_filter]))
     except (OSError, KeyError, ValueError, TypeError, zipfile.BadZipFile, json.JSONDecodeError):
         return None
     return out[0], out[1]

@@ -210,7 +210,7 @@ def _material(ctx: _Context, key: str, spec: Any, textures_spec: Mapping, textur
 
 
 def _sampler(ctx: _Context, key: str, spec: Any) -> Any:
-    from sampling import Sampler
+    from sampling.sampler import Sampler
 
     allowed = {f.name for f in dataclasses.fields(Sampler)}
     fields = ctx.table(key, spec, allowed)
@@ -221,8 +221,8 @@ def _sampler(ctx: _Context, key: str, spec: Any) -> Any:
 
 
 def _texture(ctx: _Context, key: str, spec: Any) -> Any:
-    from sampling import Texture
     from sampling.procedural import PROCEDURALS, procedural
+    from sampling.texture import Texture
 
     ctx.table(key, spec, {"path", "color_space", "procedural", "params", "size"})
     if ("path" in spec) == ("procedural" in spec):

@@ -181,7 +181,7 @@ def _flat(request: ShadeRequest, rgb: tuple[float, float, float] | np.ndarray) -
 
 
 def _shade_textured(request: ShadeRequest) -> ShadeResult:
-    import sampling
+    import sampling  # through the package, whose ``sample`` callers (and tests) may wrap
 
     material: Textured = request.material
     sampler = dataclasses.replace(material.sampler, **request.sampler_overrides)

@@ -32,7 +32,7 @@ def sampler_overrides(filter: str | Mapping[str, Any] | None) -> dict[str, Any]:
     Raises:
         ValueError: naming ``filter`` for a name or field the sampler rejects.
     """
-    from sampling import Sampler
+    from sampling.sampler import Sampler
 
     if filter is None:
         return {}

@@ -1,0 +1,81 @@
+"""What a lookup kernel writes: colours and named per-sample stats, and the :class:`SampleStats` built from them."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sampling._buffers import from_warp, output_array, to_warp
+from sampling._launch import parallel_launch
+from sampling.kernels.types import Precision
+
+# The stats a kernel may write, in the order kernels take them; "lod" is of the kernel's precision.
+STAT_ORDER = ("lod", "probes", "texels", "levels", "coarser")
+
+
+@dataclass
+class SampleStats:
+    """Per-sample cost and LOD of a lookup; every array has the shape of ``uv`` without its last axis.
+
+    Attributes:
+        lod: λ after bias and clamps (float32).
+        probes: filter probes taken (1 for the GL filters; the anisotropic probe count N).
+        texels: texel reads (1 per NEAREST probe and level, 4 per LINEAR).
+        levels: mip levels read (1 or 2).
+        coarser: EWA only: levels by which the texel bound pushed the lookup coarser (else None).
+    """
+
+    lod: np.ndarray
+    probes: np.ndarray
+    texels: np.ndarray
+    levels: np.ndarray
+    coarser: np.ndarray | None = None
+
+
+class LookupOutputs:
+    """Colours (N vec4) and the per-sample stats a kernel writes, on the host and as Warp views.
+
+    Args:
+        n: number of samples.
+        precision: the colour and λ type.
+        device: Warp device.
+        stats: the stats the kernel takes, a subsequence of :data:`STAT_ORDER` ("lod" first).
+        with_stats: allocate full stats buffers (else length-1 buffers the kernel does not write).
+    """
+
+    def __init__(self, n: int, precision: Precision, device, stats: tuple[str, ...], with_stats: bool):
+        import warp as wp
+
+        precision = Precision(precision)
+        F, dtype = precision.warp, precision.numpy
+        self.names = stats
+        self.colour = output_array((n, 4), dtype)
+        m = n if with_stats else 1
+        self.stats = {s: output_array((m,), dtype if s == "lod" else np.int32) for s in stats}
+        self._host = [self.colour, *self.stats.values()]
+        self._warp = [to_warp(self.colour, wp.types.vector(4, F), device)]
+        self._warp += [to_warp(a, F if s == "lod" else wp.int32, device) for s, a in self.stats.items()]
+
+    def launch(self, kernel, n: int, inputs: list, after: list, device) -> None:
+        """Launch ``kernel`` on ``inputs``, these buffers and ``after``, then bring the results to the host."""
+        if n == 0:
+            return
+        parallel_launch(kernel, n, [*inputs, *self._warp, *after], device)
+        for warr, host in zip(self._warp, self._host, strict=True):
+            from_warp(warr, host)
+
+    def colours(self, channels: int, shape: tuple) -> np.ndarray:
+        """The colours as (*shape, channels)."""
+        return self.colour[:, :channels].reshape(shape + (channels,))
+
+    def sample_stats(self, shape: tuple, probes: np.ndarray | None) -> SampleStats:
+        """The :class:`SampleStats`; ``probes`` (N int32) where the kernel writes none."""
+        st = {s: a.reshape(shape) for s, a in self.stats.items()}
+        return SampleStats(
+            lod=st["lod"].astype(np.float32),
+            probes=st["probes"] if "probes" in st else probes.reshape(shape),
+            texels=st["texels"],
+            levels=st["levels"],
+            coarser=st.get("coarser"),
+        )

@@ -1,0 +1,220 @@
+"""Plans of 2D lookups: the one place that decides which kernel a ``sample()`` call runs.
+
+In order: a profile's anisotropic lookups (the drivers' EWA), the footprint filters (anisotropic
+probes, EWA, SAT), a profile's GL filters (its LOD pre-pass, then the lookup kernel with its knobs),
+textureGrad (λ computed in the lookup kernel itself), and textureLod / plain lookups.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from sampling._buffers import from_warp, output_array, to_warp
+from sampling._launch import parallel_launch
+from sampling.kernels.types import SPEC_KNOBS, AnisoMode, Filter, FilterKnobs, Log2, MipRounding, Rho
+from sampling.lookup.inputs import LookupInputs
+from sampling.lookup.levels import clamped_bias, levels_for
+from sampling.lookup.plan import Plan
+from sampling.profiles import effective_bias, kernel_mip_rounding
+from sampling.sampler import Sampler
+from sampling.texture import Texture
+
+GL_STATS = ("lod", "texels", "levels")
+GL_LOD = (Rho.EXACT, Log2.EXACT, False, False)  # the LOD pre-pass knobs that are GL's λ
+
+
+def uses_footprint_filter(sampler: Sampler, has_derivatives: bool) -> bool:
+    """True when a lookup takes one of the footprint filters instead of GL's six."""
+    if sampler.min_filter in (Filter.EWA, Filter.SAT):
+        return True
+    return sampler.max_anisotropy > 1.0 and has_derivatives
+
+
+def _vectors(inp: LookupInputs):
+    import warp as wp
+
+    F = inp.precision.warp
+    return F, wp.types.vector(2, F), wp.types.vector(4, F)
+
+
+def _arrays(inp: LookupInputs, *arrays: np.ndarray) -> list:
+    """(N, 2) arrays as Warp vec2 arrays of the lookup's precision."""
+    _, V2, _ = _vectors(inp)
+    return [to_warp(a, V2, inp.device) for a in arrays]
+
+
+def lod_base(texture: Texture, inp: LookupInputs, knobs=None) -> tuple[np.ndarray, np.ndarray | None]:
+    """λbase per sample from the derivatives (the LOD pre-pass), and the exponent levels (or None).
+
+    ``knobs``: (rho, log2, per_quad, exponent_levels) of a profile; None for GL's λ.
+    """
+    import warp as wp
+
+    from sampling.kernels.lod import lod_kernel, log2_table
+
+    F, V2, _ = _vectors(inp)
+    n, device = inp.n, inp.device
+    out = output_array((n,), inp.precision.numpy)
+    w_out = to_warp(out, F, device)
+    size = V2(float(texture.width), float(texture.height))
+    if knobs is None or tuple(knobs) == GL_LOD:
+        parallel_launch(lod_kernel(inp.precision), n, [*_arrays(inp, inp.dx, inp.dy), size, w_out], device)
+        return from_warp(w_out, out), None
+    rho, log2, per_quad, exponent = knobs
+    level_in = output_array((n if exponent else 1,), np.int32)
+    w_level = to_warp(level_in, wp.int32, device)
+    image = wp.vec2i(inp.shape[-1], inp.shape[-2]) if len(inp.shape) >= 2 else wp.vec2i(1, 1)
+    table = to_warp(log2_table().astype(inp.precision.numpy), F, device)
+    parallel_launch(lod_kernel(inp.precision, rho, log2, per_quad, exponent), n,
+                    [*_arrays(inp, inp.dx, inp.dy), size, table, image, w_out, w_level], device)  # fmt: skip
+    return from_warp(w_out, out), from_warp(w_level, level_in) if exponent else None
+
+
+def plan_2d(texture: Texture, sampler: Sampler, inp: LookupInputs) -> Plan:
+    """The plan of one ``sample()`` call."""
+    prof = sampler.profile
+    if uses_footprint_filter(sampler, inp.grads):
+        return _footprint(texture, sampler, inp) if prof.is_spec else _driver_ewa(texture, sampler, inp)
+    if not prof.is_spec:
+        return _profiled(texture, sampler, inp)
+    if inp.grads and (sampler.needs_lod or inp.stats):
+        return _grad(texture, sampler, inp)
+    # With derivatives but one filter whatever λ is, λbase stays 0 (the derivatives were checked).
+    return _gl(texture, sampler, inp, inp.lod, inp.lod_stride, clamped_bias(sampler), SPEC_KNOBS)
+
+
+def _gl_kernel(sampler: Sampler, inp: LookupInputs, knobs: FilterKnobs):
+    from sampling.kernels.sample2d import sample_kernel
+
+    s = sampler
+    return sample_kernel(s.min_filter, s.mag_filter, s.wrap_u, s.wrap_v, inp.precision, inp.stats, knobs)
+
+
+def _gl(texture, sampler, inp, lam_base, stride, bias, knobs, levels=None, after=()) -> Plan:
+    """TextureLod (or a pre-pass's λbase): GL's filters with ``knobs`` on the levels λbase reaches."""
+    F, V2, V4 = _vectors(inp)
+    chain = texture.mipmaps()
+    if levels is None:
+        levels = levels_for(sampler, lam_base, bias, chain.num_levels - 1)
+    uv, lam = _arrays(inp, inp.coords)[0], to_warp(lam_base, F, inp.device)
+    params = [stride, V4(bias, sampler.min_lod, sampler.max_lod, 0.0), V4(*sampler.border_color)]
+    return Plan(_gl_kernel(sampler, inp, knobs), GL_STATS, levels,
+                lambda st: [st.texels, st.levels, st.num_levels - 1, uv, lam, *params], list(after),
+                probes=np.ones(inp.n, np.int32))  # fmt: skip
+
+
+def _grad(texture, sampler, inp) -> Plan:
+    """TextureGrad in one pass, starting from the levels built so far."""
+    from sampling.kernels.sample2d import sample_grad_kernel
+
+    F, V2, V4 = _vectors(inp)
+    chain = texture.mipmaps()
+    s = sampler
+    kernel = sample_grad_kernel(s.min_filter, s.mag_filter, s.wrap_u, s.wrap_v, inp.precision, inp.stats)
+    uv, dx, dy = _arrays(inp, inp.coords, inp.dx, inp.dy)
+    rest = [uv, dx, dy, V2(float(texture.width), float(texture.height)), chain.num_levels - 1,
+            V4(clamped_bias(s), s.min_lod, s.max_lod, 0.0), V4(*s.border_color)]  # fmt: skip
+    return Plan(kernel, GL_STATS, chain.built if s.uses_mipmaps else 1,
+                lambda st: [st.texels, st.levels, st.num_levels - 1, *rest], [], grows=True,
+                probes=np.ones(inp.n, np.int32))  # fmt: skip
+
+
+def _profiled(texture, sampler, inp) -> Plan:
+    """A profile's GL filters: its LOD pre-pass, then the lookup kernel with its knobs."""
+    prof = sampler.profile
+    bias = effective_bias(prof, sampler.lod_bias, inp.grads)
+    rounding = kernel_mip_rounding(prof, bias, sampler.min_lod, sampler.max_lod)
+    exponent = rounding == MipRounding.EXPONENT and inp.grads
+    if rounding == MipRounding.EXPONENT and not inp.grads:
+        rounding = MipRounding.EVEN  # explicit lod: llvmpipe's iround of λ
+    level_in = None
+    if inp.grads:
+        per_quad = prof.per_quad_lod and len(inp.shape) >= 2
+        if prof.per_quad_lod and not per_quad:
+            # A flat list of samples (e.g. a scene's visible pixels) has no 2x2 quads; scenes get the
+            # quad's λ by rendering with derivatives="coarse" (one derivative pair per quad).
+            warnings.warn("per_quad_lod: uv is not a (..., H, W, 2) grid, so λ stays per sample",
+                          RuntimeWarning, stacklevel=4)
+        lam_base, level_in = lod_base(texture, inp, (prof.rho, prof.log2, per_quad, exponent))
+        stride = 1
+    else:
+        lam_base, stride = inp.lod, inp.lod_stride
+    knobs = FilterKnobs(rounding, prof.weight_bits, prof.mip_fraction_bits, prof.brilinear, prof.output_bits,
+                        prof.coords, lerp_blend=True)  # fmt: skip
+    after = []
+    if exponent:
+        import warp as wp
+
+        after = [to_warp(level_in, wp.int32, inp.device)]
+    levels = levels_for(sampler, lam_base, bias, texture.mipmaps().num_levels - 1, exact=False)
+    return _gl(texture, sampler, inp, lam_base, stride, bias, knobs, levels, after)
+
+
+def _footprint(texture, sampler, inp) -> Plan:
+    """Anisotropic probes, EWA and SAT (docs/filters.md)."""
+    import warp as wp
+
+    f = sampler.min_filter
+    if not inp.grads:
+        raise ValueError(f"duv_dx: min_filter={f.name.lower()!r} needs the derivatives")
+    F, V2, V4 = _vectors(inp)
+    chain = texture.mipmaps()
+    bias = clamped_bias(sampler)
+    common = [*_arrays(inp, inp.coords, inp.dx, inp.dy), V2(float(texture.width), float(texture.height)),
+              V4(bias, sampler.min_lod, sampler.max_lod, sampler.max_anisotropy)]  # fmt: skip
+    wu, wv, prec = sampler.wrap_u, sampler.wrap_v, inp.precision
+    if f == Filter.SAT:
+        from sampling.filtering import sat_table
+        from sampling.kernels.sat import sat_kernel
+
+        table = sat_table(texture, wu, wv, inp.device)
+        inputs = [table, texture.width, texture.height, *common, wp.vec4d(*sampler.border_color)]
+        return Plan(sat_kernel(wu, wv, prec, inp.stats), ("lod", "probes", "texels", "levels"), 0,
+                    lambda st: inputs, [])  # fmt: skip
+    border = V4(*sampler.border_color)
+    if f == Filter.EWA:
+        from sampling.kernels.ewa import ewa_kernel
+
+        return Plan(ewa_kernel(wu, wv, prec, inp.stats), ("lod", "probes", "texels", "levels", "coarser"),
+                    chain.num_levels,  # the texel bound may push any lookup to any coarser level
+                    lambda st: [st.texels, st.levels, st.num_levels - 1, *common, sampler.ewa_max_texels, border],
+                    [])  # fmt: skip
+    from sampling.kernels.aniso import aniso_kernel
+
+    lam_base, _ = lod_base(texture, inp)  # λ' <= λ: the isotropic λ bounds the levels read
+    kernel = aniso_kernel(sampler.anisotropy, f, sampler.mag_filter, wu, wv, prec, inp.stats)
+    levels = levels_for(sampler, lam_base, bias, chain.num_levels - 1)
+    return Plan(kernel, ("lod", "probes", "texels", "levels"), levels,
+                lambda st: [st.texels, st.levels, st.num_levels - 1, *common, border], [])  # fmt: skip
+
+
+def _driver_ewa(texture, sampler, inp) -> Plan:
+    """Anisotropic lookups under ``aniso="softpipe"`` or ``"llvmpipe"`` (float32, as the drivers)."""
+    import warp as wp
+
+    from sampling.kernels.lod import log2_table
+    from sampling.kernels.profile_ewa import softpipe_ewa_kernel, weight_lut
+
+    prof = sampler.profile
+    gl_mipmap = sampler.min_filter.uses_mipmaps and sampler.min_filter not in (Filter.EWA, Filter.SAT)
+    blends = sampler.min_filter.blends_levels
+    drivers = prof.aniso == AnisoMode.LLVMPIPE or (prof.aniso == AnisoMode.SOFTPIPE and blends)
+    if not (inp.grads and gl_mipmap and drivers):
+        raise ValueError(f"profile: {prof.name!r} models the six GL filters only; anisotropic, EWA and SAT lookups "
+                         "need profile='spec' (docs/profiles.md)")  # fmt: skip
+    if inp.precision != "float32":
+        raise ValueError("precision: the drivers' EWA profiles reproduce their float32 arithmetic only")
+    chain = texture.mipmaps()
+    bias = effective_bias(prof, sampler.lod_bias, True)
+    # Measured: llvmpipe 22.3 filters as if TEXTURE_MAX_ANISOTROPY were 16 (its maximum) whatever
+    # the sampler says (2, 4 and 8 all match 16, none matches itself); docs/profiles.md.
+    max_aniso = 16.0 if prof.aniso == AnisoMode.LLVMPIPE else sampler.max_anisotropy
+    device = inp.device
+    rest = [wp.vec2i(texture.width, texture.height), *_arrays(inp, inp.coords, inp.dx, inp.dy),
+            wp.vec4f(bias, max(sampler.min_lod, 0.0), sampler.max_lod, max_aniso), wp.vec4f(*sampler.border_color),
+            to_warp(log2_table(), wp.float32, device), to_warp(weight_lut(), wp.float32, device)]  # fmt: skip
+    kernel = softpipe_ewa_kernel(sampler.wrap_u, sampler.wrap_v, inp.stats, prof.aniso)
+    return Plan(kernel, GL_STATS, chain.num_levels, lambda st: [st.texels, st.levels, st.num_levels - 1, *rest], [],
+                probes=np.ones(inp.n, np.int32))  # fmt: skip

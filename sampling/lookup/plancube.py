@@ -1,0 +1,104 @@
+"""Plans of cube-map lookups (``sample_cube()``): GL's filters, anisotropic probes or EWA on the face.
+
+λbase comes from the cube LOD pre-pass (under a profile, with its LOD knobs); a profile's other knobs
+have no cube variant and keep GL's exact behaviour, with a RuntimeWarning, so that scenes with
+mirrors still render under any profile.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from sampling._buffers import from_warp, output_array, to_warp
+from sampling._launch import parallel_launch
+from sampling.kernels.types import Filter
+from sampling.lookup.inputs import LookupInputs
+from sampling.lookup.levels import clamped_bias, levels_for
+from sampling.lookup.plan import Plan
+from sampling.profiles import SPEC, Profile, effective_bias
+from sampling.sampler import Sampler
+
+# Knobs the cube lookup kernel has no variant for (its filtering is GL's; only λ is profiled).
+CUBE_UNSUPPORTED = ("weight_bits", "mip_fraction_bits", "output_bits", "brilinear", "per_quad_lod")
+
+
+def cube_lod_base(cube, inp: LookupInputs, prof: Profile = SPEC) -> np.ndarray:
+    """λbase per direction from the direction derivatives, under ``prof``'s LOD knobs."""
+    import warp as wp
+
+    from sampling.kernels.cube_sample import cube_lod_kernel
+    from sampling.kernels.lod import log2_table
+
+    F = inp.precision.warp
+    V3 = wp.types.vector(3, F)
+    out = output_array((inp.n,), inp.precision.numpy)
+    w_out = to_warp(out, F, inp.device)
+    kernel = cube_lod_kernel(inp.precision, prof.rho, prof.log2, prof.cube_rho, prof.cube_face_ties)
+    arrays = [to_warp(a, V3, inp.device) for a in (inp.coords, inp.dx, inp.dy)]
+    table = to_warp(log2_table().astype(inp.precision.numpy), F, inp.device)
+    parallel_launch(kernel, inp.n, [*arrays, cube.size, table, w_out], inp.device)
+    return from_warp(w_out, out)
+
+
+def _lod(cube, sampler: Sampler, inp: LookupInputs) -> tuple[np.ndarray, int, float]:
+    """(λbase, stride, bias) of a GL-filter cube lookup."""
+    prof = sampler.profile
+    if not prof.is_spec:
+        on = [k for k in CUBE_UNSUPPORTED if getattr(prof, k)]
+        if on:
+            warnings.warn(f"profile {prof.name!r}: cube-map lookups model the LOD knobs only; {', '.join(on)} "
+                          "stay exact", RuntimeWarning, stacklevel=4)  # fmt: skip
+        if sampler.max_anisotropy > 1.0 and inp.grads:
+            warnings.warn(f"profile {prof.name!r}: anisotropic cube-map lookups take the exact path",
+                          RuntimeWarning, stacklevel=4)
+            prof = SPEC
+    bias = clamped_bias(sampler) if prof.is_spec else effective_bias(prof, sampler.lod_bias, inp.grads)
+    if inp.grads:
+        return cube_lod_base(cube, inp, prof), 1, bias
+    return inp.lod, inp.lod_stride, bias
+
+
+def plan_cube(cube, sampler: Sampler, inp: LookupInputs, seamless: bool) -> Plan:
+    """The plan of one ``sample_cube()`` call."""
+    import warp as wp
+
+    F = inp.precision.warp
+    V3, V4 = wp.types.vector(3, F), wp.types.vector(4, F)
+    s, prec = sampler, inp.precision
+    ewa = s.min_filter == Filter.EWA
+    aniso = s.max_anisotropy > 1.0 and inp.grads and not ewa
+    dirs = to_warp(inp.coords, V3, inp.device)
+
+    def head(st) -> list:
+        return [st.texels, st.levels, st.num_levels - 1, dirs]
+
+    if ewa or aniso:
+        if not inp.grads:
+            raise ValueError("ddir_dx: min_filter='ewa' needs the derivatives ddir_dx, ddir_dy")
+        derivs = [to_warp(g, V3, inp.device) for g in (inp.dx, inp.dy)]
+        params = V4(clamped_bias(s), s.min_lod, s.max_lod, s.max_anisotropy)
+    if ewa:
+        from sampling.kernels.cube_ewa import cube_ewa_kernel
+
+        return Plan(cube_ewa_kernel(seamless, prec, inp.stats), ("lod", "probes", "texels", "levels", "coarser"),
+                    cube.num_levels,  # the texel bound may push any lookup to any coarser level
+                    lambda st: [*head(st), *derivs, cube.size, params, s.ewa_max_texels], [])  # fmt: skip
+    lam_base, stride, bias = _lod(cube, s, inp)
+    levels = levels_for(s, lam_base, bias, cube.num_levels - 1, finite_only=True) if inp.n else 1
+    if aniso:
+        from sampling.kernels.cube_sample import cube_aniso_kernel
+
+        kernel = cube_aniso_kernel(s.anisotropy, s.min_filter, s.mag_filter, seamless, prec, inp.stats)
+        return Plan(kernel, ("lod", "probes", "texels", "levels"), levels,
+                    lambda st: [*head(st), *derivs, cube.size, params], [])  # fmt: skip
+    from sampling.kernels.cube_sample import cube_sample_kernel
+
+    kernel = cube_sample_kernel(s.min_filter, s.mag_filter, seamless, prec, inp.stats, s.profile.cube_corner,
+                                s.profile.cube_face_ties)  # fmt: skip
+    lam = to_warp(lam_base, F, inp.device)
+    lod_params = V4(bias, s.min_lod, s.max_lod, 0.0)
+    probes = np.any(inp.coords != 0, axis=-1).astype(np.int32)  # one probe per lookup, none for the zero vector
+    return Plan(kernel, ("lod", "texels", "levels"), levels, lambda st: [*head(st), lam, stride, lod_params], [],
+                probes=probes)  # fmt: skip
