@@ -1,17 +1,16 @@
 """Filter configurations a comparison report runs: a small record per configuration.
 
-Every configuration is a name plus the ``Sampler`` fields it sets; which ones exist depends on
-what the installed texsim supports (anisotropy schemes, EWA, SAT, profiles), so the list is built
-by asking the ``Sampler`` rather than hard-coding it.
+Every configuration is a name plus the ``Sampler`` fields it sets: the six GL filters, the three
+anisotropic probe schemes at 2-16x, EWA, SAT, trilinear on a clamped cube map, and the
+implementation profiles and their single knobs on trilinear.
 """
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
-from sampling.sampler import Filter, Sampler
+from sampling.sampler import Sampler
 
 GL_FILTERS = {
     "nearest": {"min_filter": "nearest", "mag_filter": "nearest"},
@@ -47,39 +46,23 @@ class FilterConfig:
         return Sampler(**{**base, **self.sampler})
 
 
-def _sampler_fields() -> set[str]:
-    return {f.name for f in dataclasses.fields(Sampler)}
-
-
 def available_configs() -> list[FilterConfig]:
-    """Every configuration this installation can run, in report order."""
+    """Every configuration a report runs, in report order."""
     configs = [FilterConfig(n, "gl", s, description=f"GL {s['min_filter'].upper()}") for n, s in GL_FILTERS.items()]
-    fields = _sampler_fields()
     trilinear = GL_FILTERS["trilinear"]
-    schemes = ("gl", "vulkan", "ellipse") if "anisotropy" in fields else ("gl",)
-    for scheme in schemes:
+    for scheme in ("gl", "vulkan", "ellipse"):
         for n in ANISO_DEGREES:
-            s = {**trilinear, "max_anisotropy": float(n)}
-            if "anisotropy" in fields:
-                s["anisotropy"] = scheme
+            s = {**trilinear, "max_anisotropy": float(n), "anisotropy": scheme}
             configs.append(
                 FilterConfig(f"aniso{n}-{scheme}", "aniso", s, description=f"{n}x anisotropic, {scheme} probes")
             )
-    for special in ("ewa", "sat"):
-        if special.upper() in Filter.__members__:
-            s = {"min_filter": special, "mag_filter": "linear"}
-            if special == "ewa":
-                s["max_anisotropy"] = 16.0
-            configs.append(
-                FilterConfig(
-                    special,
-                    special,
-                    s,
-                    description={"ewa": "elliptical weighted average (Gaussian)", "sat": "summed-area table box"}[
-                        special
-                    ],
-                )
-            )
+    configs.append(
+        FilterConfig("ewa", "ewa", {"min_filter": "ewa", "mag_filter": "linear", "max_anisotropy": 16.0},
+                     description="elliptical weighted average (Gaussian)")
+    )  # fmt: skip
+    configs.append(
+        FilterConfig("sat", "sat", {"min_filter": "sat", "mag_filter": "linear"}, description="summed-area table box")
+    )
     configs.append(
         FilterConfig(
             "cube-clamped",
@@ -89,12 +72,10 @@ def available_configs() -> list[FilterConfig]:
             description="trilinear, cube map without seamless filtering",
         )
     )
-    if "profile" in fields:
-        configs += profile_configs(trilinear)
-    return configs
+    return configs + profile_configs(trilinear)
 
 
-# Single knobs of issue 8 on the exact path, so a report shows what each shortcut saves and loses.
+# Single profile knobs on the exact path, so a report shows what each shortcut saves and loses.
 KNOBS = {
     "brilinear2": ({"brilinear": 2.0}, "brilinear (factor 2): two levels only near frac(λ) = 1/2"),
     "weights8": ({"weight_bits": 8}, "bilinear weights rounded to 8 fractional bits"),
