@@ -82,7 +82,7 @@ MIRROR_ONLY = {
 
 @pytest.fixture
 def fresh_lighting(monkeypatch):
-    import sampling.envshaders as es
+    import sampling.scene.environment_shading as es
 
     monkeypatch.setattr(es, "_LIGHTING", {})
     return es

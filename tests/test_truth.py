@@ -134,3 +134,20 @@ def test_bad_settings_name_the_field(value):
 def test_fused_truth_runs_on_every_device(device):
     box, gauss = scene_truths(_base("default", (12, 8), device), SMALL, device=device, cache=False)
     assert np.isfinite(box.reference.image).all() and np.isfinite(gauss.reference.image).all()
+
+
+def test_a_custom_shader_is_integrated_through_the_renderer(monkeypatch):
+    from sampling.report.truth_scene import fused_inputs
+    from sampling.scene import MATERIAL_SHADERS, ShadeResult
+
+    def flat_red(request):
+        return ShadeResult(np.tile(np.float32([1, 0, 0]), (request.pixels.size, 1)))
+
+    monkeypatch.setitem(MATERIAL_SHADERS, "mirror", flat_red)
+    base = _base("spheres", (24, 16))
+    assert fused_inputs(base, "cpu") is None  # the fused kernel does not model this shader
+    box, gauss = scene_truths(base, TruthSettings(max_strata=16), cache=False)
+    chrome = base.rays.material_id == base.scene.material_names.index("chrome")
+    assert chrome.sum() > 4
+    # the sphere's inside is the custom shader's red, whatever the silhouette pixels blend
+    np.testing.assert_allclose(np.median(box.reference.image[chrome], axis=0), [1, 0, 0], atol=1e-6)

@@ -23,7 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from sampling.scene.materials import BACKGROUND_SHADERS, MATERIAL_SHADERS, ShadeRequest, ShadeResult
+from sampling.scene.materials import ShadeRequest, ShadeResult
+from sampling.scene.shaders import BACKGROUND_SHADERS, MATERIAL_SHADERS
 
 
 @dataclass

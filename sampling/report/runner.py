@@ -111,7 +111,7 @@ def skipped_work(base) -> dict[str, str]:
     if env is None:
         notes["environment"] = "none in this scene: no cube map and no irradiance map were built"
     else:
-        from sampling.envshaders import lighting_for
+        from sampling.scene.environment_shading import lighting_for
 
         light = lighting_for(env)
         if light._environment is None:  # noqa: SLF001 - the sky is made on first use

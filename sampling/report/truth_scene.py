@@ -14,10 +14,6 @@ import numpy as np
 from sampling.kernels import truth as truth_kernels
 from sampling.kernels.surfaces import PARAM_WIDTH
 
-# The renderer's shaders the fused kernel reproduces; any other registered shader means the scene
-# has a material the kernel cannot shade, and the truth falls back to the renderer's own shaders.
-_BUILTIN_SHADER_MODULES = ("sampling.scene.materials", "sampling.envshaders")
-
 
 @dataclass
 class FusedInputs:
@@ -29,10 +25,6 @@ class FusedInputs:
     background: tuple
 
 
-def _builtin(shader) -> bool:
-    return getattr(shader, "__module__", "") in _BUILTIN_SHADER_MODULES
-
-
 def fused_inputs(base, device) -> FusedInputs | None:
     """Pack ``base.scene`` for ``sampling.kernels.truth``; None when a shader is not one the kernel models."""
     import warp as wp
@@ -40,8 +32,6 @@ def fused_inputs(base, device) -> FusedInputs | None:
     from sampling._buffers import to_warp
     from sampling.mipmap import pack_rgba
     from sampling.scene.materials import (
-        BACKGROUND_SHADERS,
-        MATERIAL_SHADERS,
         MIRROR_FALLBACK_GREY,
         ColorBackground,
         Diffuse,
@@ -49,17 +39,20 @@ def fused_inputs(base, device) -> FusedInputs | None:
         Textured,
     )
     from sampling.scene.primitives import pack_primitives
+    from sampling.scene.shaders import BACKGROUND_SHADERS, BUILTIN_SHADERS, MATERIAL_SHADERS
 
     scene = base.scene
     used = {p.material for p in scene.primitives}
-    if not all(_builtin(MATERIAL_SHADERS.get(scene.materials[m].kind)) for m in used):
+    # The kernel reproduces texsim's own shaders; a scene with another registered shader (a custom
+    # material) is integrated through the renderer instead.
+    if not all(MATERIAL_SHADERS.get(scene.materials[m].kind) in BUILTIN_SHADERS for m in used):
         return None
-    if not _builtin(BACKGROUND_SHADERS.get(scene.background.kind)):
+    if BACKGROUND_SHADERS.get(scene.background.kind) not in BUILTIN_SHADERS:
         return None
     env = scene.environment
     light = None
     if env is not None:
-        from sampling.envshaders import lighting_for
+        from sampling.scene.environment_shading import lighting_for
 
         light = lighting_for(env)
     intensity = env.intensity if env is not None else 1.0

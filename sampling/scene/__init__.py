@@ -6,13 +6,9 @@ returns the image with every per-pixel buffer. Scenes load from JSON/TOML (docs/
 name: ``plane``, ``spheres``, ``default``.
 """
 
-# The cube-map module registers the real mirror / diffuse / environment shaders over the fallbacks.
-import sampling.envshaders  # noqa: F401
 from sampling.scene.camera import Camera
 from sampling.scene.loader import EMBEDDED_SCENES, SceneError, load_scene
 from sampling.scene.materials import (
-    BACKGROUND_SHADERS,
-    MATERIAL_SHADERS,
     MIRROR_FALLBACK_GREY,
     ColorBackground,
     Diffuse,
@@ -22,13 +18,17 @@ from sampling.scene.materials import (
     ShadeRequest,
     ShadeResult,
     Textured,
-    register_background_shader,
-    register_material_shader,
 )
 from sampling.scene.output import IMAGE_FORMATS, write_image
 from sampling.scene.primitives import PRIMITIVE_TYPES, Plane, Quad, Sphere, UVMapping
 from sampling.scene.render import RenderResult, render, sampler_overrides
 from sampling.scene.scene import Scene
+from sampling.scene.shaders import (
+    BACKGROUND_SHADERS,
+    MATERIAL_SHADERS,
+    register_background_shader,
+    register_material_shader,
+)
 from sampling.scene.trace import RayBuffers, cast_rays, cast_rays_at
 
 __all__ = [

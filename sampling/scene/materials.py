@@ -1,10 +1,10 @@
-"""Materials, backgrounds, and the shader registries that turn ray buffers into colours.
+"""Materials, backgrounds, and the shaders of the scene layer that turn ray buffers into colours.
 
-A shader is a function ``shade(request: ShadeRequest) -> ShadeResult`` registered per material kind
-(``register_material_shader``) or background kind (``register_background_shader``). The renderer calls
-it once per material on screen, with only that material's pixels, so a material that is not visible
-costs nothing. ``mirror`` and ``diffuse`` (and the ``environment`` background) start with flat
-fallback shaders; the cube-map module registers the real lookups over them.
+A shader is a function ``shade(request: ShadeRequest) -> ShadeResult``; ``sampling.scene.shaders``
+holds the registry (which shader each material and background kind gets). The renderer calls it
+once per material on screen, with only that material's pixels, so a material that is not visible
+costs nothing. The textured shader and the flat shaders live here; the environment's shaders
+(mirror, diffuse, environment background) live in ``sampling.scene.environment_shading``.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ if TYPE_CHECKING:
     from sampling.scene.trace import RayBuffers
 
 MIRROR_FALLBACK_GREY = 0.8
-"""Until a mirror shader is registered, a mirror pixel is flat ``tint * MIRROR_FALLBACK_GREY``."""
+"""In a scene without an environment, a mirror pixel is flat ``tint * MIRROR_FALLBACK_GREY``."""
 
 
 @dataclass(frozen=True)
@@ -72,8 +72,8 @@ class Environment:
     Attributes:
         source: ``"sky"`` (the procedural sky) or an image file path (HDR / EXR / equirectangular).
         intensity: a scale on the radiance.
-        fallback_color: the flat linear RGB it shows as a background until an environment shader
-            is registered.
+        fallback_color: the flat linear RGB that ``shade_environment_flat`` shows for it (a cheap
+            stand-in that a custom registry may use).
     """
 
     source: str = "sky"
@@ -162,25 +162,13 @@ class ShadeResult:
 
 Shader = Callable[[ShadeRequest], ShadeResult]
 
-MATERIAL_SHADERS: dict[str, Shader] = {}
-BACKGROUND_SHADERS: dict[str, Shader] = {}
-
-
-def register_material_shader(kind: str, shader: Shader) -> None:
-    """Make ``shader`` shade every material of ``kind`` ("textured", "mirror", "diffuse", ...)."""
-    MATERIAL_SHADERS[kind] = shader
-
-
-def register_background_shader(kind: str, shader: Shader) -> None:
-    """Make ``shader`` shade the background of ``kind`` ("color", "environment")."""
-    BACKGROUND_SHADERS[kind] = shader
-
 
 def _flat(request: ShadeRequest, rgb: tuple[float, float, float] | np.ndarray) -> ShadeResult:
     return ShadeResult(np.broadcast_to(np.asarray(rgb, np.float32), (request.pixels.size, 3)).copy())
 
 
-def _shade_textured(request: ShadeRequest) -> ShadeResult:
+def shade_textured(request: ShadeRequest) -> ShadeResult:
+    """Textured pixels: ``sample()`` of the material's texture at the pixels' uv and derivatives."""
     import sampling  # through the package, whose ``sample`` callers (and tests) may wrap
 
     material: Textured = request.material
@@ -229,25 +217,22 @@ def to_rgb(color: np.ndarray) -> np.ndarray:
     return color[..., :3].copy()
 
 
-def _shade_mirror_fallback(request: ShadeRequest) -> ShadeResult:
+def shade_mirror_flat(request: ShadeRequest) -> ShadeResult:
+    """Mirror pixels of a scene without an environment: flat ``tint * MIRROR_FALLBACK_GREY``."""
     return _flat(request, np.asarray(request.material.tint) * MIRROR_FALLBACK_GREY)
 
 
-def _shade_diffuse_fallback(request: ShadeRequest) -> ShadeResult:
+def shade_diffuse_flat(request: ShadeRequest) -> ShadeResult:
+    """Diffuse pixels of a scene without an environment: flat ``albedo``."""
     return _flat(request, request.material.albedo)
 
 
-def _shade_color_background(request: ShadeRequest) -> ShadeResult:
+def shade_color_background(request: ShadeRequest) -> ShadeResult:
+    """Background pixels of a colour background."""
     return _flat(request, request.material.color)
 
 
-def _shade_environment_fallback(request: ShadeRequest) -> ShadeResult:
+def shade_environment_flat(request: ShadeRequest) -> ShadeResult:
+    """Background pixels of an environment shown flat: ``fallback_color * intensity``."""
     env = request.scene.environment
     return _flat(request, np.asarray(env.fallback_color) * env.intensity)
-
-
-register_material_shader("textured", _shade_textured)
-register_material_shader("mirror", _shade_mirror_fallback)
-register_material_shader("diffuse", _shade_diffuse_fallback)
-register_background_shader("color", _shade_color_background)
-register_background_shader("environment", _shade_environment_fallback)

@@ -11,8 +11,9 @@ from typing import Any
 import numpy as np
 
 from sampling.scene.loader import load_scene
-from sampling.scene.materials import BACKGROUND_SHADERS, MATERIAL_SHADERS, ShadeRequest, ShadeResult
+from sampling.scene.materials import ShadeRequest, ShadeResult
 from sampling.scene.scene import Scene
+from sampling.scene.shaders import BACKGROUND_SHADERS, MATERIAL_SHADERS
 from sampling.scene.trace import RayBuffers, cast_rays
 
 _MIP_FILTERS = ("nearest_mipmap_nearest", "linear_mipmap_nearest", "nearest_mipmap_linear", "linear_mipmap_linear")

@@ -1,7 +1,7 @@
 """The scene renderer's mirror, diffuse and environment-background shaders.
 
-Registered over the scene's flat fallbacks (``sampling.scene.materials``) when this module is
-imported (``sampling.scene`` imports it). Per pixel:
+``sampling.scene.shaders`` registers them for the ``mirror``, ``diffuse`` and ``environment`` kinds.
+A scene without an environment gets the flat shaders of ``sampling.scene.materials``. Per pixel:
 
 * mirror: the environment cube map at the world-space reflected direction R, LOD from the ray
   differentials ∂R/∂x, ∂R/∂y (``sample_cube``), times the mirror's tint;
@@ -26,9 +26,9 @@ import numpy as np
 from sampling.envlight import EnvironmentLighting
 from sampling.sample_cube import DEFAULT_CUBE_SAMPLER, sample_cube
 from sampling.sampler import Filter, Sampler
+from sampling.scene.materials import ShadeResult, shade_diffuse_flat, shade_environment_flat, shade_mirror_flat, to_rgb
 
 _LIGHTING: dict[str, EnvironmentLighting] = {}
-_FALLBACKS: dict[str, object] = {}
 # Cube face size for an equirectangular file: a quarter of its width (one face spans 90°), bounded.
 MAX_FILE_CUBE_SIZE = 512
 
@@ -64,8 +64,6 @@ def cube_sampler(overrides: dict) -> Sampler:
 
 
 def _lookup(request, direction: str, ddx: str, ddy: str, scale: np.ndarray):
-    from sampling.scene.materials import ShadeResult, to_rgb
-
     light = lighting_for(request.scene.environment)
     color, st = sample_cube(
         light.environment,
@@ -86,18 +84,16 @@ def shade_mirror(request):
     """Mirror pixels: environment at R with ∂R/∂x, ∂R/∂y, times tint and intensity."""
     env = request.scene.environment
     if env is None:
-        return _FALLBACKS["mirror"](request)
+        return shade_mirror_flat(request)
     scale = np.asarray(request.material.tint, np.float32) * np.float32(env.intensity)
     return _lookup(request, "reflected", "drefl_dx", "drefl_dy", scale)
 
 
 def shade_diffuse(request):
     """Diffuse pixels: E(N)·albedo/π (the irradiance map is built on the first call)."""
-    from sampling.scene.materials import ShadeResult
-
     env = request.scene.environment
     if env is None:
-        return _FALLBACKS["diffuse"](request)
+        return shade_diffuse_flat(request)
     light = lighting_for(env)
     rgb = light.shade_diffuse(request.buffer("normal"), request.material.albedo) * np.float32(env.intensity)
     return ShadeResult(rgb.astype(np.float32))
@@ -107,22 +103,5 @@ def shade_environment(request):
     """Background pixels: the environment along the primary ray, LOD from its differentials."""
     env = request.scene.environment
     if env is None:
-        return _FALLBACKS["environment"](request)
+        return shade_environment_flat(request)
     return _lookup(request, "direction", "ddir_dx", "ddir_dy", np.float32(env.intensity))
-
-
-def register_scene_shaders() -> None:
-    """Register the three shaders over the scene's fallbacks (idempotent; the fallbacks are kept)."""
-    from sampling.scene import materials
-
-    for kind, registry in (("mirror", materials.MATERIAL_SHADERS), ("diffuse", materials.MATERIAL_SHADERS),
-                           ("environment", materials.BACKGROUND_SHADERS)):
-        current = registry.get(kind)
-        if current not in (shade_mirror, shade_diffuse, shade_environment):
-            _FALLBACKS[kind] = current
-    materials.register_material_shader("mirror", shade_mirror)
-    materials.register_material_shader("diffuse", shade_diffuse)
-    materials.register_background_shader("environment", shade_environment)
-
-
-register_scene_shaders()
