@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from sampling import Sampler
-from sampling.cube import CubeMap
-from sampling.irradiance import irradiance_map, sh9
+from sampling.environment.cubemap import CubeMap
+from sampling.environment.irradiance import irradiance_map, sh9
+from sampling.environment.sky import sky_cube
 from sampling.sample_cube import sample_cube
-from sampling.sky import sky_cube
 
 N_LOOKUPS = 512 * 512
 FILTERS = {"bilinear": Sampler(min_filter="linear"), "trilinear": Sampler(), "aniso16": Sampler(max_anisotropy=16),

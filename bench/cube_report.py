@@ -7,12 +7,12 @@ import time
 
 import numpy as np
 
-from sampling.cube import cube_from_function
-from sampling.cubeface import cube_texel_directions
-from sampling.envlight import EnvironmentLighting
-from sampling.irradiance import irradiance_brute, irradiance_map, sh9, sh_irradiance
+from sampling.environment.cube_faces import cube_texel_directions
+from sampling.environment.cubemap import cube_from_function
+from sampling.environment.irradiance import irradiance_brute, irradiance_map, sh9, sh_irradiance
+from sampling.environment.lighting import EnvironmentLighting
+from sampling.environment.sky import DEFAULT_SKY, Sky
 from sampling.sample_cube import sample_cube
-from sampling.sky import DEFAULT_SKY, Sky
 
 
 def timed(fn, repeat=3):

@@ -4,11 +4,11 @@ GPU texture filtering (mipmaps, LOD selection, trilinear and anisotropic taps, c
 irradiance maps) modelled exactly, per pixel, in NVIDIA Warp kernels.
 """
 
-from sampling.cube import CubeMap
-from sampling.envlight import EnvironmentLighting
-from sampling.envmap import LatLongMap, SphereMap, sample_latlong, sample_sphere, texel_solid_angles
+from sampling.environment.cubemap import CubeMap
+from sampling.environment.irradiance import irradiance_map, sh9
+from sampling.environment.latlong import LatLongMap, SphereMap, sample_latlong, sample_sphere, texel_solid_angles
+from sampling.environment.lighting import EnvironmentLighting
 from sampling.footprint import Footprint, footprint
-from sampling.irradiance import irradiance_map, sh9
 from sampling.mipmap import MipChain
 from sampling.profiles import PROFILES, Profile, profile
 from sampling.reference import Reference, TiltedPlane  # the function: sampling.reference.reference

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from sampling.cubeface import CubeFaces
+from sampling.environment.cube_faces import CubeFaces
 from sampling.lookup.inputs import cube_inputs
 from sampling.lookup.outputs import SampleStats
 from sampling.lookup.plan import run
@@ -20,7 +20,7 @@ from sampling.lookup.plancube import plan_cube
 from sampling.sampler import Filter, Sampler
 
 if TYPE_CHECKING:
-    from sampling.cube import CubeMap
+    from sampling.environment.cubemap import CubeMap
 
 # The sampler the equirect conversions and shading hooks use when none is given: trilinear.
 DEFAULT_CUBE_SAMPLER = Sampler(min_filter=Filter.LINEAR_MIPMAP_LINEAR, mag_filter=Filter.LINEAR)

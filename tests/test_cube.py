@@ -2,10 +2,10 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 
-from sampling.cube import CubeMap, texel_footprints
-from sampling.cubeface import cube_texel_directions
-from sampling.envmap import latlong_to_direction
-from sampling.hdrio import write_hdr
+from sampling.environment.cube_faces import cube_texel_directions
+from sampling.environment.cubemap import CubeMap, texel_footprints
+from sampling.environment.hdr_files import write_hdr
+from sampling.environment.latlong import latlong_to_direction
 from sampling.sample_cube import sample_cube
 
 

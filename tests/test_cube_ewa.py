@@ -6,7 +6,7 @@ from cube_ewa_ref import cube_ewa_model, st_derivative
 from cube_ref import cube_levels, st_derivative_fd
 
 from sampling import Sampler
-from sampling.cube import CubeMap
+from sampling.environment.cubemap import CubeMap
 from sampling.sample_cube import sample_cube
 
 

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from cube_ref import edge_and_corner_directions, face_st, face_texel_direction, st_derivative_fd
 
-from sampling.cubeface import cube_face_coords
+from sampling.environment.cube_faces import cube_face_coords
 
 
 def random_dirs(rng, n):

@@ -11,7 +11,7 @@ from cube_ref import (
 from glref import final_lambda
 
 from sampling import Sampler
-from sampling.cube import CubeMap
+from sampling.environment.cubemap import CubeMap
 from sampling.sample_cube import sample_cube
 
 FILTERS = ["nearest", "linear", "nearest_mipmap_nearest", "linear_mipmap_nearest", "nearest_mipmap_linear",
@@ -250,7 +250,7 @@ def test_anisotropic_lookups_match_reference(device, scheme, min_filter, seamles
 
 
 def test_isotropic_footprint_gives_exactly_the_trilinear_result():
-    from sampling.cubeface import face_st_axes
+    from sampling.environment.cube_faces import face_st_axes
 
     rng = np.random.default_rng(9)
     cube, _ = distinct_cube(rng, 16)

@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
-from sampling.cube import CubeMap
-from sampling.envlight import EnvironmentLighting, reflect_eye_space
-from sampling.sky import sky_cube
+from sampling.environment.cubemap import CubeMap
+from sampling.environment.lighting import EnvironmentLighting, reflect_eye_space
+from sampling.environment.sky import sky_cube
 
 
 def test_reflect_eye_space_matches_the_glsl_formula():

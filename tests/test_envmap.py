@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from sampling.envmap import (
+from sampling.environment.hdr_files import read_hdr, write_hdr
+from sampling.environment.latlong import (
     LatLongMap,
     SphereMap,
     direction_to_latlong,
@@ -15,8 +16,7 @@ from sampling.envmap import (
     sphere_to_direction,
     texel_solid_angles,
 )
-from sampling.hdrio import read_hdr, write_hdr
-from sampling.sky import DEFAULT_SKY, Sky, sky_cube
+from sampling.environment.sky import DEFAULT_SKY, Sky, sky_cube
 
 
 def cube_solid_angles_by_quadrature(size, n=64):

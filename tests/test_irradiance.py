@@ -1,10 +1,10 @@
 import numpy as np
 import pytest
 
-from sampling.cube import CubeMap, cube_from_function
-from sampling.cubeface import cube_texel_directions
-from sampling.envmap import texel_solid_angles
-from sampling.irradiance import irradiance_brute, irradiance_map, sh9, sh_irradiance
+from sampling.environment.cube_faces import cube_texel_directions
+from sampling.environment.cubemap import CubeMap, cube_from_function
+from sampling.environment.irradiance import irradiance_brute, irradiance_map, sh9, sh_irradiance
+from sampling.environment.latlong import texel_solid_angles
 
 RNG = np.random.default_rng(50)
 
@@ -87,7 +87,7 @@ def test_sh_on_one_directional_light_has_the_known_error():
 
 
 def test_irradiance_map_of_sky_sh_close_to_brute():
-    from sampling.sky import DEFAULT_SKY
+    from sampling.environment.sky import DEFAULT_SKY
 
     env = cube_from_function(DEFAULT_SKY.radiance, 16, supersample=2)
     brute = irradiance_map(env, 8, "brute")

@@ -230,7 +230,7 @@ def cube_lookups(draw):
 @SETTINGS
 @given(value=floats32(-1e30, 1e30), data=st.data())
 def test_constant_cube_gives_the_constant_on_every_face(value, data):
-    from sampling.cube import CubeMap
+    from sampling.environment.cubemap import CubeMap
     from sampling.sample_cube import sample_cube
 
     size, channels = data.draw(st.integers(1, 16)), data.draw(st.integers(1, 4))
@@ -247,7 +247,7 @@ def test_constant_cube_gives_the_constant_on_every_face(value, data):
 @SETTINGS
 @given(seed=st.integers(0, 2**32 - 1), data=st.data())
 def test_cube_finite_in_finite_out_and_within_the_texel_range(seed, data):
-    from sampling.cube import CubeMap
+    from sampling.environment.cubemap import CubeMap
     from sampling.sample_cube import sample_cube
 
     size = data.draw(st.integers(1, 16))

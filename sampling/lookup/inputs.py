@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sampling import _validate
-from sampling.cubeface import check_directions
+from sampling.environment.cube_faces import check_directions
 from sampling.kernels.types import Precision
 
 

@@ -28,7 +28,8 @@ CACHE_FORMAT = 1
 _CODE = (
     "sampling.kernels.truth", "sampling.kernels.raycast", "sampling.kernels.surfaces", "sampling.kernels.texel",
     "sampling.kernels.cube", "sampling.kernels.cube_sample", "sampling.report.truth", "sampling.report.truth_scene",
-    "sampling.sky", "sampling.irradiance", "sampling.cube", "sampling.envmap", "sampling.mipmap",
+    "sampling.environment.sky", "sampling.environment.irradiance", "sampling.environment.cubemap",
+    "sampling.environment.latlong", "sampling.mipmap",
 )  # fmt: skip
 
 

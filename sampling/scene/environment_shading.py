@@ -23,7 +23,7 @@ import warnings
 
 import numpy as np
 
-from sampling.envlight import EnvironmentLighting
+from sampling.environment.lighting import EnvironmentLighting
 from sampling.sample_cube import DEFAULT_CUBE_SAMPLER, sample_cube
 from sampling.sampler import Filter, Sampler
 from sampling.scene.materials import ShadeResult, shade_diffuse_flat, shade_environment_flat, shade_mirror_flat, to_rgb
@@ -41,8 +41,8 @@ def lighting_for(environment) -> EnvironmentLighting:
         if source == "sky":
             light = EnvironmentLighting()
         else:
-            from sampling.cube import CubeMap
-            from sampling.envmap import LatLongMap
+            from sampling.environment.cubemap import CubeMap
+            from sampling.environment.latlong import LatLongMap
 
             env = LatLongMap(source, name=os.path.basename(source))
             size = int(2 ** np.round(np.log2(max(4.0, env.texture.width / 4))))

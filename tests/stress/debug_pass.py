@@ -115,9 +115,9 @@ def suite() -> None:
             assert np.isfinite(c).all(), (w, h, s)
             count += 1
     # Issue 5's cube maps: every face, edges and corners ± 1 ulp, tiny and huge directions, zero.
-    from sampling.cube import CubeMap
+    from sampling.environment.cubemap import CubeMap
     from sampling.sample_cube import sample_cube
-    from sampling.stress_cube import edges_and_corners, ulp_neighbours
+    from sampling.stress.cube import edges_and_corners, ulp_neighbours
 
     dirs = ulp_neighbours(edges_and_corners())
     dirs = np.concatenate([dirs, dirs * np.float32(1e-30), dirs * np.float32(1e30), np.zeros((4, 3), np.float32),

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from sampling import Sampler
-from sampling.cube import CubeMap
+from sampling.environment.cubemap import CubeMap
 from sampling.sample_cube import sample_cube
-from sampling.stress_cube import edges_and_corners, ulp_neighbours
+from sampling.stress.cube import edges_and_corners, ulp_neighbours
 
 SIZE = 16
 U = 2.0**-24
@@ -43,7 +43,7 @@ def test_edges_and_corners_float32_against_float64(min_filter, seamless, scale):
         # at an edge or corner s·S is an integer (0 or S), far from rounding onto another texel
         assert (diff == 0).all()
     else:
-        # derived bound (sampling/stress_cube.py): trilinear 8 u, the seamless corner's average 2 u,
+        # derived bound (sampling/stress/cube.py): trilinear 8 u, the seamless corner's average 2 u,
         # the face coordinate's rounding 8·SIZE u; measured <= 7 u, guarded at 16 u
         assert diff.max() <= (10 + 8 * SIZE) * U
         assert diff.max() <= 16 * U

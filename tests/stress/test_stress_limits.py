@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 import sampling
 from sampling import Sampler, Texture
-from sampling.cube import CubeMap
+from sampling.environment.cubemap import CubeMap
 from sampling.sample_cube import sample_cube
 from sampling.sampler import MAX_ANISOTROPY_PROBES, MAX_EWA_TEXELS
 
@@ -266,7 +266,7 @@ ENV_KINDS = ["latlong", "sphere"]
 
 
 def _env(kind: str):
-    from sampling.envmap import LatLongMap, SphereMap
+    from sampling.environment.latlong import LatLongMap, SphereMap
 
     data = np.random.default_rng(8).random((16, 32 if kind == "latlong" else 16, 3)).astype(np.float32)
     if kind == "latlong":

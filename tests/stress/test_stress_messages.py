@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 import sampling
 from sampling import Sampler, Texture
-from sampling.cube import CubeMap
+from sampling.environment.cubemap import CubeMap
 from sampling.sample_cube import sample_cube
 
 SETTINGS = settings(max_examples=40, deadline=None, derandomize=True,
@@ -78,7 +78,7 @@ def test_a_texture_path_that_is_a_folder_says_so(tmp_path):
     (tmp_path / "a_folder.png").mkdir()
     with pytest.raises(FileNotFoundError, match="a_folder.png is a folder, not an image file"):
         Texture.from_file(tmp_path / "a_folder.png")
-    from sampling.hdrio import read_hdr
+    from sampling.environment.hdr_files import read_hdr
 
     (tmp_path / "sky.hdr").mkdir()
     with pytest.raises(FileNotFoundError, match="sky.hdr is a folder, not an image file"):

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from sampling.cubeface import check_directions, cube_texel_directions
-from sampling.envmap import texel_solid_angles
+from sampling.environment.cube_faces import check_directions, cube_texel_directions
+from sampling.environment.latlong import texel_solid_angles
 
 METHODS = ("brute", "sh")
 PRECISIONS = ("float32", "float64")
@@ -30,7 +30,7 @@ def environment_faces(cube: object) -> np.ndarray:
     faces = getattr(cube, "faces", None)
     if faces is not None:
         return faces
-    from sampling.cube import check_faces
+    from sampling.environment.cubemap import check_faces
 
     return check_faces(cube, "cube")
 
@@ -173,7 +173,7 @@ def irradiance_map(
         precision: kernel arithmetic (default float32 for brute force, float64 for SH).
         device: Warp device.
     """
-    from sampling.cube import CubeMap
+    from sampling.environment.cubemap import CubeMap
 
     if method not in METHODS:
         raise ValueError(f"method: expected one of {METHODS}, got {method!r}")

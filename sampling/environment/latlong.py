@@ -193,7 +193,7 @@ class _EnvImage:
     wrap_v = "clamp_to_edge"
 
     def __init__(self, image: object, *, name: str = ""):
-        from sampling.hdrio import EXR_SUFFIXES, HDR_SUFFIXES, read_hdr
+        from sampling.environment.hdr_files import EXR_SUFFIXES, HDR_SUFFIXES, read_hdr
         from sampling.texture import Texture
 
         if isinstance(image, Texture):
@@ -265,7 +265,7 @@ def _project_scaled(project, d: np.ndarray, derivs: tuple) -> tuple[np.ndarray, 
 
 def _sample_env(env: _EnvImage, project, sampler, direction, ddir_dx, ddir_dy, lod, stats, precision, device):
     from sampling import _validate
-    from sampling.cubeface import check_directions
+    from sampling.environment.cube_faces import check_directions
     from sampling.sample import sample
 
     d = check_directions(direction, "direction")

@@ -13,8 +13,8 @@ import time
 
 import numpy as np
 
-from sampling.cube import CubeMap
-from sampling.cubeface import check_directions
+from sampling.environment.cube_faces import check_directions
+from sampling.environment.cubemap import CubeMap
 from sampling.sample_cube import DEFAULT_CUBE_SAMPLER, sample_cube
 from sampling.sampler import Sampler
 
@@ -68,7 +68,7 @@ class EnvironmentLighting:
         irradiance_method: str = "sh",
         seamless: bool = True,
     ):
-        from sampling.irradiance import METHODS
+        from sampling.environment.irradiance import METHODS
 
         if environment is not None and not isinstance(environment, CubeMap):
             raise TypeError(f"environment: expected sampling.CubeMap, got {type(environment).__name__}")
@@ -86,7 +86,7 @@ class EnvironmentLighting:
     def environment(self) -> CubeMap:
         """The radiance cube map (the embedded sky is made on first use)."""
         if self._environment is None:
-            from sampling.sky import default_environment
+            from sampling.environment.sky import default_environment
 
             self._environment = default_environment()
         return self._environment
@@ -100,7 +100,7 @@ class EnvironmentLighting:
     def irradiance(self) -> CubeMap:
         """The irradiance map E(n), built (and timed) on first access."""
         if self._irradiance is None:
-            from sampling.irradiance import irradiance_map
+            from sampling.environment.irradiance import irradiance_map
 
             t0 = time.perf_counter()
             self._irradiance = irradiance_map(self.environment, self.irradiance_size, self.irradiance_method)

@@ -1,7 +1,7 @@
 """The stress cases' building blocks: cases, inputs, results, bounds and shared input builders.
 
-:mod:`sampling.stress` (2D lookups, the runner and reports), :mod:`sampling.stress_filters` and
-:mod:`sampling.stress_cube` build their cases from these.
+:mod:`sampling.stress` (2D lookups, the runner and reports), :mod:`sampling.stress.filters` and
+:mod:`sampling.stress.cube` build their cases from these.
 """
 
 from __future__ import annotations

@@ -21,7 +21,7 @@ import numpy as np
 
 from sampling.mipmap import level_sizes
 from sampling.sampler import MAX_ANISOTROPY_PROBES, Sampler
-from sampling.stress_base import (
+from sampling.stress.base import (
     TRILINEAR_ULP,
     StressCase,
     StressInputs,

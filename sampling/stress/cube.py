@@ -17,7 +17,7 @@ import itertools
 import numpy as np
 
 from sampling.sampler import Sampler
-from sampling.stress_base import BILINEAR_ULP, LOD_ULP, NEAREST_ULP, TRILINEAR_ULP, StressCase, ulp
+from sampling.stress.base import BILINEAR_ULP, LOD_ULP, NEAREST_ULP, TRILINEAR_ULP, StressCase, ulp
 
 SIZE = 16
 
@@ -47,7 +47,7 @@ def ulp_neighbours(d: np.ndarray) -> np.ndarray:
 
 def _edge_case(min_filter: str, seamless: bool, scale: float):
     def measure() -> tuple[float, int, dict[str, float]]:
-        from sampling.cube import CubeMap
+        from sampling.environment.cubemap import CubeMap
         from sampling.sample_cube import sample_cube
 
         rng = np.random.default_rng(1)
@@ -68,7 +68,7 @@ def _edge_case(min_filter: str, seamless: bool, scale: float):
 
 def _zero_vector():
     def measure() -> tuple[float, int, dict[str, float]]:
-        from sampling.cube import CubeMap
+        from sampling.environment.cubemap import CubeMap
         from sampling.sample_cube import sample_cube
 
         cube = CubeMap(np.random.default_rng(2).random((6, SIZE, SIZE, 3)).astype(np.float32))
@@ -86,7 +86,7 @@ def _lod_scale(scale: float):
     """
 
     def measure() -> tuple[float, int, dict[str, float]]:
-        from sampling.cube import CubeMap
+        from sampling.environment.cubemap import CubeMap
         from sampling.sample_cube import sample_cube
 
         rng = np.random.default_rng(3)
@@ -106,7 +106,7 @@ def _tiny_direction(sampler: Sampler):
     """|d| from 1e-38 to 1e-20 with ordinary to huge derivatives (1e-2 to 1e20): ∂(s, t) far past float32."""
 
     def measure() -> tuple[float, int, dict[str, float]]:
-        from sampling.cube import CubeMap
+        from sampling.environment.cubemap import CubeMap
         from sampling.sample_cube import sample_cube
 
         rng = np.random.default_rng(4)

@@ -28,7 +28,7 @@ import numpy as np
 from sampling.mipmap import level_sizes
 from sampling.sample import lod_base_array
 from sampling.sampler import Sampler
-from sampling.stress_base import (
+from sampling.stress.base import (
     BILINEAR_ULP,
     BORDER,
     FILTERS,
@@ -48,8 +48,8 @@ from sampling.stress_base import (
     random_texture,
     ulp,
 )
-from sampling.stress_cube import cube_cases
-from sampling.stress_filters import filter_cases
+from sampling.stress.cube import cube_cases
+from sampling.stress.filters import filter_cases
 
 _full_scale, _ulp = full_scale, ulp  # this module's own spellings (tests/stress read them)
 

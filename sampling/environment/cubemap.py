@@ -12,8 +12,14 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from sampling.cubeface import FACE_NAMES, CubeFaces, cube_texel_directions, face_st_axes, face_st_to_direction
-from sampling.hdrio import EXR_SUFFIXES, HDR_SUFFIXES, read_hdr
+from sampling.environment.cube_faces import (
+    FACE_NAMES,
+    CubeFaces,
+    cube_texel_directions,
+    face_st_axes,
+    face_st_to_direction,
+)
+from sampling.environment.hdr_files import EXR_SUFFIXES, HDR_SUFFIXES, read_hdr
 
 
 def _load_image(path: str | os.PathLike, name: str) -> np.ndarray:
@@ -75,7 +81,7 @@ class CubeMap(CubeFaces):
 
     Args:
         faces: array (6, S, S) or (6, S, S, C), C in 1..4, or a sequence of six (S, S[, C]) arrays or
-            image paths (.hdr/.exr through :mod:`sampling.hdrio`, others through imageio), GL order.
+            image paths (.hdr/.exr through :mod:`sampling.environment.hdr_files`, others through imageio), GL order.
         mip_levels: explicit levels 1..n, each an array (6, S_k, S_k, C) of GL size, as for 2D.
         color_space: as for :class:`sampling.Texture` (None: sRGB for uint8, linear otherwise).
         mip_filter: ``"box"`` (default) or ``"lanczos"``, per face.
@@ -166,9 +172,9 @@ class CubeMap(CubeFaces):
         Each cube texel averages supersample² lookups (``sampler``: default trilinear, u repeat,
         v clamp) whose level of detail comes from the minor axis of the sub-texel footprint's ellipse in the
         panorama: the major axis grows as 1/sin θ toward the poles, and GL's isotropic ρ (the major
-        axis) would blur the polar caps by several levels. Conventions in :mod:`sampling.envmap`.
+        axis) would blur the polar caps by several levels. Conventions in :mod:`sampling.environment.latlong`.
         """
-        from sampling.envmap import LatLongMap, direction_to_latlong, sample_latlong
+        from sampling.environment.latlong import LatLongMap, direction_to_latlong, sample_latlong
 
         env = image if isinstance(image, LatLongMap) else LatLongMap(image)
         tex = env.texture
@@ -187,7 +193,7 @@ class CubeMap(CubeFaces):
 
     def to_equirect(self, width: int, height: int | None = None, *, sampler: object = None) -> np.ndarray:
         """The cube resampled to a lat-long image (height, width, C), default height = width/2 (trilinear)."""
-        from sampling.envmap import latlong_texel_footprints
+        from sampling.environment.latlong import latlong_texel_footprints
         from sampling.sample_cube import sample_cube
 
         dirs, dx, dy = latlong_texel_footprints(width, height if height is not None else max(1, width // 2))
