@@ -2,11 +2,14 @@
 
 A failure (or an interrupted run) leaves no file at the destination, never a partial one, and the
 finished file gets the permissions an ordinary ``open(path, "w")`` would give it (mkstemp's are 0600).
+Only regular files are ever replaced: a rename over a device node, a pipe or a socket would swap
+the node itself for a regular file (as root, ``--out /dev/full`` would replace the device).
 """
 
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
 from collections.abc import Callable
 
@@ -17,26 +20,83 @@ def _default_mode() -> int:
     return 0o666 & ~umask
 
 
+def not_regular(path: str | os.PathLike) -> str | None:
+    """What ``path`` is when it exists and is not a regular file ("a folder", "a device", ...), else None."""
+    try:
+        mode = os.stat(path).st_mode  # a link to a regular file is written through
+    except FileNotFoundError:
+        return None
+    except OSError as exc:
+        return f"not usable ({exc.strerror})"
+    if stat.S_ISREG(mode):
+        return None
+    if stat.S_ISDIR(mode):
+        return "a folder"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "a device file"
+    if stat.S_ISFIFO(mode):
+        return "a named pipe"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return "not a regular file"
+
+
+def check_writable_folder(folder: str | os.PathLike) -> None:
+    """Fail unless a file can be created in ``folder`` (tried: permissions alone miss /proc, read-only mounts).
+
+    Raises:
+        ValueError: naming the folder and the reason.
+    """
+    folder = os.fspath(folder) or "."
+    if not os.path.isdir(folder):
+        raise ValueError(f"folder {folder!r} does not exist")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".texsim-probe.", dir=folder)
+    except OSError as exc:
+        raise ValueError(f"folder {folder!r} is not writable ({exc.strerror})") from None
+    os.close(fd)
+    os.unlink(probe)
+
+
+def check_output_file(path: str | os.PathLike) -> None:
+    """Fail before any work unless ``path`` can be written as a regular file.
+
+    Raises:
+        ValueError: ``path`` exists and is not a regular file, or its folder is missing or not writable.
+    """
+    what = not_regular(path)
+    if what is not None:
+        raise ValueError(f"{os.fspath(path)!r} is {what}; texsim writes only regular files")
+    check_writable_folder(os.path.dirname(os.path.abspath(path)))
+
+
 def atomic_write(path: str | os.PathLike, write: Callable[[str], None], suffix: str = "") -> None:
     """Call ``write(tmp_path)`` on a temporary file next to ``path``, then rename it to ``path``.
 
     Args:
-        path: the destination.
+        path: the destination (absent, or a regular file).
         write: writes the whole content to the path it is given.
         suffix: the temporary file's extension (some writers pick the format from it).
+
+    Raises:
+        ValueError: ``path`` exists and is not a regular file (nothing is written).
     """
     path = os.fspath(path)
+    what = not_regular(path)
+    if what is not None:
+        raise ValueError(f"{path!r} is {what}; texsim writes only regular files")
     folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=f".{os.path.basename(path)}.", suffix=suffix, dir=folder)
-    os.close(fd)
+    tmp = None
     try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{os.path.basename(path)}.", suffix=suffix, dir=folder)
+        os.close(fd)
         write(tmp)
         os.chmod(tmp, _default_mode())
         os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
+        tmp = None
+    finally:  # an exception, or an interrupt (KeyboardInterrupt, texsim's SIGTERM exception)
+        if tmp is not None and os.path.lexists(tmp):
             os.unlink(tmp)
-        raise
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> None:

@@ -59,17 +59,25 @@ def parse_size(text: str) -> tuple[int, int]:
 
 
 def check_out_dir(path: str) -> None:
-    """Fail before any work when ``path`` cannot be created or written."""
+    """Fail before any work when ``path`` is not a folder or cannot be created or written."""
+    from sampling._files import check_writable_folder, not_regular
     from sampling.cli import UsageError
 
+    what = not_regular(path)
+    if what is not None and what != "a folder":
+        raise UsageError(f"--out: {path!r} is {what}, not a folder")
     probe = os.path.abspath(path)
     while not os.path.exists(probe):
         parent = os.path.dirname(probe)
         if parent == probe:
             break
         probe = parent
-    if not os.path.isdir(probe) or not os.access(probe, os.W_OK | os.X_OK):
-        raise UsageError(f"--out: {path!r} is not writable ({probe} is not a writable folder)")
+    if not os.path.isdir(probe):
+        raise UsageError(f"--out: {path!r} is not writable ({probe} is not a folder)")
+    try:
+        check_writable_folder(probe)
+    except ValueError as exc:
+        raise UsageError(f"--out: {path!r} is not writable: {exc}") from None
 
 
 def prepare(args: argparse.Namespace):

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 
-from sampling._files import atomic_write_text
+from sampling._files import atomic_write_text, check_output_file
 
 FORMATS = ("markdown", "json")
 
@@ -34,9 +33,12 @@ def run(args: argparse.Namespace) -> int:
         if g not in groups:
             print(f"texsim: error: --group: unknown group {g!r}; valid: {', '.join(groups)}", file=sys.stderr)
             return 2
-    if args.out and not os.path.isdir(os.path.dirname(os.path.abspath(args.out))):
-        print(f"texsim: error: --out: no such folder for {args.out}", file=sys.stderr)
-        return 2
+    if args.out:
+        try:  # the suite takes minutes: an unwritable --out must fail before it, not after
+            check_output_file(args.out)
+        except ValueError as exc:
+            print(f"texsim: error: --out: {exc}", file=sys.stderr)
+            return 2
     init_warp()
     results = stress.run_suite(groups=args.group)
     if fmt == "json":

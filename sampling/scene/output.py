@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sampling._files import atomic_write
+from sampling._files import atomic_write, check_output_file
 from sampling.texture import linear_to_srgb
 
 IMAGE_FORMATS = (".png", ".exr", ".npy")
@@ -22,13 +22,10 @@ def check_output_path(path: str | os.PathLike) -> Path:
     p = Path(path)
     if p.suffix.lower() not in IMAGE_FORMATS:
         raise ValueError(f"out: {str(p)!r}: unknown image format {p.suffix!r}; use one of {', '.join(IMAGE_FORMATS)}")
-    folder = p.parent if str(p.parent) else Path(".")
-    if not folder.is_dir():
-        raise ValueError(f"out: folder {str(folder)!r} does not exist")
-    if not os.access(folder, os.W_OK):
-        raise ValueError(f"out: folder {str(folder)!r} is not writable")
-    if p.is_dir():
-        raise ValueError(f"out: {str(p)!r} is a folder")
+    try:
+        check_output_file(p)
+    except ValueError as exc:
+        raise ValueError(f"out: {exc}") from None
     return p
 
 
