@@ -14,10 +14,15 @@ import tempfile
 from collections.abc import Callable
 
 
-def _default_mode() -> int:
+def current_umask() -> int:
+    """The process's umask (reading it means setting it: set back at once)."""
     umask = os.umask(0)
     os.umask(umask)
-    return 0o666 & ~umask
+    return umask
+
+
+def _default_mode() -> int:
+    return 0o666 & ~current_umask()
 
 
 def not_regular(path: str | os.PathLike) -> str | None:

@@ -7,8 +7,13 @@ are reported as one line on stderr with exit code 2, before any work is done.
 from __future__ import annotations
 
 import argparse
+import errno
+import gc
 import importlib
+import os
+import signal
 import sys
+import threading
 
 # Subcommands, in the order ``texsim --help`` lists them. A module that is missing is skipped, so a
 # partial install still answers ``--help``.
@@ -42,8 +47,62 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that every ``finally`` and ``with`` block cleans up."""
+
+
+# Write errors that come from the machine, not from texsim: one line naming the file, no traceback.
+_ENVIRONMENT_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EROFS, errno.EFBIG, errno.EPIPE}
+
+
+def _raise_terminated(signum, frame) -> None:
+    raise Terminated()
+
+
+def _error(text: str) -> None:
+    try:
+        print(f"texsim: {text}", file=sys.stderr, flush=True)
+    except OSError:  # stderr itself is gone: nothing left to tell
+        pass
+
+
+def _flush_stdout() -> OSError | None:
+    """Flush stdout now; on failure point it at /dev/null, so the exit's own flush cannot fail again."""
+    try:
+        sys.stdout.flush()
+        return None
+    except OSError as exc:
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        except (OSError, ValueError, AttributeError):
+            pass
+        return exc
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``texsim`` console script."""
+    """Entry point of the ``texsim`` console script.
+
+    Exit codes: 0 done, 1 a command's own failure (``texsim stress``: a case over its bound), 2 bad
+    input or an unusable machine resource (full disk, not enough memory), 130 interrupted (Ctrl-C),
+    143 terminated (SIGTERM); each but 0 and 1 with one line on stderr and no traceback.
+    """
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _raise_terminated) if in_main_thread else None
+    try:
+        code = _main(argv)
+        if code in (130, 143):
+            # The interrupted work's objects sit in reference cycles with its traceback's frames;
+            # collected now, their finalizers (worker queues, semaphores) run before the exit, not
+            # as "leaked semaphore" warnings after it.
+            gc.collect()
+        return code
+    finally:
+        if in_main_thread:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -51,9 +110,33 @@ def main(argv: list[str] | None = None) -> int:
         if args.command is None:
             parser.print_help()
             return 0
-        return int(args.run(args) or 0)
+        code = int(args.run(args) or 0)
+        failed = _flush_stdout()
+        if failed is not None:
+            _error(f"error: writing to stdout: {failed.strerror or failed}")
+            return 2
+        return code
     except UsageError as exc:
-        print(f"texsim: error: {exc}", file=sys.stderr)
+        _error(f"error: {exc}")
+        return 2
+    except KeyboardInterrupt:
+        _flush_stdout()
+        _error("interrupted")
+        return 130
+    except Terminated:
+        _flush_stdout()
+        _error("terminated (SIGTERM)")
+        return 143
+    except MemoryError:
+        _flush_stdout()
+        _error("error: out of memory (the estimate made before the work was too low; see docs/stability.md)")
+        return 2
+    except OSError as exc:
+        if exc.errno not in _ENVIRONMENT_ERRNOS:
+            raise
+        to_stdout = _flush_stdout() is not None and exc.filename is None
+        where = "writing to stdout" if to_stdout else f"writing {exc.filename}" if exc.filename else "writing"
+        _error(f"error: {where}: {exc.strerror or exc}; nothing was replaced")
         return 2
 
 

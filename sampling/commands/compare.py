@@ -140,13 +140,32 @@ def print_table(report: dict) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the comparison and write the report."""
+    """Run the comparison and write the report (whole, in place of ``--out``, or not at all)."""
+    from sampling._outdir import FolderBusyError, StagedFolder
+    from sampling.cli import UsageError
+
+    scene, configs = prepare(args)
+    folder = StagedFolder(args.out)
+    try:  # held from before the work to the swap: a second run into the same folder is refused
+        folder.acquire()
+    except FolderBusyError as exc:
+        raise UsageError(f"--out: {exc}") from None
+    try:
+        report = _compare(args, scene, configs, folder)
+    finally:
+        folder.release()
+    print_table(report)
+    print(f"report: {os.path.join(args.out, 'index.html')}")
+    return 0
+
+
+def _compare(args: argparse.Namespace, scene, configs, folder) -> dict:
+    """The comparison, its report written into ``folder``'s staging folder and swapped in."""
     from tqdm import tqdm
 
     from sampling.report import run_comparison, write_report
     from sampling.report.progress import WorkProgress
 
-    scene, configs = prepare(args)
     fmt = "{desc}: {percentage:3.0f}%|{bar}| {elapsed}{postfix}"
     with tqdm(total=1000, desc="texsim compare", bar_format=fmt, file=sys.stderr) as bar:
         shown = {"label": None, "at": 0.0}
@@ -174,13 +193,12 @@ def run(args: argparse.Namespace) -> int:
             command=command_line(getattr(args, "argv", sys.argv[1:])),
         )
         work.start("report")
-        report = write_report(cmp, args.out)
+        report = write_report(cmp, folder.staging())
+        folder.commit()
         work.finish()
         if os.environ.get("TEXSIM_STAGES"):  # development aid: where the time went
             bar.write("stages (s): " + ", ".join(f"{k} {v:.2f}" for k, v in work.durations().items()), file=sys.stderr)
-    print_table(report)
-    print(f"report: {os.path.join(args.out, 'index.html')}")
-    return 0
+    return report
 
 
 REPORT_S_PER_IMAGE = 0.2

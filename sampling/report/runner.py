@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import platform
+import sys
 import time
 import warnings
 from collections.abc import Callable
@@ -241,8 +242,8 @@ def _run(
             work.finish()
             runs = _render_configs(configs, batches, (truth, truth_g), scorer, work, clock)
         finally:
-            if warmer is not None:
-                warmer.stop()
+            if warmer is not None:  # interrupted or failed: no waiting for its kernel to finish compiling
+                warmer.stop(5.0 if sys.exc_info()[0] is None else 0.0)
         work.plan("timing", repeats * sum(_replay_estimate(r, batches) for r in runs))
         work.start("scores")
         for r in runs:

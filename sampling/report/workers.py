@@ -32,8 +32,17 @@ def main_module_hidden() -> Iterator[None]:
     work; a script that calls ``run_comparison`` at top level, without an ``if __name__ ==
     "__main__"`` guard, would then start a comparison in every worker. The workers only need
     texsim's own modules, so the main script is hidden while they start.
+
+    They also start with SIGINT ignored (a spawned interpreter keeps an inherited SIG_IGN): Ctrl-C
+    reaches the whole process group, and the caller, not each worker with a traceback of its own,
+    answers it by ending them.
     """
+    import signal
+    import threading
+
     main = sys.modules.get("__main__")
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if in_main_thread else None
     saved = {k: main.__dict__.pop(k) for k in ("__file__",) if main is not None and k in main.__dict__}
     spec = getattr(main, "__spec__", None)
     if main is not None:
@@ -44,6 +53,8 @@ def main_module_hidden() -> Iterator[None]:
         if main is not None:
             main.__dict__.update(saved)
             main.__spec__ = spec
+        if in_main_thread:
+            signal.signal(signal.SIGINT, previous)
 
 
 def warm_kernels(scene_pickle: bytes, configs: list[tuple[dict[str, Any], bool]], device: str | None, stop) -> None:
@@ -102,8 +113,14 @@ class KernelWarmer:
 
     def stop(self, timeout_s: float = 5.0) -> None:
         """End the worker: after the kernel it is compiling, or at once after ``timeout_s``."""
+        if self._process is None:
+            return
         self._stop.set()
         self._process.join(timeout_s)
         if self._process.is_alive():
             self._process.terminate()  # an unfinished build leaves only its own temporary folder
             self._process.join()
+        # Drop the process and its Event now: an interrupted caller's traceback keeps this object
+        # alive to the exit, and an Event still referenced then is reported as a leaked semaphore.
+        self._process.close()
+        self._process = self._stop = None
