@@ -102,7 +102,37 @@ def main(argv: list[str] | None = None) -> int:
             signal.signal(signal.SIGTERM, previous)
 
 
+class _WatchedStream:
+    """A text stream whose write errors say they came from it (a full disk behind ``> file``)."""
+
+    def __init__(self, stream):
+        self._stream = stream
+
+    def write(self, text: str) -> int:
+        try:
+            return self._stream.write(text)
+        except OSError as exc:
+            exc.texsim_stdout = True
+            raise
+
+    def flush(self) -> None:
+        try:
+            self._stream.flush()
+        except OSError as exc:
+            exc.texsim_stdout = True
+            raise
+
+    def __getattr__(self, name: str):
+        return getattr(self._stream, name)
+
+
 def _main(argv: list[str] | None) -> int:
+    if not isinstance(sys.stdout, _WatchedStream) and sys.stdout is not None:
+        saved, sys.stdout = sys.stdout, _WatchedStream(sys.stdout)
+        try:
+            return _main(argv)
+        finally:
+            sys.stdout = saved
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -134,9 +164,11 @@ def _main(argv: list[str] | None) -> int:
     except OSError as exc:
         if exc.errno not in _ENVIRONMENT_ERRNOS:
             raise
-        to_stdout = _flush_stdout() is not None and exc.filename is None
+        to_stdout = getattr(exc, "texsim_stdout", False)
+        _flush_stdout()
         where = "writing to stdout" if to_stdout else f"writing {exc.filename}" if exc.filename else "writing"
-        _error(f"error: {where}: {exc.strerror or exc}; nothing was replaced")
+        kept = "" if to_stdout else "; nothing was replaced"  # files are written whole or not at all
+        _error(f"error: {where}: {exc.strerror or exc}{kept}")
         return 2
 
 

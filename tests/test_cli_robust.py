@@ -69,3 +69,192 @@ def test_stress_checks_its_out_before_running_the_suite(tmp_path, capsys, monkey
 def test_render_out_in_proc_is_refused_up_front(capsys):
     assert cli.main(["render", "--scene", "plane", "--size", "8x6", "--out", "/proc/x.png"]) == 2
     _one_error_line(capsys, "--out", "/proc")
+
+
+# ---- hostile scene documents, sizes, disks and streams: one line, exit 2, nothing written ----
+
+import copy  # noqa: E402
+import errno  # noqa: E402
+import json  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+from importlib import resources  # noqa: E402
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+PLANE = json.loads(resources.files("sampling.scene").joinpath("data", "plane.json").read_text())
+
+
+def _scene_file(tmp_path, text: str, name: str = "s.json") -> str:
+    path = tmp_path / name
+    path.write_text(text)
+    return str(path)
+
+
+def _edited(change) -> str:
+    data = copy.deepcopy(PLANE)
+    change(data)
+    return json.dumps(data)
+
+
+def _corrupt_env(tmp_path, suffix: str) -> str:
+    (tmp_path / f"bad{suffix}").write_bytes(b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 4 +X 4\n\x01\x02")
+    return _edited(lambda d: d.update(environment={"source": f"bad{suffix}"}))
+
+
+SCENES = {
+    "deep_nesting": (lambda t: "[" * 100_000 + "]" * 100_000, "nested deeper"),
+    "5000_digits": (lambda t: json.dumps(PLANE).replace('"checks": 8', '"checks": ' + "9" * 5000), "4300 digits"),
+    "checks_2.5": (lambda t: _edited(lambda d: d["textures"]["checker"]["params"].update(checks=2.5)),
+                   "textures.checker.params.checks"),
+    "radius_1e20": (lambda t: _edited(lambda d: d["primitives"].append(
+        {"kind": "sphere", "center": [0, 1, -5], "radius": 1e20, "material": "checker"})), "primitives[2].radius"),
+    "uv_scale_1e39": (lambda t: _edited(lambda d: d["primitives"][0]["uv"].update(scale=[1e39, 1])),
+                      "primitives[0].uv.scale[0]"),
+    "int_10^400": (lambda t: _edited(lambda d: d["background"].update(color=[10**400, 0, 0])), "background.color"),
+    "corrupt_hdr": (lambda t: _corrupt_env(t, ".hdr"), "environment.source"),
+    "corrupt_exr": (lambda t: _corrupt_env(t, ".exr"), "environment.source"),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("case", sorted(SCENES))
+def test_hostile_scene_documents_get_one_line(tmp_path, capsys, case):
+    make, words = SCENES[case]
+    scene = _scene_file(tmp_path, make(tmp_path))
+    out = tmp_path / "out"
+    out.mkdir()
+    assert cli.main(["render", "--scene", scene, "--size", "8x6", "--out", str(out / "x.png")]) == 2
+    _one_error_line(capsys, "--scene", words)
+    assert os.listdir(out) == []
+
+
+@pytest.mark.parametrize("extra", [[], ["--filter", "aniso16"]])
+def test_a_profile_that_cannot_run_the_filter_is_named(tmp_path, capsys, extra):
+    scene = _scene_file(tmp_path, _edited(lambda d: d["materials"]["checker"].update(
+        sampler={"profile": "hw8", **({} if extra else {"min_filter": "ewa"})})))  # fmt: skip
+    assert cli.main(["render", "--scene", scene, "--size", "8x6", "--out", str(tmp_path / "x.png"), *extra]) == 2
+    line = _one_error_line(capsys, "'hw8'")
+    assert "custom" not in line and not (tmp_path / "x.png").exists()
+
+
+HOSTILE = st.one_of(
+    st.integers(min_value=-(10**500), max_value=10**500), st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from([1e39, -1e39, 1e20, 2.5, 0, -1, None, True, "", "x", [], {}, [[[]]], [1e39] * 3]),
+    st.text(max_size=5), st.lists(st.floats(), max_size=4),
+)  # fmt: skip
+
+
+def _leaves(node, path=()):
+    if isinstance(node, dict):
+        for k, v in node.items():
+            yield from _leaves(v, (*path, k))
+    elif isinstance(node, list):
+        for k, v in enumerate(node):
+            yield from _leaves(v, (*path, k))
+    yield path
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(where=st.sampled_from([p for p in _leaves(PLANE) if p]), value=HOSTILE)
+def test_any_hostile_value_anywhere_in_a_scene_is_rendered_or_one_line(tmp_path, capsys, where, value):
+    def change(d):
+        node = d
+        for k in where[:-1]:
+            node = node[k]
+        node[where[-1]] = value
+
+    scene = _scene_file(tmp_path, _edited(change))
+    out = tmp_path / "x.png"
+    code = cli.main(["render", "--scene", scene, "--size", "8x6", "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    if code == 0:
+        out.unlink()
+    else:
+        assert code == 2 and len(err) == 1 and err[0].startswith("texsim: error: "), (where, value, err)
+        assert not out.exists()
+
+
+@given(st.one_of(st.integers(min_value=-5, max_value=10**30).map(str), st.text(max_size=8)),
+       st.integers(min_value=0, max_value=10**30).map(str))  # fmt: skip
+def test_any_size_text_is_a_bounded_size_or_a_usage_error(w, h):
+    from sampling.commands.render import MAX_SIDE, parse_size
+
+    try:
+        size = parse_size(f"{w}x{h}")
+    except cli.UsageError as exc:
+        assert str(exc).startswith("--size")
+    else:
+        assert all(1 <= s <= MAX_SIDE for s in size)
+
+
+def test_a_size_too_large_for_any_image_is_one_line(capsys):
+    assert cli.main(["render", "--scene", "plane", "--size", "99999999999999999999x1"]) == 2
+    _one_error_line(capsys, "--size")
+    assert cli.main(["compare", "--size", "70000x1"]) == 2
+    _one_error_line(capsys, "--size", "65536")
+
+
+def _disk_full(path, *args, **kwargs):
+    raise OSError(errno.ENOSPC, "No space left on device", str(path))
+
+
+def test_a_full_disk_during_render_is_one_line_and_leaves_nothing(tmp_path, capsys, monkeypatch):
+    import imageio.v3 as iio
+
+    monkeypatch.setattr(iio, "imwrite", _disk_full)
+    assert cli.main(["render", "--scene", "plane", "--size", "8x6", "--out", str(tmp_path / "x.png")]) == 2
+    _one_error_line(capsys, "No space left on device", "nothing was replaced")
+    assert os.listdir(tmp_path) == []
+
+
+def test_a_full_disk_during_compare_keeps_the_old_report(tmp_path, capsys, monkeypatch):
+    from sampling.report import images
+
+    out = tmp_path / "rep"
+    (out / "images").mkdir(parents=True)
+    (out / "results.json").write_text("old")
+    real, calls = images.write_png, []
+
+    def fills_up(path, rgb8):
+        calls.append(path)
+        if len(calls) > 3:  # a few images fit, then the disk is full
+            _disk_full(path)
+        real(path, rgb8)
+
+    monkeypatch.setattr(images, "write_png", fills_up)
+    argv = ["compare", "--scene", "plane", "--size", "16x12", "--filters", "nearest", "--repeats", "1",
+            "--truth-strata", "16", "--out", str(out)]  # fmt: skip
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err
+    last = err.replace("\r", "\n").strip().splitlines()[-1]  # after the progress bar
+    assert "Traceback" not in err and last.startswith("texsim: error: writing ") and "No space left" in last, err
+    assert (out / "results.json").read_text() == "old" and os.listdir(out / "images") == []
+    assert sorted(os.listdir(tmp_path)) == ["rep"]
+
+
+def test_stdout_to_a_full_device_is_one_line():
+    if not os.path.exists("/dev/full"):
+        pytest.skip("no /dev/full")
+    with open("/dev/full", "w") as full:
+        got = subprocess.run([sys.executable, "-m", "sampling.cli", "info"], stdout=full, stderr=subprocess.PIPE,
+                             text=True)  # fmt: skip
+    assert got.returncode == 2
+    assert got.stderr.strip().splitlines() == ["texsim: error: writing to stdout: No space left on device"]
+
+
+NUMBER = st.one_of(st.none(), st.floats(allow_nan=True, allow_infinity=True), st.sampled_from(["inf", "n/a"]))
+
+
+@given(st.lists(st.fixed_dictionaries({k: NUMBER for k in (
+    "time_s", "time_s_q1", "time_s_q3", "texels_per_pixel", "rmse", "psnr", "ssim", "flip")}), max_size=3))
+def test_the_results_table_prints_any_numbers(rows):
+    import contextlib
+    import io
+
+    from sampling.commands.compare import print_table
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        print_table({"results": [{"name": f"f{k}", **r} for k, r in enumerate(rows)]})
+    assert len(buf.getvalue().splitlines()) == 1 + len(rows)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import shlex
 import sys
@@ -125,17 +126,26 @@ def prepare(args: argparse.Namespace):
     return scene.with_resolution(*size), configs
 
 
+def _cell(value, width: int, digits: int, scale: float = 1.0) -> str:
+    """A number right-aligned in ``width`` with ``digits`` decimals; what is not a finite number as itself."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        text = "n/a" if value is None else str(value)
+        return f"{text:>{width}}"
+    return f"{value * scale:{width}.{digits}f}"
+
+
 def print_table(report: dict) -> None:
-    """A compact results table on stdout."""
+    """A compact results table on stdout (a missing or non-finite number shows as ``n/a``/``nan``/``inf``)."""
     print(
         f"{'filter':22s} {'CPU ms':>9s} {'q1-q3 ms':>13s} {'texels/px':>9s} {'RMSE':>8s} {'PSNR':>7s} "
         f"{'SSIM':>6s} {'FLIP':>6s}"
     )
     for r in report["results"]:
-        quartiles = f"{r['time_s_q1'] * 1e3:.2f}-{r['time_s_q3'] * 1e3:.2f}"
+        quartiles = f"{_cell(r.get('time_s_q1'), 0, 2, 1e3)}-{_cell(r.get('time_s_q3'), 0, 2, 1e3)}"
         print(
-            f"{r['name']:22s} {r['time_s'] * 1e3:9.2f} {quartiles:>13s} {r['texels_per_pixel']:9.1f} {r['rmse']:8.4f} "
-            f"{r['psnr'] if isinstance(r['psnr'], str) else round(r['psnr'], 2):>7} {r['ssim']:6.3f} {r['flip']:6.3f}"
+            f"{str(r.get('name')):22s} {_cell(r.get('time_s'), 9, 2, 1e3)} {quartiles:>13s} "
+            f"{_cell(r.get('texels_per_pixel'), 9, 1)} {_cell(r.get('rmse'), 8, 4)} {_cell(r.get('psnr'), 7, 2)} "
+            f"{_cell(r.get('ssim'), 6, 3)} {_cell(r.get('flip'), 6, 3)}"
         )
 
 

@@ -8,6 +8,8 @@ import sys
 from pathlib import Path
 
 DEFAULT_OUT = "render.png"
+MAX_SIDE = 65536
+"""Largest image width or height (past it, even one row of buffers outgrows what images are for)."""
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -65,10 +67,13 @@ def parse_size(text: str | None) -> tuple[int, int] | None:
 
     if text is None:
         return None
-    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
+    m = re.fullmatch(r"\s*(\d{1,12})\s*[xX]\s*(\d{1,12})\s*", text)
     if not m or int(m.group(1)) < 1 or int(m.group(2)) < 1:
         raise UsageError(f"--size: expected WxH with positive integers (e.g. 640x480), got {text!r}")
-    return int(m.group(1)), int(m.group(2))
+    w, h = int(m.group(1)), int(m.group(2))
+    if max(w, h) > MAX_SIDE:
+        raise UsageError(f"--size: {w}x{h}: each side must be at most {MAX_SIDE} pixels")
+    return w, h
 
 
 def run(args: argparse.Namespace) -> int:
@@ -100,15 +105,18 @@ def run(args: argparse.Namespace) -> int:
     except SceneError as exc:
         raise UsageError(f"--scene: {exc}") from None
     with collect_warnings(print_warning):
-        result = render(
-            scene,
-            filter=args.filter,
-            size=size,
-            derivatives=args.derivatives,
-            precision=args.precision,
-            device=args.device,
-            progress=sys.stderr.isatty(),
-        )
+        try:
+            result = render(
+                scene,
+                filter=args.filter,
+                size=size,
+                derivatives=args.derivatives,
+                precision=args.precision,
+                device=args.device,
+                progress=sys.stderr.isatty(),
+            )
+        except ValueError as exc:  # what only the render finds (e.g. a profile that cannot run a filter)
+            raise UsageError(f"rendering scene {scene.name!r} failed: {exc}") from None
     write_image(out, result.image)
     h, w = result.image.shape[:2]
     textured = sum(n for name, n in result.shaded.items() if name in result.stats)

@@ -28,9 +28,14 @@ def number(name: str, value: object) -> float:
     """A finite real number (bools are rejected: ``true`` in a scene file is a mistake)."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise TypeError(f"{name}: expected a number, got {type(value).__name__}")
-    if not math.isfinite(float(value)):
+    try:
+        v = float(value)
+    except OverflowError:  # an int past ±1.8e308
+        digits = len(str(abs(int(value))))
+        raise ValueError(f"{name}: an integer of {digits} digits is beyond the float range") from None
+    if not math.isfinite(v):
         raise ValueError(f"{name}: must be finite, got {value}")
-    return float(value)
+    return v
 
 
 def radiance(name: str, value: object) -> float:

@@ -58,6 +58,11 @@ _MATERIAL_KEYS = {"textured": {"texture", "sampler"}, "mirror": {"tint"}, "diffu
 _ENVIRONMENT_KEYS = {"source", "intensity", "fallback_color"}
 _BACKGROUND_KEYS = {"color": {"color"}, "environment": set()}
 _DEFAULT_PROCEDURAL_SIZE = (512, 512)
+# The parsers recurse once per nesting level; Python's recursion limit ends them near this depth.
+_MAX_DEPTH_HINT = "about 1000 levels"
+SCENE_MAX = 1e18
+"""Largest |number| of the scene's geometry and uv mappings: the float32 ray caster squares
+lengths (1e18² = 1e36 < FLT_MAX = 3.4e38), and texture coordinates past it have no texel resolution."""
 
 
 class _Context:
@@ -94,7 +99,7 @@ class _Context:
 
     def kind(self, key: str, value: Mapping, kinds: Mapping[str, Any]) -> str:
         kind = value.get("kind")
-        if kind not in kinds:
+        if not isinstance(kind, str) or kind not in kinds:
             raise self.error(f"{key}.kind", f"expected one of {sorted(kinds)}, got {kind!r}")
         return kind
 
@@ -137,17 +142,27 @@ def _decode(text: str, suffix: str, file: str) -> Any:
             return tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise SceneError(f"invalid TOML: {exc}", file=file) from None
+        except RecursionError:
+            raise SceneError(f"invalid TOML: nested deeper than {_MAX_DEPTH_HINT}", file=file) from None
     if suffix not in (".json", ""):
         raise SceneError(f"unknown scene format {suffix!r}; use .json or .toml", file=file)
     try:
         return json.loads(text)
     except json.JSONDecodeError as exc:
         raise SceneError(f"invalid JSON: {exc}", file=file) from None
+    except RecursionError:
+        raise SceneError(f"invalid JSON: nested deeper than {_MAX_DEPTH_HINT}", file=file) from None
+    except ValueError as exc:  # an integer literal longer than Python's 4300-digit limit
+        raise SceneError(f"invalid JSON: {str(exc).split(';')[0]}", file=file) from None
 
 
 def _parse(data: Any, ctx: _Context, default_name: str) -> Scene:
     top = ctx.table("", data, _TOP_KEYS, required={"camera", "primitives", "materials"})
-    camera = ctx.build("camera", Camera, **ctx.table("camera", top["camera"], _CAMERA_KEYS, {"position", "look_at"}))
+    camera_fields = ctx.table("camera", top["camera"], _CAMERA_KEYS, {"position", "look_at"})
+    for name in ("position", "look_at", "up"):
+        if name in camera_fields:
+            _bounded(ctx, f"camera.{name}", camera_fields[name])
+    camera = ctx.build("camera", Camera, **camera_fields)
     textures_spec = top.get("textures", {})
     ctx.table("textures", textures_spec, set(textures_spec) if isinstance(textures_spec, Mapping) else set())
     textures: dict[str, Any] = {}  # built once per name, only when a material uses it
@@ -241,7 +256,7 @@ def _texture(ctx: _Context, key: str, spec: Any) -> Any:
             raise ctx.error(f"{key}.path", f"can't load texture {path}: {exc}") from None
     fields = ctx.table(key, spec, {"procedural", "params", "size"})
     name = fields["procedural"]
-    if name not in PROCEDURALS:
+    if not isinstance(name, str) or name not in PROCEDURALS:
         raise ctx.error(f"{key}.procedural", f"unknown procedural texture {name!r}; valid: {sorted(PROCEDURALS)}")
     params = fields.get("params", {})
     if not isinstance(params, Mapping):
@@ -257,9 +272,27 @@ def _texture(ctx: _Context, key: str, spec: Any) -> Any:
         raise ctx.error(f"{key}.size", f"expected [width, height] of positive integers, got {size!r}")
     try:
         raster = procedural(name, **params).raster(size[0], size[1])
-    except TypeError as exc:
-        raise ctx.error(f"{key}.params", str(exc)) from None
+    except (TypeError, ValueError, OverflowError) as exc:  # OverflowError: an int past the float range
+        message = str(exc)
+        field = _FIELD_PREFIX.match(message)
+        if field:
+            raise ctx.error(f"{key}.params.{field.group(1)}", field.group(2)) from None
+        raise ctx.error(f"{key}.params", message) from None
     return ctx.build(key, Texture, data=raster, color_space="linear")
+
+
+def _bounded(ctx: _Context, key: str, value: Any) -> None:
+    """Every number in ``value`` (nested lists and tables too) within ±SCENE_MAX."""
+    if isinstance(value, Mapping):
+        for k, v in value.items():
+            _bounded(ctx, f"{key}.{k}", v)
+    elif isinstance(value, (list, tuple)):
+        for k, v in enumerate(value):
+            _bounded(ctx, f"{key}[{k}]", v)
+    elif isinstance(value, (int, float)) and not isinstance(value, bool) and abs(value) > SCENE_MAX:
+        shown = f"{value:g}" if isinstance(value, float) else f"an integer of {len(str(abs(value)))} digits"
+        raise ctx.error(key, f"{shown} is beyond ±{SCENE_MAX:g}, the largest coordinate or length texsim "
+                             "renders (its float32 ray caster squares lengths)")
 
 
 def _primitive(ctx: _Context, key: str, spec: Any, materials: Mapping[str, Any]) -> Any:
@@ -269,7 +302,10 @@ def _primitive(ctx: _Context, key: str, spec: Any, materials: Mapping[str, Any])
         key, spec, {"kind", "material", "uv"} | _PRIMITIVE_KEYS[kind], required={"material"} | _PRIMITIVE_REQUIRED[kind]
     )
     fields.pop("kind")
-    if fields["material"] not in materials:
+    for name in _PRIMITIVE_KEYS[kind] | {"uv"}:
+        if name in fields:
+            _bounded(ctx, f"{key}.{name}", fields[name])
+    if not isinstance(fields["material"], str) or fields["material"] not in materials:
         raise ctx.error(f"{key}.material", f"unknown material {fields['material']!r}; defined: {sorted(materials)}")
     if "uv" in fields:
         uv = ctx.table(f"{key}.uv", fields["uv"], _UV_KEYS)
@@ -284,5 +320,24 @@ def _environment(ctx: _Context, spec: Any) -> Environment:
         path = (ctx.base_dir / source).resolve()
         if not path.is_file():
             raise ctx.error("environment.source", f"environment file not found: {path}")
+        _check_environment_file(ctx, path)
         fields["source"] = str(path)
     return ctx.build("environment", Environment, **fields)
+
+
+def _check_environment_file(ctx: _Context, path: Path) -> None:
+    """Decode the environment image now, so that a corrupt file is reported here, naming the key.
+
+    The renderer reads it only when a pixel first needs it: mid-render, after the other work.
+    """
+    from sampling.hdrio import EXR_SUFFIXES, HDR_SUFFIXES, read_hdr
+
+    try:
+        if path.suffix.lower() in HDR_SUFFIXES + EXR_SUFFIXES:
+            read_hdr(path)
+        else:
+            from sampling import Texture
+
+            Texture.from_file(path)
+    except (OSError, ValueError, TypeError) as exc:
+        raise ctx.error("environment.source", f"can't read the environment image: {exc}") from None

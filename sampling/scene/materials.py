@@ -189,7 +189,7 @@ def _shade_textured(request: ShadeRequest) -> ShadeResult:
     profile = getattr(sampler, "profile", None)
     if profile is not None and profile.per_quad_lod and request.rays.prim_id.ndim == 2:
         duv_dx, duv_dy = quad_derivatives(request)
-        sampler = dataclasses.replace(sampler, profile=profile.replace(per_quad_lod=False))
+        sampler = dataclasses.replace(sampler, profile=profile.replace(per_quad_lod=False, name=profile.name))
     color, stats = sampling.sample(
         material.texture,
         sampler,
