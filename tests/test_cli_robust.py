@@ -258,3 +258,55 @@ def test_the_results_table_prints_any_numbers(rows):
     with contextlib.redirect_stdout(buf):
         print_table({"results": [{"name": f"f{k}", **r} for k, r in enumerate(rows)]})
     assert len(buf.getvalue().splitlines()) == 1 + len(rows)
+
+
+# ---- memory: estimated before anything is allocated ----
+
+
+def _png_header_only(path, width: int, height: int) -> None:
+    """A PNG whose header says width x height RGBA (8-bit), with no pixel data: enough to read its size."""
+    import struct
+    import zlib
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+
+    ihdr = struct.pack(">IIBBBBB", width, height, 8, 6, 0, 0, 0)
+    path.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IEND", b""))
+
+
+@pytest.mark.parametrize(
+    "argv,words",
+    [
+        (["render", "--scene", "plane", "--size", "20000x20000"], ["render --size 20000x20000", "59.6 GiB"]),
+        (["compare", "--scene", "plane", "--size", "20000x20000"], ["compare --size 20000x20000", "TiB"]),
+        (["render", "--scene", "SIZE100K"], ["textures.checker.size", "100000x100000", "GiB"]),
+        (["render", "--scene", "BIGPNG"], ["textures.checker.path", "16384x16384", "5.33 GiB"]),
+        (["compare", "--scene", "plane", "--size", "16x12", "--texture", "PNG"], ["--texture", "5.33 GiB"]),
+    ],
+)
+def test_work_too_large_for_the_memory_is_refused_up_front(tmp_path, capsys, monkeypatch, argv, words):
+    monkeypatch.setenv("TEXSIM_MEMORY_AVAILABLE", str(4 * 2**30))
+    png = tmp_path / "big.png"
+    _png_header_only(png, 16384, 16384)
+    texture = {"path": str(png)}
+    scenes = {
+        "SIZE100K": _edited(lambda d: d["textures"]["checker"].update(size=100000)),
+        "BIGPNG": _edited(lambda d: d["textures"].update(checker=texture)),
+    }
+    argv = [_scene_file(tmp_path, scenes[a]) if a in scenes else str(png) if a == "PNG" else a for a in argv]
+    out = tmp_path / "out"
+    out.mkdir()
+    target = str(out / ("x.png" if argv[0] == "render" else "rep"))
+    assert cli.main([*argv, "--out", target]) == 2
+    _one_error_line(capsys, *words, "4 GiB is available")
+    assert os.listdir(out) == []
+
+
+def test_the_estimates_count_what_the_issue_counts():
+    from sampling import _memory
+
+    assert _memory.texture_bytes(16384, 16384) == 16384**2 * 16 * 4 // 3
+    assert _memory.TRUTH_BYTES_PER_PIXEL >= 9 * 14 * 8
+    per_filter = _memory.compare_bytes(640, 400, 27) - _memory.compare_bytes(640, 400, 26)
+    assert per_filter == 640 * 400 * _memory.COMPARE_BYTES_PER_PIXEL_PER_FILTER

@@ -83,6 +83,7 @@ def check_out_dir(path: str) -> None:
 
 def prepare(args: argparse.Namespace):
     """Validate every argument and load the scene (no rendering); raise UsageError on bad input."""
+    from sampling import _memory
     from sampling.cli import UsageError
     from sampling.report import select_configs
     from sampling.scene import SceneError
@@ -119,10 +120,16 @@ def prepare(args: argparse.Namespace):
         from sampling import Texture
 
         try:
+            _memory.check_image_file(args.texture)
             texture = Texture.from_file(args.texture)
-        except (OSError, ValueError) as exc:
+        except (OSError, ValueError, MemoryError) as exc:
             raise UsageError(f"--texture: {exc}") from None
         scene = scene.with_texture(texture)
+    try:
+        _memory.check(f"compare --size {size[0]}x{size[1]} with {len(configs)} filters",
+                      _memory.compare_bytes(*size, len(configs)))  # fmt: skip
+    except MemoryError as exc:
+        raise UsageError(str(exc)) from None
     return scene.with_resolution(*size), configs
 
 

@@ -78,6 +78,7 @@ def parse_size(text: str | None) -> tuple[int, int] | None:
 
 def run(args: argparse.Namespace) -> int:
     """Validate every argument and the scene, render, then write the image (nothing on failure)."""
+    from sampling import _memory
     from sampling._console import collect_warnings, print_warning
     from sampling.cli import UsageError
     from sampling.scene import SceneError, load_scene, render, sampler_overrides, write_image
@@ -104,6 +105,11 @@ def run(args: argparse.Namespace) -> int:
         scene = load_scene(args.scene)
     except SceneError as exc:
         raise UsageError(f"--scene: {exc}") from None
+    w, h = size or scene.camera.resolution
+    try:  # the scene's textures are built by now; the render's buffers are not
+        _memory.check(f"render --size {w}x{h}", _memory.render_bytes(w, h))
+    except MemoryError as exc:
+        raise UsageError(str(exc)) from None
     with collect_warnings(print_warning):
         try:
             result = render(

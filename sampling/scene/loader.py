@@ -14,6 +14,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from sampling import _memory
 from sampling.scene.camera import Camera
 from sampling.scene.materials import (
     ColorBackground,
@@ -251,6 +252,10 @@ def _texture(ctx: _Context, key: str, spec: Any) -> Any:
             raise ctx.error(f"{key}.path", f"texture file not found: {path}")
         kwargs = {"color_space": fields["color_space"]} if "color_space" in fields else {}
         try:
+            _memory.check_image_file(path)
+        except MemoryError as exc:
+            raise ctx.error(f"{key}.path", str(exc)) from None
+        try:
             return Texture.from_file(path, **kwargs)
         except (OSError, ValueError, TypeError) as exc:
             raise ctx.error(f"{key}.path", f"can't load texture {path}: {exc}") from None
@@ -270,6 +275,10 @@ def _texture(ctx: _Context, key: str, spec: Any) -> Any:
         or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 1 for s in size)
     ):
         raise ctx.error(f"{key}.size", f"expected [width, height] of positive integers, got {size!r}")
+    try:
+        _memory.check(f"a {size[0]}x{size[1]} procedural texture", _memory.texture_bytes(*size, procedural=True))
+    except MemoryError as exc:
+        raise ctx.error(f"{key}.size", str(exc)) from None
     try:
         raster = procedural(name, **params).raster(size[0], size[1])
     except (TypeError, ValueError, OverflowError) as exc:  # OverflowError: an int past the float range
