@@ -206,5 +206,9 @@ def test_kernel_warmer_runs_the_lookups_and_stops():
     warm_kernels(data, configs, "cpu", stop)  # stopped: returns after the base render
     assert scene_pickle(threading.Lock()) is None
     warmer = KernelWarmer(data, select_configs("trilinear,nearest"), "cpu")
+    pid = warmer._process.pid
     warmer.stop(timeout_s=0.5)
-    assert not warmer._process.is_alive()
+    assert warmer._process is None  # joined, closed and dropped with its Event
+    with pytest.raises(ProcessLookupError):
+        os.kill(pid, 0)
+    warmer.stop()  # a second stop is harmless
