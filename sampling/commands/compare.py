@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import shlex
 import sys
@@ -59,21 +60,30 @@ def parse_size(text: str) -> tuple[int, int]:
 
 
 def check_out_dir(path: str) -> None:
-    """Fail before any work when ``path`` cannot be created or written."""
+    """Fail before any work when ``path`` is not a folder or cannot be created or written."""
+    from sampling._files import check_writable_folder, not_regular
     from sampling.cli import UsageError
 
+    what = not_regular(path)
+    if what is not None and what != "a folder":
+        raise UsageError(f"--out: {path!r} is {what}, not a folder")
     probe = os.path.abspath(path)
     while not os.path.exists(probe):
         parent = os.path.dirname(probe)
         if parent == probe:
             break
         probe = parent
-    if not os.path.isdir(probe) or not os.access(probe, os.W_OK | os.X_OK):
-        raise UsageError(f"--out: {path!r} is not writable ({probe} is not a writable folder)")
+    if not os.path.isdir(probe):
+        raise UsageError(f"--out: {path!r} is not writable ({probe} is not a folder)")
+    try:
+        check_writable_folder(probe)
+    except ValueError as exc:
+        raise UsageError(f"--out: {path!r} is not writable: {exc}") from None
 
 
 def prepare(args: argparse.Namespace):
     """Validate every argument and load the scene (no rendering); raise UsageError on bad input."""
+    from sampling import _memory
     from sampling.cli import UsageError
     from sampling.report import select_configs
     from sampling.scene import SceneError
@@ -110,35 +120,69 @@ def prepare(args: argparse.Namespace):
         from sampling import Texture
 
         try:
+            _memory.check_image_file(args.texture)
             texture = Texture.from_file(args.texture)
-        except (OSError, ValueError) as exc:
+        except (OSError, ValueError, MemoryError) as exc:
             raise UsageError(f"--texture: {exc}") from None
         scene = scene.with_texture(texture)
+    try:
+        _memory.check(f"compare --size {size[0]}x{size[1]} with {len(configs)} filters",
+                      _memory.compare_bytes(*size, len(configs)))  # fmt: skip
+    except MemoryError as exc:
+        raise UsageError(str(exc)) from None
     return scene.with_resolution(*size), configs
 
 
+def _cell(value, width: int, digits: int, scale: float = 1.0) -> str:
+    """A number right-aligned in ``width`` with ``digits`` decimals; what is not a finite number as itself."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        text = "n/a" if value is None else str(value)
+        return f"{text:>{width}}"
+    return f"{value * scale:{width}.{digits}f}"
+
+
 def print_table(report: dict) -> None:
-    """A compact results table on stdout."""
+    """A compact results table on stdout (a missing or non-finite number shows as ``n/a``/``nan``/``inf``)."""
     print(
         f"{'filter':22s} {'CPU ms':>9s} {'q1-q3 ms':>13s} {'texels/px':>9s} {'RMSE':>8s} {'PSNR':>7s} "
         f"{'SSIM':>6s} {'FLIP':>6s}"
     )
     for r in report["results"]:
-        quartiles = f"{r['time_s_q1'] * 1e3:.2f}-{r['time_s_q3'] * 1e3:.2f}"
+        quartiles = f"{_cell(r.get('time_s_q1'), 0, 2, 1e3)}-{_cell(r.get('time_s_q3'), 0, 2, 1e3)}"
         print(
-            f"{r['name']:22s} {r['time_s'] * 1e3:9.2f} {quartiles:>13s} {r['texels_per_pixel']:9.1f} {r['rmse']:8.4f} "
-            f"{r['psnr'] if isinstance(r['psnr'], str) else round(r['psnr'], 2):>7} {r['ssim']:6.3f} {r['flip']:6.3f}"
+            f"{str(r.get('name')):22s} {_cell(r.get('time_s'), 9, 2, 1e3)} {quartiles:>13s} "
+            f"{_cell(r.get('texels_per_pixel'), 9, 1)} {_cell(r.get('rmse'), 8, 4)} {_cell(r.get('psnr'), 7, 2)} "
+            f"{_cell(r.get('ssim'), 6, 3)} {_cell(r.get('flip'), 6, 3)}"
         )
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the comparison and write the report."""
+    """Run the comparison and write the report (whole, in place of ``--out``, or not at all)."""
+    from sampling._outdir import FolderBusyError, StagedFolder
+    from sampling.cli import UsageError
+
+    scene, configs = prepare(args)
+    folder = StagedFolder(args.out)
+    try:  # held from before the work to the swap: a second run into the same folder is refused
+        folder.acquire()
+    except FolderBusyError as exc:
+        raise UsageError(f"--out: {exc}") from None
+    try:
+        report = _compare(args, scene, configs, folder)
+    finally:
+        folder.release()
+    print_table(report)
+    print(f"report: {os.path.join(args.out, 'index.html')}")
+    return 0
+
+
+def _compare(args: argparse.Namespace, scene, configs, folder) -> dict:
+    """The comparison, its report written into ``folder``'s staging folder and swapped in."""
     from tqdm import tqdm
 
     from sampling.report import run_comparison, write_report
     from sampling.report.progress import WorkProgress
 
-    scene, configs = prepare(args)
     fmt = "{desc}: {percentage:3.0f}%|{bar}| {elapsed}{postfix}"
     with tqdm(total=1000, desc="texsim compare", bar_format=fmt, file=sys.stderr) as bar:
         shown = {"label": None, "at": 0.0}
@@ -166,13 +210,12 @@ def run(args: argparse.Namespace) -> int:
             command=command_line(getattr(args, "argv", sys.argv[1:])),
         )
         work.start("report")
-        report = write_report(cmp, args.out)
+        report = write_report(cmp, folder.staging())
+        folder.commit()
         work.finish()
         if os.environ.get("TEXSIM_STAGES"):  # development aid: where the time went
             bar.write("stages (s): " + ", ".join(f"{k} {v:.2f}" for k, v in work.durations().items()), file=sys.stderr)
-    print_table(report)
-    print(f"report: {os.path.join(args.out, 'index.html')}")
-    return 0
+    return report
 
 
 REPORT_S_PER_IMAGE = 0.2
