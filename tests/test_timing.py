@@ -191,6 +191,7 @@ def test_run_comparison_collects_warnings_and_the_command():
 
 
 def test_kernel_warmer_runs_the_lookups_and_stops():
+    import multiprocessing
     import pickle
     import threading
 
@@ -199,16 +200,16 @@ def test_kernel_warmer_runs_the_lookups_and_stops():
     scene = resolve_scene("plane").with_resolution(16, 12)
     data = scene_pickle(scene)
     assert pickle.loads(data).camera.resolution == (16, 12)
-    stop = threading.Event()
+    stop, stopper = multiprocessing.Pipe(duplex=False)
     configs = [(c.sampler, c.seamless) for c in select_configs("trilinear,nearest")]
     warm_kernels(data, configs, "cpu", stop)  # in this process: it must simply run through
-    stop.set()
+    stopper.close()
     warm_kernels(data, configs, "cpu", stop)  # stopped: returns after the base render
     assert scene_pickle(threading.Lock()) is None
     warmer = KernelWarmer(data, select_configs("trilinear,nearest"), "cpu")
     pid = warmer._process.pid
     warmer.stop(timeout_s=0.5)
-    assert warmer._process is None  # joined, closed and dropped with its Event
+    assert warmer._process is None  # joined, closed and dropped with its pipe
     with pytest.raises(ProcessLookupError):
         os.kill(pid, 0)
     warmer.stop()  # a second stop is harmless

@@ -65,7 +65,9 @@ def warm_kernels(scene_pickle: bytes, configs: list[tuple[dict[str, Any], bool]]
             screen), pickled.
         configs: the configurations, in the order to compile them.
         device: the Warp device.
-        stop: a multiprocessing Event; set, the worker ends after the configuration it is on.
+        stop: the read end of a pipe (or anything with ``poll()``); once it is readable (a byte
+            sent, or the write end closed: the caller stopped or died), the worker ends after the
+            configuration it is on.
     """
     import pickle
 
@@ -78,7 +80,7 @@ def warm_kernels(scene_pickle: bytes, configs: list[tuple[dict[str, Any], bool]]
     base = render(pickle.loads(scene_pickle), filter="bilinear", device=device)
     tiny = record_lookups(base, device=device, limit=4)
     for sampler, seamless in configs:
-        if stop.is_set():
+        if stop.poll():
             return
         for batch in tiny:
             batch.replay(sampler, seamless)
@@ -105,22 +107,23 @@ class KernelWarmer:
 
     def __init__(self, scene: bytes, configs, device: str | None):
         ctx = spawn_context()
-        self._stop = ctx.Event()
+        # A pipe, not an Event: it holds no named semaphore that an interrupted run could leave
+        # behind, and the worker also sees the caller's death as the write end closing.
+        reader, self._stop = ctx.Pipe(duplex=False)
         order = [(c.sampler, c.seamless) for c in reversed(configs)]
-        self._process = ctx.Process(target=warm_kernels, args=(scene, order, device, self._stop), daemon=True)
+        self._process = ctx.Process(target=warm_kernels, args=(scene, order, device, reader), daemon=True)
         with main_module_hidden():
             self._process.start()
+        reader.close()
 
     def stop(self, timeout_s: float = 5.0) -> None:
         """End the worker: after the kernel it is compiling, or at once after ``timeout_s``."""
         if self._process is None:
             return
-        self._stop.set()
+        self._stop.close()
         self._process.join(timeout_s)
         if self._process.is_alive():
             self._process.terminate()  # an unfinished build leaves only its own temporary folder
             self._process.join()
-        # Drop the process and its Event now: an interrupted caller's traceback keeps this object
-        # alive to the exit, and an Event still referenced then is reported as a leaked semaphore.
         self._process.close()
         self._process = self._stop = None

@@ -339,7 +339,7 @@ def _check_environment_file(ctx: _Context, path: Path) -> None:
 
     The renderer reads it only when a pixel first needs it: mid-render, after the other work.
     """
-    from sampling.hdrio import EXR_SUFFIXES, HDR_SUFFIXES, read_hdr
+    from sampling.environment.hdr_files import EXR_SUFFIXES, HDR_SUFFIXES, read_hdr
 
     try:
         if path.suffix.lower() in HDR_SUFFIXES + EXR_SUFFIXES:
