@@ -25,8 +25,9 @@ def srgb_to_linear(c: np.ndarray) -> np.ndarray:
 
 
 def linear_to_srgb(c: np.ndarray) -> np.ndarray:
-    """The inverse of :func:`srgb_to_linear`, clamping to [0, 1] first."""
-    c = np.clip(np.asarray(c, dtype=np.float64), 0.0, 1.0)
+    """The inverse of :func:`srgb_to_linear`, clamping to [0, 1] first (float32 stays float32, else float64)."""
+    c = np.asarray(c)
+    c = np.clip(c.astype(np.float32 if c.dtype == np.float32 else np.float64, copy=False), 0.0, 1.0)
     return np.where(c <= 0.0031308, c * 12.92, 1.055 * c ** (1 / 2.4) - 0.055)
 
 

@@ -13,8 +13,8 @@ from collections.abc import Sequence
 from sampling._files import atomic_write
 from sampling.report.pareto import timing_of
 
-# adjustText converges in well under a second for ~30 labels; the cap keeps a crowded plot bounded
-LABEL_SECONDS = 0.5
+# adjustText settles ~30 labels in a few tenths of a second; the cap keeps a crowded plot bounded
+LABEL_SECONDS = 0.3
 PANELS = (("rmse", "box pixel filter"), ("rmse_gaussian", "Gaussian pixel filter"))
 
 
