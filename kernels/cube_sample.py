@@ -59,7 +59,9 @@ def make_cube_fetch(F: Any, seamless: bool, corner: str = "mean") -> Any:
         a = fn.seamless_address(face, i, j, levels[6 * k + face][1])
         return read(texels, levels, k, a[0], a[1], a[2])
 
-    @wp.func
+    # Out of line: the edge path is rare, and inlined four times into every level filter it made the
+    # common in-face path of a seamless lookup 15 % slower than a clamped one (docs/performance.md).
+    @wp.func(inline=False)
     def cube_fetch(
         texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, face: int, i: int, j: int
     ) -> V4:
