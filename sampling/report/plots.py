@@ -106,7 +106,7 @@ def time_error_plot(
         rows: results rows (``name``, ``family``, ``time_s``, optional ``time_s_q1``/``time_s_q3``, ``error_key``).
         error_key: ``"rmse"`` (box truth) or ``"rmse_gaussian"``.
         front: indices of the Pareto front against that truth.
-        time_kind: what the times are (e.g. "CPU time, all threads"), for the axis label.
+        time_kind: what the times are (e.g. "CPU time (all threads)"), for the axis label.
     """
     import matplotlib
 

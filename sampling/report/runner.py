@@ -279,7 +279,7 @@ def _run(
             if on_gpu
             else "time_s: this process's CPU time over all threads (time.process_time), which competing "
             "processes do not lengthen; wall_s: the wall clock (time.perf_counter)",
-            "time_kind": "wall-clock time" if on_gpu else "CPU time, all threads",
+            "time_kind": "wall-clock time" if on_gpu else "CPU time (all threads)",
             "threads": cpu_threads(),
             "ns_per_pixel": "(time_s - overhead_s) / lookups, in ns of CPU time",
             "load_average": load,
