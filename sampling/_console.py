@@ -67,3 +67,18 @@ def _error_filters() -> list[tuple]:
                 ("error", message.pattern if message else "", category, module.pattern if module else "", lineno)
             )
     return out
+
+
+def thread_only_progress_lock() -> None:
+    """Give tqdm a thread lock before its first bar, in this process: its default adds a multiprocessing RLock.
+
+    Progress is only written by the process that owns the bar, and a multiprocessing lock is a named
+    semaphore: a worker ended mid-run (the kernel warmer is terminated when a run stops) or an
+    interrupted run leaves it for the resource tracker to report as "leaked" after the one line the
+    interrupt prints. Called by the command line and by every worker process at its start.
+    """
+    import threading
+
+    from tqdm import tqdm
+
+    tqdm.set_lock(threading.RLock())

@@ -43,6 +43,8 @@ def available_bytes() -> int | None:
 
 def size_text(n: float) -> str:
     """Bytes in binary units, two significant digits or more: ``1.5 GiB``."""
+    if n >= 10**15 * 1024**5:  # a size no float division can scale (a scene's 400-digit texture size)
+        return "more than 1e15 PiB"
     for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
         if abs(n) < 1024 or unit == "PiB":
             return f"{n:.3g} {unit}" if unit != "B" else f"{int(n)} B"

@@ -88,7 +88,9 @@ def main(argv: list[str] | None = None) -> int:
     143 terminated (SIGTERM); each but 0 and 1 with one line on stderr and no traceback.
     """
     in_main_thread = threading.current_thread() is threading.main_thread()
-    _thread_only_progress_lock()
+    from sampling._console import thread_only_progress_lock
+
+    thread_only_progress_lock()
     previous = signal.signal(signal.SIGTERM, _raise_terminated) if in_main_thread else None
     try:
         code = _main(argv)
@@ -101,18 +103,6 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         if in_main_thread:
             signal.signal(signal.SIGTERM, previous)
-
-
-def _thread_only_progress_lock() -> None:
-    """Give tqdm a thread lock before its first bar: its default adds a multiprocessing RLock.
-
-    Only this process writes progress (texsim's workers never do), and a multiprocessing lock is a
-    named semaphore that an interrupted run could leave for the resource tracker to report as
-    "leaked" after the one line the interrupt prints.
-    """
-    from tqdm import tqdm
-
-    tqdm.set_lock(threading.RLock())
 
 
 class _WatchedStream:

@@ -310,3 +310,10 @@ def test_the_estimates_count_what_the_issue_counts():
     assert _memory.TRUTH_BYTES_PER_PIXEL >= 9 * 14 * 8
     per_filter = _memory.compare_bytes(640, 400, 27) - _memory.compare_bytes(640, 400, 26)
     assert per_filter == 640 * 400 * _memory.COMPARE_BYTES_PER_PIXEL_PER_FILTER
+
+
+def test_memory_sizes_of_any_magnitude_are_written_out():
+    from sampling import _memory
+
+    assert _memory.size_text(1536 * 1024**3) == "1.5 TiB"
+    assert _memory.size_text(10**400) == "more than 1e15 PiB"  # integer sizes beyond any float

@@ -169,5 +169,8 @@ class ScoreWorkers:
 
 
 def _warm_up() -> None:
+    from sampling._console import thread_only_progress_lock
+
+    thread_only_progress_lock()
     import flip_evaluator  # noqa: F401
     import skimage.metrics  # noqa: F401

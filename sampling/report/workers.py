@@ -71,10 +71,12 @@ def warm_kernels(scene_pickle: bytes, configs: list[tuple[dict[str, Any], bool]]
     """
     import pickle
 
+    from sampling._console import thread_only_progress_lock
     from sampling._warp import init_warp
     from sampling.report.replay import record_lookups
     from sampling.scene import render
 
+    thread_only_progress_lock()
     warnings.simplefilter("ignore")  # the comparison itself reports every warning these lookups raise
     init_warp(device)
     base = render(pickle.loads(scene_pickle), filter="bilinear", device=device)
