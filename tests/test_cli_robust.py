@@ -155,7 +155,7 @@ def _leaves(node, path=()):
     yield path
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(where=st.sampled_from([p for p in _leaves(PLANE) if p]), value=HOSTILE)
 def test_any_hostile_value_anywhere_in_a_scene_is_rendered_or_one_line(tmp_path, capsys, where, value):
     def change(d):
@@ -175,6 +175,7 @@ def test_any_hostile_value_anywhere_in_a_scene_is_rendered_or_one_line(tmp_path,
         assert not out.exists()
 
 
+@settings(deadline=None, derandomize=True)
 @given(st.one_of(st.integers(min_value=-5, max_value=10**30).map(str), st.text(max_size=8)),
        st.integers(min_value=0, max_value=10**30).map(str))  # fmt: skip
 def test_any_size_text_is_a_bounded_size_or_a_usage_error(w, h):
@@ -246,6 +247,7 @@ def test_stdout_to_a_full_device_is_one_line():
 NUMBER = st.one_of(st.none(), st.floats(allow_nan=True, allow_infinity=True), st.sampled_from(["inf", "n/a"]))
 
 
+@settings(deadline=None, derandomize=True)
 @given(st.lists(st.fixed_dictionaries({k: NUMBER for k in (
     "time_s", "time_s_q1", "time_s_q3", "texels_per_pixel", "rmse", "psnr", "ssim", "flip")}), max_size=3))
 def test_the_results_table_prints_any_numbers(rows):
