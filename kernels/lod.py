@@ -146,15 +146,11 @@ def make_rho2_func(F: type, rho: str):
             return wp.max(wp.dot(ax, ax), wp.dot(ay, ay))
 
     elif rho in ("max_abs", "sum"):
-        use_sum = rho == "sum"
+        rho_abs = make_rho_func(F, rho)
 
         @wp.func
         def rho2(dx: V2, dy: V2, size: V2) -> F:
-            mu = wp.max(wp.abs(dx[0]), wp.abs(dy[0])) * size[0]
-            mv = wp.max(wp.abs(dx[1]), wp.abs(dy[1])) * size[1]
-            r = wp.max(mu, mv)
-            if wp.static(use_sum):
-                r = mu + mv
+            r = rho_abs(dx, dy, size)
             return r * r
 
     else:
