@@ -36,6 +36,7 @@ from sampling.kernels.cube import cube_funcs
 from sampling.kernels.cube_sample import make_cube_level_filter
 from sampling.kernels.raycast import scene_funcs
 from sampling.kernels.texel import make_texel_funcs
+from sampling.kernels.types import Wrap
 
 F = wp.float64
 vec2 = wp.vec2d
@@ -120,52 +121,35 @@ def _material_shader(spec: tuple, seamless: bool):
     """
     sf = scene_funcs("float64")
     kind = spec[0]
-    if kind == TEXTURE:
-        _, wrap_u, wrap_v, channels = spec
-        bilinear = make_texel_funcs(F, wrap_u, wrap_v).bilinear
-        to_rgb = _to_rgb(channels)
-
-        @wp.func
-        def shade(
-            tex: wp.array(dtype=vec4), tex_levels: wp.array(dtype=wp.vec3i), env: wp.array(dtype=vec4),
-            env_levels: wp.array(dtype=wp.vec3i), irr: wp.array(dtype=vec4), irr_levels: wp.array(dtype=wp.vec3i),
-            borders: wp.array(dtype=vec4), scales: wp.array(dtype=vec3), m: int, kinds: wp.array(dtype=wp.int32),
-            params: wp.array2d(dtype=F), prim: int, x: vec3, dv: vec3, n: vec3,
-        ) -> vec3:
-            uv = sf.texcoord(kinds, params, prim, x)
-            c = to_rgb(bilinear(tex, tex_levels[m], uv[0], uv[1], borders[m]))
-            return wp.cw_mul(c, scales[m])
-
-    elif kind in (CUBE, IRRADIANCE):
-        lookup = _cube_level0(seamless, spec[1])
-        reflect = kind == CUBE
-
-        @wp.func
-        def shade(
-            tex: wp.array(dtype=vec4), tex_levels: wp.array(dtype=wp.vec3i), env: wp.array(dtype=vec4),
-            env_levels: wp.array(dtype=wp.vec3i), irr: wp.array(dtype=vec4), irr_levels: wp.array(dtype=wp.vec3i),
-            borders: wp.array(dtype=vec4), scales: wp.array(dtype=vec3), m: int, kinds: wp.array(dtype=wp.int32),
-            params: wp.array2d(dtype=F), prim: int, x: vec3, dv: vec3, n: vec3,
-        ) -> vec3:
-            if wp.static(reflect):
-                return wp.cw_mul(lookup(env, env_levels, sf.reflect(dv, n)), scales[m])
-            return wp.cw_mul(lookup(irr, irr_levels, n), scales[m])
-
-    elif kind == CONSTANT:
-
-        @wp.func
-        def shade(
-            tex: wp.array(dtype=vec4), tex_levels: wp.array(dtype=wp.vec3i), env: wp.array(dtype=vec4),
-            env_levels: wp.array(dtype=wp.vec3i), irr: wp.array(dtype=vec4), irr_levels: wp.array(dtype=wp.vec3i),
-            borders: wp.array(dtype=vec4), scales: wp.array(dtype=vec3), m: int, kinds: wp.array(dtype=wp.int32),
-            params: wp.array2d(dtype=F), prim: int, x: vec3, dv: vec3, n: vec3,
-        ) -> vec3:
-            return scales[m]
-
-    else:
+    if kind not in (TEXTURE, CUBE, IRRADIANCE, CONSTANT):
         raise ValueError(f"material spec: unknown kind {kind!r}")
-    return shade
+    texture = kind == TEXTURE
+    reflect = kind == CUBE
+    irradiance = kind == IRRADIANCE
+    # Pieces of the other kinds are never generated (their branches are static) but must name
+    # valid functions: any texel and cube pieces do.
+    wraps = spec[1:3] if texture else (Wrap.REPEAT, Wrap.REPEAT)
+    bilinear = make_texel_funcs(F, *wraps).bilinear
+    to_rgb = _to_rgb(spec[3] if texture else 4)
+    lookup = _cube_level0(seamless, spec[1] if reflect or irradiance else 4)
 
+    @wp.func
+    def shade(
+        tex: wp.array(dtype=vec4), tex_levels: wp.array(dtype=wp.vec3i), env: wp.array(dtype=vec4),
+        env_levels: wp.array(dtype=wp.vec3i), irr: wp.array(dtype=vec4), irr_levels: wp.array(dtype=wp.vec3i),
+        borders: wp.array(dtype=vec4), scales: wp.array(dtype=vec3), m: int, kinds: wp.array(dtype=wp.int32),
+        params: wp.array2d(dtype=F), prim: int, x: vec3, dv: vec3, n: vec3,
+    ) -> vec3:
+        if wp.static(texture):
+            uv = sf.texcoord(kinds, params, prim, x)
+            return wp.cw_mul(to_rgb(bilinear(tex, tex_levels[m], uv[0], uv[1], borders[m])), scales[m])
+        if wp.static(reflect):
+            return wp.cw_mul(lookup(env, env_levels, sf.reflect(dv, n)), scales[m])
+        if wp.static(irradiance):
+            return wp.cw_mul(lookup(irr, irr_levels, n), scales[m])
+        return scales[m]
+
+    return shade
 
 
 def _radiance_func(materials: tuple, background: tuple, seamless: bool):
