@@ -42,11 +42,16 @@ def resolve_color_space(data: np.ndarray, color_space: str | None) -> str:
     return color_space
 
 
+def colour_channels(channels: int) -> int:
+    """How many of ``channels`` an sRGB format encodes: all of 1 and 2, RGB of 3 and 4 (alpha stays linear)."""
+    return channels if channels <= 2 else 3
+
+
 def to_stored(values: np.ndarray, color_space: str) -> np.ndarray:
     """Linear texels (h, w, C) as the values an 8-bit format of ``color_space`` stores (float64, in [0, 1])."""
     values = np.clip(values.astype(np.float64), 0.0, 1.0)  # a Lanczos level may ring past [0, 1]
     if color_space == "srgb":
-        colour = values.shape[2] if values.shape[2] <= 2 else 3
+        colour = colour_channels(values.shape[2])
         values[..., :colour] = linear_to_srgb(values[..., :colour])
     return values
 
@@ -57,7 +62,7 @@ def block_codec(texel_format: str, color_space: str):
     def codec(level: np.ndarray) -> np.ndarray:
         out = blockcomp.round_trip(to_stored(level, color_space), texel_format)
         if color_space == "srgb":
-            colour = out.shape[2] if out.shape[2] <= 2 else 3
+            colour = colour_channels(out.shape[2])
             out[..., :colour] = srgb_to_linear(out[..., :colour])
         return out.astype(np.float32)
 
@@ -90,7 +95,7 @@ def to_linear_float(data: object, name: str, color_space: str | None) -> np.ndar
         if not (np.isfinite(values).all() and np.abs(values).max() <= np.finfo(np.float32).max):
             raise ValueError(f"{name}: contains non-finite texel values (NaN or inf, or beyond the float32 range)")
     if color_space == "srgb":
-        colour = values.shape[2] if values.shape[2] <= 2 else 3
+        colour = colour_channels(values.shape[2])
         values[..., :colour] = srgb_to_linear(values[..., :colour])
         if values.size and not np.abs(values).max() <= np.finfo(np.float32).max:  # float texels above ~1.2e16
             largest = float(np.abs(data[..., :colour]).max())
@@ -129,16 +134,10 @@ class Texture:
         self.data = to_linear_float(data, "data", color_space)
         self.color_space = resolve_color_space(data, color_space)
         self.name = name
-        if texel_format not in blockcomp.TEXTURE_FORMATS:
-            raise ValueError(f"texel_format: expected one of {blockcomp.TEXTURE_FORMATS}, got {texel_format!r}")
-        self.texel_format = texel_format
-        self._codec = None if texel_format == "rgba32f" else block_codec(texel_format, self.color_space)
-        if self._codec is not None:
-            blockcomp.check_storable(self.data, texel_format)
         if mip_filter not in MIP_FILTERS:
             raise ValueError(f"mip_filter: expected one of {MIP_FILTERS}, got {mip_filter!r}")
         self.mip_filter = mip_filter
-        explicit = []
+        self._explicit = []
         if mip_levels is not None:
             if isinstance(mip_levels, (np.ndarray, str, bytes)) or not isinstance(mip_levels, Sequence):
                 raise TypeError(f"mip_levels: expected a list of arrays (levels 1..n), got {type(mip_levels).__name__}")
@@ -152,13 +151,21 @@ class Texture:
                     raise ValueError(
                         f"mip_levels[{k - 1}]: level {k} must have shape {(h, w, self.channels)}, got {arr.shape}"
                     )
-                if self._codec is not None:
-                    blockcomp.check_storable(arr, texel_format)
-                explicit.append(arr)
-        self._explicit = explicit
+                self._explicit.append(arr)
+        self._set_texel_format(texel_format)
+
+    def _set_texel_format(self, texel_format: str) -> None:
+        """Store the levels as ``texel_format`` (checked): its codec, and fresh chains (the explicit one built)."""
+        if texel_format not in blockcomp.TEXTURE_FORMATS:
+            raise ValueError(f"texel_format: expected one of {blockcomp.TEXTURE_FORMATS}, got {texel_format!r}")
+        self.texel_format = texel_format
+        self._codec = None if texel_format == "rgba32f" else block_codec(texel_format, self.color_space)
+        if self._codec is not None:
+            for level in (self.data, *self._explicit):
+                blockcomp.check_storable(level, texel_format)
         self._chains: dict[str, MipChain] = {}
-        if explicit:
-            self._chains[mip_filter] = MipChain(self.data, mip_filter, explicit, codec=self._codec)
+        if self._explicit:
+            self._chains[self.mip_filter] = MipChain(self.data, self.mip_filter, self._explicit, codec=self._codec)
 
     @classmethod
     def from_file(cls, path: str | os.PathLike, *, color_space: str | None = None, **kwargs) -> Texture:
@@ -215,16 +222,7 @@ class Texture:
     def with_texel_format(self, texel_format: str) -> Texture:
         """The same texture (data, colour space, explicit levels, name) stored as ``texel_format``."""
         out = copy.copy(self)
-        if texel_format not in blockcomp.TEXTURE_FORMATS:
-            raise ValueError(f"texel_format: expected one of {blockcomp.TEXTURE_FORMATS}, got {texel_format!r}")
-        out.texel_format = texel_format
-        out._codec = None if texel_format == "rgba32f" else block_codec(texel_format, self.color_space)
-        if out._codec is not None:
-            for level in (self.data, *self._explicit):
-                blockcomp.check_storable(level, texel_format)
-        out._chains = {}
-        if self._explicit:
-            out._chains[self.mip_filter] = MipChain(self.data, self.mip_filter, self._explicit, codec=out._codec)
+        out._set_texel_format(texel_format)
         return out
 
     @property

@@ -22,16 +22,10 @@ from sampling.kernels.types import Precision
 METHODS = ("brute", "sh")
 
 
-def _precision(precision: str) -> Precision:
-    return Precision.parse(precision, "precision")
-
-
 def environment_faces(cube: object) -> np.ndarray:
     """Level-0 faces (6, S, S, C) float32 of a CubeMap (or of such an array, validated)."""
     faces = getattr(cube, "faces", None)
-    if faces is not None:
-        return faces
-    return check_faces(cube, "cube")
+    return check_faces(cube, "cube") if faces is None else faces
 
 
 def _env_arrays(faces: np.ndarray, prec: Precision, device):
@@ -57,16 +51,22 @@ def _unit_normals(normals: object) -> tuple[np.ndarray, np.ndarray]:
     return n.reshape(-1, 3) / length.reshape(-1, 1), n.shape[:-1]
 
 
+def _launch_vec4(kernel, n: int, inputs: list, rows: int, prec: Precision, device) -> np.ndarray:
+    """Launch ``kernel`` over ``n`` items writing a vec4 output of ``rows`` rows (its last argument): float64."""
+    import warp as wp
+
+    out = output_array((rows, 4), prec.numpy)
+    w_out = to_warp(out, wp.types.vector(4, prec.warp), device)
+    # One item is a whole sum over the environment (or a face row): worth a thread however few there are.
+    parallel_launch(kernel, n, [*inputs, w_out], device, min_items_per_tile=1)
+    return from_warp(w_out, out).astype(np.float64)
+
+
 def _launch_per_normal(kernel, normals: np.ndarray, inputs: list, prec: Precision, device) -> np.ndarray:
     import warp as wp
 
-    F, dt = prec.warp, prec.numpy
-    out = output_array((len(normals), 4), dt)
-    w_out = to_warp(out, wp.types.vector(4, F), device)
-    nrm = wp.array(normals.astype(dt), dtype=wp.types.vector(3, F), device=device)
-    # One item is a whole sum over the environment: worth a thread however few there are.
-    parallel_launch(kernel, len(normals), [*inputs, nrm, w_out], device, min_items_per_tile=1)
-    return from_warp(w_out, out).astype(np.float64)
+    nrm = wp.array(normals.astype(prec.numpy), dtype=wp.types.vector(3, prec.warp), device=device)
+    return _launch_vec4(kernel, len(normals), [*inputs, nrm], len(normals), prec, device)
 
 
 def irradiance_brute(cube: object, normals: object, *, precision: str = "float32", device: str = "cpu") -> np.ndarray:
@@ -74,34 +74,26 @@ def irradiance_brute(cube: object, normals: object, *, precision: str = "float32
     from sampling.kernels.irradiance import brute_kernel
 
     init_warp()
-    prec = _precision(precision)
-    F = prec.warp
+    prec = Precision.parse(precision, "precision")
     faces = environment_faces(cube)
     n, shape = _unit_normals(normals)
     rad, dir_omega = _env_arrays(faces, prec, device)
-    e = _launch_per_normal(brute_kernel(F), n, [rad, dir_omega, rad.shape[0]], prec, device)
+    e = _launch_per_normal(brute_kernel(prec.warp), n, [rad, dir_omega, rad.shape[0]], prec, device)
     return e[:, : faces.shape[3]].reshape(shape + (faces.shape[3],))
 
 
 def sh9(cube: object, *, precision: str = "float64", device: str = "cpu") -> np.ndarray:
     """The 9 SH coefficients (9, C) float64 of the environment's level 0, with exact texel solid angles."""
-    import warp as wp
-
     from sampling.kernels.irradiance import sh_project_kernel
 
     init_warp()
-    prec = _precision(precision)
-    F = prec.warp
+    prec = Precision.parse(precision, "precision")
     faces = environment_faces(cube)
     s, c = faces.shape[1], faces.shape[3]
     rad, dir_omega = _env_arrays(faces, prec, device)
-    rows = 6 * s
-    F, dt = prec.warp, prec.numpy
-    partials = output_array((9 * rows, 4), dt)
-    w_partials = to_warp(partials, wp.types.vector(4, F), device)
-    parallel_launch(sh_project_kernel(F), rows, [rad, dir_omega, s, w_partials], device, min_items_per_tile=1)
-    from_warp(w_partials, partials)
-    return partials.astype(np.float64).reshape(rows, 9, 4).sum(axis=0)[:, :c]
+    rows = 6 * s  # each face row's 9 partial sums
+    partials = _launch_vec4(sh_project_kernel(prec.warp), rows, [rad, dir_omega, s], 9 * rows, prec, device)
+    return partials.reshape(rows, 9, 4).sum(axis=0)[:, :c]
 
 
 def sh_irradiance(
@@ -113,8 +105,7 @@ def sh_irradiance(
     from sampling.kernels.irradiance import sh_eval_kernel
 
     init_warp()
-    prec = _precision(precision)
-    F = prec.warp
+    prec = Precision.parse(precision, "precision")
     L = np.asarray(coeffs, np.float64)
     if L.ndim != 2 or L.shape[0] != 9 or not 1 <= L.shape[1] <= 4:
         raise ValueError(f"coeffs: expected shape (9, C) with C in 1..4, got {L.shape}")
@@ -124,9 +115,8 @@ def sh_irradiance(
     n, shape = _unit_normals(normals)
     padded = np.zeros((9, 4))
     padded[:, :c] = L
-    F, dt = prec.warp, prec.numpy
-    coeff_arr = wp.array(padded.astype(dt), dtype=wp.types.vector(4, F), device=device)
-    e = _launch_per_normal(sh_eval_kernel(F), n, [coeff_arr], prec, device)
+    coeff_arr = wp.array(padded.astype(prec.numpy), dtype=wp.types.vector(4, prec.warp), device=device)
+    e = _launch_per_normal(sh_eval_kernel(prec.warp), n, [coeff_arr], prec, device)
     return e[:, :c].reshape(shape + (c,))
 
 

@@ -45,18 +45,6 @@ class SceneError(ValueError):
 
 
 _TOP_KEYS = {"name", "camera", "textures", "materials", "primitives", "environment", "background"}
-_CAMERA_KEYS = {"position", "look_at", "up", "fov_y", "resolution"}
-_UV_KEYS = {"scale", "rotation", "offset"}
-_PRIMITIVE_KEYS = {
-    "plane": {"point", "normal", "tangent"},
-    "quad": {"corner", "edge_u", "edge_v"},
-    "sphere": {"center", "radius", "pole", "meridian"},
-}
-_PRIMITIVE_REQUIRED = {
-    "plane": {"point", "normal"},
-    "quad": {"corner", "edge_u", "edge_v"},
-    "sphere": {"center", "radius"},
-}
 # A constructor message "field: what" (see sampling.scene._checks) names a sub-key.
 _FIELD_PREFIX = re.compile(r"^([A-Za-z_][\w\[\]]*): (.*)$", re.DOTALL)
 _MATERIAL_KEYS = {"textured": {"texture", "sampler"}, "mirror": {"tint"}, "diffuse": {"albedo"}}
@@ -68,6 +56,20 @@ _MAX_DEPTH_HINT = "about 1000 levels"
 SCENE_MAX = 1e18
 """Largest |number| of the scene's geometry and uv mappings: the float32 ray caster squares
 lengths (1e18² = 1e36 < FLT_MAX = 3.4e38), and texture coordinates past it have no texel resolution."""
+
+
+def _keys(cls: type) -> tuple[set[str], set[str]]:
+    """A scene object's keys, from its dataclass: every constructor field, and those without a default."""
+    fields = [f for f in dataclasses.fields(cls) if f.init]
+    required = {f.name for f in fields if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING}
+    return {f.name for f in fields}, required
+
+
+_CAMERA_KEYS, _CAMERA_REQUIRED = _keys(Camera)
+_UV_KEYS = _keys(UVMapping)[0]
+# A primitive's own keys; "material" and "uv" are every kind's.
+_PRIMITIVE_KEYS = {kind: _keys(cls)[0] - {"material", "uv"} for kind, cls in PRIMITIVE_TYPES.items()}
+_PRIMITIVE_REQUIRED = {kind: _keys(cls)[1] for kind, cls in PRIMITIVE_TYPES.items()}
 
 
 class _Context:
@@ -90,23 +92,31 @@ class _Context:
                 raise self.error(f"{key}.{k}" if key else k, "missing required key")
         return dict(value)
 
+    def kind_table(self, key: str, value: Any, kinds: Mapping[str, set], required: Mapping[str, set]) -> tuple:
+        """A table with a ``kind`` of ``kinds`` and only that kind's keys: (kind, the other fields)."""
+        self.table(key, value, {"kind"} | set().union(*kinds.values()))
+        kind = value.get("kind")
+        if not isinstance(kind, str) or kind not in kinds:
+            raise self.error(f"{key}.kind", f"expected one of {sorted(kinds)}, got {kind!r}")
+        fields = self.table(key, value, {"kind"} | kinds[kind], required.get(kind, set()))
+        fields.pop("kind")
+        return kind, fields
+
+    def field_error(self, key: str, exc: Exception) -> SceneError:
+        """The error of a constructor whose message starts with a field name, naming that field's key."""
+        message = str(exc)
+        field = _FIELD_PREFIX.match(message)
+        if field:
+            sub = field.group(1)
+            return self.error(f"{key}.{sub}" if key else sub, field.group(2))
+        return self.error(key, message)
+
     def build(self, key: str, factory: Callable[..., Any], **kwargs: Any) -> Any:
         """Call a constructor whose ValueError/TypeError messages start with the field name."""
         try:
             return factory(**kwargs)
         except (ValueError, TypeError) as exc:
-            message = str(exc)
-            field = _FIELD_PREFIX.match(message)
-            if field:
-                sub = field.group(1)
-                raise self.error(f"{key}.{sub}" if key else sub, field.group(2)) from None
-            raise self.error(key, message) from None
-
-    def kind(self, key: str, value: Mapping, kinds: Mapping[str, Any]) -> str:
-        kind = value.get("kind")
-        if not isinstance(kind, str) or kind not in kinds:
-            raise self.error(f"{key}.kind", f"expected one of {sorted(kinds)}, got {kind!r}")
-        return kind
+            raise self.field_error(key, exc) from None
 
 
 def load_scene(source: str | Path | Mapping[str, Any], *, base_dir: str | Path | None = None) -> Scene:
@@ -160,7 +170,7 @@ def _decode(text: str, suffix: str, file: str) -> Any:
 
 def _parse(data: Any, ctx: _Context, default_name: str) -> Scene:
     top = ctx.table("", data, _TOP_KEYS, required={"camera", "primitives", "materials"})
-    camera_fields = ctx.table("camera", top["camera"], _CAMERA_KEYS, {"position", "look_at"})
+    camera_fields = ctx.table("camera", top["camera"], _CAMERA_KEYS, _CAMERA_REQUIRED)
     for name in ("position", "look_at", "up"):
         if name in camera_fields:
             _bounded(ctx, f"camera.{name}", camera_fields[name])
@@ -183,12 +193,9 @@ def _parse(data: Any, ctx: _Context, default_name: str) -> Scene:
         environment = _environment(ctx, top["environment"])
     background = ColorBackground()
     if "background" in top:
-        bg = top["background"]
-        ctx.table("background", bg, {"kind"} | set().union(*_BACKGROUND_KEYS.values()))
-        kind = ctx.kind("background", bg, _BACKGROUND_KEYS)
-        ctx.table("background", bg, {"kind"} | _BACKGROUND_KEYS[kind])
+        kind, fields = ctx.kind_table("background", top["background"], _BACKGROUND_KEYS, {})
         if kind == "color":
-            background = ctx.build("background", ColorBackground, color=bg.get("color", (0.0, 0.0, 0.0)))
+            background = ctx.build("background", ColorBackground, **fields)
         else:
             if environment is None:
                 raise ctx.error("background.kind", "'environment' needs an 'environment' section")
@@ -209,11 +216,7 @@ def _parse(data: Any, ctx: _Context, default_name: str) -> Scene:
 
 
 def _material(ctx: _Context, key: str, spec: Any, textures_spec: Mapping, textures: dict) -> Any:
-    ctx.table(key, spec, {"kind"} | set().union(*_MATERIAL_KEYS.values()))
-    kind = ctx.kind(key, spec, _MATERIAL_KEYS)
-    required = {"texture"} if kind == "textured" else set()
-    fields = ctx.table(key, spec, {"kind"} | _MATERIAL_KEYS[kind], required=required)
-    fields.pop("kind")
+    kind, fields = ctx.kind_table(key, spec, _MATERIAL_KEYS, {"textured": {"texture"}})
     if kind == "mirror":
         return ctx.build(key, Mirror, **fields)
     if kind == "diffuse":
@@ -227,7 +230,6 @@ def _material(ctx: _Context, key: str, spec: Any, textures_spec: Mapping, textur
 
 
 def _sampler(ctx: _Context, key: str, spec: Any) -> Any:
-
     allowed = {f.name for f in dataclasses.fields(Sampler)}
     fields = ctx.table(key, spec, allowed)
     for name, value in fields.items():
@@ -237,7 +239,6 @@ def _sampler(ctx: _Context, key: str, spec: Any) -> Any:
 
 
 def _texture(ctx: _Context, key: str, spec: Any) -> Any:
-
     ctx.table(key, spec, {"path", "color_space", "procedural", "params", "size"})
     if ("path" in spec) == ("procedural" in spec):
         raise ctx.error(key, "give exactly one of 'path' or 'procedural'")
@@ -280,11 +281,7 @@ def _texture(ctx: _Context, key: str, spec: Any) -> Any:
     try:
         raster = procedural(name, **params).raster(size[0], size[1])
     except (TypeError, ValueError, OverflowError) as exc:  # OverflowError: an int past the float range
-        message = str(exc)
-        field = _FIELD_PREFIX.match(message)
-        if field:
-            raise ctx.error(f"{key}.params.{field.group(1)}", field.group(2)) from None
-        raise ctx.error(f"{key}.params", message) from None
+        raise ctx.field_error(f"{key}.params", exc) from None
     return ctx.build(key, Texture, data=raster, color_space="linear")
 
 
@@ -303,12 +300,8 @@ def _bounded(ctx: _Context, key: str, value: Any) -> None:
 
 
 def _primitive(ctx: _Context, key: str, spec: Any, materials: Mapping[str, Any]) -> Any:
-    ctx.table(key, spec, {"kind", "material", "uv"} | set().union(*_PRIMITIVE_KEYS.values()))
-    kind = ctx.kind(key, spec, PRIMITIVE_TYPES)
-    fields = ctx.table(
-        key, spec, {"kind", "material", "uv"} | _PRIMITIVE_KEYS[kind], required={"material"} | _PRIMITIVE_REQUIRED[kind]
-    )
-    fields.pop("kind")
+    kinds = {kind: {"material", "uv"} | keys for kind, keys in _PRIMITIVE_KEYS.items()}
+    kind, fields = ctx.kind_table(key, spec, kinds, _PRIMITIVE_REQUIRED)
     for name in _PRIMITIVE_KEYS[kind] | {"uv"}:
         if name in fields:
             _bounded(ctx, f"{key}.{name}", fields[name])

@@ -18,8 +18,6 @@ from sampling.scene.scene import Scene
 from sampling.scene.shaders import BACKGROUND_SHADERS, MATERIAL_SHADERS
 from sampling.scene.trace import RayBuffers, cast_rays
 
-_MIP_FILTERS = ("nearest_mipmap_nearest", "linear_mipmap_nearest", "nearest_mipmap_linear", "linear_mipmap_linear")
-
 
 def sampler_overrides(filter: str | Mapping[str, Any] | None) -> dict[str, Any]:
     """``Sampler`` fields for a filter name, validated.
@@ -51,27 +49,21 @@ def sampler_overrides(filter: str | Mapping[str, Any] | None) -> dict[str, Any]:
         fields: dict[str, Any] = {}
         if name.startswith("aniso"):
             degree, _, scheme = name[len("aniso") :].partition("-")
-            if not degree.isdigit() or int(degree) < 1:
-                raise ValueError(f"filter: {filter!r}: expected aniso<N>[-gl|-vulkan|-ellipse], N >= 1, e.g. aniso16")
-            fields = {"min_filter": "linear_mipmap_linear", "mag_filter": "linear", "max_anisotropy": float(degree)}
+            fields = _anisotropic(filter, degree, "aniso<N>[-gl|-vulkan|-ellipse], N >= 1, e.g. aniso16")
             if scheme:
                 fields["anisotropy"] = scheme
         elif name.startswith("stochastic-"):
             fields = stochastic_fields(filter, name[len("stochastic-") :])
         elif name.startswith(("feline", "ewa-probes")):
             prefix = "feline" if name.startswith("feline") else "ewa-probes"
-            degree = name[len(prefix) :]
-            if not degree.isdigit() or int(degree) < 1:
-                raise ValueError(f"filter: {filter!r}: expected {prefix}<N>, N >= 1, e.g. {prefix}16")
-            fields = {"min_filter": "linear_mipmap_linear", "mag_filter": "linear", "max_anisotropy": float(degree),
-                      "anisotropy": prefix.replace("-", "_")}  # fmt: skip
+            fields = _anisotropic(filter, name[len(prefix) :], f"{prefix}<N>, N >= 1, e.g. {prefix}16")
+            fields["anisotropy"] = prefix.replace("-", "_")
         elif name in ("cubic", "bspline"):
             fields = {"min_filter": f"{name}_mipmap_linear", "mag_filter": name}
         elif name.startswith("ewa"):
             degree = name[len("ewa") :] or "16"  # EWA's eccentricity clamp; the report's ewa uses 16 too
-            if not degree.isdigit() or int(degree) < 1:
-                raise ValueError(f"filter: {filter!r}: expected ewa or ewa<N> (max anisotropy N >= 1), e.g. ewa16")
-            fields = {"min_filter": "ewa", "mag_filter": "linear", "max_anisotropy": float(degree)}
+            fields = _anisotropic(filter, degree, "ewa or ewa<N> (max anisotropy N >= 1), e.g. ewa16")
+            fields["min_filter"] = "ewa"
         else:
             mag = "nearest" if name == "nearest" or name.startswith("nearest_") else "linear"
             fields = {"min_filter": name, "mag_filter": mag}
@@ -80,6 +72,13 @@ def sampler_overrides(filter: str | Mapping[str, Any] | None) -> dict[str, Any]:
     except (ValueError, TypeError) as exc:
         raise ValueError(f"filter: {filter!r}: {exc}") from None
     return fields
+
+
+def _anisotropic(filter: str, degree: str, expected: str) -> dict[str, Any]:
+    """Trilinear ``Sampler`` fields with ``max_anisotropy`` ``degree`` (checked: an integer >= 1)."""
+    if not degree.isdigit() or int(degree) < 1:
+        raise ValueError(f"filter: {filter!r}: expected {expected}")
+    return {"min_filter": "linear_mipmap_linear", "mag_filter": "linear", "max_anisotropy": float(degree)}
 
 
 STOCHASTIC_KINDS = ("bilinear", "bspline", "gaussian", "ewa")
@@ -242,12 +241,9 @@ def render(
                                    stochastic)  # fmt: skip
             result: ShadeResult = shader(request)
             image[pixels] = np.asarray(result.color, np.float32).reshape(pixels.size, 3)
-            if result.lod is not None:
-                lod[pixels] = np.asarray(result.lod).reshape(-1)
-            if result.texels is not None:
-                texels[pixels] = np.asarray(result.texels).reshape(-1)
-            if result.probes is not None:
-                probes[pixels] = np.asarray(result.probes).reshape(-1)
+            for buffer, values in ((lod, result.lod), (texels, result.texels), (probes, result.probes)):
+                if values is not None:
+                    buffer[pixels] = np.asarray(values).reshape(-1)
             if result.stats is not None:
                 stats[name] = result.stats
             shaded[name] = int(pixels.size)
