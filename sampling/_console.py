@@ -60,13 +60,11 @@ def collect_warnings(echo: Callable[[str], None] | None = None) -> Iterator[list
 
 def _error_filters() -> list[tuple]:
     """The caller's filters that turn warnings into errors, as ``filterwarnings`` arguments."""
-    out = []
-    for action, message, category, module, lineno in warnings.filters:
-        if action == "error":
-            out.append(
-                ("error", message.pattern if message else "", category, module.pattern if module else "", lineno)
-            )
-    return out
+    return [
+        ("error", message.pattern if message else "", category, module.pattern if module else "", lineno)
+        for action, message, category, module, lineno in warnings.filters
+        if action == "error"
+    ]
 
 
 def thread_only_progress_lock() -> None:

@@ -21,8 +21,13 @@ def current_umask() -> int:
     return umask
 
 
-def _default_mode() -> int:
-    return 0o666 & ~current_umask()
+_NOT_REGULAR = (
+    (stat.S_ISDIR, "a folder"),
+    (stat.S_ISCHR, "a device file"),
+    (stat.S_ISBLK, "a device file"),
+    (stat.S_ISFIFO, "a named pipe"),
+    (stat.S_ISSOCK, "a socket"),
+)
 
 
 def not_regular(path: str | os.PathLike) -> str | None:
@@ -35,15 +40,13 @@ def not_regular(path: str | os.PathLike) -> str | None:
         return f"not usable ({exc.strerror})"
     if stat.S_ISREG(mode):
         return None
-    if stat.S_ISDIR(mode):
-        return "a folder"
-    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
-        return "a device file"
-    if stat.S_ISFIFO(mode):
-        return "a named pipe"
-    if stat.S_ISSOCK(mode):
-        return "a socket"
-    return "not a regular file"
+    return next((what for is_kind, what in _NOT_REGULAR if is_kind(mode)), "not a regular file")
+
+
+def _check_regular(path: str | os.PathLike) -> None:
+    what = not_regular(path)
+    if what is not None:
+        raise ValueError(f"{os.fspath(path)!r} is {what}; texsim writes only regular files")
 
 
 def check_writable_folder(folder: str | os.PathLike) -> None:
@@ -69,9 +72,7 @@ def check_output_file(path: str | os.PathLike) -> None:
     Raises:
         ValueError: ``path`` exists and is not a regular file, or its folder is missing or not writable.
     """
-    what = not_regular(path)
-    if what is not None:
-        raise ValueError(f"{os.fspath(path)!r} is {what}; texsim writes only regular files")
+    _check_regular(path)
     check_writable_folder(os.path.dirname(os.path.abspath(path)))
 
 
@@ -87,16 +88,14 @@ def atomic_write(path: str | os.PathLike, write: Callable[[str], None], suffix: 
         ValueError: ``path`` exists and is not a regular file (nothing is written).
     """
     path = os.fspath(path)
-    what = not_regular(path)
-    if what is not None:
-        raise ValueError(f"{path!r} is {what}; texsim writes only regular files")
+    _check_regular(path)
     folder = os.path.dirname(os.path.abspath(path))
     tmp = None
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{os.path.basename(path)}.", suffix=suffix, dir=folder)
         os.close(fd)
         write(tmp)
-        os.chmod(tmp, _default_mode())
+        os.chmod(tmp, 0o666 & ~current_umask())  # what open(path, "w") would give it
         os.replace(tmp, path)
         tmp = None
     finally:  # an exception, or an interrupt (KeyboardInterrupt, texsim's SIGTERM exception)

@@ -15,7 +15,6 @@ import numpy as np
 from sampling.environment.cube_faces import (
     FACE_NAMES,
     CubeFaces,
-    cube_texel_directions,
     face_st_axes,
     face_st_to_direction,
 )
@@ -27,7 +26,6 @@ from sampling.texture import Texture, to_linear_float
 
 
 def _load_image(path: str | os.PathLike, name: str) -> np.ndarray:
-
     path = os.fspath(path)
     if os.path.splitext(path)[1].lower() in HDR_SUFFIXES + EXR_SUFFIXES:
         return read_hdr(path)
@@ -98,7 +96,6 @@ class CubeMap(CubeFaces):
         mip_filter: str = "box",
         name: str = "",
     ):
-
         items = _face_list(faces, "faces")
         explicit: list[list[np.ndarray]] = [[] for _ in range(6)]
         if mip_levels is not None:
@@ -213,8 +210,6 @@ def texel_footprints(size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def cube_from_function(radiance, size: int, supersample: int = 1, name: str = "") -> CubeMap:
     """A CubeMap whose texels average ``radiance(directions (..., 3)) -> (..., C)`` over supersample² points."""
-    if supersample == 1:
-        return CubeMap(np.asarray(radiance(cube_texel_directions(size)), np.float32), name=name)
     n = size * supersample
     c = (np.arange(n) + 0.5) / n
     s, t = np.meshgrid(c, c)

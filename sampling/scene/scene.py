@@ -6,7 +6,7 @@ import dataclasses
 from dataclasses import dataclass, field
 
 from sampling.scene.camera import Camera
-from sampling.scene.materials import Background, ColorBackground, Environment, EnvironmentBackground, Material
+from sampling.scene.materials import Background, ColorBackground, Environment, EnvironmentBackground, Material, Textured
 from sampling.scene.primitives import Primitive
 
 
@@ -47,18 +47,16 @@ class Scene:
 
     def with_texture(self, texture) -> Scene:
         """The same scene with ``texture`` on every textured material (samplers unchanged)."""
-        from sampling.scene.materials import Textured
-
-        mats = {k: dataclasses.replace(m, texture=texture) if isinstance(m, Textured) else m
-                for k, m in self.materials.items()}  # fmt: skip
-        return dataclasses.replace(self, materials=mats)
+        return self._with_textures(lambda _: texture)
 
     def with_texel_format(self, texel_format: str) -> Scene:
         """The same scene with every textured material's texture stored as ``texel_format`` (e.g. ``"bc1"``)."""
-        from sampling.scene.materials import Textured
+        return self._with_textures(lambda texture: texture.with_texel_format(texel_format))
 
-        mats = {k: dataclasses.replace(m, texture=m.texture.with_texel_format(texel_format))
-                if isinstance(m, Textured) else m for k, m in self.materials.items()}  # fmt: skip
+    def _with_textures(self, new_texture) -> Scene:
+        """The same scene with ``new_texture(texture)`` in place of every textured material's texture."""
+        mats = {k: dataclasses.replace(m, texture=new_texture(m.texture)) if isinstance(m, Textured) else m
+                for k, m in self.materials.items()}  # fmt: skip
         return dataclasses.replace(self, materials=mats)
 
     def with_resolution(self, width: int, height: int) -> Scene:

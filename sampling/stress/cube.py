@@ -19,7 +19,7 @@ import numpy as np
 from sampling.environment.cubemap import CubeMap
 from sampling.sample_cube import sample_cube
 from sampling.sampler import Sampler
-from sampling.stress.base import BILINEAR_ULP, LOD_ULP, NEAREST_ULP, TRILINEAR_ULP, StressCase, ulp
+from sampling.stress.base import BILINEAR_ULP, LOD_ULP, NEAREST_ULP, TRILINEAR_ULP, StressCase, mag_for, ulp
 
 SIZE = 16
 
@@ -47,28 +47,30 @@ def ulp_neighbours(d: np.ndarray) -> np.ndarray:
     return np.concatenate(out)
 
 
+def _colour_ulps(cube: CubeMap, sampler: Sampler, *args, **kwargs) -> float:
+    """``sample_cube`` in float32 against float64, in ulp of the largest texel (inf where float32 is not finite)."""
+    c32 = sample_cube(cube, sampler, *args, **kwargs).astype(np.float64)
+    c64 = sample_cube(cube, sampler, *args, **kwargs, precision="float64")
+    if not np.isfinite(c32).all():
+        return float("inf")
+    return float(np.abs(c32 - c64).max()) / ulp(float(cube.faces.max()))
+
+
 def _edge_case(min_filter: str, seamless: bool, scale: float):
     def measure() -> tuple[float, int, dict[str, float]]:
-
         rng = np.random.default_rng(1)
         cube = CubeMap(rng.random((6, SIZE, SIZE, 3)).astype(np.float32))
         d = (ulp_neighbours(edges_and_corners()) * np.float32(scale)).astype(np.float32)
         d = np.tile(d, (8, 1))
         lam = rng.uniform(-1, 5, len(d)).astype(np.float32)
-        mag = "linear" if min_filter.startswith("linear") else "nearest"
-        s = Sampler(min_filter=min_filter, mag_filter=mag)
-        c32 = sample_cube(cube, s, d, lod=lam, seamless=seamless).astype(np.float64)
-        c64 = sample_cube(cube, s, d, lod=lam, seamless=seamless, precision="float64")
-        if not np.isfinite(c32).all():
-            return float("inf"), len(d), {}
-        return float(np.abs(c32 - c64).max()) / ulp(float(cube.faces.max())), len(d), {}
+        s = Sampler(min_filter=min_filter, mag_filter=mag_for(min_filter))
+        return _colour_ulps(cube, s, d, lod=lam, seamless=seamless), len(d), {}
 
     return measure
 
 
 def _zero_vector():
     def measure() -> tuple[float, int, dict[str, float]]:
-
         cube = CubeMap(np.random.default_rng(2).random((6, SIZE, SIZE, 3)).astype(np.float32))
         got, st = sample_cube(cube, Sampler(), np.zeros((16, 3), np.float32), stats=True)
         return float(np.abs(got).max()) / ulp(1.0) + float(st.texels.max()), 16, {}
@@ -84,7 +86,6 @@ def _lod_scale(scale: float):
     """
 
     def measure() -> tuple[float, int, dict[str, float]]:
-
         rng = np.random.default_rng(3)
         cube = CubeMap(rng.random((6, SIZE, SIZE, 1)).astype(np.float32))
         d, dx, dy = rng.normal(size=(3, 2000, 3))
@@ -102,7 +103,6 @@ def _tiny_direction(sampler: Sampler):
     """|d| from 1e-38 to 1e-20 with ordinary to huge derivatives (1e-2 to 1e20): ∂(s, t) far past float32."""
 
     def measure() -> tuple[float, int, dict[str, float]]:
-
         rng = np.random.default_rng(4)
         cube = CubeMap(rng.random((6, SIZE, SIZE, 3)).astype(np.float32))
         n = 400
@@ -110,11 +110,7 @@ def _tiny_direction(sampler: Sampler):
         with np.errstate(under="ignore", over="ignore"):
             d = (d * 10.0 ** rng.uniform(-38, -20, (n, 1))).astype(np.float32)
             gx, gy = ((g * 10.0 ** rng.uniform(-2, 20, (n, 1))).astype(np.float32) for g in (gx, gy))
-        c32 = sample_cube(cube, sampler, d, gx, gy).astype(np.float64)
-        c64 = sample_cube(cube, sampler, d, gx, gy, precision="float64")
-        if not np.isfinite(c32).all():
-            return float("inf"), n, {}
-        return float(np.abs(c32 - c64).max()) / ulp(float(cube.faces.max())), n, {}
+        return _colour_ulps(cube, sampler, d, gx, gy), n, {}
 
     return measure
 
