@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+import threading
 import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -75,8 +76,6 @@ def thread_only_progress_lock() -> None:
     interrupted run leaves it for the resource tracker to report as "leaked" after the one line the
     interrupt prints. Called by the command line and by every worker process at its start.
     """
-    import threading
-
     from tqdm import tqdm
 
     tqdm.set_lock(threading.RLock())

@@ -46,11 +46,11 @@ def size_text(n: float) -> str:
     """Bytes in binary units, two significant digits or more: ``1.5 GiB``."""
     if n >= 10**15 * 1024**5:  # a size no float division can scale (a scene's 400-digit texture size)
         return "more than 1e15 PiB"
-    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
-        if abs(n) < 1024 or unit == "PiB":
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB"):
+        if abs(n) < 1024:
             return f"{n:.3g} {unit}" if unit != "B" else f"{int(n)} B"
         n /= 1024
-    return f"{n:.3g} PiB"  # pragma: no cover
+    return f"{n:.3g} PiB"
 
 
 def texture_bytes(width: int, height: int, procedural: bool = False) -> int:

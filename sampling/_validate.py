@@ -6,6 +6,8 @@ non-finite values) with a message that starts with the argument's name and says 
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from sampling._warp import init_warp
@@ -105,8 +107,6 @@ def warp_device(device: object) -> None:
 
 def existing_file(path: str) -> None:
     """Check that ``path`` names a regular file (a folder is not "not found": it says so)."""
-    import os
-
     if os.path.isdir(path):
         raise FileNotFoundError(f"path: {path} is a folder, not an image file")
     if not os.path.isfile(path):

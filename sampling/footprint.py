@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sampling import _validate
 from sampling._buffers import from_warp, to_warp
 from sampling._launch import parallel_launch
 from sampling._warp import init_warp
@@ -103,7 +104,6 @@ def footprint(texture, duv_dx, duv_dy, *, precision: str = "float32", device: st
     """
     import warp as wp
 
-    from sampling import _validate
     from sampling.kernels.footprint import footprint_kernel
 
     width, height = _level0_size(texture)

@@ -12,7 +12,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from sampling import blockcomp
+from sampling import _validate, blockcomp
 from sampling.mipmap import MIP_FILTERS, MipChain, level_sizes
 
 COLOR_SPACES = ("linear", "srgb")
@@ -180,8 +180,6 @@ class Texture:
         import imageio.v3 as iio
 
         path = os.fspath(path)
-        from sampling import _validate
-
         _validate.existing_file(path)
         try:
             data = np.asarray(iio.imread(path))

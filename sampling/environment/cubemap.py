@@ -97,19 +97,14 @@ class CubeMap(CubeFaces):
         name: str = "",
     ):
         items = _face_list(faces, "faces")
-        explicit: list[list[np.ndarray]] = [[] for _ in range(6)]
-        if mip_levels is not None:
-            if not isinstance(mip_levels, (list, tuple)):
-                kind = type(mip_levels).__name__
-                raise TypeError(f"mip_levels: expected a list of arrays (6, S_k, S_k, C), got {kind}")
-            for k, level in enumerate(mip_levels):
-                level_faces = _face_list(level, f"mip_levels[{k}]")
-                for f in range(6):
-                    explicit[f].append(level_faces[f])
+        if mip_levels is not None and not isinstance(mip_levels, (list, tuple)):
+            kind = type(mip_levels).__name__
+            raise TypeError(f"mip_levels: expected a list of arrays (6, S_k, S_k, C), got {kind}")
+        levels = [_face_list(level, f"mip_levels[{k}]") for k, level in enumerate(mip_levels or ())]
         self.textures = []
         for f in range(6):
             try:
-                tex = Texture(items[f], color_space=color_space, mip_levels=explicit[f] or None,
+                tex = Texture(items[f], color_space=color_space, mip_levels=[lv[f] for lv in levels] or None,
                               mip_filter=mip_filter, name=f"{name}{FACE_NAMES[f]}")
             except (TypeError, ValueError) as exc:
                 # Texture names its own arguments ("data", "mip_levels[k]"); say which face too.

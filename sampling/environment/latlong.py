@@ -13,9 +13,12 @@ Conventions (docs/cubemaps.md):
 
 from __future__ import annotations
 
+import dataclasses
+import os
+
 import numpy as np
 
-from sampling._validate import positive_int
+from sampling._validate import matching_shape, positive_int
 from sampling.environment.cube_faces import check_directions
 from sampling.environment.hdr_files import EXR_SUFFIXES, HDR_SUFFIXES, read_hdr
 from sampling.sample import sample
@@ -138,15 +141,14 @@ def texel_solid_angles(size: int | tuple[int, int], kind: str = "cube") -> np.nd
     if isinstance(size, (tuple, list)) and kind == "latlong":
         if len(size) != 2:
             raise ValueError(f"size: expected (W, H), got {size!r}")
-        size = (positive_int(size[0], "size"), positive_int(size[1], "size"))
+        w, h = positive_int(size[0], "size"), positive_int(size[1], "size")
     else:
-        size = positive_int(size, "size")  # 0 divided by zero; 2.5 was truncated silently
+        s = positive_int(size, "size")  # 0 divided by zero; 2.5 was truncated silently
+        w, h = 2 * s, s
     if kind == "latlong":
-        w, h = (2 * int(size), int(size)) if np.isscalar(size) else (int(size[0]), int(size[1]))
         c = np.cos(np.pi * np.arange(h + 1) / h)
         return np.broadcast_to(((c[:-1] - c[1:]) * (TWO_PI / w))[:, None], (h, w)).copy()
     if kind in ("cube", "sphere"):  # both integrate an area function A over each texel's square
-        s = int(size)
         e = 2.0 * np.arange(s + 1) / s - 1.0
         x0, x1, y0, y1 = e[None, :-1], e[None, 1:], e[:-1, None], e[1:, None]
         a = _cube_area if kind == "cube" else _disc_quadrant_area
@@ -194,21 +196,16 @@ class _EnvImage:
             self.texture = image
         elif isinstance(image, np.ndarray):
             self.texture = Texture(image, name=name)
+        elif not isinstance(image, (str, os.PathLike)):
+            raise TypeError(f"image: expected an array, a Texture or a path, got {type(image).__name__}")
+        elif os.path.splitext(os.fspath(image))[1].lower() in HDR_SUFFIXES + EXR_SUFFIXES:
+            self.texture = Texture(read_hdr(image), name=name or os.path.basename(os.fspath(image)))
         else:
-            import os
-
-            if not isinstance(image, (str, os.PathLike)):
-                raise TypeError(f"image: expected an array, a Texture or a path, got {type(image).__name__}")
-            if os.path.splitext(os.fspath(image))[1].lower() in HDR_SUFFIXES + EXR_SUFFIXES:
-                self.texture = Texture(read_hdr(image), name=name or os.path.basename(os.fspath(image)))
-            else:
-                self.texture = Texture.from_file(image)
+            self.texture = Texture.from_file(image)
         self.name = name or self.texture.name
 
     def sampler_for(self, sampler: object):
         """``sampler`` (default trilinear) with this map's wrap modes."""
-        import dataclasses
-
         base = Sampler() if sampler is None else sampler
         if not isinstance(base, Sampler):
             raise TypeError(f"sampler: expected sampling.Sampler, got {type(base).__name__}")
@@ -256,8 +253,6 @@ def _project_scaled(project, d: np.ndarray, derivs: tuple) -> tuple[np.ndarray, 
 
 
 def _sample_env(env: _EnvImage, project, sampler, direction, ddir_dx, ddir_dy, lod, stats, precision, device):
-    from sampling import _validate
-
     d = check_directions(direction, "direction")
     if (ddir_dx is None) != (ddir_dy is None):
         raise ValueError("ddir_dx, ddir_dy: give both derivatives or neither")
@@ -267,7 +262,7 @@ def _sample_env(env: _EnvImage, project, sampler, direction, ddir_dx, ddir_dy, l
     if ddir_dx is not None:
         derivs = (check_directions(ddir_dx, "ddir_dx"), check_directions(ddir_dy, "ddir_dy"))
         for g, name in zip(derivs, ("ddir_dx", "ddir_dy"), strict=True):
-            _validate.matching_shape(g, name, d.shape, "direction")
+            matching_shape(g, name, d.shape, "direction")
     zero = ~np.any(d != 0, axis=-1)
     env_sampler = env.sampler_for(sampler)
     if not derivs and env_sampler.min_filter in (Filter.EWA, Filter.SAT):

@@ -15,7 +15,8 @@ import numpy as np
 
 from sampling.environment.cube_faces import check_directions
 from sampling.environment.cubemap import CubeMap
-from sampling.environment.irradiance import METHODS
+from sampling.environment.irradiance import METHODS, irradiance_map
+from sampling.environment.sky import default_environment
 from sampling.sample_cube import DEFAULT_CUBE_SAMPLER, sample_cube
 from sampling.sampler import Sampler
 
@@ -86,8 +87,6 @@ class EnvironmentLighting:
     def environment(self) -> CubeMap:
         """The radiance cube map (the embedded sky is made on first use)."""
         if self._environment is None:
-            from sampling.environment.sky import default_environment
-
             self._environment = default_environment()
         return self._environment
 
@@ -100,8 +99,6 @@ class EnvironmentLighting:
     def irradiance(self) -> CubeMap:
         """The irradiance map E(n), built (and timed) on first access."""
         if self._irradiance is None:
-            from sampling.environment.irradiance import irradiance_map
-
             t0 = time.perf_counter()
             self._irradiance = irradiance_map(self.environment, self.irradiance_size, self.irradiance_method)
             self.timings["irradiance_build"] += time.perf_counter() - t0

@@ -8,6 +8,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from sampling import _validate
 from sampling.procedural import Procedural
 from sampling.reference.integrator import Reference, filter_support, integrate
 from sampling.reference.texels import WRAPS, bilinear_level0
@@ -85,8 +86,6 @@ def _check_reference_args(uv_fn, shape, pixel_filter, samples, samples_per_texel
         if mode not in WRAPS:
             raise ValueError(f"wrap: unknown wrap mode {mode!r}; valid: {list(WRAPS)}")
     if border_color is not None:
-        from sampling import _validate
-
         border = _validate.coordinate_array(border_color, "border_color", last_dim=None, dtype=np.float64)
         if border.ndim != 1 or not 1 <= border.size <= 4:
             raise ValueError(f"border_color: expected 1 to 4 numbers (one per channel), got {border_color!r}")

@@ -27,6 +27,8 @@ import warnings
 
 import numpy as np
 
+from sampling.environment.cubemap import CubeMap
+from sampling.environment.latlong import LatLongMap
 from sampling.environment.lighting import EnvironmentLighting
 from sampling.sample_cube import DEFAULT_CUBE_SAMPLER, sample_cube
 from sampling.sampler import Filter, Sampler
@@ -45,9 +47,6 @@ def lighting_for(environment) -> EnvironmentLighting:
         if source == "sky":
             light = EnvironmentLighting()
         else:
-            from sampling.environment.cubemap import CubeMap
-            from sampling.environment.latlong import LatLongMap
-
             env = LatLongMap(source, name=os.path.basename(source))
             size = int(2 ** np.round(np.log2(max(4.0, env.texture.width / 4))))
             light = EnvironmentLighting(CubeMap.from_equirect(env, min(size, MAX_FILE_CUBE_SIZE)))

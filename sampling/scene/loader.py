@@ -334,8 +334,6 @@ def _check_environment_file(ctx: _Context, path: Path) -> None:
         if path.suffix.lower() in HDR_SUFFIXES + EXR_SUFFIXES:
             read_hdr(path)
         else:
-            from sampling import Texture
-
             Texture.from_file(path)
     except (OSError, ValueError, TypeError) as exc:
         raise ctx.error("environment.source", f"can't read the environment image: {exc}") from None

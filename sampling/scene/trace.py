@@ -153,8 +153,6 @@ def _trace(
         *outputs,
     ]  # fmt: skip
     parallel_launch(kernel, n, inputs, device)
-    arrays = {}
-    for f, warr in zip(fields(RayBuffers), outputs, strict=True):
-        a = from_warp(warr, host[f.name])
-        arrays[f.name] = a.reshape(*shape, *a.shape[1:])
-    return RayBuffers(**arrays)
+    for warr, a in zip(outputs, host.values(), strict=True):
+        from_warp(warr, a)
+    return RayBuffers(**{name: a.reshape(*shape, *a.shape[1:]) for name, a in host.items()})
