@@ -34,6 +34,7 @@ from sampling.texture import Texture
 
 SIZE = 128
 ECCENTRICITIES = (1.0, 16.0, 1e3, 1e6, 1e12, math.inf)
+ANISO16 = {scheme: Sampler(max_anisotropy=16.0, anisotropy=scheme) for scheme in ("gl", "vulkan", "ellipse")}
 
 
 def _footprint_bound(
@@ -122,7 +123,6 @@ def _sat_case(size: int = 4096, n: int = 4000) -> Callable[[], tuple[float, int,
     """SAT box means on 8-bit data against exact integer sums, near the far corner (largest sums)."""
 
     def measure() -> tuple[float, int, dict[str, float]]:
-
         rng = np.random.default_rng(4096)
         data = rng.integers(0, 256, (size, size), dtype=np.uint8)
         tex = Texture(data, color_space="linear")
@@ -159,8 +159,7 @@ def filter_cases() -> list[StressCase]:
     """The footprint-filter cases, in report order."""
     cases = []
     major = 32.0 / SIZE  # the largest major axis of the eccentricity cases, normalised
-    for scheme in ("gl", "vulkan", "ellipse"):
-        s = Sampler(max_anisotropy=16.0, anisotropy=scheme)
+    for scheme, s in ANISO16.items():
         for e in ECCENTRICITIES:
             cases.append(StressCase(f"aniso/{scheme}/ecc={e:g}", "aniso", f"aniso16 ({scheme}), major/minor = {e:g}",
                                     "ulp", _footprint_bound(s, 1.0, major, SIZE),
@@ -192,14 +191,12 @@ def filter_cases() -> list[StressCase]:
                                     "ulp", _footprint_bound(s, 1.0, big, min(level_size, SIZE)),
                                     _footprint_case(s, "large", big)))  # fmt: skip
     # Probes start from uv reduced to one period, so the position term is that of |uv| <= 1.
-    for name, s in [(scheme, Sampler(max_anisotropy=16.0, anisotropy=scheme)) for scheme in ("gl", "vulkan", "ellipse")
-                    ] + [("ewa", ewa)]:  # fmt: skip
+    for name, s in {**ANISO16, "ewa": ewa}.items():
         group, prefix = ("ewa", "ewa") if name == "ewa" else ("aniso", f"aniso/{name}")
         for m in (1e3, 1e4):
             cases.append(StressCase(f"{prefix}/large_uv/{m:g}", group, f"|uv| ≈ {m:g}, repeat, {name}", "ulp",
                                     _footprint_bound(s, 1.0, major, SIZE), _large_uv_case(s, m)))  # fmt: skip
-    for scheme in ("gl", "vulkan", "ellipse"):
-        s = Sampler(max_anisotropy=16.0, anisotropy=scheme)
+    for scheme, s in ANISO16.items():
         for eps in (1e-7, 1e-6):
             cases.append(StressCase(f"aniso/{scheme}/ratio=k(1+{eps:g})", "aniso",
                                     f"|dx|/|dy| just above an integer k, {scheme}: the same N in both",
