@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sampling._buffers import is_cpu
+from sampling._buffers import to_warp
 from sampling.kernels.types import Precision
 
 MIP_FILTERS = ("box", "lanczos")
@@ -135,7 +135,7 @@ def texel_storage(levels: Sequence[np.ndarray], num_levels: int, precision: str,
     # On the CPU the packed NumPy buffer itself (NumPy asks for transparent huge pages on large
     # allocations, Warp's allocator does not): fewer TLB misses on a footprint's scattered texels.
     return TexelStorage(
-        texels=wp.array(flat, dtype=vec, device=device, copy=not is_cpu(device)),
+        texels=to_warp(flat, vec, device),
         levels=wp.array(table, dtype=wp.vec3i, device=device),
         num_levels=num_levels,
     )
