@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+import threading
 import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -60,13 +61,11 @@ def collect_warnings(echo: Callable[[str], None] | None = None) -> Iterator[list
 
 def _error_filters() -> list[tuple]:
     """The caller's filters that turn warnings into errors, as ``filterwarnings`` arguments."""
-    out = []
-    for action, message, category, module, lineno in warnings.filters:
-        if action == "error":
-            out.append(
-                ("error", message.pattern if message else "", category, module.pattern if module else "", lineno)
-            )
-    return out
+    return [
+        ("error", message.pattern if message else "", category, module.pattern if module else "", lineno)
+        for action, message, category, module, lineno in warnings.filters
+        if action == "error"
+    ]
 
 
 def thread_only_progress_lock() -> None:
@@ -77,8 +76,6 @@ def thread_only_progress_lock() -> None:
     interrupted run leaves it for the resource tracker to report as "leaked" after the one line the
     interrupt prints. Called by the command line and by every worker process at its start.
     """
-    import threading
-
     from tqdm import tqdm
 
     tqdm.set_lock(threading.RLock())
