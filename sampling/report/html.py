@@ -79,8 +79,8 @@ def filters_section(report: dict, pictures: dict) -> list[str]:
     """Per filter: image, |error| (log scale), signed difference, λ, texels and probes, each with its colour bar."""
     w, h = report["settings"]["width"], report["settings"]["height"]
     z = display_zoom(w)
-    s = pictures["scales"]
-    bars = {k: colour_bar(s[k], w * z) for k in ("error", "signed", "lod", "texels", "probes")}
+    maps = (("error", "|error| against the box truth"), ("signed", "signed difference from the box truth"),
+            ("lod", "λ map"), ("texels", "texels read per pixel"), ("probes", "probes per pixel"))
     out = [
         "<section id='filters'><h2>Every filter: image and maps</h2><p>All maps of a kind share one colour scale, "
         "stated under each. |error| is on a log scale from the truth's median standard error up; the signed "
@@ -96,13 +96,8 @@ def filters_section(report: dict, pictures: dict) -> list[str]:
             f"(<a href='#family-{esc(fam)}'>{esc(fam)} family</a>): {ms(r['time_s'])}, RMSE {num(r['rmse'], 3)} "
             f"(box), {num(r.get('rmse_gaussian'), 3)} (Gaussian), {num(r['texels_per_pixel'], 3)} texels/px</p>"
         )
-        out.append("<div class='grid'>")
-        out.append(figure(p["image"], w * z, h * z, "image"))
-        out.append(figure(p["error"], w * z, h * z, "|error| against the box truth", bars["error"]))
-        out.append(figure(p["signed"], w * z, h * z, "signed difference from the box truth", bars["signed"]))
-        out.append(figure(p["lod"], w * z, h * z, "λ map", bars["lod"]))
-        out.append(figure(p["texels"], w * z, h * z, "texels read per pixel", bars["texels"]))
-        out.append(figure(p["probes"], w * z, h * z, "probes per pixel", bars["probes"]))
+        out += ["<div class='grid'>", figure(p["image"], w * z, h * z, "image")]
+        out += [figure(p[k], w * z, h * z, text, colour_bar(pictures["scales"][k], w * z)) for k, text in maps]
         out.append("</div>")
     out.append("</section>")
     return out

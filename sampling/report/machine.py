@@ -11,33 +11,31 @@ import platform
 from sampling._launch import cpu_threads
 
 
-def cpu_model() -> str:
-    """The CPU's model name (``/proc/cpuinfo`` on Linux, else what ``platform`` knows)."""
+def _cpuinfo() -> list[tuple[str, str]]:
+    """The (key, value) lines of ``/proc/cpuinfo``, stripped; empty where there is none."""
     try:
         with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as f:
-            for line in f:
-                key, _, value = line.partition(":")
-                if key.strip() in ("model name", "Hardware", "cpu model") and value.strip():
-                    return value.strip()
+            return [(key.strip(), value.strip()) for key, _, value in (line.partition(":") for line in f)]
     except OSError:
-        pass
+        return []
+
+
+def cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo`` on Linux, else what ``platform`` knows)."""
+    for key, value in _cpuinfo():
+        if key in ("model name", "Hardware", "cpu model") and value:
+            return value
     return platform.processor() or platform.machine() or "unknown"
 
 
 def physical_cores() -> int | None:
     """Distinct (package, core) pairs in ``/proc/cpuinfo``; None where it does not say."""
     pairs, package = set(), None
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as f:
-            for line in f:
-                key, _, value = line.partition(":")
-                key = key.strip()
-                if key == "physical id":
-                    package = value.strip()
-                elif key == "core id":
-                    pairs.add((package, value.strip()))
-    except OSError:
-        return None
+    for key, value in _cpuinfo():
+        if key == "physical id":
+            package = value
+        elif key == "core id":
+            pairs.add((package, value))
     return len(pairs) or None
 
 

@@ -21,27 +21,32 @@ SOURCE_MARKERS = {"exact": "o", "coarse": "v", "fine": "s", "cone": "^", "cone_a
 """The marker of each LOD source (colours are the filter families)."""
 
 
+def _groups(rows: Sequence[dict], ok: list[int], colours: dict):
+    """(indices, colour, marker, legend label) of the rows ``ok`` per filter family and LOD source."""
+    sources = list(dict.fromkeys(rows[i].get("derivatives", "exact") for i in ok))
+    for (fam, colour), source in ((fc, s) for fc in colours.items() for s in sources):
+        idx = [i for i in ok if rows[i]["family"] == fam and rows[i].get("derivatives", "exact") == source]
+        if idx:
+            yield idx, colour, SOURCE_MARKERS.get(source, "o"), fam if source == "exact" else f"{fam}, LOD: {source}"
+
+
 def _panel(
     ax, rows: Sequence[dict], error_key: str, front: Sequence[int], title: str, colours: dict, time_kind: str
 ) -> None:
     t = [timing_of(r, error_key) for r in rows]
     ok = [i for i, x in enumerate(t) if x.error == x.error and x.error > 0 and x.median > 0]
-    sources = list(dict.fromkeys(rows[i].get("derivatives", "exact") for i in ok))
-    for (fam, colour), source in ((fc, s) for fc in colours.items() for s in sources):
-        idx = [i for i in ok if rows[i]["family"] == fam and rows[i].get("derivatives", "exact") == source]
-        if not idx:
-            continue
+    for idx, colour, marker, label in _groups(rows, ok, colours):
         ax.errorbar(
             [t[i].median * 1e3 for i in idx],
             [t[i].error for i in idx],
             xerr=[[(t[i].median - t[i].q1) * 1e3 for i in idx], [(t[i].q3 - t[i].median) * 1e3 for i in idx]],
-            fmt=SOURCE_MARKERS.get(source, "o"),
+            fmt=marker,
             ms=5,
             color=colour,
             ecolor=colour,
             elinewidth=1,
             capsize=2,
-            label=fam if source == "exact" else f"{fam}, LOD: {source}",
+            label=label,
             zorder=3,
         )
     shown = [i for i in front if i in ok]
@@ -131,13 +136,9 @@ def traffic_error_plot(path: str, rows: Sequence[dict], model: str) -> tuple[int
 
     def panel(ax, colours: dict) -> None:
         ok = [i for i, r in enumerate(rows) if r.get("dram_bytes_per_pixel") and r.get("rmse", 0) > 0]
-        sources = list(dict.fromkeys(rows[i].get("derivatives", "exact") for i in ok))
-        for (fam, colour), source in ((fc, s) for fc in colours.items() for s in sources):
-            idx = [i for i in ok if rows[i]["family"] == fam and rows[i].get("derivatives", "exact") == source]
-            if idx:
-                ax.plot([rows[i]["dram_bytes_per_pixel"] for i in idx], [rows[i]["rmse"] for i in idx],
-                        SOURCE_MARKERS.get(source, "o"), ms=5, color=colour, zorder=3,
-                        label=fam if source == "exact" else f"{fam}, LOD: {source}")  # fmt: skip
+        for idx, colour, marker, label in _groups(rows, ok, colours):
+            ax.plot([rows[i]["dram_bytes_per_pixel"] for i in idx], [rows[i]["rmse"] for i in idx], marker, ms=5,
+                    color=colour, zorder=3, label=label)  # fmt: skip
         _label_points(ax, [rows[i]["dram_bytes_per_pixel"] for i in ok], [rows[i]["rmse"] for i in ok],
                       [rows[i]["name"] for i in ok], f"DRAM bytes per pixel, all texture lookups (log)\n{model}",
                       "memory traffic against RMSE: ground truth with the box pixel filter")  # fmt: skip

@@ -144,8 +144,7 @@ def stochastic_study(configs, runs, batches, truths, *, spp: tuple[int, ...] = S
                 std = float(np.sqrt(var.mean()))
                 rows.append({
                     "filter": config.name, "deterministic": det_name, "noise": noise, "spp": k, "seeds": seeds,
-                    "rmse": float(np.sqrt(np.mean((shown - tv) ** 2))),
-                    "rmse_gaussian": float(np.sqrt(np.mean((shown - tg) ** 2))),
+                    "rmse": metrics.rmse(shown, tv), "rmse_gaussian": metrics.rmse(shown, tg),
                     "deterministic_rmse": det_rmse[0], "deterministic_rmse_gaussian": det_rmse[1],
                     "bias": float(np.sqrt(np.mean((stack.mean(axis=0)[displayable] - det[displayable]) ** 2))),
                     "bias_floor": std / math.sqrt(seeds), "std": std,
@@ -163,6 +162,8 @@ def study_plot(rows: list[dict], path: str) -> None:
     from matplotlib.figure import Figure
 
     filters = list(dict.fromkeys(r["filter"] for r in rows))
+    series = {(f, noise): [r for r in rows if r["filter"] == f and r["noise"] == noise]
+              for f in filters for noise in NOISES}
     colours = {f: colormaps["tab10"](k % 10) for k, f in enumerate(filters)}
     style = {"white": "-", "blue": "--"}
     fig = Figure(figsize=(PLOT_SIZE[0] / 100, PLOT_SIZE[1] / 100), dpi=100)
@@ -172,7 +173,7 @@ def study_plot(rows: list[dict], path: str) -> None:
     for ax, (key, det_key, title) in zip(axes[:2], panels, strict=True):
         for f in filters:
             for noise in NOISES:
-                sel = [r for r in rows if r["filter"] == f and r["noise"] == noise]
+                sel = series[f, noise]
                 ax.plot([r["spp"] for r in sel], [r[key] for r in sel], style[noise], marker="o", ms=3,
                         color=colours[f], label=f"{f}, {noise}")  # fmt: skip
             first = next(r for r in rows if r["filter"] == f)
@@ -182,11 +183,11 @@ def study_plot(rows: list[dict], path: str) -> None:
     ax = axes[2]
     for f in filters:
         for noise in NOISES:
-            sel = [r for r in rows if r["filter"] == f and r["noise"] == noise]
+            sel = series[f, noise]
             x = [r["spp"] for r in sel]
             ax.plot(x, [r["std"] for r in sel], style[noise], marker="o", ms=3, color=colours[f])
             ax.plot(x, [r["bias"] for r in sel], style[noise], marker="x", ms=4, lw=0.8, color=colours[f], alpha=0.6)
-    sel = [r for r in rows if r["filter"] == filters[0] and r["noise"] == "white"]
+    sel = series[filters[0], "white"]
     ax.plot([r["spp"] for r in sel], [sel[0]["std"] / math.sqrt(r["spp"]) for r in sel], color="grey", lw=0.8,
             ls="-.", label="1/sqrt(spp)")  # fmt: skip
     # The colours and dashes are the left panel's; here only the markers need a key.

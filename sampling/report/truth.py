@@ -229,6 +229,8 @@ def _run_fused(base, packed, settings: TruthSettings, device, say) -> tuple[Scen
             for done, future in enumerate(as_completed(futures), 1):
                 future.result()
                 say(span[0] + (span[1] - span[0]) * done / len(futures))
+        for k in pad:
+            from_warp(w_pad[k], pad[k])
 
     def combine() -> None:
         inputs = [vw, w, n_pix, w_pad["strata"], *w_slots.values(), *w_real.values()]
@@ -237,12 +239,10 @@ def _run_fused(base, packed, settings: TruthSettings, device, say) -> tuple[Scen
             from_warp(w_real[k], real[k])
 
     sample(np.arange(n_pad), settings.seed, (0.0, 0.9))
-    for k in pad:
-        from_warp(w_pad[k], pad[k])
     combine()
     # Gaussian refinement: a pixel whose Gaussian misses the target gets its 3x3 neighbourhood
     # (whose samples it weights) resampled with twice the strata, until it converges or hits the cap.
-    strata = pad["strata"].reshape(vh, vw)
+    strata = pad["strata"].reshape(vh, vw)  # a view: each sample() reads the strata back into it
     for round_ in range(1, GAUSSIAN_ROUNDS + 1):
         bad = (real["gauss_se"] > settings.stderr_target).reshape(h, w)
         grow = np.zeros((vh, vw), bool)
@@ -257,9 +257,6 @@ def _run_fused(base, packed, settings: TruthSettings, device, say) -> tuple[Scen
             w_start.assign(n_start)
         span = (0.9 + 0.1 * (round_ - 1) / GAUSSIAN_ROUNDS, 0.9 + 0.1 * round_ / GAUSSIAN_ROUNDS)
         sample(np.flatnonzero(grow.reshape(-1)), settings.seed + 7919 * round_, span)
-        for k in pad:
-            from_warp(w_pad[k], pad[k])
-        strata = pad["strata"].reshape(vh, vw)
         combine()
     say(1.0)
     seconds = time.perf_counter() - t0
@@ -268,7 +265,7 @@ def _run_fused(base, packed, settings: TruthSettings, device, say) -> tuple[Scen
     traced = pad["traced"].reshape(vh, vw)
     box_ok = pad["converged"].reshape(vh, vw)[inner].astype(bool)
     gauss_ok = (real["gauss_se"] <= settings.stderr_target).reshape(h, w)
-    n_kept = strata[inner]
+    strata_kept = np.repeat(strata[inner][..., None], 2, axis=-1)
     common = {
         "samples_per_pixel": float(traced[inner].mean()),
         "samples_map": traced[inner].copy(),
@@ -279,13 +276,9 @@ def _run_fused(base, packed, settings: TruthSettings, device, say) -> tuple[Scen
         "one_pass": True,
     }
     box = Reference(
-        pad["box"].reshape(vh, vw, 3)[inner].copy(), pad["box_se"].reshape(vh, vw)[inner].copy(),
-        np.repeat(n_kept[..., None], 2, axis=-1), box_ok,
-    )  # fmt: skip
-    gauss = Reference(
-        real["gauss"].reshape(h, w, 3), real["gauss_se"].reshape(h, w), np.repeat(n_kept[..., None], 2, axis=-1),
-        gauss_ok,
-    )  # fmt: skip
+        pad["box"].reshape(vh, vw, 3)[inner].copy(), pad["box_se"].reshape(vh, vw)[inner].copy(), strata_kept, box_ok
+    )
+    gauss = Reference(real["gauss"].reshape(h, w, 3), real["gauss_se"].reshape(h, w), strata_kept.copy(), gauss_ok)
     return (
         SceneTruth(box, "box", capped=int((~box_ok).sum()), early_share=float(box_ok.mean()), **common),
         SceneTruth(gauss, "gaussian", capped=int((~gauss_ok).sum()), early_share=float(gauss_ok.mean()), **common),

@@ -1,7 +1,7 @@
 """Write a comparison to a folder: PNGs, results.json, index.html and the time-vs-error plot.
 
-Fields that older comparisons lack (timing quartiles, the truth's sample counts, warnings, the
-command line) are read with defaults, so a report is always written; the page says what it lacks.
+A comparison made without its command line (a library call) gets one rebuilt from its settings,
+and the page says it was rebuilt.
 """
 
 from __future__ import annotations
@@ -86,45 +86,33 @@ def map_scales(cmp: Comparison, signed: list[np.ndarray]) -> dict[str, Scale]:
 def truth_details(cmp: Comparison) -> dict:
     """The truth's numbers for results.json: samples, time, rate, target, cache, early stops."""
     t, ref = cmp.truth, cmp.truth.reference
-    h, w = ref.stderr.shape
     hit = cmp.base.rays.prim_id >= 0
-    samples = getattr(t, "samples", None)
-    if samples is None:
-        samples = int(round(t.samples_per_pixel * h * w))
-    seconds = getattr(t, "seconds", None)
-    if seconds is None:
-        seconds = cmp.settings.get("truth_seconds")
-    cap = getattr(t, "samples_cap", None)
     out = {
         "pixel_filter": t.pixel_filter,
-        "samples": int(samples),
-        "samples_per_pixel": round(float(samples) / (h * w), 1),
-        "seconds": seconds,
-        "samples_per_second": float(samples) / seconds if seconds else None,
-        "stderr_target": getattr(t, "stderr_target", None),
+        "samples": t.samples,
+        "samples_per_pixel": round(t.samples / ref.stderr.size, 1),
+        "seconds": t.seconds,
+        "samples_per_second": t.samples / t.seconds if t.seconds else None,
+        "stderr_target": t.stderr_target,
         "stderr_max": float(ref.stderr.max()),
         "stderr_mean": float(ref.stderr.mean()),
         "stderr_median": float(np.median(ref.stderr[hit] if hit.any() else ref.stderr)),
         "pixels_at_strata_cap": t.capped,
-        "early_share": getattr(t, "early_share", None),
-        "samples_cap": int(cap) if cap is not None else None,
-        "cached": getattr(t, "cached", None),
-        "one_pass": bool(getattr(t, "one_pass", False)),
+        "early_share": t.early_share,
+        "samples_cap": t.samples_cap,
+        "cached": t.cached,
+        "one_pass": t.one_pass,
     }
     g = cmp.truth_gaussian
     if g is not None:
         out["gaussian"] = {
             "stderr_max": float(g.reference.stderr.max()),
             "stderr_mean": float(g.reference.stderr.mean()),
-            "early_share": getattr(g, "early_share", None),
-            "cached": getattr(g, "cached", None),
+            "early_share": g.early_share,
+            "cached": g.cached,
         }
-        if not out["one_pass"]:  # one pass: the box truth's samples are the Gaussian's too
-            out["gaussian"].update({
-                "samples": int(getattr(g, "samples", None) or round(g.samples_per_pixel * h * w)),
-                "seconds": getattr(g, "seconds", None),
-                "samples_cap": getattr(g, "samples_cap", None),
-            })  # fmt: skip
+        if not t.one_pass:  # one pass: the box truth's samples are the Gaussian's too
+            out["gaussian"].update(samples=g.samples, seconds=g.seconds, samples_cap=g.samples_cap)
         out["gaussian_stderr_max"] = out["gaussian"]["stderr_max"]
     return out
 
@@ -144,18 +132,16 @@ def skipped_with_truth(cmp: Comparison, truth: dict) -> dict[str, str]:
 
 def command_line(cmp: Comparison) -> tuple[str, bool]:
     """The command that ran (``cmp.command``) or one rebuilt from the settings; True if rebuilt."""
-    given = getattr(cmp, "command", None)
-    if given:
-        return str(given), False
+    if cmp.command:
+        return cmp.command, False
     from sampling.report.configs import available_configs
 
     s = cmp.settings
     names = [r.config.name for r in cmp.runs]
     filters = "all" if names == [c.name for c in available_configs()] else ",".join(names)
     parts = ["texsim", "compare", "--scene", cmp.scene_name, "--size", f"{s['width']}x{s['height']}"]
-    parts += ["--filters", filters, "--repeats", str(s.get("repeats", 3)), "--device", cmp.device]
-    if "truth_max_strata" in s:
-        parts += ["--truth-strata", str(s["truth_max_strata"])]
+    parts += ["--filters", filters, "--repeats", str(s["repeats"]), "--device", cmp.device]
+    parts += ["--truth-strata", str(s["truth_max_strata"])]
     return " ".join(parts), True
 
 
@@ -167,24 +153,19 @@ def _summary_pick(rows: list[dict], key: str) -> dict | None:
     return {"name": rows[i]["name"], "best": best["name"], "tolerance": GOOD_ENOUGH}
 
 
-MAPS = ("image", "error", "signed", "lod", "texels", "probes")
-
-
 def filter_images(r, diff: np.ndarray, scales: dict[str, Scale], crops: list, crop_scale: int) -> dict:
-    """One filter's pictures, by file stem: image, maps on the shared scales, crops."""
-    name = r.config.name
+    """One filter's pictures by kind: image, the maps on the shared scales, crop0, crop1, ..."""
     rgb = images.to_srgb8(r.image)
     worked = r.texels > 0
     out = {
-        name: rgb,
-        f"{name}_error": images.false_colour(r.error_map, scales["error"]),
-        f"{name}_signed": images.false_colour(diff, scales["signed"]),
-        f"{name}_lod": images.false_colour(r.lod, scales["lod"], mask=np.isfinite(r.lod)),
-        f"{name}_texels": images.false_colour(r.texels, scales["texels"], mask=worked),
-        f"{name}_probes": images.false_colour(r.probes, scales["probes"], mask=worked),
+        "image": rgb,
+        "error": images.false_colour(r.error_map, scales["error"]),
+        "signed": images.false_colour(diff, scales["signed"]),
+        "lod": images.false_colour(r.lod, scales["lod"], mask=np.isfinite(r.lod)),
+        "texels": images.false_colour(r.texels, scales["texels"], mask=worked),
+        "probes": images.false_colour(r.probes, scales["probes"], mask=worked),
     }
-    for k, c in enumerate(crops):
-        out[f"{name}_crop{k}"] = images.zoom(rgb, c.box, crop_scale)
+    out.update({f"crop{k}": images.zoom(rgb, c.box, crop_scale) for k, c in enumerate(crops)})
     return out
 
 
@@ -199,7 +180,7 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
         return f"images/{name}.png"
 
     rows = [r.numbers for r in cmp.runs]
-    time_kind = cmp.settings.get("timing", {}).get("time_kind", "time")
+    time_kind = cmp.settings["timing"]["time_kind"]
     fronts = {"rmse": front_of_rows(rows, "rmse"), "rmse_gaussian": front_of_rows(rows, "rmse_gaussian")}
 
     def draw_plots() -> list:
@@ -238,7 +219,7 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
     stderr_top = _decade_above(float(np.percentile(truth.stderr, 99.9)))
     scales["stderr"] = Scale("viridis", stderr_top * 1e-3, stderr_top, True, "standard error of the truth (linear)")
     pictures["truth_stderr"] = put("truth_stderr", images.false_colour(truth.stderr, scales["stderr"]))
-    samples_map = getattr(cmp.truth, "samples_map", None)
+    samples_map = cmp.truth.samples_map
     if samples_map is not None:
         scales["samples"] = Scale("magma", 1.0, float(max(int(np.max(samples_map)), 10)), True, "sub-samples/pixel")
         pictures["truth_samples"] = put("truth_samples", images.false_colour(samples_map, scales["samples"]))
@@ -252,20 +233,19 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
 
     images.write_pngs(jobs)
 
-    def one_filter(run_and_diff) -> dict:
+    def one_filter(r, diff: np.ndarray) -> dict:
         # colouring and PNG encoding of one filter, on a worker: NumPy and zlib release the GIL
-        r, diff = run_and_diff
-        files = filter_images(r, diff, scales, crops, crop_scale)
-        for stem, rgb8 in files.items():
+        name, paths = r.config.name, {}
+        for kind, rgb8 in filter_images(r, diff, scales, crops, crop_scale).items():
+            stem = name if kind == "image" else f"{name}_{kind}"
             images.write_png(os.path.join(img_dir, f"{stem}.png"), rgb8)
-        return {stem: f"images/{stem}.png" for stem in files}
+            paths[kind] = f"images/{stem}.png"
+        paths["crops"] = [paths.pop(f"crop{k}") for k in range(len(crops))]
+        return paths
 
     with ThreadPoolExecutor(max_workers=cpu_threads()) as pool:
-        written = list(pool.map(one_filter, zip(cmp.runs, signed, strict=True)))
-    for r, files in zip(cmp.runs, written, strict=True):
-        name = r.config.name
-        pictures[name] = {k: files[name if k == "image" else f"{name}_{k}"] for k in MAPS}
-        pictures[name]["crops"] = [files[f"{name}_crop{k}"] for k in range(len(crops))]
+        for r, paths in zip(cmp.runs, pool.map(one_filter, cmp.runs, signed), strict=True):
+            pictures[r.config.name] = paths
 
     pictures["plots"] = plotted.result()
     plotter.shutdown()
@@ -282,7 +262,7 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
         "settings": cmp.settings,
         "scene_description": describe_scene(scene),
         "truth": truth_info,
-        "warnings": list(getattr(cmp, "warnings", None) or []),
+        "warnings": cmp.warnings,
         "skipped": skipped_with_truth(cmp, truth_info),
         "crops": [
             {"label": c.label, "x0": c.x0, "y0": c.y0, "x1": c.x1, "y1": c.y1, "zoom": crop_scale} for c in crops
