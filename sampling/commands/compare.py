@@ -106,11 +106,11 @@ def prepare(args: argparse.Namespace):
         raise UsageError(f"--truth-strata: must be >= 16, got {args.truth_strata}")
 
     try:
-        args.cache_model = CacheModel.parse(getattr(args, "cache", None) or "32K")
+        args.cache_model = CacheModel.parse(args.cache or "32K")
     except ValueError as exc:
         raise UsageError(f"--cache: {str(exc).removeprefix('spec: ')}") from None
     try:
-        configs = with_lod_sources(select_configs(args.filters), parse_sources(getattr(args, "derivatives", None)))
+        configs = with_lod_sources(select_configs(args.filters), parse_sources(args.derivatives))
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     import warp as wp
@@ -223,7 +223,7 @@ def _compare(args: argparse.Namespace, scene, configs, folder) -> dict:
             truth_cache=args.truth_cache,
             progress=work,
             on_warning=lambda text: bar.write(f"warning: {text}", file=sys.stderr),
-            command=command_line(getattr(args, "argv", sys.argv[1:])),
+            command=command_line(args.argv),
             cache_model=args.cache_model,
         )
         work.start("report")

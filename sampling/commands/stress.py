@@ -9,6 +9,7 @@ import sys
 from sampling import stress
 from sampling._files import atomic_write_text, check_output_file
 from sampling._warp import init_warp
+from sampling.cli import UsageError
 
 FORMATS = ("markdown", "json")
 
@@ -30,14 +31,12 @@ def run(args: argparse.Namespace) -> int:
     groups = sorted({c.group for c in stress.stress_cases()})
     for g in args.group or ():
         if g not in groups:
-            print(f"texsim: error: --group: unknown group {g!r}; valid: {', '.join(groups)}", file=sys.stderr)
-            return 2
+            raise UsageError(f"--group: unknown group {g!r}; valid: {', '.join(groups)}")
     if args.out:
         try:  # the suite takes minutes: an unwritable --out must fail before it, not after
             check_output_file(args.out)
         except ValueError as exc:
-            print(f"texsim: error: --out: {exc}", file=sys.stderr)
-            return 2
+            raise UsageError(f"--out: {exc}") from None
     init_warp()
     results = stress.run_suite(groups=args.group)
     if fmt == "json":

@@ -80,35 +80,27 @@ def available_configs() -> list[FilterConfig]:
     configs = [FilterConfig(n, "gl", s, description=f"GL {s['min_filter'].upper()}") for n, s in GL_FILTERS.items()]
     configs += [FilterConfig(n, "bicubic", s, description=text) for n, (s, text) in CUBIC_FILTERS.items()]
     trilinear = GL_FILTERS["trilinear"]
-    for scheme in ("gl", "vulkan", "ellipse"):
-        for n in ANISO_DEGREES:
-            s = {**trilinear, "max_anisotropy": float(n), "anisotropy": scheme}
-            configs.append(
-                FilterConfig(f"aniso{n}-{scheme}", "aniso", s, description=f"{n}x anisotropic, {scheme} probes")
-            )
-    for name, (scheme, text) in APPROXIMATIONS.items():
-        s = {**trilinear, "max_anisotropy": 16.0, "anisotropy": scheme}
-        configs.append(FilterConfig(name, "approx", s, description=text))
-    configs.append(
+    configs += [
+        FilterConfig(f"aniso{n}-{scheme}", "aniso", {**trilinear, "max_anisotropy": float(n), "anisotropy": scheme},
+                     description=f"{n}x anisotropic, {scheme} probes")
+        for scheme in ("gl", "vulkan", "ellipse")
+        for n in ANISO_DEGREES
+    ]  # fmt: skip
+    configs += [
+        FilterConfig(name, "approx", {**trilinear, "max_anisotropy": 16.0, "anisotropy": scheme}, description=text)
+        for name, (scheme, text) in APPROXIMATIONS.items()
+    ]
+    configs += [
         FilterConfig("ewa", "ewa", {"min_filter": "ewa", "mag_filter": "linear", "max_anisotropy": 16.0},
-                     description="elliptical weighted average (Gaussian)")
-    )  # fmt: skip
-    configs.append(
-        FilterConfig("sat", "sat", {"min_filter": "sat", "mag_filter": "linear"}, description="summed-area table box")
-    )
+                     description="elliptical weighted average (Gaussian)"),
+        FilterConfig("sat", "sat", {"min_filter": "sat", "mag_filter": "linear"}, description="summed-area table box"),
+    ]  # fmt: skip
     for base in ("trilinear", "aniso16-gl"):
         c = next(c for c in configs if c.name == base)
         configs.append(replace(c, name=f"{base}-bc1", texel_format="bc1",
                                description=f"{c.description}, textures in BC1 (8 bytes per 4x4 texels)"))  # fmt: skip
-    configs.append(
-        FilterConfig(
-            "cube-clamped",
-            "cube",
-            trilinear,
-            seamless=False,
-            description="trilinear, cube map without seamless filtering",
-        )
-    )
+    configs.append(FilterConfig("cube-clamped", "cube", trilinear, seamless=False,
+                                description="trilinear, cube map without seamless filtering"))  # fmt: skip
     return configs + stochastic_configs() + profile_configs(trilinear)
 
 

@@ -27,9 +27,9 @@ from sampling.report.stochastic import study_section
 
 def crops_section(report: dict, pictures: dict) -> list[str]:
     """Every crop of the truth and of every filter, at the same place and zoom, with its pixel rectangle."""
-    crops, scale = pictures.get("crop_list", []), pictures.get("crop_scale", 1)
+    crops, scale = pictures["crop_list"], pictures["crop_scale"]
     w, h = report["settings"]["width"], report["settings"]["height"]
-    overview = int(min(max(640 // max(w, 1), 1), 4))  # large enough to find the outlines
+    overview = display_zoom(w, 640)  # large enough to find the outlines
     out = [
         "<section id='crops'><h2>Crops where filters differ</h2><p>Windows chosen from the images: the zone plate "
         "(where its filters disagree most), then the windows where the filters' images vary most from one another "
@@ -135,7 +135,7 @@ def _truth_lines(t: dict) -> list[str]:
 
 def setup_section(report: dict) -> list[str]:
     """The command line, the machine, the scene, the truth's details and the filter families explained."""
-    m, d = report["machine"], report.get("scene_description", {})
+    m, d = report["machine"], report["scene_description"]
     rebuilt = " (rebuilt from the settings: the run did not record its command line)" if report.get(
         "command_rebuilt") else ""  # fmt: skip
     out = [
@@ -147,19 +147,10 @@ def setup_section(report: dict) -> list[str]:
         f"<li>device: {esc(str(m['device_name']))}; {esc(str(m['os']))}</li>",
         "<li>versions: " + ", ".join(f"{esc(k)} {esc(str(v))}" for k, v in m.get("versions", {}).items()) + "</li>",
         "</ul><h3>Scene</h3>",
-        f"<p>{esc(d.get('summary', ''))}</p><ul><li>camera: {esc(d.get('camera', ''))}</li>"
-        f"<li>{esc(d.get('environment', ''))}</li></ul>",
-        _table(
-            d.get("primitives", []),
-            [
-                ("index", "#"),
-                ("kind", "primitive"),
-                ("geometry", "where, how big"),
-                ("material", "material"),
-                ("uv", "uv"),
-            ],
-        ),  # fmt: skip
-        _table(d.get("materials", []), [("name", "material"), ("kind", "kind"), ("what", "what it shows")]),
+        f"<p>{esc(d['summary'])}</p><ul><li>camera: {esc(d['camera'])}</li><li>{esc(d['environment'])}</li></ul>",
+        _table(d["primitives"], [("index", "#"), ("kind", "primitive"), ("geometry", "where, how big"),
+                                 ("material", "material"), ("uv", "uv")]),
+        _table(d["materials"], [("name", "material"), ("kind", "kind"), ("what", "what it shows")]),
         "<h3>Ground truth</h3><ul>" + "".join(f"<li>{esc(x)}</li>" for x in _truth_lines(report["truth"])) + "</ul>",
         "<h3>The filters</h3><p>One paragraph per family; the formulas are in texsim's documentation at the "
         "path given (relative to the repository).</p>",
@@ -179,7 +170,7 @@ def setup_section(report: dict) -> list[str]:
 
 def caveats_section(report: dict) -> list[str]:
     """Every warning the run printed, and what the page itself could not show."""
-    warnings = list(report.get("warnings") or [])
+    warnings = list(report["warnings"])
     if report["results"] and "time_s_q1" not in report["results"][0]:
         warnings.append("no timing quartiles recorded: the Pareto front used median times without spread")
     out = ["<section id='caveats'><h2>Caveats</h2>"]
@@ -194,7 +185,7 @@ def caveats_section(report: dict) -> list[str]:
 def skipped_section(report: dict) -> list[str]:
     """What the run did not have to do, with counts."""
     out = ["<section id='skipped'><h2>Work skipped</h2><p>What this scene did not need, so texsim did not do it.</p>"]
-    items = report.get("skipped", {})
+    items = report["skipped"]
     out.append("<ul class='note'>" + "".join(f"<li><b>{esc(k)}</b>: {esc(str(v))}</li>" for k, v in items.items()))
     out.append("</ul></section>")
     return out
@@ -223,7 +214,7 @@ def write_index(path: str, report: dict, pictures: dict) -> None:
     parts += summary(report)
     head = len(parts)
     parts += viewer(report, pictures, w, h)
-    time_kind = esc(report.get("settings", {}).get("timing", {}).get("time_kind", "time"))
+    time_kind = esc(s["timing"]["time_kind"])
     parts.append(
         "<section id='plot'><h2>Time against error</h2><p>Against the box truth and against the Gaussian truth "
         f"(EWA's own weight). Median texture {time_kind} per frame, bars q1–q3 of the interleaved repeats; "
@@ -232,7 +223,7 @@ def write_index(path: str, report: dict, pictures: dict) -> None:
         "frame's texture and cube-map lookups (docs/cost.md; a configuration with an untraced lookup is left out)."
         "</p><div class='grid'>"
     )
-    for src, (pw, ph), caption in pictures.get("plots", []):
+    for src, (pw, ph), caption in pictures["plots"]:
         parts.append(figure(src, pw, ph, caption))
     parts.append("</div></section>")
     parts += results_table(report)

@@ -35,9 +35,9 @@ def write_png(path: str, rgb8: np.ndarray) -> None:
     )
 
 
-def write_pngs(jobs: Iterable[tuple[str, np.ndarray]], threads: int | None = None) -> None:
+def write_pngs(jobs: Iterable[tuple[str, np.ndarray]]) -> None:
     """Write every (path, image) of ``jobs`` on a thread pool; the first error is raised."""
-    with ThreadPoolExecutor(max_workers=threads or cpu_threads()) as pool:
+    with ThreadPoolExecutor(max_workers=cpu_threads()) as pool:
         for f in [pool.submit(write_png, p, img) for p, img in jobs]:
             f.result()
 

@@ -90,7 +90,7 @@ def lod_sources_section(report: dict, pictures: dict) -> list[str]:
     if not stats or not shown:
         return []
     w, h = report["settings"]["width"], report["settings"]["height"]
-    what = (report["settings"].get("lod_sources") or {}).get("lambda", "λ")
+    what = report["settings"]["lod_sources"]["lambda"]
     z = display_zoom(w)
     out = [
         "<section id='lod-sources'><h2>LOD sources</h2><p>Each LOD source renders the same rays with its own "

@@ -26,18 +26,16 @@ def display_range(image: np.ndarray) -> np.ndarray:
     return np.clip(np.asarray(image, np.float64), 0.0, 1.0)
 
 
-def rmse(image: np.ndarray, truth: np.ndarray, mask: np.ndarray | None = None) -> float:
-    """Root-mean-square error over the pixels in ``mask`` (all by default), linear."""
+def rmse(image: np.ndarray, truth: np.ndarray) -> float:
+    """Root-mean-square error over every pixel and channel, linear."""
     d = np.asarray(image, np.float64) - np.asarray(truth, np.float64)
-    if mask is not None:
-        d = d[mask]
     return float(np.sqrt(np.mean(d * d))) if d.size else 0.0
 
 
-def psnr(image: np.ndarray, truth: np.ndarray, mask: np.ndarray | None = None, peak: float = 1.0) -> float:
+def psnr(image: np.ndarray, truth: np.ndarray) -> float:
     """Peak signal-to-noise ratio in dB (peak 1.0, linear); inf for identical images."""
-    e = rmse(image, truth, mask)
-    return math.inf if e == 0.0 else 20.0 * math.log10(peak / e)
+    e = rmse(image, truth)
+    return math.inf if e == 0.0 else 20.0 * math.log10(1.0 / e)
 
 
 def ssim(image: np.ndarray, truth: np.ndarray) -> float:
@@ -170,7 +168,6 @@ class ScoreWorkers:
 
 
 def _warm_up() -> None:
-
     thread_only_progress_lock()
     import flip_evaluator  # noqa: F401
     import skimage.metrics  # noqa: F401

@@ -43,10 +43,7 @@ class WorkProgress:
         stage = self._stages.get(name)
         if stage is not None and stage.actual_s is not None:
             raise ValueError(f"plan: stage {name!r} has already finished")
-        if stage is None:
-            self._stages[name] = _Stage(name, max(0.0, float(estimate_s)))
-        else:
-            stage.estimate_s = max(0.0, float(estimate_s))
+        self._stages.setdefault(name, _Stage(name, 0.0)).estimate_s = max(0.0, float(estimate_s))
         self._notify()
 
     def start(self, name: str) -> None:

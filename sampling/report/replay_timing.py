@@ -14,7 +14,7 @@ from typing import Any
 from sampling.report.configs import FilterConfig
 from sampling.report.progress import WorkProgress
 from sampling.report.replay import LookupBatch
-from sampling.report.timing import Spread, interleaved, spread
+from sampling.report.timing import interleaved, spread
 
 
 def time_replays(
@@ -73,21 +73,17 @@ def time_replays(
         total = spread([sum(round_) for round_ in zip(*cpu[mine], strict=True)])
         wall_total = spread([sum(round_) for round_ in zip(*wall[mine], strict=True)])
         overhead = spread(cpu[(c + 1) * per_config - 1]).median
-        by_material = {b.name: spread(t).median for b, t in zip(first, cpu[mine], strict=True)}
-        numbers = _timing_numbers(total, overhead, lookups, by_material)
-        numbers.update(wall_s=wall_total.median, wall_s_q1=wall_total.q1, wall_s_q3=wall_total.q3)
-        out.append(numbers)
+        out.append({
+            "time_s": total.median,
+            "time_s_min": total.min,
+            "time_s_q1": total.q1,
+            "time_s_q3": total.q3,
+            "overhead_s": overhead,
+            "ns_per_pixel": max(0.0, total.median - overhead) / max(lookups, 1) * 1e9,
+            "lookups": lookups,
+            "time_s_by_material": {b.name: spread(t).median for b, t in zip(first, cpu[mine], strict=True)},
+            "wall_s": wall_total.median,
+            "wall_s_q1": wall_total.q1,
+            "wall_s_q3": wall_total.q3,
+        })
     return out
-
-
-def _timing_numbers(total: Spread, overhead: float, lookups: int, by_material: dict[str, float]) -> dict[str, Any]:
-    return {
-        "time_s": total.median,
-        "time_s_min": total.min,
-        "time_s_q1": total.q1,
-        "time_s_q3": total.q3,
-        "overhead_s": overhead,
-        "ns_per_pixel": max(0.0, total.median - overhead) / max(lookups, 1) * 1e9,
-        "lookups": lookups,
-        "time_s_by_material": by_material,
-    }

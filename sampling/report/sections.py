@@ -29,18 +29,9 @@ def ms(seconds) -> str:
     return "–" if seconds is None else f"{seconds * 1e3:.3g} ms"
 
 
-def display_zoom(width: int) -> int:
-    """Integer zoom of the full images: 1 at 320 px and wider, up to 4 for tiny test images."""
-    return int(min(max(320 // max(width, 1), 1), 4))
-
-
-def img_tag(src: str, w: int, h: int, alt: str, img_id: str = "") -> str:
-    """An image shown at ``w`` x ``h`` (its natural size or a whole multiple), a link to the file itself."""
-    ident = f' id="{img_id}"' if img_id else ""
-    return (
-        f'<a class="full" href="{esc(src)}" title="open at full size"><img{ident} src="{esc(src)}" '
-        f'width="{w}" height="{h}" alt="{esc(alt)}"></a>'
-    )
+def display_zoom(width: int, shown: int = 320) -> int:
+    """Integer zoom of ``width``-pixel images: 1 at ``shown`` px and wider, up to 4 for tiny test images."""
+    return int(min(max(shown // max(width, 1), 1), 4))
 
 
 def colour_bar(scale, width: int) -> str:
@@ -61,10 +52,14 @@ def colour_bar(scale, width: int) -> str:
 
 
 def figure(src: str, w: int, h: int, caption: str, bar: str = "") -> str:
-    """An image in a horizontally scrolling box, its colour bar (HTML) and a caption."""
+    """An image in a horizontally scrolling box, its colour bar (HTML) and a caption.
+
+    The image is shown at ``w`` x ``h`` (its natural size or a whole multiple) and links to the file itself.
+    """
     return (
-        f"<figure><div class='scroll'>{img_tag(src, w, h, caption)}</div>{bar}"
-        f"<figcaption>{esc(caption)}</figcaption></figure>"
+        "<figure><div class='scroll'>"
+        f'<a class="full" href="{esc(src)}" title="open at full size"><img src="{esc(src)}" width="{w}" height="{h}" '
+        f'alt="{esc(caption)}"></a></div>{bar}<figcaption>{esc(caption)}</figcaption></figure>'
     )
 
 
@@ -79,22 +74,21 @@ def _front_words(report: dict, key: str, names: list[str]) -> str:
 def summary(report: dict) -> list[str]:
     """The summary: the scene, size, the Pareto fronts and the cheapest filter within X % of the best."""
     s, rows = report["settings"], {r["name"]: r for r in report["results"]}
-    desc = report.get("scene_description", {})
-    out = [f"<section id='summary'><h2>Summary</h2><p><b>Scene</b> {esc(desc.get('summary', report['scene']))}</p>"]
+    out = [f"<section id='summary'><h2>Summary</h2><p><b>Scene</b> {esc(report['scene_description']['summary'])}</p>"]
     out.append(
         f"<p><b>Run</b>: {s['width']}x{s['height']} pixels, {len(rows)} filter configurations, median of "
-        f"{s.get('repeats', '?')} timed repeats each, on {esc(report['machine']['cpu'])} "
+        f"{s['repeats']} timed repeats each, on {esc(report['machine']['cpu'])} "
         f"({report['machine']['texsim_threads']} threads). Errors are RMSE of linear values clamped to [0, 1].</p>"
     )
     out.append("<p><b>Pareto front</b> (no other filter is at least as accurate <i>and</i> faster beyond both "
                "timing spreads), ordered by time, with RMSE:</p><ul>")  # fmt: skip
     out.append(f"<li>against the box truth: {_front_words(report, 'rmse', report['pareto_front'])}</li>")
-    gauss = report.get("pareto_front_gaussian")
+    gauss = report["pareto_front_gaussian"]
     if gauss:
         out.append(f"<li>against the Gaussian truth: {_front_words(report, 'rmse_gaussian', gauss)}</li>")
     out.append("</ul>")
     for label, key, pick in (("box", "rmse", "box"), ("Gaussian", "rmse_gaussian", "gaussian")):
-        g = (report.get("good_enough") or {}).get(pick)
+        g = report["good_enough"][pick]
         if not g:
             continue
         r, b = rows[g["name"]], rows[g["best"]]
@@ -103,7 +97,7 @@ def summary(report: dict) -> list[str]:
             f"<a href='#f-{esc(r['name'])}'>{esc(r['name'])}</a>, {ms(r['time_s'])}, RMSE {num(r[key], 3)}; "
             f"the most accurate is {esc(b['name'])}, {ms(b['time_s'])}, RMSE {num(b[key], 3)}.</p>"
         )
-    n_warn = len(report.get("warnings") or [])
+    n_warn = len(report["warnings"])
     if n_warn:
         out.append(f"<p class='warn'>{n_warn} caveat(s) about this run: see <a href='#caveats'>Caveats</a>.</p>")
     out.append("</section>")
@@ -126,7 +120,7 @@ def viewer(report: dict, pictures: dict, w: int, h: int) -> list[str]:
     if "truth_gaussian" in pictures:
         choices.append(("truth (Gaussian)", pictures["truth_gaussian"]))
     choices += [(r["name"], pictures[r["name"]]["image"]) for r in report["results"]]
-    second = 1 + ("truth_gaussian" in pictures) if len(choices) > 1 else 0
+    second = min(1 + ("truth_gaussian" in pictures), len(choices) - 1)
 
     def options(selected: int) -> str:
         return "".join(
@@ -134,14 +128,14 @@ def viewer(report: dict, pictures: dict, w: int, h: int) -> list[str]:
             for k, (n, src) in enumerate(choices)
         )
 
-    z0 = int(min(max(640 // max(w, 1), 1), 4))  # the viewer is for close looks: 2x at 320 px
+    z0 = display_zoom(w, 640)  # the viewer is for close looks: 2x at 320 px
     zooms = "".join(f"<option value='{z}'{' selected' if z == z0 else ''}>{z}x</option>" for z in (1, 2, 3, 4, 6, 8))
     return [
         "<section id='viewer'><h2>A/B viewer</h2><p>Compare any two images pixel for pixel (integer zoom, no "
         "smoothing). Slide: A left of the divider, B right. Flip: the button (or F) swaps them in place.</p>",
         "<div class='ab-controls'>",
         f"<label>A <select id='ab-a'>{options(0)}</select></label>",
-        f"<label>B <select id='ab-b'>{options(min(second, len(choices) - 1))}</select></label>",
+        f"<label>B <select id='ab-b'>{options(second)}</select></label>",
         "<label><input type='radio' name='ab-mode' value='slide' checked> slide</label>",
         "<label><input type='radio' name='ab-mode' value='flip'> flip</label>",
         "<label>divider <input type='range' id='ab-pos' min='0' max='100' value='50'></label>",
@@ -149,7 +143,7 @@ def viewer(report: dict, pictures: dict, w: int, h: int) -> list[str]:
         f"<label>zoom <select id='ab-zoom'>{zooms}</select></label></div>",
         f"<div class='scroll'><div class='ab-stage' id='ab-stage' data-w='{w}' data-h='{h}'>",
         f"<img class='ab-a' id='ab-img-a' src='{esc(choices[0][1])}' width='{w * z0}' height='{h * z0}' alt='A'>",
-        f"<img class='ab-b' id='ab-img-b' src='{esc(choices[min(second, len(choices) - 1)][1])}' "
+        f"<img class='ab-b' id='ab-img-b' src='{esc(choices[second][1])}' "
         f"width='{w * z0}' height='{h * z0}' alt='B'></div></div>",
         "<p id='ab-caption' class='sub'></p></section>",
     ]
@@ -201,11 +195,11 @@ def _cell(r: dict, key: str, fmt, fronts: tuple[set, set]) -> str:
 
 def results_table(report: dict) -> list[str]:
     """The sortable results table (click a heading; again to reverse)."""
-    fronts = (set(report["pareto_front"]), set(report.get("pareto_front_gaussian") or []))
+    fronts = (set(report["pareto_front"]), set(report["pareto_front_gaussian"]))
     heads = "".join(f"<th scope='col'>{esc(h)}</th>" for _, h, _ in COLUMNS)
     out = [
         "<section id='results'><h2>Results table</h2><p>Click a heading to sort (again to reverse). Times: texture "
-        f"work per frame, {esc(report.get('settings', {}).get('timing', {}).get('time_kind', 'time'))}, the scene's "
+        f"work per frame, {esc(report['settings']['timing']['time_kind'])}, the scene's "
         "lookups replayed; wall: the same on the wall clock; ns/pixel: that time per lookup; overhead: fixed cost "
         "per call, excluded from ns/pixel. DRAM B/px and cache hits: every texture and cube-map lookup of the frame "
         "through the texture-cache model, one cache per texture (docs/cost.md; – where some lookup of the "
