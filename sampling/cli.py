@@ -92,6 +92,9 @@ def main(argv: list[str] | None = None) -> int:
 
     thread_only_progress_lock()
     previous = signal.signal(signal.SIGTERM, _raise_terminated) if in_main_thread else None
+    saved = sys.stdout
+    if saved is not None and not isinstance(saved, _WatchedStream):
+        sys.stdout = _WatchedStream(saved)
     try:
         code = _main(argv)
         if code in (130, 143):
@@ -101,6 +104,7 @@ def main(argv: list[str] | None = None) -> int:
             gc.collect()
         return code
     finally:
+        sys.stdout = saved
         if in_main_thread:
             signal.signal(signal.SIGTERM, previous)
 
@@ -130,12 +134,6 @@ class _WatchedStream:
 
 
 def _main(argv: list[str] | None) -> int:
-    if not isinstance(sys.stdout, _WatchedStream) and sys.stdout is not None:
-        saved, sys.stdout = sys.stdout, _WatchedStream(sys.stdout)
-        try:
-            return _main(argv)
-        finally:
-            sys.stdout = saved
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
