@@ -1,8 +1,8 @@
 """Texel traces of 2D lookups (GL's and the cubic filters, profiles, probes): the rows (level, x, y, weight) read.
 
-The GL trace kernel takes each sample's λ (after bias and clamps, from the lookup's own stats),
-the profile and anisotropic ones the lookup kernel's own arguments, and all take the levels,
-texels and weights from the same ``@wp.func`` pieces the lookups filter with:
+The GL trace kernel takes each sample's λ (after bias and clamps, from the lookup's own stats) and
+the anisotropic one the lookup kernel's own arguments, and both take the levels, texels and
+weights from the same ``@wp.func`` pieces the lookups filter with:
 :func:`~sampling.kernels.gl_filter.make_minify_levels` for the levels and
 :func:`~sampling.kernels.gl_filter.make_level_taps` for the texels and weights (both with a
 profile's knobs), ``make_aniso_probes`` (kernels/aniso.py) for the probes; so a trace is the
@@ -11,6 +11,7 @@ as many as the lookup's ``texels`` stat counted.
 """
 
 import functools
+from typing import Any
 
 import warp as wp
 
@@ -18,7 +19,6 @@ from sampling.kernels.aniso import make_aniso_probes
 from sampling.kernels.args import lookup_args
 from sampling.kernels.cubic import make_cubic_axis
 from sampling.kernels.gl_filter import make_level_taps, make_minify_levels
-from sampling.kernels.lod import make_lod_funcs
 from sampling.kernels.texel import make_texel_funcs, vector_types
 from sampling.kernels.types import SPEC_KNOBS, Anisotropy, Coords, Filter, FilterKnobs, MipRounding, Precision, Wrap
 from sampling.kernels.weighted_probes import make_probe_weight
@@ -28,7 +28,7 @@ from sampling.kernels.weighted_probes import make_probe_weight
 class TraceOut:
     """Where a trace kernel writes: per sample its first row and row count; per row level, x, y, face, weight.
 
-    The 2D kernels write neither count (their rows are the lookup's texel count) nor face (0).
+    The GL and probe kernels of 2D lookups write no count (their rows are the lookup's texel count).
     """
 
     start: wp.array(dtype=wp.int32)
@@ -40,53 +40,55 @@ class TraceOut:
     weight: wp.array(dtype=wp.float32)
 
 
+@wp.func
+def put_row(rows: TraceOut, r: int, level: int, face: int, x: int, y: int, weight: Any) -> int:
+    """Writes row r, its weight rounded to float32; returns the next row."""
+    rows.level[r] = level
+    rows.face[r] = face
+    rows.x[r] = x
+    rows.y[r] = y
+    rows.weight[r] = wp.float32(weight)
+    return r + 1
+
+
 @functools.cache
 def make_level_trace(F: type, linear: bool, wrap_u: Wrap, wrap_v: Wrap, weight_bits: int = 0,
                      coords: Coords = Coords.EXACT):  # fmt: skip
-    """``level_trace(levels, k, s, t, weight, rows, r) -> r'``: GL NEAREST or LINEAR's rows in level k.
+    """``level_trace(levels, k, face, s, t, weight, rows, r) -> r'``: GL NEAREST or LINEAR's rows in level k.
 
     Rows r.. get the texels the level filter reads, in its order (bilinear: (i0, j0), (i1, j0),
     (i0, j1), (i1, j1)), each weighted by its filter weight times ``weight``; returns the next row.
     The taps are the level filter's own (``make_level_taps``, with a profile's weight rounding and
-    texel-coordinate knobs).
+    texel-coordinate knobs). ``face`` is 0: the 2D traces share the cube traces' signature.
     """
     taps = make_level_taps(F, linear, wrap_u, wrap_v, weight_bits, coords)
-
-    @wp.func
-    def put(rows: TraceOut, r: int, k: int, i: int, j: int, weight: F):
-        rows.level[r] = k
-        rows.x[r] = i
-        rows.y[r] = j
-        rows.weight[r] = wp.float32(weight)
 
     if linear:
 
         @wp.func
-        def level_trace(levels: wp.array(dtype=wp.vec3i), k: int, s: F, t: F, weight: F, rows: TraceOut,
+        def level_trace(levels: wp.array(dtype=wp.vec3i), k: int, face: int, s: F, t: F, weight: F, rows: TraceOut,
                         r: int) -> int:  # fmt: skip
             i0, i1, j0, j1, a, b = taps(levels[k], s, t)
             one = F(1.0)
-            put(rows, r, k, i0, j0, weight * ((one - a) * (one - b)))
-            put(rows, r + 1, k, i1, j0, weight * (a * (one - b)))
-            put(rows, r + 2, k, i0, j1, weight * ((one - a) * b))
-            put(rows, r + 3, k, i1, j1, weight * (a * b))
-            return r + 4
+            r1 = put_row(rows, r, k, face, i0, j0, weight * ((one - a) * (one - b)))
+            r2 = put_row(rows, r1, k, face, i1, j0, weight * (a * (one - b)))
+            r3 = put_row(rows, r2, k, face, i0, j1, weight * ((one - a) * b))
+            return put_row(rows, r3, k, face, i1, j1, weight * (a * b))
 
     else:
 
         @wp.func
-        def level_trace(levels: wp.array(dtype=wp.vec3i), k: int, s: F, t: F, weight: F, rows: TraceOut,
+        def level_trace(levels: wp.array(dtype=wp.vec3i), k: int, face: int, s: F, t: F, weight: F, rows: TraceOut,
                         r: int) -> int:  # fmt: skip
             i, j = taps(levels[k], s, t)
-            put(rows, r, k, i, j, weight)
-            return r + 1
+            return put_row(rows, r, k, face, i, j, weight)
 
     return level_trace
 
 
 @functools.cache
 def make_texel_trace(F: type, f: Filter, wrap_u: Wrap, wrap_v: Wrap, knobs: FilterKnobs = SPEC_KNOBS):
-    """``level_trace(levels, k, s, t, weight, rows, r) -> r'``: the rows filter ``f`` reads in level k.
+    """``level_trace(levels, k, face, s, t, weight, rows, r) -> r'``: the rows filter ``f`` reads in level k.
 
     As ``make_texel_filter`` (kernels/gl_filter.py) filters: GL's NEAREST or LINEAR
     (:func:`make_level_trace`), or the 4x4 cubic taps of ``make_cubic_axis`` (kernels/cubic.py;
@@ -98,103 +100,86 @@ def make_texel_trace(F: type, f: Filter, wrap_u: Wrap, wrap_v: Wrap, knobs: Filt
     axis = make_cubic_axis(F, f.is_bspline, knobs.weight_bits)
 
     @wp.func
-    def cubic_level_trace(levels: wp.array(dtype=wp.vec3i), k: int, s: F, t: F, weight: F, rows: TraceOut,
-                          r: int) -> int:  # fmt: skip
+    def cubic_level_trace(levels: wp.array(dtype=wp.vec3i), k: int, face: int, s: F, t: F, weight: F,
+                          rows: TraceOut, r: int) -> int:  # fmt: skip
         lvl = levels[k]
         i0, wu = axis(tx.reduce_u(s), lvl[1])
         j0, wv = axis(tx.reduce_v(t), lvl[2])
+        m = r
         for dj in range(4):
             j = tx.wrap_v(j0 + dj, lvl[2])
             for di in range(4):
-                m = r + 4 * dj + di
-                rows.level[m] = k
-                rows.x[m] = tx.wrap_u(i0 + di, lvl[1])
-                rows.y[m] = j
-                rows.weight[m] = wp.float32(weight * (wv[dj] * wu[di]))
-        return r + 16
+                m = put_row(rows, m, k, face, tx.wrap_u(i0 + di, lvl[1]), j, weight * (wv[dj] * wu[di]))
+        return m
 
     return cubic_level_trace
+
+
+def make_probe_trace(F: type, mag, minf, minify_levels):
+    """``probe_trace(levels, q, face, s, t, lam, level_in, weight, rows, r) -> r'``: the rows of one GL probe.
+
+    As ``make_gl_filter`` (kernels/gl_filter.py) and ``make_cube_probe`` (kernels/cube_fetch.py):
+    magnification (λ <= 0) reads level 0 with the level trace ``mag``, minification the levels
+    ``minify_levels`` chooses (``level_in``: the pre-pass's level, for ``mip_rounding="exponent"``)
+    with ``minf``, blended by f (weights 1 − f, f).
+    """
+
+    @wp.func
+    def probe_trace(levels: wp.array(dtype=wp.vec3i), q: int, face: int, s: F, t: F, lam: F, level_in: int,
+                    weight: F, rows: TraceOut, r: int) -> int:  # fmt: skip
+        if lam <= F(0.0):
+            return mag(levels, 0, face, s, t, weight, rows, r)
+        k1, k2, f = minify_levels(lam, q, level_in)
+        if k2 < 0:
+            return minf(levels, k1, face, s, t, weight, rows, r)
+        r1 = minf(levels, k1, face, s, t, weight * (F(1.0) - f), rows, r)
+        return minf(levels, k2, face, s, t, weight * f, rows, r1)
+
+    return probe_trace
 
 
 @functools.cache
 def make_gl_trace(F: type, min_filter: Filter, mag_filter: Filter, wrap_u: Wrap, wrap_v: Wrap,
                   knobs: FilterKnobs = SPEC_KNOBS):  # fmt: skip
-    """``gl_trace(levels, q, s, t, lam, level_in, weight, rows, r) -> r'``: the rows of one lookup.
+    """``gl_trace(levels, q, face, s, t, lam, level_in, weight, rows, r) -> r'``: the rows of one 2D lookup.
 
-    As ``make_gl_filter`` (kernels/gl_filter.py) with the same ``knobs``: magnification (λ <= 0)
-    reads level 0 with ``mag_filter``, minification the levels :func:`make_minify_levels` chooses
-    (GL's filters and the cubic ones, :func:`make_texel_trace`)
-    (``level_in``: the pre-pass's level, for ``mip_rounding="exponent"``), blended by f. The blend
-    order knob (``lerp_blend``) changes the result's rounding, not the weights (1 − f, f), and
-    ``output_bits`` rounds the result, not a texel: Σ weight · texel is the lookup before that rounding.
+    :func:`make_probe_trace` of GL's filters and the cubic ones (:func:`make_texel_trace`) with the
+    lookup's ``knobs``. The blend order knob (``lerp_blend``) changes the result's rounding, not the
+    weights (1 − f, f), and ``output_bits`` rounds the result, not a texel: Σ weight · texel is the
+    lookup before that rounding.
     """
-    mag = make_texel_trace(F, mag_filter, wrap_u, wrap_v, knobs)
-    minf = make_texel_trace(F, min_filter, wrap_u, wrap_v, knobs)
-    minify_levels = make_minify_levels(F, min_filter, knobs)
-
-    @wp.func
-    def gl_trace(levels: wp.array(dtype=wp.vec3i), q: int, s: F, t: F, lam: F, level_in: int, weight: F,
-                 rows: TraceOut, r: int) -> int:  # fmt: skip
-        if lam <= F(0.0):
-            return mag(levels, 0, s, t, weight, rows, r)
-        k1, k2, f = minify_levels(lam, q, level_in)
-        if k2 < 0:
-            return minf(levels, k1, s, t, weight, rows, r)
-        r1 = minf(levels, k1, s, t, weight * (F(1.0) - f), rows, r)
-        return minf(levels, k2, s, t, weight * f, rows, r1)
-
-    return gl_trace
+    return make_probe_trace(F, make_texel_trace(F, mag_filter, wrap_u, wrap_v, knobs),
+                            make_texel_trace(F, min_filter, wrap_u, wrap_v, knobs),
+                            make_minify_levels(F, min_filter, knobs))  # fmt: skip
 
 
 @functools.cache
-def trace_kernel(min_filter: Filter, mag_filter: Filter, wrap_u: Wrap, wrap_v: Wrap, precision: str):
-    """``trace_2d(tex, uv, lam, rows, start)``: the rows of GL's lookups and the cubic filters' (exact knobs).
+def trace_kernel(min_filter: Filter, mag_filter: Filter, wrap_u: Wrap, wrap_v: Wrap, precision: str,
+                 knobs: FilterKnobs = SPEC_KNOBS):  # fmt: skip
+    """``trace_2d(tex, uv, lam, level_in, rows, start)``: the rows of GL's lookups and the cubic filters'.
 
-    ``lam`` is each sample's λ after bias and clamps (the lookup's ``lod`` stat).
+    ``lam`` is each sample's λ after bias and clamps (the lookup's ``lod`` stat); ``knobs`` the
+    lookup kernel's (a profile's mip rounding, weight and fraction bits, brilinear, coordinates);
+    ``level_in`` the LOD pre-pass's level per sample, read by ``mip_rounding="exponent"`` only
+    (else a length-1 array).
     """
     F = Precision(precision).warp
     V2 = vector_types(F)[0]
     args = lookup_args(F)
-    gl_trace = make_gl_trace(F, min_filter, mag_filter, wrap_u, wrap_v)
-
-    @wp.kernel(enable_backward=False, module="unique")
-    def trace_2d(tex: args.MipStorage, uv: wp.array(dtype=V2), lam: wp.array(dtype=F), rows: TraceOut, start: int):
-        tid = wp.tid() + start
-        p = uv[tid]
-        gl_trace(tex.levels, tex.q, p[0], p[1], lam[tid], 0, F(1.0), rows, rows.start[tid])
-
-    return trace_2d
-
-
-@functools.cache
-def profile_trace_kernel(min_filter: Filter, mag_filter: Filter, wrap_u: Wrap, wrap_v: Wrap, precision: str,
-                         knobs: FilterKnobs):  # fmt: skip
-    """``trace_profile(tex, params, uv, lod_base, lod_stride, level_in, rows, start)``: a profile's GL lookups.
-
-    The arguments of ``sample_kernel`` (kernels/sample2d.py) before its outputs, λ clamped as it
-    clamps it, and its ``knobs`` (mip rounding, weight and fraction bits, brilinear, coordinates).
-    """
-    F = Precision(precision).warp
-    V2 = vector_types(F)[0]
-    args = lookup_args(F)
-    lod = make_lod_funcs(F)
     gl_trace = make_gl_trace(F, min_filter, mag_filter, wrap_u, wrap_v, knobs)
     exponent = knobs.mip_rounding == MipRounding.EXPONENT
 
     @wp.kernel(enable_backward=False, module="unique")
-    def trace_profile(tex: args.MipStorage, params: args.SamplerParams, uv: wp.array(dtype=V2),
-                      lod_base: wp.array(dtype=F), lod_stride: int, level_in: wp.array(dtype=wp.int32),
-                      rows: TraceOut, start: int):  # fmt: skip
+    def trace_2d(tex: args.MipStorage, uv: wp.array(dtype=V2), lam: wp.array(dtype=F),
+                 level_in: wp.array(dtype=wp.int32), rows: TraceOut, start: int):  # fmt: skip
         tid = wp.tid() + start
         p = uv[tid]
-        lp = params.lod
-        lam = lod.clamp_lod(lod_base[tid * lod_stride], lp[0], lp[1], lp[2])
         d_in = int(0)  # noqa: UP018 (Warp: a mutable int variable)
         if wp.static(exponent):
-            d_in = level_in[tid * lod_stride]
-        gl_trace(tex.levels, tex.q, p[0], p[1], lam, d_in, F(1.0), rows, rows.start[tid])
+            d_in = level_in[tid]
+        gl_trace(tex.levels, tex.q, 0, p[0], p[1], lam[tid], d_in, F(1.0), rows, rows.start[tid])
 
-    return trace_profile
+    return trace_2d
 
 
 @functools.cache
@@ -266,7 +251,7 @@ def aniso_trace_kernel(scheme: Anisotropy, min_filter: Filter, mag_filter: Filte
         r = rows.start[tid]
         for i in range(1, n + 1):
             offset, w = probe_offset(i, n, g)
-            r = gl_trace(tex.levels, tex.q, p[0] + offset * d[0], p[1] + offset * d[1], lam, 0, F(w / weight_sum),
-                         rows, r)  # fmt: skip
+            r = gl_trace(tex.levels, tex.q, 0, p[0] + offset * d[0], p[1] + offset * d[1], lam, 0,
+                         F(w / weight_sum), rows, r)  # fmt: skip
 
     return trace_aniso

@@ -16,7 +16,7 @@ from sampling.kernels.cube_sample import make_cube_aniso_plan
 from sampling.kernels.cubic import make_cubic_axis
 from sampling.kernels.gl_filter import make_minify_levels
 from sampling.kernels.texel import make_coord_func
-from sampling.kernels.trace import TraceOut, make_probe_offset, make_probe_weight_sum
+from sampling.kernels.trace import TraceOut, make_probe_offset, make_probe_trace, make_probe_weight_sum, put_row
 from sampling.kernels.types import Anisotropy, CubeCorner, CubeFaceTies, Filter, Precision
 
 
@@ -33,18 +33,14 @@ def make_put_sites(F: type, seamless: bool, corner: str = CubeCorner.MEAN, reach
     def put_sites(levels: wp.array(dtype=wp.vec3i), k: int, face: int, i: int, j: int, weight: F, rows: TraceOut,
                   r: int) -> int:  # fmt: skip
         n, a0, a1, a2 = sites(levels, k, face, i, j)
-        w = wp.float32(weight / F(n))
+        w = weight / F(n)
         for m in range(n):
             a = a0
             if m == 1:
                 a = a1
             if m == 2:
                 a = a2
-            rows.level[r + m] = k
-            rows.face[r + m] = a[0]
-            rows.x[r + m] = a[1]
-            rows.y[r + m] = a[2]
-            rows.weight[r + m] = w
+            put_row(rows, r + m, k, a[0], a[1], a[2], w)
         return r + n
 
     return put_sites
@@ -112,27 +108,13 @@ def make_cube_texel_trace(F: type, f: Filter, seamless: bool, corner: str = Cube
 @functools.cache
 def make_cube_probe_trace(F: type, min_filter: Filter, mag_filter: Filter, seamless: bool,
                           corner: str = CubeCorner.MEAN):  # fmt: skip
-    """``probe_trace(levels, q, face, s, t, lam, weight, rows, r) -> r'``: the rows of one cube probe.
+    """``probe_trace(levels, q, face, s, t, lam, level_in, weight, rows, r) -> r'``: the rows of one cube probe.
 
-    As ``make_cube_probe`` (kernels/cube_fetch.py): magnification (λ <= 0) reads level 0 with
-    ``mag_filter``, minification the levels of ``make_minify_levels``, blended by f.
+    :func:`~sampling.kernels.trace.make_probe_trace` of the cube level traces (level_in unused: 0).
     """
-    mag = make_cube_texel_trace(F, mag_filter, seamless, corner)
-    minf = make_cube_texel_trace(F, min_filter, seamless, corner)
-    minify_levels = make_minify_levels(F, min_filter)
-
-    @wp.func
-    def probe_trace(levels: wp.array(dtype=wp.vec3i), q: int, face: int, s: F, t: F, lam: F, weight: F,
-                    rows: TraceOut, r: int) -> int:  # fmt: skip
-        if lam <= F(0.0):
-            return mag(levels, 0, face, s, t, weight, rows, r)
-        k1, k2, f = minify_levels(lam, q, 0)
-        if k2 < 0:
-            return minf(levels, k1, face, s, t, weight, rows, r)
-        r1 = minf(levels, k1, face, s, t, weight * (F(1.0) - f), rows, r)
-        return minf(levels, k2, face, s, t, weight * f, rows, r1)
-
-    return probe_trace
+    return make_probe_trace(F, make_cube_texel_trace(F, mag_filter, seamless, corner),
+                            make_cube_texel_trace(F, min_filter, seamless, corner),
+                            make_minify_levels(F, min_filter))  # fmt: skip
 
 
 @functools.cache
@@ -162,7 +144,7 @@ def cube_trace_kernel(min_filter: Filter, mag_filter: Filter, seamless: bool, pr
         if face >= 0:
             s, t, ama = fn.face_st(face, d)
             if wp.isfinite(s) and wp.isfinite(t):
-                r = probe_trace(tex.levels, tex.q, face, s, t, lam[tid], F(1.0), rows, r)
+                r = probe_trace(tex.levels, tex.q, face, s, t, lam[tid], 0, F(1.0), rows, r)
         rows.count[tid] = r - r0
 
     return trace_cube
@@ -199,13 +181,13 @@ def cube_aniso_trace_kernel(scheme: Anisotropy, min_filter: Filter, mag_filter: 
             s, t, lam, n, axis, g = aniso.plan(params, face, d, ddx[tid], ddy[tid])
             if wp.isfinite(s) and wp.isfinite(t):
                 if n == 1:
-                    r = probe_trace(tex.levels, tex.q, face, s, t, lam, F(1.0), rows, r)
+                    r = probe_trace(tex.levels, tex.q, face, s, t, lam, 0, F(1.0), rows, r)
                 else:
                     weight_sum = probe_weight_sum(n, g)
                     for i in range(1, n + 1):
                         offset, w = probe_offset(i, n, g)
                         pf, ps, pt = aniso.probe_site(face, s, t, offset, axis)
-                        r = probe_trace(tex.levels, tex.q, pf, ps, pt, lam, F(w / weight_sum), rows, r)
+                        r = probe_trace(tex.levels, tex.q, pf, ps, pt, lam, 0, F(w / weight_sum), rows, r)
         rows.count[tid] = r - r0
 
     return trace_cube_aniso

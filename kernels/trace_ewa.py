@@ -22,7 +22,7 @@ from sampling.kernels.cube_ewa import make_cube_ewa_source
 from sampling.kernels.ewa import make_ewa_box, make_ewa_filter, make_texture_source
 from sampling.kernels.profile_ewa import make_driver_ewa
 from sampling.kernels.texel import make_texel_funcs, vector_types
-from sampling.kernels.trace import TraceOut
+from sampling.kernels.trace import TraceOut, put_row
 from sampling.kernels.types import Precision, Wrap
 
 
@@ -57,12 +57,7 @@ def make_ewa_trace(F: type, ewa: SimpleNamespace, site, Src: type) -> SimpleName
                 r2 = ewa.texel_r2(A, B, C, F(it) - cs, dt)
                 if r2 < F(1.0):
                     at = site(levels, k, lvl, it, jt, src)
-                    rows.level[row] = k
-                    rows.face[row] = at[0]
-                    rows.x[row] = at[1]
-                    rows.y[row] = at[2]
-                    rows.weight[row] = wp.float32(ewa.texel_weight(r2) * scale)
-                    row += 1
+                    row = put_row(rows, row, k, at[0], at[1], at[2], ewa.texel_weight(r2) * scale)
         return row
 
     @wp.func
@@ -162,26 +157,17 @@ def driver_ewa_trace_kernel(wrap_u: Wrap, wrap_v: Wrap, variant: str):
     tx = make_texel_funcs(F, wrap_u, wrap_v)
 
     @wp.func
-    def put(rows: TraceOut, r: int, k: int, i: int, j: int, weight: F) -> int:
-        rows.level[r] = k
-        rows.face[r] = 0
-        rows.x[r] = i
-        rows.y[r] = j
-        rows.weight[r] = weight
-        return r + 1
-
-    @wp.func
     def point_rows(lvl: wp.vec3i, k: int, s: F, t: F, rows: TraceOut, r: int) -> int:
         """The sample point's fallback: llvmpipe's bilinear, softpipe's NEAREST."""
         if wp.static(lp):
             i0, i1, j0, j1, a, b = tx.bilinear_taps(lvl, s, t)
             one = F(1.0)
-            r1 = put(rows, r, k, i0, j0, (one - a) * (one - b))
-            r2 = put(rows, r1, k, i1, j0, a * (one - b))
-            r3 = put(rows, r2, k, i0, j1, (one - a) * b)
-            return put(rows, r3, k, i1, j1, a * b)
+            r1 = put_row(rows, r, k, 0, i0, j0, (one - a) * (one - b))
+            r2 = put_row(rows, r1, k, 0, i1, j0, a * (one - b))
+            r3 = put_row(rows, r2, k, 0, i0, j1, (one - a) * b)
+            return put_row(rows, r3, k, 0, i1, j1, a * b)
         i, j = tx.nearest_texel(lvl, s, t)
-        return put(rows, r, k, i, j, F(1.0))
+        return put_row(rows, r, k, 0, i, j, F(1.0))
 
     @wp.kernel(enable_backward=False, module="unique")
     def trace_driver_ewa(tex: args.MipStorage, params: args.SamplerParams, uv: wp.array(dtype=V2),
@@ -220,7 +206,7 @@ def driver_ewa_trace_kernel(wrap_u: Wrap, wrap_v: Wrap, variant: str):
                 for u in range(u0, u1 + 1):
                     if qv < F(1024.0):
                         i, j = ewa.texel_site(lvl, u, v, pot_u, pot_v)
-                        r = put(rows, r, level0, i, j, lut[ewa.lut_index(qv)] / den)
+                        r = put_row(rows, r, level0, 0, i, j, lut[ewa.lut_index(qv)] / den)
                     qv += dq
                     dq += ddq
         rows.count[tid] = r - r0

@@ -21,7 +21,7 @@ import warp as wp
 from sampling.kernels.args import lookup_args
 from sampling.kernels.sat import make_sat_funcs
 from sampling.kernels.texel import vector_types
-from sampling.kernels.trace import TraceOut
+from sampling.kernels.trace import TraceOut, put_row
 from sampling.kernels.types import Precision, Wrap
 
 
@@ -40,15 +40,6 @@ def sat_trace_kernel(wrap_u: Wrap, wrap_v: Wrap, precision: str):
     ku, kv, tile_u, tile_v, bordered = sat.ku, sat.kv, sat.tile_u, sat.tile_v, sat.bordered
 
     @wp.func
-    def put(rows: TraceOut, r: int, i: int, j: int, weight: f64) -> int:
-        rows.level[r] = 0
-        rows.face[r] = 0
-        rows.x[r] = i
-        rows.y[r] = j
-        rows.weight[r] = wp.float32(weight)
-        return r + 1
-
-    @wp.func
     def corner_rows(w: int, h: int, x: f64, y: f64, scale: f64, rows: TraceOut, r: int) -> int:
         """The rows of S(x, y) in the lookup's sum, each entry weighted by ``scale`` (± 1 / area)."""
         cu, pu = sat.terms_u(x, w)
@@ -59,12 +50,12 @@ def sat_trace_kernel(wrap_u: Wrap, wrap_v: Wrap, precision: str):
             for b in range(wp.static(kv)):
                 i, j, fx, fy = sat.table_taps(w * tile_u, h * tile_v, pu[a], pv[b])
                 c = scale * cu[a] * cv[b]
-                row = put(rows, row, i, j, c * ((one - fx) * (one - fy)))
-                row = put(rows, row, i + 1, j, c * (fx * (one - fy)))
-                row = put(rows, row, i, j + 1, c * ((one - fx) * fy))
-                row = put(rows, row, i + 1, j + 1, c * (fx * fy))
+                row = put_row(rows, row, 0, 0, i, j, c * ((one - fx) * (one - fy)))
+                row = put_row(rows, row, 0, 0, i + 1, j, c * (fx * (one - fy)))
+                row = put_row(rows, row, 0, 0, i, j + 1, c * ((one - fx) * fy))
+                row = put_row(rows, row, 0, 0, i + 1, j + 1, c * (fx * fy))
         if wp.static(bordered):
-            row = put(rows, row, -1, -1, scale * sat.outside(x, y, pu, pv))
+            row = put_row(rows, row, 0, 0, -1, -1, scale * sat.outside(x, y, pu, pv))
         return row
 
     @wp.kernel(enable_backward=False, module="unique")

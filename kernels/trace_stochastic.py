@@ -17,7 +17,7 @@ from sampling.kernels.cube import cube_funcs
 from sampling.kernels.noise import estimate_key, make_sample_pixel, stochastic_params
 from sampling.kernels.stochastic import make_stochastic_2d, make_stochastic_cube
 from sampling.kernels.texel import vector_types
-from sampling.kernels.trace import TraceOut
+from sampling.kernels.trace import TraceOut, put_row
 from sampling.kernels.types import Filter, Precision, Stochastic, Wrap
 
 
@@ -33,14 +33,6 @@ def make_estimate_trace(F: type, draws, site, Src: type):
     sample_pixel = make_sample_pixel(F)
 
     @wp.func
-    def put(rows: TraceOut, r: int, k: int, a: wp.vec3i, weight: wp.float64):
-        rows.level[r] = k
-        rows.face[r] = a[0]
-        rows.x[r] = a[1]
-        rows.y[r] = a[2]
-        rows.weight[r] = wp.float32(weight)
-
-    @wp.func
     def estimate_trace(levels: wp.array(dtype=wp.vec3i), d: int, f: F, s: F, t: F, axes: V4, src: Src, sp: SP,
                        tid: int, max_texels: int, rows: TraceOut, r: int) -> int:  # fmt: skip
         px, py, index = sample_pixel(sp, tid)
@@ -49,13 +41,13 @@ def make_estimate_trace(F: type, draws, site, Src: type):
         for k in range(sp.spp):
             key = estimate_key(sp.seed, index, k)
             lv, lvl, i, j, lv2, lvl2, i2, j2 = draws(levels, d, f, s, t, axes, src, sp, key, px, py, k, max_texels)
+            a = site(levels, lv, lvl, i, j, src)
             if lv2 >= 0:
-                put(rows, m, lv, site(levels, lv, lvl, i, j, src), share * wp.float64(F(1.0) - f))
-                put(rows, m + 1, lv2, site(levels, lv2, lvl2, i2, j2, src), share * wp.float64(f))
-                m += 2
+                m = put_row(rows, m, lv, a[0], a[1], a[2], share * wp.float64(F(1.0) - f))
+                a2 = site(levels, lv2, lvl2, i2, j2, src)
+                m = put_row(rows, m, lv2, a2[0], a2[1], a2[2], share * wp.float64(f))
             else:
-                put(rows, m, lv, site(levels, lv, lvl, i, j, src), share)
-                m += 1
+                m = put_row(rows, m, lv, a[0], a[1], a[2], share)
         return m
 
     return estimate_trace

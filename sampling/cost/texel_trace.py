@@ -13,13 +13,13 @@ import numpy as np
 
 from sampling._buffers import output_array, to_warp
 from sampling._launch import parallel_launch
-from sampling.cost.texel_trace_extra import stochastic_trace
 from sampling.cost.trace import TexelTrace
 from sampling.filtering import sat_table_size
-from sampling.kernels.types import AnisoMode
+from sampling.kernels.types import SPEC_KNOBS, AnisoMode
 from sampling.lookup.inputs import texture_inputs
 from sampling.lookup.plan import mip_storage
 from sampling.lookup.plan2d import plan_2d, uses_footprint_filter
+from sampling.lookup.stochastic import stochastic_options
 from sampling.sample import sample
 from sampling.sampler import Filter, Sampler, Wrap
 from sampling.texture import Texture
@@ -38,8 +38,7 @@ def traced_kind(sampler: Sampler, has_derivatives: bool, cube: bool = False) -> 
     profile's knobs), ``"aniso"`` (anisotropic probes of any of them, under the knobs of a profile
     without a driver's filter; on cube maps a profile's take GL's exact path), ``"ewa"``,
     ``"driver_ewa"`` (a 2D profile's anisotropic filter, softpipe's or llvmpipe's EWA), ``"sat"``
-    (its rows are summed-area-table entries) or ``"stochastic"`` (the texels the estimates drew;
-    sampling/cost/texel_trace_extra.py).
+    (its rows are summed-area-table entries) or ``"stochastic"`` (the texels the estimates drew).
     """
     if sampler.stochastic is not None:
         return "stochastic"
@@ -55,7 +54,10 @@ def traced_kind(sampler: Sampler, has_derivatives: bool, cube: bool = False) -> 
 
 
 class Rows:
-    """A trace kernel's output record and the host arrays behind it, for ``capacity`` rows a sample."""
+    """A trace kernel's output record and the host arrays behind it, for ``capacity`` rows a sample.
+
+    ``count`` starts as the capacity: the kernels that may write fewer rows write their count.
+    """
 
     def __init__(self, capacity: np.ndarray, device):
         import warp as wp
@@ -69,33 +71,29 @@ class Rows:
         self.device = device
         self.host = {name: output_array((total,), np.float32 if name == "weight" else np.int32)
                      for name in ("level", "x", "y", "face", "weight")}  # fmt: skip
-        self.host["count"] = output_array((capacity.size,), np.int32)
+        self.host["count"] = np.asarray(capacity, np.int32)
         self.record = TraceOut()
         self.record.start = to_warp(self.starts[:-1].astype(np.int32), wp.int32, device)
         for name, arr in self.host.items():
             setattr(self.record, name, to_warp(arr, wp.float32 if name == "weight" else wp.int32, device))
 
-    def trace(self, count: np.ndarray, num_samples: int, level_sizes, **fields) -> TexelTrace:
-        """The :class:`TexelTrace` of the first ``count[s]`` rows of each sample (the rest were not written)."""
-        host = self.fetch()
-        count = np.asarray(count, np.int64)
+    def launch(self, kernel, head: list, level_sizes, **fields) -> TexelTrace:
+        """Run ``kernel(*head, rows, start)`` over the samples: the :class:`TexelTrace` of the rows each counted."""
+        import warp as wp
+
+        num_samples = self.host["count"].size
+        parallel_launch(kernel, num_samples, [*head, self.record], self.device)
+        host = self.host
+        if not wp.get_device(self.device).is_cpu:  # copy the results back from a CUDA device
+            host = {name: getattr(self.record, name).numpy() for name in self.host}
+        count = host["count"].astype(np.int64)
         n = np.diff(self.starts)
         keep = slice(None)
-        if not np.array_equal(count, n):
+        if not np.array_equal(count, n):  # the rows past a sample's count were not written
             keep = np.arange(self.starts[-1]) < np.repeat(self.starts[:-1] + count, n)
-        if fields.get("faces", 1) == 1:
-            host = {**host, "face": np.zeros(self.starts[-1], np.int32)}  # 2D kernels need not write it
         return TexelTrace(sample=np.repeat(np.arange(num_samples, dtype=np.int64), count),
                           **{name: host[name][keep] for name in ("level", "x", "y", "face", "weight")},
                           num_samples=num_samples, level_sizes=level_sizes, **fields)  # fmt: skip
-
-    def fetch(self) -> dict[str, np.ndarray]:
-        """The host arrays after the launch (copied back from a CUDA device)."""
-        import warp as wp
-
-        if not wp.get_device(self.device).is_cpu:
-            return {name: getattr(self.record, name).numpy() for name in self.host}
-        return self.host
 
 
 def texel_trace(texture: Texture, sampler: Sampler, uv: np.ndarray, duv_dx: np.ndarray | None = None,
@@ -112,48 +110,45 @@ def texel_trace(texture: Texture, sampler: Sampler, uv: np.ndarray, duv_dx: np.n
     """
     import warp as wp
 
-    from sampling.kernels.trace import aniso_trace_kernel, profile_trace_kernel, trace_kernel
+    from sampling.kernels.trace import aniso_trace_kernel, trace_kernel
     from sampling.kernels.trace_ewa import driver_ewa_trace_kernel, ewa_trace_kernel
     from sampling.kernels.trace_sat import sat_trace_kernel
+    from sampling.kernels.trace_stochastic import stochastic_trace_kernel
 
     if not isinstance(sampler, Sampler):
         raise TypeError(f"sampler: expected sampling.Sampler, got {type(sampler).__name__}")
     kind = traced_kind(sampler, duv_dx is not None or duv_dy is not None)
-    if kind == "stochastic":
-        return stochastic_trace(Rows, texture, sampler, uv, duv_dx, duv_dy, lod, device, seed, spp, noise, pixel)
     _, stats = sample(texture, sampler, uv, duv_dx, duv_dy, lod=lod, stats=True, device=device, seed=seed, spp=spp,
                       noise=noise, pixel=pixel)  # fmt: skip
-    lam = np.ascontiguousarray(stats.lod.ravel(), dtype=np.float32)
-    counts = stats.texels.ravel().astype(np.int64)  # a 2D lookup's rows are its texel reads
-    wraps = (sampler.wrap_u, sampler.wrap_v)
-    bordered = Wrap.CLAMP_TO_BORDER in wraps
-    # SAT: and under CLAMP_TO_BORDER one border row per box corner (its kernel counts its rows).
-    rows = Rows(counts + 4 if kind == "sat" and bordered else counts, device)
     # The lookup's own plan: its levels (built by the sample() call above) and its arguments.
     inputs = texture_inputs(texture, uv, duv_dx, duv_dy, lod, True, "float32", device)
-    plan = plan_2d(texture, sampler, inputs)
+    options = stochastic_options(sampler, seed, spp, noise, pixel, inputs.shape)
+    plan = plan_2d(texture, sampler, inputs, options)
     chain = texture.mipmaps()
-    tex = mip_storage(chain.storage(max(plan.levels, 1), "float32", device), inputs)
-    filters = (sampler.min_filter, sampler.mag_filter)
-    if kind == "gl":
-        kernel = trace_kernel(*filters, *wraps, "float32")
-        launch_args = [tex, to_warp(inputs.coords, wp.vec2f, device), to_warp(lam, wp.float32, device), rows.record]
-    else:  # the other traces take the lookup kernel's own arguments
+    head = plan.head(mip_storage(chain.storage(max(plan.levels, 1), "float32", device), inputs))
+    s, wraps = sampler, (sampler.wrap_u, sampler.wrap_v)
+    filters = (s.min_filter, s.mag_filter)
+    if kind in ("gl", "profile"):  # λ from the lookup's stats; a profile's knobs and pre-pass levels from its plan
+        knobs, level_in = SPEC_KNOBS, to_warp(np.zeros(1, np.int32), wp.int32, device)
         if kind == "profile":
-            kernel = profile_trace_kernel(*filters, *wraps, "float32", plan.kernel.knobs)
-        elif kind == "aniso":
-            kernel = aniso_trace_kernel(sampler.anisotropy, *filters, *wraps, "float32", plan.kernel.knobs)
-        elif kind == "driver_ewa":
-            kernel = driver_ewa_trace_kernel(*wraps, sampler.profile.aniso.value)
-        elif kind == "sat":
-            kernel = sat_trace_kernel(*wraps, "float32")
-        else:
-            kernel = ewa_trace_kernel(*wraps, "float32")
-        launch_args = [*plan.head(tex), rows.record]
-    parallel_launch(kernel, lam.size, launch_args, device)
-    host = rows.fetch()
+            knobs, level_in = plan.kernel.knobs, head[5]  # sample_kernel(tex, params, uv, lod_base, stride, level_in)
+        kernel = trace_kernel(*filters, *wraps, "float32", knobs)
+        lam = np.ascontiguousarray(stats.lod.ravel(), dtype=np.float32)
+        head = [head[0], to_warp(inputs.coords, wp.vec2f, device), to_warp(lam, wp.float32, device), level_in]
+    elif kind == "aniso":  # the other traces take the lookup kernel's own arguments
+        kernel = aniso_trace_kernel(s.anisotropy, *filters, *wraps, "float32", plan.kernel.knobs)
+    elif kind == "driver_ewa":
+        kernel = driver_ewa_trace_kernel(*wraps, s.profile.aniso.value)
+    elif kind == "sat":
+        kernel = sat_trace_kernel(*wraps, "float32")
+    elif kind == "ewa":
+        kernel = ewa_trace_kernel(*wraps, "float32")
+    else:
+        kernel = stochastic_trace_kernel(s.stochastic, s.min_filter, *wraps, "float32", s.stochastic_lod,
+                                         options.mask is not None)  # fmt: skip
+    counts = stats.texels.ravel().astype(np.int64)  # a 2D lookup's rows are its texel reads
     level_sizes, entry_bytes = tuple(chain.sizes), 0
-    if kind == "sat":
+    if kind == "sat":  # and under CLAMP_TO_BORDER one border row per box corner (its kernel counts its rows)
+        counts = counts + 4 if Wrap.CLAMP_TO_BORDER in wraps else counts
         level_sizes, entry_bytes = (sat_table_size(texture, *wraps),), SAT_ENTRY_BYTES
-    return rows.trace(host["count"] if kind == "sat" else counts, lam.size, level_sizes, faces=1,
-                      sat_entry_bytes=entry_bytes)  # fmt: skip
+    return Rows(counts, device).launch(kernel, head, level_sizes, faces=1, sat_entry_bytes=entry_bytes)

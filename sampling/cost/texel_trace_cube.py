@@ -9,14 +9,13 @@ from __future__ import annotations
 import numpy as np
 
 from sampling._buffers import to_warp
-from sampling._launch import parallel_launch
 from sampling.cost.texel_trace import Rows, traced_kind
-from sampling.cost.texel_trace_extra import stochastic_trace_cube
 from sampling.cost.trace import TexelTrace
 from sampling.environment.cube_faces import CubeFaces
 from sampling.lookup.inputs import cube_inputs
 from sampling.lookup.plan import mip_storage
 from sampling.lookup.plancube import plan_cube
+from sampling.lookup.stochastic import stochastic_options
 from sampling.sample_cube import sample_cube
 from sampling.sampler import Sampler
 
@@ -38,34 +37,31 @@ def texel_trace_cube(cube: CubeFaces, sampler: Sampler, direction: np.ndarray, d
 
     from sampling.kernels.trace_cube import cube_aniso_trace_kernel, cube_trace_kernel
     from sampling.kernels.trace_ewa import cube_ewa_trace_kernel
+    from sampling.kernels.trace_stochastic import stochastic_cube_trace_kernel
 
     if not isinstance(sampler, Sampler):
         raise TypeError(f"sampler: expected sampling.Sampler, got {type(sampler).__name__}")
     kind = traced_kind(sampler, ddir_dx is not None or ddir_dy is not None, cube=True)
-    if kind == "stochastic":
-        return stochastic_trace_cube(Rows, cube, sampler, direction, ddir_dx, ddir_dy, lod, seamless, device, seed,
-                                     spp, noise, pixel)  # fmt: skip
     _, stats = sample_cube(cube, sampler, direction, ddir_dx, ddir_dy, lod=lod, seamless=seamless, stats=True,
                            device=device, seed=seed, spp=spp, noise=noise, pixel=pixel)  # fmt: skip
-    lam = np.ascontiguousarray(stats.lod.ravel(), dtype=np.float32)
-    # GL's filters and probes: a seamless corner tap reads 3 texels where the lookup counts one.
-    per_read = 1 if kind == "ewa" else 3
-    rows = Rows(per_read * stats.texels.ravel().astype(np.int64), device)
     inputs = cube_inputs(direction, ddir_dx, ddir_dy, lod, True, "float32", device)
-    plan = plan_cube(cube, sampler, inputs, bool(seamless))
-    tex = mip_storage(cube.storage(max(plan.levels, 1), "float32", device), inputs)
+    options = stochastic_options(sampler, seed, spp, noise, pixel, inputs.shape)
+    s, seamless = sampler, bool(seamless)
+    plan = plan_cube(cube, s, inputs, seamless, options)
+    head = plan.head(mip_storage(cube.storage(max(plan.levels, 1), "float32", device), inputs))
     if kind in ("gl", "profile"):  # a profile's cube lookups take only its corner and face-tie knobs
-        prof = sampler.profile
-        kernel = cube_trace_kernel(sampler.min_filter, sampler.mag_filter, bool(seamless), "float32",
-                                   prof.cube_corner, prof.cube_face_ties)  # fmt: skip
-        dirs = to_warp(inputs.coords, wp.vec3f, device)
-        launch_args = [tex, dirs, to_warp(lam, wp.float32, device), rows.record]
-    else:  # the footprint traces take the lookup kernel's own arguments
-        if kind == "aniso":
-            kernel = cube_aniso_trace_kernel(sampler.anisotropy, sampler.min_filter, sampler.mag_filter,
-                                             bool(seamless), "float32")  # fmt: skip
-        else:
-            kernel = cube_ewa_trace_kernel(bool(seamless), "float32")
-        launch_args = [*plan.head(tex), rows.record]
-    parallel_launch(kernel, lam.size, launch_args, device)
-    return rows.trace(rows.fetch()["count"], lam.size, tuple(cube.chains()[0].sizes), faces=6)
+        kernel = cube_trace_kernel(s.min_filter, s.mag_filter, seamless, "float32", s.profile.cube_corner,
+                                   s.profile.cube_face_ties)  # fmt: skip
+        lam = np.ascontiguousarray(stats.lod.ravel(), dtype=np.float32)
+        head = [head[0], to_warp(inputs.coords, wp.vec3f, device), to_warp(lam, wp.float32, device)]
+    elif kind == "aniso":  # the other traces take the lookup kernel's own arguments
+        kernel = cube_aniso_trace_kernel(s.anisotropy, s.min_filter, s.mag_filter, seamless, "float32")
+    elif kind == "ewa":
+        kernel = cube_ewa_trace_kernel(seamless, "float32")
+    else:
+        kernel = stochastic_cube_trace_kernel(s.stochastic, s.min_filter, seamless, "float32", s.stochastic_lod,
+                                              options.mask is not None)  # fmt: skip
+    # GL's filters and probes: a seamless corner tap reads 3 texels where the lookup counts one.
+    per_read = 3 if kind in ("gl", "profile", "aniso") else 1
+    rows = Rows(per_read * stats.texels.ravel().astype(np.int64), device)
+    return rows.launch(kernel, head, tuple(cube.chains()[0].sizes), faces=6)
