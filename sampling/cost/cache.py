@@ -111,6 +111,13 @@ def _image_shape(image_shape: object, trace: TexelTrace) -> tuple[int, int, int]
     return h, w, trace.num_samples // (h * w)
 
 
+def _check_types(trace: object, model: object) -> None:
+    if not isinstance(trace, TexelTrace):
+        raise TypeError(f"trace: expected a TexelTrace, got {type(trace).__name__}")
+    if not isinstance(model, CacheModel):
+        raise TypeError(f"model: expected a CacheModel, got {type(model).__name__}")
+
+
 def _address_pass(trace: TexelTrace, model: CacheModel, tables, shape: tuple[int, int, int], order: str,
                   caches: int, dev) -> tuple:  # fmt: skip
     """The line stream in ``order`` (cache by cache), the texel and line flags, and where each cache's stream starts."""
@@ -155,10 +162,7 @@ def trace_lines(trace: TexelTrace, model: CacheModel, *, device: object = "cpu")
     """
     import warp as wp
 
-    if not isinstance(trace, TexelTrace):
-        raise TypeError(f"trace: expected a TexelTrace, got {type(trace).__name__}")
-    if not isinstance(model, CacheModel):
-        raise TypeError(f"model: expected a CacheModel, got {type(model).__name__}")
+    _check_types(trace, model)
     init_warp(device)
     model = priced_model(model, trace.sat_entry_bytes)
     tables = address_tables(model, trace.level_sizes, trace.faces)
@@ -191,10 +195,7 @@ def simulate_cache(trace: TexelTrace, model: CacheModel, *, image_shape: tuple[i
 
     from sampling.kernels.cache import CacheSets, make_lru_kernel
 
-    if not isinstance(trace, TexelTrace):
-        raise TypeError(f"trace: expected a TexelTrace, got {type(trace).__name__}")
-    if not isinstance(model, CacheModel):
-        raise TypeError(f"model: expected a CacheModel, got {type(model).__name__}")
+    _check_types(trace, model)
     h, w, spp = _image_shape(image_shape, trace)
     _validate.choice(order, "order", ORDERS)
     caches = _validate.positive_int(caches, "caches")

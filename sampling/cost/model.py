@@ -107,8 +107,7 @@ class CacheModel:
 
     def as_dict(self) -> dict:
         """The model's parameters (for results.json)."""
-        return {"size_bytes": self.size_bytes, "line_bytes": self.line_bytes, "ways": self.ways,
-                "layout": self.layout, "texel_format": self.texel_format}  # fmt: skip
+        return dataclasses.asdict(self)
 
 
 @dataclass(frozen=True)

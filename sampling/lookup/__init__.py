@@ -4,6 +4,8 @@
 - :mod:`~sampling.lookup.levels`: which mip levels a lookup reads (the only place that decides it).
 - :mod:`~sampling.lookup.plan2d`, :mod:`~sampling.lookup.plancube`: which kernel, which levels,
   which outputs, for every filter and profile.
-- :mod:`~sampling.lookup.launch`: runs a plan (building levels a textureGrad lookup turns out to
-  need) and assembles the colours and :class:`~sampling.lookup.outputs.SampleStats`.
+- :mod:`~sampling.lookup.plan`: the :class:`~sampling.lookup.plan.Plan` record and ``run``, which
+  launches a plan (building levels a textureGrad lookup turns out to need) and assembles the
+  colours and :class:`~sampling.lookup.outputs.SampleStats` (:mod:`~sampling.lookup.outputs`).
+- :mod:`~sampling.lookup.stochastic`: the stochastic samplers' options and plans.
 """

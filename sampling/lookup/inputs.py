@@ -11,7 +11,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from sampling import _validate
-from sampling.environment.cube_faces import check_directions
 from sampling.kernels.types import Precision
 
 
@@ -52,18 +51,6 @@ class LookupInputs:
         return self.dx is not None
 
 
-def _common(precision, stats, device, dx, dy, lod, dnames: tuple[str, str]) -> Precision:
-    """The checks every lookup shares; returns the precision."""
-    _validate.choice(precision, "precision", tuple(p.value for p in Precision))
-    if (dx is None) != (dy is None):
-        raise ValueError(f"{dnames[0]}, {dnames[1]}: give both derivatives or neither")
-    if dx is not None and lod is not None:
-        raise ValueError(f"lod: give either lod or the derivatives {dnames[0]}/{dnames[1]}, not both")
-    _validate.flag(stats, "stats")
-    _validate.warp_device(device)
-    return Precision(precision)
-
-
 def explicit_lod(lod, shape: tuple, what: str, dtype: type) -> tuple[np.ndarray, int]:
     """λbase from textureLod's ``lod`` (None: 0) and its stride: 0 for a scalar, 1 for one per sample.
 
@@ -79,39 +66,44 @@ def explicit_lod(lod, shape: tuple, what: str, dtype: type) -> tuple[np.ndarray,
     return lam.reshape(-1), 1
 
 
-def texture_inputs(texture, uv, duv_dx, duv_dy, lod, stats, precision, device) -> LookupInputs:
-    """The checked arguments of ``sampling.sample`` (the texture and sampler types checked there).
+def _checked(coords, dx, dy, lod, stats, precision, device, names: tuple[str, str, str],
+             size: int | None) -> LookupInputs:  # fmt: skip
+    """The checks every lookup shares, in order; ``names``: the coordinates' and derivatives' arguments.
 
-    Derivatives must stay finite in texel units (× the texture's size) in the kernel's precision.
+    ``size``: a texture's larger side, for 2D coordinates whose derivatives must stay finite in texel
+    units (× the size) in the kernel's precision; None for a cube map's directions.
     """
-    prec = _common(precision, stats, device, duv_dx, duv_dy, lod, ("duv_dx", "duv_dy"))
-    dtype = prec.numpy
-    uv = _validate.coordinate_array(uv, "uv", last_dim=2, dtype=dtype)
-    shape = uv.shape[:-1]
-    dx = dy = None
-    if duv_dx is not None:
-        dx = _validate.coordinate_array(duv_dx, "duv_dx", last_dim=2, dtype=dtype)
-        dy = _validate.coordinate_array(duv_dy, "duv_dy", last_dim=2, dtype=dtype)
-        for d, name in ((dx, "duv_dx"), (dy, "duv_dy")):
-            _validate.matching_shape(d, name, uv.shape, "uv")
-            _validate.texel_scaled(d, name, max(texture.width, texture.height))
-        dx, dy = dx.reshape(-1, 2), dy.reshape(-1, 2)
-    lam, stride = explicit_lod(lod, shape, "uv without its last axis", dtype)
-    return LookupInputs(uv.reshape(-1, 2), dx, dy, lam, stride, shape, prec, device, bool(stats))
+    cname, xname, yname = names
+    _validate.choice(precision, "precision", tuple(p.value for p in Precision))
+    if (dx is None) != (dy is None):
+        raise ValueError(f"{xname}, {yname}: give both derivatives or neither")
+    if dx is not None and lod is not None:
+        raise ValueError(f"lod: give either lod or the derivatives {xname}/{yname}, not both")
+    _validate.flag(stats, "stats")
+    _validate.warp_device(device)
+    prec = Precision(precision)
+    dim = 3 if size is None else 2
+    c = _validate.coordinate_array(coords, cname, last_dim=dim, dtype=prec.numpy)
+    shape = c.shape[:-1]
+    if dx is not None:
+        dx = _validate.coordinate_array(dx, xname, last_dim=dim, dtype=prec.numpy)
+        dy = _validate.coordinate_array(dy, yname, last_dim=dim, dtype=prec.numpy)
+        for d, name in ((dx, xname), (dy, yname)):
+            _validate.matching_shape(d, name, c.shape, cname)
+            if size is not None:
+                _validate.texel_scaled(d, name, size)
+        dx, dy = dx.reshape(-1, dim), dy.reshape(-1, dim)
+    lam, stride = explicit_lod(lod, shape, f"{cname} without its last axis", prec.numpy)
+    return LookupInputs(c.reshape(-1, dim), dx, dy, lam, stride, shape, prec, device, bool(stats))
+
+
+def texture_inputs(texture, uv, duv_dx, duv_dy, lod, stats, precision, device) -> LookupInputs:
+    """The checked arguments of ``sampling.sample`` (the texture and sampler types checked there)."""
+    names = ("uv", "duv_dx", "duv_dy")
+    return _checked(uv, duv_dx, duv_dy, lod, stats, precision, device, names, max(texture.width, texture.height))
 
 
 def cube_inputs(direction, ddir_dx, ddir_dy, lod, stats, precision, device) -> LookupInputs:
     """The checked arguments of ``sampling.sample_cube`` (cube, sampler and ``seamless`` checked there)."""
-    prec = _common(precision, stats, device, ddir_dx, ddir_dy, lod, ("ddir_dx", "ddir_dy"))
-    dtype = prec.numpy
-    d = check_directions(direction, "direction", dtype)
-    shape = d.shape[:-1]
-    dx = dy = None
-    if ddir_dx is not None:
-        dx = check_directions(ddir_dx, "ddir_dx", dtype)
-        dy = check_directions(ddir_dy, "ddir_dy", dtype)
-        _validate.matching_shape(dx, "ddir_dx", d.shape, "direction")
-        _validate.matching_shape(dy, "ddir_dy", d.shape, "direction")
-        dx, dy = dx.reshape(-1, 3), dy.reshape(-1, 3)
-    lam, stride = explicit_lod(lod, shape, "direction without its last axis", dtype)
-    return LookupInputs(d.reshape(-1, 3), dx, dy, lam, stride, shape, prec, device, bool(stats))
+    names = ("direction", "ddir_dx", "ddir_dy")
+    return _checked(direction, ddir_dx, ddir_dy, lod, stats, precision, device, names, None)

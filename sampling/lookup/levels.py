@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sampling.kernels.types import MAX_TEXTURE_LOD_BIAS, MipRounding
+from sampling.kernels.types import MAX_TEXTURE_LOD_BIAS
 from sampling.sampler import Sampler
 
 
@@ -51,8 +51,3 @@ def levels_for(sampler: Sampler, lam_base: np.ndarray, bias: float, q: int, *, e
     dtype = lam_base.dtype.type
     lam_max = float(np.clip(dtype(np.max(finite)) + dtype(bias), sampler.min_lod, sampler.max_lod))
     return levels_needed(sampler, lam_max, q, exact)
-
-
-def exact_levels(rounding: MipRounding) -> bool:
-    """True when a kernel's nearest-mip rounding is GL's, so :func:`levels_needed`'s exact rule holds."""
-    return rounding == MipRounding.SPEC

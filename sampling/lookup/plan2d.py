@@ -41,17 +41,11 @@ def uses_footprint_filter(sampler: Sampler, has_derivatives: bool) -> bool:
     return sampler.max_anisotropy > 1.0 and has_derivatives
 
 
-def _vectors(inp: LookupInputs):
-    import warp as wp
-
-    F = inp.precision.warp
-    return F, wp.types.vector(2, F), wp.types.vector(4, F)
-
-
 def _arrays(inp: LookupInputs, *arrays: np.ndarray) -> list:
     """(N, 2) arrays as Warp vec2 arrays of the lookup's precision."""
-    _, V2, _ = _vectors(inp)
-    return [to_warp(a, V2, inp.device) for a in arrays]
+    import warp as wp
+
+    return [to_warp(a, wp.types.vector(2, inp.precision.warp), inp.device) for a in arrays]
 
 
 def lod_base(texture: Texture, inp: LookupInputs, knobs=None) -> tuple[np.ndarray, np.ndarray | None]:
@@ -63,11 +57,11 @@ def lod_base(texture: Texture, inp: LookupInputs, knobs=None) -> tuple[np.ndarra
 
     from sampling.kernels.lod import lod_kernel, log2_table
 
-    F, V2, _ = _vectors(inp)
+    F = inp.precision.warp
     n, device = inp.n, inp.device
     out = output_array((n,), inp.precision.numpy)
     w_out = to_warp(out, F, device)
-    size = V2(float(texture.width), float(texture.height))
+    size = wp.types.vector(2, F)(float(texture.width), float(texture.height))
     if knobs is None or tuple(knobs) == GL_LOD:
         parallel_launch(lod_kernel(inp.precision), n, [*_arrays(inp, inp.dx, inp.dy), size, w_out], device)
         return from_warp(w_out, out), None
@@ -99,13 +93,6 @@ def plan_2d(texture: Texture, sampler: Sampler, inp: LookupInputs, stochastic=No
     return _gl(texture, sampler, inp, inp.lod, inp.lod_stride, clamped_bias(sampler), SPEC_KNOBS)
 
 
-def _gl_kernel(sampler: Sampler, inp: LookupInputs, knobs: FilterKnobs):
-    from sampling.kernels.sample2d import sample_kernel
-
-    s = sampler
-    return sample_kernel(s.min_filter, s.mag_filter, s.wrap_u, s.wrap_v, inp.precision, inp.stats, knobs)
-
-
 def _size(texture: Texture) -> tuple[float, float]:
     return float(texture.width), float(texture.height)
 
@@ -117,15 +104,16 @@ def _gl(texture, sampler, inp, lam_base, stride, bias, knobs, levels=None, level
     """
     import warp as wp
 
-    F, V2, V4 = _vectors(inp)
-    chain = texture.mipmaps()
+    from sampling.kernels.sample2d import sample_kernel
+
+    s = sampler
     if levels is None:
-        levels = levels_for(sampler, lam_base, bias, chain.num_levels - 1)
-    uv, lam = _arrays(inp, inp.coords)[0], to_warp(lam_base, F, inp.device)
+        levels = levels_for(s, lam_base, bias, texture.mipmaps().num_levels - 1)
+    uv, lam = _arrays(inp, inp.coords)[0], to_warp(lam_base, inp.precision.warp, inp.device)
     level_in = to_warp(np.zeros(1, np.int32) if level_in is None else level_in, wp.int32, inp.device)
-    params = sampler_params(inp, sampler, _size(texture), bias)
-    return Plan(_gl_kernel(sampler, inp, knobs), GL_STATS, levels,
-                lambda tex: [tex, params, uv, lam, stride, level_in], probes=1)  # fmt: skip
+    params = sampler_params(inp, s, _size(texture), bias)
+    kernel = sample_kernel(s.min_filter, s.mag_filter, s.wrap_u, s.wrap_v, inp.precision, inp.stats, knobs)
+    return Plan(kernel, GL_STATS, levels, lambda tex: [tex, params, uv, lam, stride, level_in], probes=1)
 
 
 def _grad(texture, sampler, inp) -> Plan:

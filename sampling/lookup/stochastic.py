@@ -116,51 +116,50 @@ def _lod_knobs(prof: Profile, inp: LookupInputs) -> tuple | None:
     return prof.rho, prof.log2, per_quad_lod(prof, inp, stacklevel=6), False
 
 
-def plan_stochastic_2d(texture, sampler: Sampler, inp: LookupInputs, opts: StochasticOptions, lam_base_of) -> Plan:
-    """The plan of a stochastic ``sample()``; ``lam_base_of(texture, inp)`` is the LOD pre-pass."""
+def _plan(kernel, inp: LookupInputs, params, sp, levels: int, lam_base: np.ndarray, stride: int, ewa: bool) -> Plan:
+    """The plan of ``kernel(tex, params, sp, coords, lod_base, lod_stride, dx, dy, out, start)``.
+
+    ``ewa``: the derivatives are the kernel's (else it reads none: one-element placeholders).
+    """
     import warp as wp
 
+    V = wp.types.vector(inp.coords.shape[-1], inp.precision.warp)
+    coords, lam = to_warp(inp.coords, V, inp.device), to_warp(lam_base, inp.precision.warp, inp.device)
+    none = np.zeros((1, inp.coords.shape[-1]), inp.precision.numpy)
+    dx, dy = (to_warp(g, V, inp.device) for g in ((inp.dx, inp.dy) if ewa else (none, none)))
+    return Plan(kernel, EWA_STATS, levels, lambda tex: [tex, params, sp, coords, lam, stride, dx, dy])
+
+
+def plan_stochastic_2d(texture, sampler: Sampler, inp: LookupInputs, opts: StochasticOptions, lam_base_of) -> Plan:
+    """The plan of a stochastic ``sample()``; ``lam_base_of(texture, inp)`` is the LOD pre-pass."""
     from sampling.kernels.stochastic import stochastic_kernel
 
-    F = inp.precision.warp
-    V2 = wp.types.vector(2, F)
     s = sampler
     chain = texture.mipmaps()
     prof = s.profile
     bias = clamped_bias(s) if prof.is_spec else effective_bias(prof, s.lod_bias, inp.grads)
     params = sampler_params(inp, s, (float(texture.width), float(texture.height)), bias)
     sp = _params(inp, s, opts)
-    uv = to_warp(inp.coords, V2, inp.device)
     kernel = stochastic_kernel(s.stochastic, s.min_filter, s.wrap_u, s.wrap_v, inp.precision, inp.stats,
                                s.stochastic_lod, opts.mask is not None)  # fmt: skip
-    stats = EWA_STATS
     if s.stochastic == Stochastic.EWA:
         if not inp.grads:
             raise ValueError("duv_dx: stochastic='ewa' needs the derivatives")
-        dx, dy = (to_warp(g, V2, inp.device) for g in (inp.dx, inp.dy))
-        lam = to_warp(np.zeros(1, inp.precision.numpy), F, inp.device)
-        return Plan(kernel, stats, chain.num_levels, lambda tex: [tex, params, sp, uv, lam, 0, dx, dy])
+        return _plan(kernel, inp, params, sp, chain.num_levels, np.zeros(1, inp.precision.numpy), 0, True)
     if inp.grads:
         lam_base, stride = lam_base_of(texture, inp, _lod_knobs(prof, inp))[0], 1
     else:
         lam_base, stride = inp.lod, inp.lod_stride
     levels = levels_for(s, lam_base, bias, chain.num_levels - 1)
-    lam = to_warp(lam_base, F, inp.device)
-    none = to_warp(np.zeros((1, 2), inp.precision.numpy), V2, inp.device)
-    return Plan(kernel, stats, levels, lambda tex: [tex, params, sp, uv, lam, stride, none, none])
+    return _plan(kernel, inp, params, sp, levels, lam_base, stride, False)
 
 
 def plan_stochastic_cube(cube, sampler: Sampler, inp: LookupInputs, seamless: bool, opts: StochasticOptions,
                          lod_of) -> Plan:  # fmt: skip
     """The plan of a stochastic ``sample_cube()``; ``lod_of(cube, sampler, inp)`` is the cube LOD pre-pass."""
-    import warp as wp
-
     from sampling.kernels.stochastic import stochastic_cube_kernel
 
-    F = inp.precision.warp
-    V3 = wp.types.vector(3, F)
     s = sampler
-    dirs = to_warp(inp.coords, V3, inp.device)
     size = (float(cube.size), float(cube.size))
     sp = _params(inp, s, opts)
     kernel = stochastic_cube_kernel(s.stochastic, s.min_filter, seamless, inp.precision, inp.stats, s.stochastic_lod,
@@ -168,16 +167,9 @@ def plan_stochastic_cube(cube, sampler: Sampler, inp: LookupInputs, seamless: bo
     if s.stochastic == Stochastic.EWA:
         if not inp.grads:
             raise ValueError("ddir_dx: stochastic='ewa' needs the derivatives ddir_dx, ddir_dy")
-        derivs = [to_warp(g, V3, inp.device) for g in (inp.dx, inp.dy)]
-        lam = to_warp(np.zeros(1, inp.precision.numpy), F, inp.device)
         params = sampler_params(inp, s, size, clamped_bias(s))
-        return Plan(kernel, EWA_STATS, cube.num_levels,
-                    lambda tex: [tex, params, sp, dirs, lam, 0, *derivs])  # fmt: skip
+        return _plan(kernel, inp, params, sp, cube.num_levels, np.zeros(1, inp.precision.numpy), 0, True)
     lam_base, stride, bias = lod_of(cube, s, inp)
     levels = levels_for(s, lam_base, bias, cube.num_levels - 1, finite_only=True) if inp.n else 1
-    lam = to_warp(lam_base, F, inp.device)
-    params = sampler_params(inp, s, size, bias)
-    none = to_warp(np.zeros((1, 3), inp.precision.numpy), V3, inp.device)
-    return Plan(kernel, EWA_STATS, levels,
-                lambda tex: [tex, params, sp, dirs, lam, stride, none, none])  # fmt: skip
+    return _plan(kernel, inp, sampler_params(inp, s, size, bias), sp, levels, lam_base, stride, False)
 

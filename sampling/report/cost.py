@@ -37,41 +37,36 @@ def model_label(model: dict) -> str:
             f"{model['layout']} {model['texel_format']}")  # fmt: skip
 
 
-def _trace(batch: LookupBatch, overrides: dict, seamless: bool) -> tuple[object, TexelTrace] | None:
-    """(the texture or cube map read, the batch's trace over its own lookups), None if it reads none."""
+def _frame_trace(batch: LookupBatch, overrides: dict, image_pixels: int,
+                 seamless: bool) -> tuple[object, TexelTrace] | None:  # fmt: skip
+    """(the texture or cube map read, the batch's trace, samples the image's pixels), None if it reads none."""
     request = batch.request
     material = request.material
     kind = getattr(material, "kind", None)
     environment = request.scene.environment
     if kind == "textured":
         sampler = dataclasses.replace(material.sampler, **overrides)
-        return material.texture, texel_trace(material.texture, sampler, request.buffer("uv"),
-                                             request.buffer("duv_dx"), request.buffer("duv_dy"),
-                                             device=request.device)  # fmt: skip
-    if environment is None:  # the flat shaders read no texture
+        source, trace = material.texture, texel_trace(material.texture, sampler, request.buffer("uv"),
+                                                      request.buffer("duv_dx"), request.buffer("duv_dy"),
+                                                      device=request.device)  # fmt: skip
+    elif environment is None or kind not in ("diffuse", *CUBE_LOOKUPS):  # the flat shaders read no texture
         return None
-    light = lighting_for(environment)
-    if kind == "diffuse":  # the same bilinear lookup whatever the filter: part of the frame's traffic all the same
-        return light.irradiance, texel_trace_cube(light.irradiance, IRRADIANCE_SAMPLER, request.buffer("normal"),
-                                                  seamless=light.seamless, device=request.device)  # fmt: skip
-    if kind not in CUBE_LOOKUPS:
-        return None
-    with warnings.catch_warnings():  # the replay has warned already of a filter cube maps lack
-        warnings.simplefilter("ignore")
-        sampler = cube_sampler(overrides)
-    direction, ddx, ddy = (request.buffer(name) for name in CUBE_LOOKUPS[kind])
-    return light.environment, texel_trace_cube(light.environment, sampler, direction, ddx, ddy,
-                                               seamless=light.seamless and seamless, device=request.device)  # fmt: skip
-
-
-def _frame_trace(batch: LookupBatch, overrides: dict, image_pixels: int,
-                 seamless: bool) -> tuple[object, TexelTrace] | None:  # fmt: skip
-    traced = _trace(batch, overrides, seamless)
-    if traced is None:
-        return None
-    texture, trace = traced
+    elif kind == "diffuse":  # the same bilinear lookup whatever the filter: part of the frame's traffic all the same
+        light = lighting_for(environment)
+        source, trace = light.irradiance, texel_trace_cube(light.irradiance, IRRADIANCE_SAMPLER,
+                                                           request.buffer("normal"), seamless=light.seamless,
+                                                           device=request.device)  # fmt: skip
+    else:
+        light = lighting_for(environment)
+        with warnings.catch_warnings():  # the replay has warned already of a filter cube maps lack
+            warnings.simplefilter("ignore")
+            sampler = cube_sampler(overrides)
+        direction, ddx, ddy = (request.buffer(name) for name in CUBE_LOOKUPS[kind])
+        source, trace = light.environment, texel_trace_cube(light.environment, sampler, direction, ddx, ddy,
+                                                            seamless=light.seamless and seamless,
+                                                            device=request.device)  # fmt: skip
     pixels = np.asarray(batch.request.pixels, dtype=np.int64)  # increasing: the samples stay in order
-    return texture, dataclasses.replace(trace, sample=pixels[trace.sample], num_samples=image_pixels)
+    return source, dataclasses.replace(trace, sample=pixels[trace.sample], num_samples=image_pixels)
 
 
 def frame_trace(batch: LookupBatch, overrides: dict, image_pixels: int, seamless: bool = True) -> TexelTrace | None:
@@ -127,7 +122,7 @@ class FrameTraces:
     traces: tuple[TexelTrace, ...]
     traced: tuple[str, ...]
     untraced: tuple[str, ...]
-    formats: tuple[str | None, ...] = ()
+    formats: tuple[str | None, ...]
 
     def cost(self, model: CacheModel, image_shape: tuple[int, int], order: str = DEFAULT_ORDER,
              caches: int = 1) -> FrameCost:  # fmt: skip
@@ -135,10 +130,9 @@ class FrameTraces:
 
         A block-compressed texture is priced in its own format, the others in ``model``'s.
         """
-        formats = self.formats or (None,) * len(self.traces)
         parts = [simulate_cache(t, model if fmt is None else dataclasses.replace(model, texel_format=fmt),
                                 image_shape=image_shape, order=order, caches=caches)
-                 for t, fmt in zip(self.traces, formats, strict=True) if t.rows]  # fmt: skip
+                 for t, fmt in zip(self.traces, self.formats, strict=True) if t.rows]  # fmt: skip
         stats = CacheStats.total(parts, model.line_bytes) if self.traced else None
         return FrameCost(stats, self.traced, self.untraced)
 
