@@ -11,6 +11,7 @@ as many as the lookup's ``texels`` stat counted.
 """
 
 import functools
+from types import SimpleNamespace
 from typing import Any
 
 import warp as wp
@@ -183,16 +184,27 @@ def trace_kernel(min_filter: Filter, mag_filter: Filter, wrap_u: Wrap, wrap_v: W
 
 
 @functools.cache
-def make_probe_weight_sum(F: type, weighted: bool):
-    """``probe_weight_sum(n, g) -> float64``: what the anisotropic lookups divide their probe sum by.
+def make_probe_weights(F: type, weighted: bool) -> SimpleNamespace:
+    """The anisotropic lookups' probes, as they place and normalise them.
 
-    N for equal weights; the weighted schemes' Σ ``make_probe_weight`` over their N probes (the
-    lookups sum them as they filter, a trace needs the sum before its first row).
+    Returns a namespace of:
+        offset(i, n, g) -> (offset, weight): probe i (1..n). Equal weights: i/(n + 1) − 1/2 of the
+            axis (the lookups' ``F(i) * inv - F(0.5)``, rounded alike), weight 1; the weighted
+            schemes: ``make_probe_weight``'s offset and weight of probe i − 1.
+        weight_sum(n, g) -> float64: what the lookups divide their probe sum by: N for equal
+            weights, the weighted schemes' Σ of their N weights (the lookups sum them as they
+            filter, a trace needs the sum before its first row).
     """
     probe_weight = make_probe_weight(F)
 
     @wp.func
-    def probe_weight_sum(n: int, g: wp.float64) -> wp.float64:
+    def offset(i: int, n: int, g: wp.float64):
+        if wp.static(weighted):
+            return probe_weight(i - 1, n, g)
+        return F(i) * (F(1.0) / F(n + 1)) - F(0.5), wp.float64(1.0)
+
+    @wp.func
+    def weight_sum(n: int, g: wp.float64) -> wp.float64:
         total = wp.float64(n)
         if wp.static(weighted):
             total = wp.float64(0.0)
@@ -201,25 +213,7 @@ def make_probe_weight_sum(F: type, weighted: bool):
                 total += w
         return total
 
-    return probe_weight_sum
-
-
-@functools.cache
-def make_probe_offset(F: type, weighted: bool):
-    """``probe_offset(i, n, g) -> (offset, weight)``: probe i (1..n) as the anisotropic lookups place it.
-
-    Equal weights: i/(n + 1) − 1/2 of the axis (the lookups' ``F(i) * inv - F(0.5)``, rounded
-    alike), weight 1; the weighted schemes: ``make_probe_weight``'s offset and weight of probe i − 1.
-    """
-    probe_weight = make_probe_weight(F)
-
-    @wp.func
-    def probe_offset(i: int, n: int, g: wp.float64):
-        if wp.static(weighted):
-            return probe_weight(i - 1, n, g)
-        return F(i) * (F(1.0) / F(n + 1)) - F(0.5), wp.float64(1.0)
-
-    return probe_offset
+    return SimpleNamespace(offset=offset, weight_sum=weight_sum)
 
 
 @functools.cache
@@ -238,8 +232,7 @@ def aniso_trace_kernel(scheme: Anisotropy, min_filter: Filter, mag_filter: Filte
     args = lookup_args(F)
     aniso_probes = make_aniso_probes(scheme, wrap_u, wrap_v, precision)
     weighted = Anisotropy(scheme).weighted
-    probe_offset = make_probe_offset(F, weighted)
-    probe_weight_sum = make_probe_weight_sum(F, weighted)
+    probes = make_probe_weights(F, weighted)
     gl_trace = make_gl_trace(F, min_filter, mag_filter, wrap_u, wrap_v, knobs)
 
     @wp.kernel(enable_backward=False, module="unique")
@@ -247,10 +240,10 @@ def aniso_trace_kernel(scheme: Anisotropy, min_filter: Filter, mag_filter: Filte
                     duv_dx: wp.array(dtype=V2), duv_dy: wp.array(dtype=V2), rows: TraceOut, start: int):  # fmt: skip
         tid = wp.tid() + start
         p, lam, n, d, g = aniso_probes(params, uv[tid], duv_dx[tid], duv_dy[tid])
-        weight_sum = probe_weight_sum(n, g)
+        weight_sum = probes.weight_sum(n, g)
         r = rows.start[tid]
         for i in range(1, n + 1):
-            offset, w = probe_offset(i, n, g)
+            offset, w = probes.offset(i, n, g)
             r = gl_trace(tex.levels, tex.q, 0, p[0] + offset * d[0], p[1] + offset * d[1], lam, 0,
                          F(w / weight_sum), rows, r)  # fmt: skip
 

@@ -16,7 +16,7 @@ from sampling.kernels.cube_sample import make_cube_aniso_plan
 from sampling.kernels.cubic import make_cubic_axis
 from sampling.kernels.gl_filter import make_minify_levels
 from sampling.kernels.texel import make_coord_func
-from sampling.kernels.trace import TraceOut, make_probe_offset, make_probe_trace, make_probe_weight_sum, put_row
+from sampling.kernels.trace import TraceOut, make_probe_trace, make_probe_weights, put_row
 from sampling.kernels.types import Anisotropy, CubeCorner, CubeFaceTies, Filter, Precision
 
 
@@ -25,7 +25,7 @@ def make_put_sites(F: type, seamless: bool, corner: str = CubeCorner.MEAN, reach
     """``put_sites(levels, k, face, i, j, weight, rows, r) -> r'``: the rows of one tap's texel sites.
 
     The sites of ``make_cube_sites`` (kernels/cube_fetch.py) with ``reach``, each of the n texels
-    a seamless corner reads getting weight / n.
+    a seamless corner reads getting weight / n (a third each; ``corner="across_s"`` reads one).
     """
     sites = make_cube_sites(seamless, corner, reach)
 
@@ -50,9 +50,7 @@ def make_put_sites(F: type, seamless: bool, corner: str = CubeCorner.MEAN, reach
 def make_cube_level_trace(F: type, linear: bool, seamless: bool, corner: str = CubeCorner.MEAN):
     """``level_trace(levels, k, face, s, t, weight, rows, r) -> r'``: a cube level filter's rows.
 
-    The taps of ``make_cube_level_filter`` (kernels/cube_fetch.py), each a site of
-    ``make_cube_sites`` (a seamless corner's three texels each get a third of the tap's weight;
-    ``corner="across_s"`` reads one there).
+    The taps of ``make_cube_level_filter`` (kernels/cube_fetch.py), each the rows of :func:`make_put_sites`.
     """
     texel_coord = make_coord_func(F)
     put_sites = make_put_sites(F, seamless, corner)
@@ -81,9 +79,8 @@ def make_cube_texel_trace(F: type, f: Filter, seamless: bool, corner: str = Cube
     """``level_trace(levels, k, face, s, t, weight, rows, r) -> r'``: the rows filter ``f`` reads on a face.
 
     As ``make_cube_texel_filter`` (kernels/cube_fetch.py) filters: GL's NEAREST or LINEAR
-    (:func:`make_cube_level_trace`), or the 4x4 cubic taps of ``make_cubic_axis``, each a site of
-    ``make_cube_sites`` with the lookup's reach of two texels (a seamless corner tap's three texels
-    each get a third of its weight).
+    (:func:`make_cube_level_trace`), or the 4x4 cubic taps of ``make_cubic_axis``, each the rows of
+    :func:`make_put_sites` with the lookup's reach of two texels.
     """
     if not f.texel_filter_is_cubic:
         return make_cube_level_trace(F, f.texel_filter_is_linear, seamless, corner)
@@ -164,8 +161,7 @@ def cube_aniso_trace_kernel(scheme: Anisotropy, min_filter: Filter, mag_filter: 
     fn = cube_funcs(F)
     aniso = make_cube_aniso_plan(scheme, precision)
     weighted = Anisotropy(scheme).weighted
-    probe_offset = make_probe_offset(F, weighted)
-    probe_weight_sum = make_probe_weight_sum(F, weighted)
+    probes = make_probe_weights(F, weighted)
     probe_trace = make_cube_probe_trace(F, min_filter, mag_filter, seamless)
 
     @wp.kernel(enable_backward=False, module="unique")
@@ -183,9 +179,9 @@ def cube_aniso_trace_kernel(scheme: Anisotropy, min_filter: Filter, mag_filter: 
                 if n == 1:
                     r = probe_trace(tex.levels, tex.q, face, s, t, lam, 0, F(1.0), rows, r)
                 else:
-                    weight_sum = probe_weight_sum(n, g)
+                    weight_sum = probes.weight_sum(n, g)
                     for i in range(1, n + 1):
-                        offset, w = probe_offset(i, n, g)
+                        offset, w = probes.offset(i, n, g)
                         pf, ps, pt = aniso.probe_site(face, s, t, offset, axis)
                         r = probe_trace(tex.levels, tex.q, pf, ps, pt, lam, 0, F(w / weight_sum), rows, r)
         rows.count[tid] = r - r0
