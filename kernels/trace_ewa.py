@@ -21,8 +21,8 @@ from sampling.kernels.cube import cube_funcs
 from sampling.kernels.cube_ewa import make_cube_ewa_source
 from sampling.kernels.ewa import make_ewa_box, make_ewa_filter, make_texture_source
 from sampling.kernels.profile_ewa import make_driver_ewa
-from sampling.kernels.texel import make_texel_funcs, vector_types
-from sampling.kernels.trace import TraceOut, put_row
+from sampling.kernels.texel import vector_types
+from sampling.kernels.trace import TraceOut, make_level_trace, put_row
 from sampling.kernels.types import Precision, Wrap
 
 
@@ -154,20 +154,8 @@ def driver_ewa_trace_kernel(wrap_u: Wrap, wrap_v: Wrap, variant: str):
     args = lookup_args(F)
     lp = variant == "llvmpipe"
     ewa = make_driver_ewa(wrap_u, wrap_v, variant)
-    tx = make_texel_funcs(F, wrap_u, wrap_v)
-
-    @wp.func
-    def point_rows(lvl: wp.vec3i, k: int, s: F, t: F, rows: TraceOut, r: int) -> int:
-        """The sample point's fallback: llvmpipe's bilinear, softpipe's NEAREST."""
-        if wp.static(lp):
-            i0, i1, j0, j1, a, b = tx.bilinear_taps(lvl, s, t)
-            one = F(1.0)
-            r1 = put_row(rows, r, k, 0, i0, j0, (one - a) * (one - b))
-            r2 = put_row(rows, r1, k, 0, i1, j0, a * (one - b))
-            r3 = put_row(rows, r2, k, 0, i0, j1, (one - a) * b)
-            return put_row(rows, r3, k, 0, i1, j1, a * b)
-        i, j = tx.nearest_texel(lvl, s, t)
-        return put_row(rows, r, k, 0, i, j, F(1.0))
+    # The sample point's fallback: llvmpipe's bilinear, softpipe's NEAREST (GL's exact level filters).
+    point_rows = make_level_trace(F, lp, wrap_u, wrap_v)
 
     @wp.kernel(enable_backward=False, module="unique")
     def trace_driver_ewa(tex: args.MipStorage, params: args.SamplerParams, uv: wp.array(dtype=V2),
@@ -183,7 +171,7 @@ def driver_ewa_trace_kernel(wrap_u: Wrap, wrap_v: Wrap, variant: str):
         if wp.static(lp):
             level0 = wp.min(level0, q)
         elif level0 >= q:
-            rows.count[tid] = point_rows(levels[q], q, p[0], p[1], rows, r0) - r0
+            rows.count[tid] = point_rows(levels, q, 0, p[0], p[1], F(1.0), rows, r0) - r0
             return
         lvl, A, B, C, ddq, tex_u, tex_v, u0, u1, v0, v1, U, pot_u, pot_v = ewa.ellipse(
             levels, level0, p, dudx, dvdx, dudy, dvdy, size0
@@ -199,7 +187,7 @@ def driver_ewa_trace_kernel(wrap_u: Wrap, wrap_v: Wrap, variant: str):
                 dq += ddq
         r = r0
         if den <= F(0.0):
-            r = point_rows(lvl, level0, p[0], p[1], rows, r0)
+            r = point_rows(levels, level0, 0, p[0], p[1], F(1.0), rows, r0)
         else:
             for v in range(v0, v1 + 1):
                 qv, dq = ewa.row_q(A, B, C, U, F(v) - tex_v)
