@@ -16,7 +16,7 @@ from sampling.kernels.cube_sample import make_cube_aniso_plan
 from sampling.kernels.cubic import make_cubic_axis
 from sampling.kernels.gl_filter import make_minify_levels
 from sampling.kernels.texel import make_coord_func
-from sampling.kernels.trace import TraceOut, make_probe_offset, make_probe_weight_sum
+from sampling.kernels.trace import TraceOut, make_probe_trace, make_probe_weights, put_row
 from sampling.kernels.types import Anisotropy, CubeCorner, CubeFaceTies, Filter, Precision
 
 
@@ -25,7 +25,7 @@ def make_put_sites(F: type, seamless: bool, corner: str = CubeCorner.MEAN, reach
     """``put_sites(levels, k, face, i, j, weight, rows, r) -> r'``: the rows of one tap's texel sites.
 
     The sites of ``make_cube_sites`` (kernels/cube_fetch.py) with ``reach``, each of the n texels
-    a seamless corner reads getting weight / n.
+    a seamless corner reads getting weight / n (a third each; ``corner="across_s"`` reads one).
     """
     sites = make_cube_sites(seamless, corner, reach)
 
@@ -33,18 +33,14 @@ def make_put_sites(F: type, seamless: bool, corner: str = CubeCorner.MEAN, reach
     def put_sites(levels: wp.array(dtype=wp.vec3i), k: int, face: int, i: int, j: int, weight: F, rows: TraceOut,
                   r: int) -> int:  # fmt: skip
         n, a0, a1, a2 = sites(levels, k, face, i, j)
-        w = wp.float32(weight / F(n))
+        w = weight / F(n)
         for m in range(n):
             a = a0
             if m == 1:
                 a = a1
             if m == 2:
                 a = a2
-            rows.level[r + m] = k
-            rows.face[r + m] = a[0]
-            rows.x[r + m] = a[1]
-            rows.y[r + m] = a[2]
-            rows.weight[r + m] = w
+            put_row(rows, r + m, k, a[0], a[1], a[2], w)
         return r + n
 
     return put_sites
@@ -54,9 +50,7 @@ def make_put_sites(F: type, seamless: bool, corner: str = CubeCorner.MEAN, reach
 def make_cube_level_trace(F: type, linear: bool, seamless: bool, corner: str = CubeCorner.MEAN):
     """``level_trace(levels, k, face, s, t, weight, rows, r) -> r'``: a cube level filter's rows.
 
-    The taps of ``make_cube_level_filter`` (kernels/cube_fetch.py), each a site of
-    ``make_cube_sites`` (a seamless corner's three texels each get a third of the tap's weight;
-    ``corner="across_s"`` reads one there).
+    The taps of ``make_cube_level_filter`` (kernels/cube_fetch.py), each the rows of :func:`make_put_sites`.
     """
     texel_coord = make_coord_func(F)
     put_sites = make_put_sites(F, seamless, corner)
@@ -85,9 +79,8 @@ def make_cube_texel_trace(F: type, f: Filter, seamless: bool, corner: str = Cube
     """``level_trace(levels, k, face, s, t, weight, rows, r) -> r'``: the rows filter ``f`` reads on a face.
 
     As ``make_cube_texel_filter`` (kernels/cube_fetch.py) filters: GL's NEAREST or LINEAR
-    (:func:`make_cube_level_trace`), or the 4x4 cubic taps of ``make_cubic_axis``, each a site of
-    ``make_cube_sites`` with the lookup's reach of two texels (a seamless corner tap's three texels
-    each get a third of its weight).
+    (:func:`make_cube_level_trace`), or the 4x4 cubic taps of ``make_cubic_axis``, each the rows of
+    :func:`make_put_sites` with the lookup's reach of two texels.
     """
     if not f.texel_filter_is_cubic:
         return make_cube_level_trace(F, f.texel_filter_is_linear, seamless, corner)
@@ -112,27 +105,13 @@ def make_cube_texel_trace(F: type, f: Filter, seamless: bool, corner: str = Cube
 @functools.cache
 def make_cube_probe_trace(F: type, min_filter: Filter, mag_filter: Filter, seamless: bool,
                           corner: str = CubeCorner.MEAN):  # fmt: skip
-    """``probe_trace(levels, q, face, s, t, lam, weight, rows, r) -> r'``: the rows of one cube probe.
+    """``probe_trace(levels, q, face, s, t, lam, level_in, weight, rows, r) -> r'``: the rows of one cube probe.
 
-    As ``make_cube_probe`` (kernels/cube_fetch.py): magnification (λ <= 0) reads level 0 with
-    ``mag_filter``, minification the levels of ``make_minify_levels``, blended by f.
+    :func:`~sampling.kernels.trace.make_probe_trace` of the cube level traces (level_in unused: 0).
     """
-    mag = make_cube_texel_trace(F, mag_filter, seamless, corner)
-    minf = make_cube_texel_trace(F, min_filter, seamless, corner)
-    minify_levels = make_minify_levels(F, min_filter)
-
-    @wp.func
-    def probe_trace(levels: wp.array(dtype=wp.vec3i), q: int, face: int, s: F, t: F, lam: F, weight: F,
-                    rows: TraceOut, r: int) -> int:  # fmt: skip
-        if lam <= F(0.0):
-            return mag(levels, 0, face, s, t, weight, rows, r)
-        k1, k2, f = minify_levels(lam, q, 0)
-        if k2 < 0:
-            return minf(levels, k1, face, s, t, weight, rows, r)
-        r1 = minf(levels, k1, face, s, t, weight * (F(1.0) - f), rows, r)
-        return minf(levels, k2, face, s, t, weight * f, rows, r1)
-
-    return probe_trace
+    return make_probe_trace(F, make_cube_texel_trace(F, mag_filter, seamless, corner),
+                            make_cube_texel_trace(F, min_filter, seamless, corner),
+                            make_minify_levels(F, min_filter))  # fmt: skip
 
 
 @functools.cache
@@ -162,7 +141,7 @@ def cube_trace_kernel(min_filter: Filter, mag_filter: Filter, seamless: bool, pr
         if face >= 0:
             s, t, ama = fn.face_st(face, d)
             if wp.isfinite(s) and wp.isfinite(t):
-                r = probe_trace(tex.levels, tex.q, face, s, t, lam[tid], F(1.0), rows, r)
+                r = probe_trace(tex.levels, tex.q, face, s, t, lam[tid], 0, F(1.0), rows, r)
         rows.count[tid] = r - r0
 
     return trace_cube
@@ -182,8 +161,7 @@ def cube_aniso_trace_kernel(scheme: Anisotropy, min_filter: Filter, mag_filter: 
     fn = cube_funcs(F)
     aniso = make_cube_aniso_plan(scheme, precision)
     weighted = Anisotropy(scheme).weighted
-    probe_offset = make_probe_offset(F, weighted)
-    probe_weight_sum = make_probe_weight_sum(F, weighted)
+    probes = make_probe_weights(F, weighted)
     probe_trace = make_cube_probe_trace(F, min_filter, mag_filter, seamless)
 
     @wp.kernel(enable_backward=False, module="unique")
@@ -199,13 +177,13 @@ def cube_aniso_trace_kernel(scheme: Anisotropy, min_filter: Filter, mag_filter: 
             s, t, lam, n, axis, g = aniso.plan(params, face, d, ddx[tid], ddy[tid])
             if wp.isfinite(s) and wp.isfinite(t):
                 if n == 1:
-                    r = probe_trace(tex.levels, tex.q, face, s, t, lam, F(1.0), rows, r)
+                    r = probe_trace(tex.levels, tex.q, face, s, t, lam, 0, F(1.0), rows, r)
                 else:
-                    weight_sum = probe_weight_sum(n, g)
+                    weight_sum = probes.weight_sum(n, g)
                     for i in range(1, n + 1):
-                        offset, w = probe_offset(i, n, g)
+                        offset, w = probes.offset(i, n, g)
                         pf, ps, pt = aniso.probe_site(face, s, t, offset, axis)
-                        r = probe_trace(tex.levels, tex.q, pf, ps, pt, lam, F(w / weight_sum), rows, r)
+                        r = probe_trace(tex.levels, tex.q, pf, ps, pt, lam, 0, F(w / weight_sum), rows, r)
         rows.count[tid] = r - r0
 
     return trace_cube_aniso

@@ -21,8 +21,8 @@ from sampling.kernels.cube import cube_funcs
 from sampling.kernels.cube_ewa import make_cube_ewa_source
 from sampling.kernels.ewa import make_ewa_box, make_ewa_filter, make_texture_source
 from sampling.kernels.profile_ewa import make_driver_ewa
-from sampling.kernels.texel import make_texel_funcs, vector_types
-from sampling.kernels.trace import TraceOut
+from sampling.kernels.texel import vector_types
+from sampling.kernels.trace import TraceOut, make_level_trace, put_row
 from sampling.kernels.types import Precision, Wrap
 
 
@@ -57,12 +57,7 @@ def make_ewa_trace(F: type, ewa: SimpleNamespace, site, Src: type) -> SimpleName
                 r2 = ewa.texel_r2(A, B, C, F(it) - cs, dt)
                 if r2 < F(1.0):
                     at = site(levels, k, lvl, it, jt, src)
-                    rows.level[row] = k
-                    rows.face[row] = at[0]
-                    rows.x[row] = at[1]
-                    rows.y[row] = at[2]
-                    rows.weight[row] = wp.float32(ewa.texel_weight(r2) * scale)
-                    row += 1
+                    row = put_row(rows, row, k, at[0], at[1], at[2], ewa.texel_weight(r2) * scale)
         return row
 
     @wp.func
@@ -159,29 +154,8 @@ def driver_ewa_trace_kernel(wrap_u: Wrap, wrap_v: Wrap, variant: str):
     args = lookup_args(F)
     lp = variant == "llvmpipe"
     ewa = make_driver_ewa(wrap_u, wrap_v, variant)
-    tx = make_texel_funcs(F, wrap_u, wrap_v)
-
-    @wp.func
-    def put(rows: TraceOut, r: int, k: int, i: int, j: int, weight: F) -> int:
-        rows.level[r] = k
-        rows.face[r] = 0
-        rows.x[r] = i
-        rows.y[r] = j
-        rows.weight[r] = weight
-        return r + 1
-
-    @wp.func
-    def point_rows(lvl: wp.vec3i, k: int, s: F, t: F, rows: TraceOut, r: int) -> int:
-        """The sample point's fallback: llvmpipe's bilinear, softpipe's NEAREST."""
-        if wp.static(lp):
-            i0, i1, j0, j1, a, b = tx.bilinear_taps(lvl, s, t)
-            one = F(1.0)
-            r1 = put(rows, r, k, i0, j0, (one - a) * (one - b))
-            r2 = put(rows, r1, k, i1, j0, a * (one - b))
-            r3 = put(rows, r2, k, i0, j1, (one - a) * b)
-            return put(rows, r3, k, i1, j1, a * b)
-        i, j = tx.nearest_texel(lvl, s, t)
-        return put(rows, r, k, i, j, F(1.0))
+    # The sample point's fallback: llvmpipe's bilinear, softpipe's NEAREST (GL's exact level filters).
+    point_rows = make_level_trace(F, lp, wrap_u, wrap_v)
 
     @wp.kernel(enable_backward=False, module="unique")
     def trace_driver_ewa(tex: args.MipStorage, params: args.SamplerParams, uv: wp.array(dtype=V2),
@@ -197,7 +171,7 @@ def driver_ewa_trace_kernel(wrap_u: Wrap, wrap_v: Wrap, variant: str):
         if wp.static(lp):
             level0 = wp.min(level0, q)
         elif level0 >= q:
-            rows.count[tid] = point_rows(levels[q], q, p[0], p[1], rows, r0) - r0
+            rows.count[tid] = point_rows(levels, q, 0, p[0], p[1], F(1.0), rows, r0) - r0
             return
         lvl, A, B, C, ddq, tex_u, tex_v, u0, u1, v0, v1, U, pot_u, pot_v = ewa.ellipse(
             levels, level0, p, dudx, dvdx, dudy, dvdy, size0
@@ -213,14 +187,14 @@ def driver_ewa_trace_kernel(wrap_u: Wrap, wrap_v: Wrap, variant: str):
                 dq += ddq
         r = r0
         if den <= F(0.0):
-            r = point_rows(lvl, level0, p[0], p[1], rows, r0)
+            r = point_rows(levels, level0, 0, p[0], p[1], F(1.0), rows, r0)
         else:
             for v in range(v0, v1 + 1):
                 qv, dq = ewa.row_q(A, B, C, U, F(v) - tex_v)
                 for u in range(u0, u1 + 1):
                     if qv < F(1024.0):
                         i, j = ewa.texel_site(lvl, u, v, pot_u, pot_v)
-                        r = put(rows, r, level0, i, j, lut[ewa.lut_index(qv)] / den)
+                        r = put_row(rows, r, level0, 0, i, j, lut[ewa.lut_index(qv)] / den)
                     qv += dq
                     dq += ddq
         rows.count[tid] = r - r0
