@@ -51,8 +51,6 @@ from sampling.stress.base import (
 from sampling.stress.cube import cube_cases
 from sampling.stress.filters import filter_cases
 
-_full_scale, _ulp = full_scale, ulp  # this module's own spellings (tests/stress read them)
-
 __all__ = [
     "BILINEAR_ULP", "BORDER", "FILTERS", "LOD_ULP", "NEAREST_ULP", "StressCase", "StressInputs",
     "StressResult", "TRILINEAR_ULP", "UNITS", "WRAPS", "bound_for", "full_scale", "grazing", "lookup_colours",

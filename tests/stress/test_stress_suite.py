@@ -36,8 +36,8 @@ def test_runner_sees_float32_rounding():
 def test_units():
     tex = Texture(np.full((2, 2), 0.75, np.float32))
     inp = stress.StressInputs(tex, Sampler(border_color=(0, 0, 0, 2.0)), np.zeros((1, 2), np.float32))
-    assert stress._full_scale(inp) == 2.0
-    assert stress._ulp(2.0) == 2.0**-22
+    assert stress.full_scale(inp) == 2.0
+    assert stress.ulp(2.0) == 2.0**-22
 
 
 def test_input_rounding_grows_with_uv_but_kernel_error_does_not():
