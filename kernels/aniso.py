@@ -124,13 +124,15 @@ def make_probe_plan(scheme: Anisotropy, precision: str):
 
 
 @functools.cache
-def make_aniso_probes(scheme: Anisotropy, wrap_u: Wrap, wrap_v: Wrap, precision: str):
-    """``aniso_probes(params, uv, dx, dy) -> (p, λ, N, d, g)``: where the N probes go and their λ.
+def make_probe_lod(scheme: Anisotropy, precision: str):
+    """``probe_lod(params, dx, dy) -> (λ, N, d, g)``: the scheme's probes of a footprint and their λ.
 
-    Probe i = 1..N is at p + d (i / (N + 1) − 1/2) at λ (the module docstring); the weighted schemes
-    (Feline, EWA probes) place and weigh probe i with ``make_probe_weight(i − 1, N, g)``
-    (kernels/weighted_probes.py), g 0 for the others. The lookup kernel and its texel trace
-    (kernels/trace.py) both place their probes from here.
+    dx, dy: the derivatives in normalised units (params.size scales them to level-0 texels). When
+    the isotropic λ magnifies, one probe at it (N = 1, d = 0); else the scheme's plan, λ' from its
+    ρ' (bias and clamps applied as to λ; N = 1 of the equal-weight schemes keeps λ). The weighted
+    schemes (Feline, EWA probes) place and weigh probe i with ``make_probe_weight(i − 1, N, g)``
+    (kernels/weighted_probes.py), g 0 for the others. The 2D and the cube lookups (on the face's
+    ∂(s, t)) and their texel traces all plan from here.
     """
     F = Precision(precision).warp
     V2 = vector_types(F)[0]
@@ -138,14 +140,9 @@ def make_aniso_probes(scheme: Anisotropy, wrap_u: Wrap, wrap_v: Wrap, precision:
     lod = make_lod_funcs(F)
     weighted = Anisotropy(scheme).weighted
     probe_plan = make_weighted_plan(scheme, precision) if weighted else make_probe_plan(scheme, precision)
-    period_u = make_period_func(F, wrap_u)
-    period_v = make_period_func(F, wrap_v)
 
     @wp.func
-    def aniso_probes(params: args.SamplerParams, uv: V2, dx: V2, dy: V2):
-        # One period first (exact): probes at uv + t·d were rounded at the magnitude of uv (1.9e-3
-        # at |uv| = 1e3), while the lookup itself only needs uv's texel-space position.
-        p = V2(period_u(uv[0]), period_v(uv[1]))
+    def probe_lod(params: args.SamplerParams, dx: V2, dy: V2):
         lp = params.lod
         lam = lod.clamp_lod(lod.lod_base(lod.rho(dx, dy, params.size)), lp[0], lp[1], lp[2])
         n = int(1)  # noqa: UP018 - Warp: a mutable local, not a constant
@@ -159,6 +156,32 @@ def make_aniso_probes(scheme: Anisotropy, wrap_u: Wrap, wrap_v: Wrap, precision:
                 n, rho_n, d = probe_plan(dx, dy, params.size, lp[3])
                 if n > 1:
                     lam = lod.clamp_lod(lod.lod_base(rho_n), lp[0], lp[1], lp[2])
+        return lam, n, d, g
+
+    return probe_lod
+
+
+@functools.cache
+def make_aniso_probes(scheme: Anisotropy, wrap_u: Wrap, wrap_v: Wrap, precision: str):
+    """``aniso_probes(params, uv, dx, dy) -> (p, λ, N, d, g)``: where the N probes go and their λ.
+
+    Probe i = 1..N is at p + d (i / (N + 1) − 1/2) at λ (the module docstring), p is uv reduced to
+    one period; λ, N, d, g are :func:`make_probe_lod`'s. The lookup kernel and its texel trace
+    (kernels/trace.py) both place their probes from here.
+    """
+    F = Precision(precision).warp
+    V2 = vector_types(F)[0]
+    args = lookup_args(F)
+    probe_lod = make_probe_lod(scheme, precision)
+    period_u = make_period_func(F, wrap_u)
+    period_v = make_period_func(F, wrap_v)
+
+    @wp.func
+    def aniso_probes(params: args.SamplerParams, uv: V2, dx: V2, dy: V2):
+        # One period first (exact): probes at uv + t·d were rounded at the magnitude of uv (1.9e-3
+        # at |uv| = 1e3), while the lookup itself only needs uv's texel-space position.
+        p = V2(period_u(uv[0]), period_v(uv[1]))
+        lam, n, d, g = probe_lod(params, dx, dy)
         return p, lam, n, d, g
 
     return aniso_probes

@@ -20,6 +20,7 @@ given (except the face choice), so the same ``face_axes`` also maps direction de
 
 
 import functools
+from types import SimpleNamespace
 from typing import Any
 
 import warp as wp
@@ -27,6 +28,69 @@ import warp as wp
 # The largest |∂s| or |∂t| (face widths per pixel) a lookup uses, 2^64: squares stay finite in
 # float32 texel space for any face size, and λ >= 64 − MAX_TEXTURE_LOD_BIAS is past every level.
 FACE_DERIVATIVE_MAX = 2.0**64
+
+
+def _cube_face_func(F: Any, first: int, second: int, third: int) -> Any:
+    """``cube_face(d) -> int``: the face of d's largest |component|, ties to axis ``first``, then ``second``."""
+    vec3 = wp.types.vector(3, F)
+
+    @wp.func
+    def cube_face(d: vec3) -> int:
+        """Face index of direction d (ties broken in the factory's axis order); -1 for the zero vector."""
+        a = wp.abs(d[first])
+        b = wp.abs(d[second])
+        c = wp.abs(d[third])
+        if a >= b and a >= c:
+            if a == F(0.0):
+                return -1
+            if d[first] >= F(0.0):
+                return 2 * first
+            return 2 * first + 1
+        if b >= c:
+            if d[second] >= F(0.0):
+                return 2 * second
+            return 2 * second + 1
+        if d[third] >= F(0.0):
+            return 2 * third
+        return 2 * third + 1
+
+    return cube_face
+
+
+def _face_table_funcs(V: Any, S: Any) -> Any:
+    """Table 8.19 both ways for vectors ``V`` of scalars ``S`` (the float directions and the integer texel centres)."""
+
+    @wp.func
+    def face_axes(face: int, v: V) -> V:
+        """(sc, tc, ma) of vector v on ``face`` per Table 8.19 (linear in v; ma keeps its sign)."""
+        if face == 0:
+            return V(-v[2], -v[1], v[0])
+        if face == 1:
+            return V(v[2], -v[1], v[0])
+        if face == 2:
+            return V(v[0], v[2], v[1])
+        if face == 3:
+            return V(v[0], -v[2], v[1])
+        if face == 4:
+            return V(v[0], -v[1], v[2])
+        return V(-v[0], -v[1], v[2])
+
+    @wp.func
+    def face_direction(face: int, sc: S, tc: S, ma: S) -> V:
+        """Inverse of face_axes: the vector whose (sc, tc, ma) on ``face`` are the given ones."""
+        if face == 0:
+            return V(ma, -tc, -sc)
+        if face == 1:
+            return V(ma, -tc, sc)
+        if face == 2:
+            return V(sc, ma, tc)
+        if face == 3:
+            return V(sc, ma, -tc)
+        if face == 4:
+            return V(sc, -tc, ma)
+        return V(-sc, -tc, ma)
+
+    return face_axes, face_direction
 
 
 @functools.cache
@@ -37,76 +101,8 @@ def cube_funcs(F: Any) -> Any:
     """
     vec3 = wp.types.vector(3, F)
     vec2 = wp.types.vector(2, F)
-
-    @wp.func
-    def cube_face(d: vec3) -> int:
-        """Face index of direction d (ties z over y over x); -1 for the zero vector."""
-        ax = wp.abs(d[0])
-        ay = wp.abs(d[1])
-        az = wp.abs(d[2])
-        if az >= ay and az >= ax:
-            if az == F(0.0):
-                return -1
-            if d[2] >= F(0.0):
-                return 4
-            return 5
-        if ay >= ax:
-            if d[1] >= F(0.0):
-                return 2
-            return 3
-        if d[0] >= F(0.0):
-            return 0
-        return 1
-
-    @wp.func
-    def cube_face_xyz(d: vec3) -> int:
-        """As cube_face with ties broken x over y over z (Mesa softpipe's convert_cube)."""
-        ax = wp.abs(d[0])
-        ay = wp.abs(d[1])
-        az = wp.abs(d[2])
-        if ax >= ay and ax >= az:
-            if ax == F(0.0):
-                return -1
-            if d[0] >= F(0.0):
-                return 0
-            return 1
-        if ay >= az:
-            if d[1] >= F(0.0):
-                return 2
-            return 3
-        if d[2] >= F(0.0):
-            return 4
-        return 5
-
-    @wp.func
-    def face_axes(face: int, v: vec3) -> vec3:
-        """(sc, tc, ma) of vector v on ``face`` per Table 8.19 (linear in v; ma keeps its sign)."""
-        if face == 0:
-            return vec3(-v[2], -v[1], v[0])
-        if face == 1:
-            return vec3(v[2], -v[1], v[0])
-        if face == 2:
-            return vec3(v[0], v[2], v[1])
-        if face == 3:
-            return vec3(v[0], -v[2], v[1])
-        if face == 4:
-            return vec3(v[0], -v[1], v[2])
-        return vec3(-v[0], -v[1], v[2])
-
-    @wp.func
-    def face_direction(face: int, sc: F, tc: F, ma: F) -> vec3:
-        """Inverse of face_axes: the vector whose (sc, tc, ma) on ``face`` are the given ones."""
-        if face == 0:
-            return vec3(ma, -tc, -sc)
-        if face == 1:
-            return vec3(ma, -tc, sc)
-        if face == 2:
-            return vec3(sc, ma, tc)
-        if face == 3:
-            return vec3(sc, ma, -tc)
-        if face == 4:
-            return vec3(sc, -tc, ma)
-        return vec3(-sc, -tc, ma)
+    face_axes, face_direction = _face_table_funcs(vec3, F)
+    face_axes_int, face_direction_int = _face_table_funcs(wp.vec3i, int)
 
     @wp.func
     def face_st(face: int, d: vec3):
@@ -145,64 +141,43 @@ def cube_funcs(F: Any) -> Any:
         return vec2(F(ds), F(dt))
 
     @wp.func
-    def face_direction_int(face: int, sc: int, tc: int, size: int) -> wp.vec3i:
-        """Integer face_direction with ma = +-size (the face's sign)."""
-        if face == 0:
-            return wp.vec3i(size, -tc, -sc)
-        if face == 1:
-            return wp.vec3i(-size, -tc, sc)
-        if face == 2:
-            return wp.vec3i(sc, size, tc)
-        if face == 3:
-            return wp.vec3i(sc, -size, -tc)
-        if face == 4:
-            return wp.vec3i(sc, -tc, size)
-        return wp.vec3i(-sc, -tc, -size)
+    def off_face(face: int, i: int, j: int, size: int):
+        """Texel (i, j) off ``face`` in one axis: (v, nf, over), its centre v in doubled integer coordinates.
+
+        X = 2i + 1 − S is the texel centre's sc times S (so every mapping is exact), v the centre as a
+        vector with ma = ±S; nf is the face of v's off-face component, which becomes the new major
+        axis, and ``over`` = |that component| − S (2d − 1 for a texel d texels off the face).
+        """
+        ma = size
+        if face % 2 == 1:
+            ma = -size
+        v = face_direction_int(face, 2 * i + 1 - size, 2 * j + 1 - size, ma)
+        axis = int(2)  # noqa: UP018 (Warp: a mutable int variable)
+        if wp.abs(v[0]) > size:
+            axis = 0
+        elif wp.abs(v[1]) > size:
+            axis = 1
+        nf = 2 * axis
+        if v[axis] < 0:
+            nf += 1
+        return v, nf, wp.abs(v[axis]) - size
 
     @wp.func
-    def face_axes_int(face: int, v: wp.vec3i) -> wp.vec3i:
-        """Integer face_axes (same table)."""
-        if face == 0:
-            return wp.vec3i(-v[2], -v[1], v[0])
-        if face == 1:
-            return wp.vec3i(v[2], -v[1], v[0])
-        if face == 2:
-            return wp.vec3i(v[0], v[2], v[1])
-        if face == 3:
-            return wp.vec3i(v[0], -v[2], v[1])
-        if face == 4:
-            return wp.vec3i(v[0], -v[1], v[2])
-        return wp.vec3i(-v[0], -v[1], v[2])
+    def texel_on(nf: int, v: wp.vec3i, size: int) -> wp.vec3i:
+        """(nf, i', j'): the texel of face nf whose doubled centre coordinates are v's, clamped into the face."""
+        a = face_axes_int(nf, v)
+        lim = size - 1
+        return wp.vec3i(nf, (wp.clamp(a[0], -lim, lim) + lim) // 2, (wp.clamp(a[1], -lim, lim) + lim) // 2)
 
     @wp.func
     def seamless_address(face: int, i: int, j: int, size: int) -> wp.vec3i:
         """Map texel (i, j), at most one texel off ``face`` in one axis, to (face', i', j') across the edge.
 
-        Works in doubled integer coordinates X = 2i + 1 - S (the texel centre's sc times S), so the
-        mapping is exact: the off-face component becomes the new major axis, the old major axis
-        (+-S) lands on the new face's edge texel, the shared coordinate passes through unchanged.
+        The shared coordinate passes through unchanged and the old major axis (±S) lands on the new
+        face's edge texel (``off_face``'s coordinates).
         """
-        X = 2 * i + 1 - size
-        Y = 2 * j + 1 - size
-        v = face_direction_int(face, X, Y, size)
-        nf = int(0)  # noqa: UP018 (Warp: a mutable int variable)
-        if wp.abs(v[0]) > size:
-            nf = 0
-            if v[0] < 0:
-                nf = 1
-        elif wp.abs(v[1]) > size:
-            nf = 2
-            if v[1] < 0:
-                nf = 3
-        else:
-            nf = 4
-            if v[2] < 0:
-                nf = 5
-        a = face_axes_int(nf, v)
-        lim = size - 1
-        Xn = wp.clamp(a[0], -lim, lim)
-        Yn = wp.clamp(a[1], -lim, lim)
-        return wp.vec3i(nf, (Xn + lim) // 2, (Yn + lim) // 2)
+        v, nf, over = off_face(face, i, j, size)
+        return texel_on(nf, v, size)
 
     @wp.func
     def unfolded_address(face: int, i: int, j: int, size: int) -> wp.vec3i:
@@ -210,64 +185,25 @@ def cube_funcs(F: Any) -> Any:
 
         The adjacent face is unfolded flat across the shared edge: the tap reads the texel d − 1
         in from that edge, the shared coordinate unchanged (a 4x4 footprint reaches d = 2; d = 1
-        is ``seamless_address``'s texel). Doubled integer coordinates as there: the off-face
-        component (|X| = S + 2d − 1) picks the new face, and the old major axis (±S) moves 2d − 1
-        inwards, to ±(S − 2d + 1), the new face's texel d − 1 from the edge (clamped into the face
-        for d > S).
+        is ``seamless_address``'s texel). In ``off_face``'s coordinates the old major axis (±S)
+        moves 2d − 1 inwards, to ±(S − 2d + 1), the new face's texel d − 1 from the edge (clamped
+        into the face for d > S).
         """
-        X = 2 * i + 1 - size
-        Y = 2 * j + 1 - size
-        v = face_direction_int(face, X, Y, size)
-        nf = int(0)  # noqa: UP018 (Warp: a mutable int variable)
-        over = int(0)  # noqa: UP018 (Warp: a mutable int variable)
-        if wp.abs(v[0]) > size:
-            nf = 0
-            if v[0] < 0:
-                nf = 1
-            over = wp.abs(v[0]) - size
-        elif wp.abs(v[1]) > size:
-            nf = 2
-            if v[1] < 0:
-                nf = 3
-            over = wp.abs(v[1]) - size
-        else:
-            nf = 4
-            if v[2] < 0:
-                nf = 5
-            over = wp.abs(v[2]) - size
-        # The old major axis is face // 2 with sign ±size; only (sc, tc) on the new face are used.
-        axis = face // 2
+        v, nf, over = off_face(face, i, j, size)
         inward = size - over
         if face % 2 == 1:
             inward = -inward
         w = wp.vec3i(v[0], v[1], v[2])
-        if axis == 0:
-            w = wp.vec3i(inward, v[1], v[2])
-        elif axis == 1:
-            w = wp.vec3i(v[0], inward, v[2])
-        else:
-            w = wp.vec3i(v[0], v[1], inward)
-        a = face_axes_int(nf, w)
-        lim = size - 1
-        Xn = wp.clamp(a[0], -lim, lim)
-        Yn = wp.clamp(a[1], -lim, lim)
-        return wp.vec3i(nf, (Xn + lim) // 2, (Yn + lim) // 2)
+        w[face // 2] = inward  # the old major axis; only (sc, tc) on the new face are used
+        return texel_on(nf, w, size)
 
-    class _Funcs:
-        pass
-
-    ns = _Funcs()
-    ns.vec3 = vec3
-    ns.vec2 = vec2
-    ns.cube_face = cube_face
-    ns.cube_face_xyz = cube_face_xyz
-    ns.face_axes = face_axes
-    ns.face_direction = face_direction
-    ns.face_st = face_st
-    ns.face_st_derivative = face_st_derivative
-    ns.seamless_address = seamless_address
-    ns.unfolded_address = unfolded_address
-    return ns
+    # cube_face breaks ties z over y over x (Vulkan's rule), cube_face_xyz x over y over z (Mesa
+    # softpipe's convert_cube).
+    return SimpleNamespace(
+        vec3=vec3, vec2=vec2, cube_face=_cube_face_func(F, 2, 1, 0), cube_face_xyz=_cube_face_func(F, 0, 1, 2),
+        face_axes=face_axes, face_direction=face_direction, face_st=face_st, face_st_derivative=face_st_derivative,
+        seamless_address=seamless_address, unfolded_address=unfolded_address,
+    )
 
 
 @functools.cache

@@ -13,7 +13,7 @@ from typing import Any
 
 import warp as wp
 
-from sampling.kernels.aniso import make_probe_plan
+from sampling.kernels.aniso import make_probe_lod
 from sampling.kernels.args import lookup_args, make_stats_writer
 from sampling.kernels.cube import cube_funcs
 from sampling.kernels.cube_fetch import make_cube_probe
@@ -30,7 +30,7 @@ from sampling.kernels.types import (
     Precision,
     Rho,
 )
-from sampling.kernels.weighted_probes import make_probe_weight, make_weighted_plan
+from sampling.kernels.weighted_probes import make_probe_weight
 
 
 @functools.cache
@@ -142,8 +142,8 @@ def make_cube_aniso_plan(scheme: Anisotropy, precision: str) -> Any:
 
     Returns a namespace of:
         plan(params, face, d, ddx, ddy) -> (s, t, lam, n, axis, g): (s, t) of direction ``d`` on
-            ``face``, λ (of the N probes when N > 1), the probe count N, the probe axis (in (s, t))
-            and the weighted schemes' Gaussian parameter g (0 for the others).
+            ``face`` and kernels/aniso.py's ``make_probe_lod`` on its ∂(s, t): λ, the probe count
+            N, the probe axis (in (s, t)) and the weighted schemes' Gaussian parameter g.
         probe_site(face, s, t, offset, axis) -> (face', s', t'): where the probe at ``offset``
             along the axis lands; one that leaves the face is turned back into a direction on the
             face's plane and re-projected onto the face it falls on.
@@ -151,30 +151,15 @@ def make_cube_aniso_plan(scheme: Anisotropy, precision: str) -> Any:
     F = Precision(precision).warp
     args = lookup_args(F)
     fn = cube_funcs(F)
-    lod = make_lod_funcs(F)
     V2 = fn.vec2
-    weighted = Anisotropy(scheme).weighted  # Feline, EWA probes: Gaussian weights (kernels/weighted_probes.py)
-    probe_plan = make_weighted_plan(scheme, precision) if weighted else make_probe_plan(scheme, precision)
+    probe_lod = make_probe_lod(scheme, precision)
 
     @wp.func
     def plan(params: args.SamplerParams, face: int, d: fn.vec3, ddx: fn.vec3, ddy: fn.vec3):
         s, t, ama = fn.face_st(face, d)
-        lp = params.lod
-        sz = params.size
         gx = fn.face_st_derivative(face, d, ddx)
         gy = fn.face_st_derivative(face, d, ddy)
-        lam = lod.clamp_lod(lod.lod_base(lod.rho(gx, gy, sz)), lp[0], lp[1], lp[2])
-        n = int(1)  # noqa: UP018 (Warp: a mutable int variable)
-        axis = V2(F(0.0), F(0.0))
-        g = wp.float64(0.0)
-        if lam > F(0.0):
-            if wp.static(weighted):
-                n, rho_w, axis, g = probe_plan(gx, gy, sz, lp[3])
-                lam = lod.clamp_lod(lod.lod_base(rho_w), lp[0], lp[1], lp[2])
-            else:
-                n, rho_n, axis = probe_plan(gx, gy, sz, lp[3])
-                if n > 1:
-                    lam = lod.clamp_lod(lod.lod_base(rho_n), lp[0], lp[1], lp[2])
+        lam, n, axis, g = probe_lod(params, gx, gy)
         return s, t, lam, n, axis, g
 
     @wp.func

@@ -18,7 +18,7 @@ the box is clipped to a square of floor(sqrt(max_texels))^2 texels around the te
 (the weights still normalise), so the bound is never exceeded.
 
 The loop and the lookup (``make_ewa_filter``) take the texel source as a plug-in (a level-table entry
-and a fetch of grid texel (i, j) for any integers): ``make_ewa_funcs`` plugs in the 2D texture's wrap
+and a fetch of grid texel (i, j) for any integers): ``make_texture_source`` plugs in the 2D texture's wrap
 modes, kernels/cube_ewa.py a cube face that re-projects the texels falling off it.
 """
 
@@ -174,13 +174,10 @@ def make_ewa_filter(F: type, ewa_box, level_entry, fetch, Src: type):
                 if r2 < F(1.0):
                     wgt = texel_weight(r2)
                     texel = fetch(texels, levels, k, lvl, it, jt, src)
-                    total += wgt * wp.vec4d(
-                        wp.float64(texel[0]), wp.float64(texel[1]), wp.float64(texel[2]), wp.float64(texel[3])
-                    )
+                    total += wgt * wp.vec4d(texel)
                     weights += wgt
                     read += 1
-        mean = total / weights
-        return V4(F(mean[0]), F(mean[1]), F(mean[2]), F(mean[3])), read
+        return V4(total / weights), read
 
     @wp.func
     def ewa_levels(levels: wp.array(dtype=wp.vec3i), q: int, s: F, t: F, ax: V2, ay: V2, size: V2, params: V4,
@@ -259,21 +256,6 @@ def make_texture_source(F: type, wrap_u: Wrap, wrap_v: Wrap):
 
 
 @functools.cache
-def make_ewa_funcs(F: type, wrap_u: Wrap, wrap_v: Wrap):
-    """A namespace of ``ewa_box``, ``ewa_level``, ``ewa_lookup`` of a 2D texture for one scalar type and wrap pair.
-
-    ewa_level(texels, levels, k, s, t, a, b, border, max_texels) -> (colour, texels_read);
-    ewa_lookup as in :func:`make_ewa_filter`, ``src`` the border colour.
-    """
-    V4 = vector_types(F)[1]
-    source = make_texture_source(F, wrap_u, wrap_v)
-    ewa_box = make_ewa_box(F, wrap_u, wrap_v)
-    funcs = make_ewa_filter(F, ewa_box, source.level_entry, source.fetch, V4)
-    return SimpleNamespace(ewa_box=ewa_box, ewa_level=funcs.ewa_level, ewa_lookup=funcs.ewa_lookup,
-                           ewa_levels=funcs.ewa_levels)  # fmt: skip
-
-
-@functools.cache
 def ewa_kernel(wrap_u: Wrap, wrap_v: Wrap, precision: str, with_stats: bool):
     """The EWA lookup kernel.
 
@@ -284,7 +266,8 @@ def ewa_kernel(wrap_u: Wrap, wrap_v: Wrap, precision: str, with_stats: bool):
     F = Precision(precision).warp
     V2, V4 = vector_types(F)
     args = lookup_args(F)
-    ewa_lookup = make_ewa_funcs(F, wrap_u, wrap_v).ewa_lookup
+    source = make_texture_source(F, wrap_u, wrap_v)
+    ewa_lookup = make_ewa_filter(F, make_ewa_box(F, wrap_u, wrap_v), source.level_entry, source.fetch, V4).ewa_lookup
     write_stats = make_stats_writer(F, with_stats, EWA_STATS)
 
     @wp.kernel(enable_backward=False, module="unique")

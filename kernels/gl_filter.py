@@ -282,8 +282,11 @@ def make_gl_filter(F: type, min_filter: Filter, mag_filter: Filter, wrap_u: Wrap
     blends, lerp = min_filter.blends_levels, knobs.lerp_blend
 
     @wp.func
-    def minify(texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), q: int, s: F, t: F, lam: F,
-               border: V4, level_in: int):  # fmt: skip
+    def gl_filter(texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), q: int, s: F, t: F, lam: F,
+                  border: V4, level_in: int):  # fmt: skip
+        if lam <= F(0.0):
+            c, n = mag(texels, levels, 0, s, t, border)
+            return c, n, 1
         k1, k2, f = minify_levels(lam, q, level_in)
         c1, n1 = minf(texels, levels, k1, s, t, border)
         if wp.static(blends):
@@ -293,15 +296,6 @@ def make_gl_filter(F: type, min_filter: Filter, mag_filter: Filter, wrap_u: Wrap
                     return c1 + f * (c2 - c1), n1 + n2, 2
                 return (F(1.0) - f) * c1 + f * c2, n1 + n2, 2
         return c1, n1, 1
-
-    @wp.func
-    def gl_filter(texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), q: int, s: F, t: F, lam: F,
-                  border: V4, level_in: int):  # fmt: skip
-        if lam <= F(0.0):
-            c, n = mag(texels, levels, 0, s, t, border)
-            return c, n, 1
-        cm, nm, lm = minify(texels, levels, q, s, t, lam, border, level_in)
-        return cm, nm, lm
 
     return gl_filter
 

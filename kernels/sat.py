@@ -213,8 +213,7 @@ def sat_kernel(wrap_u: Wrap, wrap_v: Wrap, precision: str, with_stats: bool):
             - sat.extended(table, width, height, x1, y0, border)
             + sat.extended(table, width, height, x0, y0, border)
         )
-        mean = total / ((x1 - x0) * (y1 - y0))
-        out.color[tid] = V4(F(mean[0]), F(mean[1]), F(mean[2]), F(mean[3]))
+        out.color[tid] = V4(total / ((x1 - x0) * (y1 - y0)))
         write_stats(out, tid, F(0.0), 1, reads, 1, 0)
 
     return sample_sat

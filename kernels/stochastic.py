@@ -70,9 +70,8 @@ def make_estimator(F: type, draws, fetch, Src: type, blue: bool):
                 c = (F(1.0) - f) * c + f * c2
                 upper = 1
                 read += 1
-            total += wp.vec4d(wp.float64(c[0]), wp.float64(c[1]), wp.float64(c[2]), wp.float64(c[3]))
-        mean = total / wp.float64(sp.spp)
-        return V4(F(mean[0]), F(mean[1]), F(mean[2]), F(mean[3])), read, lower + upper
+            total += wp.vec4d(c)
+        return V4(total / wp.float64(sp.spp)), read, lower + upper
 
     return estimate
 
