@@ -125,14 +125,11 @@ def make_probe_plan(scheme: Anisotropy, precision: str):
 
 @functools.cache
 def make_probe_lod(scheme: Anisotropy, precision: str):
-    """``probe_lod(params, dx, dy) -> (λ, N, d, g)``: the scheme's probes of a footprint and their λ.
+    """``probe_lod(params, dx, dy) -> (λ, N, d, g)``: the probe count, axis and λ of the module docstring.
 
-    dx, dy: the derivatives in normalised units (params.size scales them to level-0 texels). When
-    the isotropic λ magnifies, one probe at it (N = 1, d = 0); else the scheme's plan, λ' from its
-    ρ' (bias and clamps applied as to λ; N = 1 of the equal-weight schemes keeps λ). The weighted
-    schemes (Feline, EWA probes) place and weigh probe i with ``make_probe_weight(i − 1, N, g)``
-    (kernels/weighted_probes.py), g 0 for the others. The 2D and the cube lookups (on the face's
-    ∂(s, t)) and their texel traces all plan from here.
+    dx, dy are derivatives in normalised units (the cube lookups pass the face's ∂(s, t)); the
+    weighted schemes (Feline, EWA probes) place and weigh probe i with ``make_probe_weight(i − 1,
+    N, g)`` (kernels/weighted_probes.py), g 0 for the others.
     """
     F = Precision(precision).warp
     V2 = vector_types(F)[0]
@@ -165,9 +162,8 @@ def make_probe_lod(scheme: Anisotropy, precision: str):
 def make_aniso_probes(scheme: Anisotropy, wrap_u: Wrap, wrap_v: Wrap, precision: str):
     """``aniso_probes(params, uv, dx, dy) -> (p, λ, N, d, g)``: where the N probes go and their λ.
 
-    Probe i = 1..N is at p + d (i / (N + 1) − 1/2) at λ (the module docstring), p is uv reduced to
-    one period; λ, N, d, g are :func:`make_probe_lod`'s. The lookup kernel and its texel trace
-    (kernels/trace.py) both place their probes from here.
+    p is uv reduced to one period, λ, N, d, g are :func:`make_probe_lod`'s. The lookup kernel and
+    its texel trace (kernels/trace.py) both place their probes from here.
     """
     F = Precision(precision).warp
     V2 = vector_types(F)[0]

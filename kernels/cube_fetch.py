@@ -7,7 +7,7 @@ Seamless (ARB_seamless_cube_map, GL 4.6 §8.14.2.1): a bilinear tap that falls o
 is read from the adjacent face (``seamless_address``); at a corner, where two indices are off, the
 missing texel is the mean of the three that exist. Not seamless: taps clamp to the face edge.
 
-The per-probe function ``cube_probe(texels, levels, q, face, s, t, lam)`` is what the cube lookups
+The per-probe function ``cube_probe(texels, levels, q, s, t, lam, face, 0)`` is what the cube lookups
 (kernels/cube_sample.py) call: once for GL's filters, N times along the footprint's axis for the
 anisotropic kernel, each probe re-selecting its face when it leaves the centre's.
 """
@@ -19,7 +19,7 @@ import warp as wp
 
 from sampling.kernels.cube import cube_funcs
 from sampling.kernels.cubic import make_cube_cubic_level_filter
-from sampling.kernels.gl_filter import make_minify_levels
+from sampling.kernels.gl_filter import make_mip_filter
 from sampling.kernels.texel import make_coord_func, texel_address, vector_types
 from sampling.kernels.types import (
     CubeCorner,
@@ -109,7 +109,7 @@ def make_cube_fetch(F: Any, seamless: bool, corner: str = "mean", reach: int = 1
 
 @functools.cache
 def make_cube_level_filter(F: Any, linear: bool, seamless: bool, corner: str = "mean") -> Any:
-    """``level_filter(texels, levels, k, face, s, t) -> (color, texels_read)`` within level k of one face."""
+    """``level_filter(texels, levels, k, s, t, face) -> (color, texels_read)`` within level k of one face."""
     fetch = make_cube_fetch(F, seamless, corner)
     texel_coord = make_coord_func(F)
     V4 = vector_types(F)[1]
@@ -118,7 +118,7 @@ def make_cube_level_filter(F: Any, linear: bool, seamless: bool, corner: str = "
 
         @wp.func
         def level_filter(
-            texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, face: int, s: F, t: F
+            texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, s: F, t: F, face: int
         ):
             lvl = levels[6 * k + face]
             size = lvl[1]
@@ -144,7 +144,7 @@ def make_cube_level_filter(F: Any, linear: bool, seamless: bool, corner: str = "
 
         @wp.func
         def level_filter(
-            texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, face: int, s: F, t: F
+            texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, s: F, t: F, face: int
         ):
             size = levels[6 * k + face][1]
             i, a = texel_coord(s, size, F(0.0))
@@ -162,32 +162,13 @@ def make_cube_texel_filter(F: Any, f: Filter, seamless: bool, corner: str = "mea
     return make_cube_level_filter(F, f.texel_filter_is_linear, seamless, corner)
 
 
-@functools.cache
 def make_cube_probe(F: Any, min_filter: Filter, mag_filter: Filter, seamless: bool, corner: str = "mean") -> Any:
-    """``cube_probe(texels, levels, q, face, s, t, lam) -> (color, texels, levels_touched)``: one GL probe.
+    """``cube_probe(texels, levels, q, s, t, lam, face, 0) -> (color, texels, levels_touched)``: one GL probe.
 
-    Magnification (λ <= 0) filters level 0 with ``mag_filter``; minification reads the levels the 2D
-    path chooses (§8.14.3, ``make_minify_levels`` in kernels/sample2d.py) with GL's knobs.
+    The 2D path's level choice and blend (``make_mip_filter`` in kernels/gl_filter.py, GL's knobs)
+    over the face's level filters: magnification (λ <= 0) filters level 0 with ``mag_filter``,
+    minification reads the levels §8.14.3 chooses with ``min_filter``.
     """
     mag = make_cube_texel_filter(F, mag_filter, seamless, corner)
     minf = make_cube_texel_filter(F, min_filter, seamless, corner)
-    minify_levels = make_minify_levels(F, min_filter)
-    V4 = vector_types(F)[1]
-    blends = min_filter.blends_levels
-
-    @wp.func
-    def cube_probe(
-        texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), q: int, face: int, s: F, t: F, lam: F
-    ):
-        if lam <= F(0.0):
-            c, n = mag(texels, levels, 0, face, s, t)
-            return c, n, 1
-        k1, k2, f = minify_levels(lam, q, 0)
-        c1, n1 = minf(texels, levels, k1, face, s, t)
-        if wp.static(blends):
-            if k2 >= 0:
-                c2, n2 = minf(texels, levels, k2, face, s, t)
-                return (F(1.0) - f) * c1 + f * c2, n1 + n2, 2
-        return c1, n1, 1
-
-    return cube_probe
+    return make_mip_filter(F, min_filter, mag, minf, int)

@@ -129,7 +129,7 @@ def cube_sample_kernel(
             s, t, ama = fn.face_st(face, d)
             # Non-finite directions are rejected at the boundary; here they read nothing either.
             if wp.isfinite(s) and wp.isfinite(t):
-                c, n, nl = probe(tex.texels, tex.levels, tex.q, face, s, t, lam)
+                c, n, nl = probe(tex.texels, tex.levels, tex.q, s, t, lam, face, 0)
         out.color[tid] = c
         write_stats(out, tid, lam, 1, n, nl, 0)
 
@@ -225,7 +225,7 @@ def cube_aniso_kernel(
             s, t, lam, n, axis, g = aniso.plan(params, face, d, ddx[tid], ddy[tid])
             if wp.isfinite(s) and wp.isfinite(t):
                 if n == 1:
-                    c, texels_read, levels_read = probe(tex.texels, tex.levels, tex.q, face, s, t, lam)
+                    c, texels_read, levels_read = probe(tex.texels, tex.levels, tex.q, s, t, lam, face, 0)
                 else:
                     inv = F(1.0) / F(n + 1)
                     total = wp.vec4d()  # float64 sums, as the 2D kernel: N may reach the probe cap
@@ -236,7 +236,7 @@ def cube_aniso_kernel(
                         if wp.static(weighted):
                             offset, w = probe_weight(i - 1, n, g)
                         pf, ps, pt = aniso.probe_site(face, s, t, offset, axis)
-                        ci, ni, li = probe(tex.texels, tex.levels, tex.q, pf, ps, pt, lam)
+                        ci, ni, li = probe(tex.texels, tex.levels, tex.q, ps, pt, lam, pf, 0)
                         total += w * wp.vec4d(ci)
                         weight_sum += w
                         texels_read += ni

@@ -108,7 +108,7 @@ def make_cubic_axis(F: type, bspline: bool, weight_bits: int = 0):
 
 @functools.cache
 def make_cube_cubic_level_filter(F: type, bspline: bool, fetch: Any):
-    """``filter(texels, levels, k, face, s, t) -> (color, 16)``: the 4x4 cubic filter within level k of a face.
+    """``filter(texels, levels, k, s, t, face) -> (color, 16)``: the 4x4 cubic filter within level k of a face.
 
     ``fetch`` is the cube fetch of the lookup's seamless mode with a reach of two texels
     (``make_cube_fetch(F, seamless, corner, 2)``, kernels/cube_fetch.py); footprints inside the face
@@ -118,8 +118,8 @@ def make_cube_cubic_level_filter(F: type, bspline: bool, fetch: Any):
     axis = make_cubic_axis(F, bspline)
 
     @wp.func
-    def cube_cubic_level_filter(texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, face: int,
-                                s: F, t: F):  # fmt: skip
+    def cube_cubic_level_filter(texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, s: F, t: F,
+                                face: int):  # fmt: skip
         lvl = levels[6 * k + face]
         size = lvl[1]
         i0, wu = axis(s, size)

@@ -266,38 +266,49 @@ def make_minify_levels(F: type, min_filter: Filter, knobs: FilterKnobs = SPEC_KN
 
 
 @functools.cache
-def make_gl_filter(F: type, min_filter: Filter, mag_filter: Filter, wrap_u: Wrap, wrap_v: Wrap,
-                   knobs: FilterKnobs = SPEC_KNOBS):  # fmt: skip
-    """``gl_filter(texels, levels, q, s, t, lam, border, level_in) -> (color, texels, levels_touched)``.
+def make_mip_filter(F: type, min_filter: Filter, mag, minf, Src: type, knobs: FilterKnobs = SPEC_KNOBS):
+    """``mip_filter(texels, levels, q, s, t, lam, src, level_in) -> (color, texels, levels_touched)``.
 
-    GL 4.6 §8.14: magnification (λ <= 0) filters level 0 with ``mag_filter``; minification uses
-    ``min_filter`` on the levels :func:`make_minify_levels` chooses. ``q`` is the last level;
-    ``level_in`` is the pre-pass's level, read by ``mip_rounding="exponent"`` only. ``knobs``: the
-    profile's variants of each step (defaults: GL's).
+    GL 4.6 §8.14 over two level filters ``filter(texels, levels, k, s, t, src) -> (color,
+    texels_read)``: magnification (λ <= 0) filters level 0 with ``mag``; minification ``minf`` on
+    the levels :func:`make_minify_levels` chooses. ``q`` is the last level; ``level_in`` is the
+    pre-pass's level, read by ``mip_rounding="exponent"`` only. ``src`` (of type ``Src``) is what
+    the level filters need besides the arrays: the 2D border colour (:func:`make_gl_filter`), the
+    cube face (kernels/cube_fetch.py).
     """
-    mag = make_texel_filter(F, mag_filter, wrap_u, wrap_v, knobs)
-    minf = make_texel_filter(F, min_filter, wrap_u, wrap_v, knobs)
     minify_levels = make_minify_levels(F, min_filter, knobs)
     V4 = vector_types(F)[1]
     blends, lerp = min_filter.blends_levels, knobs.lerp_blend
 
     @wp.func
-    def gl_filter(texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), q: int, s: F, t: F, lam: F,
-                  border: V4, level_in: int):  # fmt: skip
+    def mip_filter(texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), q: int, s: F, t: F, lam: F,
+                   src: Src, level_in: int):  # fmt: skip
         if lam <= F(0.0):
-            c, n = mag(texels, levels, 0, s, t, border)
+            c, n = mag(texels, levels, 0, s, t, src)
             return c, n, 1
         k1, k2, f = minify_levels(lam, q, level_in)
-        c1, n1 = minf(texels, levels, k1, s, t, border)
+        c1, n1 = minf(texels, levels, k1, s, t, src)
         if wp.static(blends):
             if k2 >= 0:
-                c2, n2 = minf(texels, levels, k2, s, t, border)
+                c2, n2 = minf(texels, levels, k2, s, t, src)
                 if wp.static(lerp):  # the drivers' operation order (bit-exact against Mesa), not GL's sum
                     return c1 + f * (c2 - c1), n1 + n2, 2
                 return (F(1.0) - f) * c1 + f * c2, n1 + n2, 2
         return c1, n1, 1
 
-    return gl_filter
+    return mip_filter
+
+
+def make_gl_filter(F: type, min_filter: Filter, mag_filter: Filter, wrap_u: Wrap, wrap_v: Wrap,
+                   knobs: FilterKnobs = SPEC_KNOBS):  # fmt: skip
+    """``gl_filter(texels, levels, q, s, t, lam, border, level_in) -> (color, texels, levels_touched)``.
+
+    :func:`make_mip_filter` over the 2D level filters of ``mag_filter`` and ``min_filter``;
+    ``knobs``: the profile's variants of each step (defaults: GL's).
+    """
+    mag = make_texel_filter(F, mag_filter, wrap_u, wrap_v, knobs)
+    minf = make_texel_filter(F, min_filter, wrap_u, wrap_v, knobs)
+    return make_mip_filter(F, min_filter, mag, minf, vector_types(F)[1], knobs)
 
 
 @functools.cache

@@ -70,24 +70,6 @@ def brute_kernel(F: Any) -> Any:
 
 
 @functools.cache
-def sh_funcs(F: Any) -> Any:
-    """``sh_basis(d) -> (9 values)`` as a pair of vectors (the first 4, the last 5 as vec4 + scalar)."""
-    V3 = wp.types.vector(3, F)
-    V4 = wp.types.vector(4, F)
-
-    @wp.func
-    def sh_basis(d: V3):
-        x = d[0]
-        y = d[1]
-        z = d[2]
-        a = V4(F(Y00), F(Y1) * y, F(Y1) * z, F(Y1) * x)
-        b = V4(F(Y2) * x * y, F(Y2) * y * z, F(Y20) * (F(3.0) * z * z - F(1.0)), F(Y2) * x * z)
-        return a, b, F(Y22) * (x * x - y * y)
-
-    return sh_basis
-
-
-@functools.cache
 def sh_project_kernel(F: Any) -> Any:
     """Partial SH projections: thread r sums row r (``width`` texels) into partials[9r .. 9r+8].
 
@@ -97,7 +79,17 @@ def sh_project_kernel(F: Any) -> Any:
     """
     V3 = wp.types.vector(3, F)
     V4 = wp.types.vector(4, F)
-    sh_basis = sh_funcs(F)
+    V9 = wp.types.vector(9, F)
+    M94 = wp.types.matrix(shape=(9, 4), dtype=F)  # row l² + l + m: the partial sum of L_lm
+
+    @wp.func
+    def sh_basis(d: V3) -> V9:
+        """The 9 real harmonics Y_lm(d), l <= 2, in the order l² + l + m."""
+        x = d[0]
+        y = d[1]
+        z = d[2]
+        return V9(F(Y00), F(Y1) * y, F(Y1) * z, F(Y1) * x, F(Y2) * x * y, F(Y2) * y * z,
+                  F(Y20) * (F(3.0) * z * z - F(1.0)), F(Y2) * x * z, F(Y22) * (x * x - y * y))  # fmt: skip
 
     @wp.kernel(enable_backward=False, module="unique")
     def sh_project(
@@ -108,52 +100,34 @@ def sh_project_kernel(F: Any) -> Any:
         start: int,
     ):
         r = wp.tid() + start
-        z = V4(F(0.0), F(0.0), F(0.0), F(0.0))
-        p0 = z
-        p1 = z
-        p2 = z
-        p3 = z
-        p4 = z
-        p5 = z
-        p6 = z
-        p7 = z
-        p8 = z
+        p = M94()
         for i in range(width):
             e = r * width + i
             q = dir_omega[e]
             L = radiance[e] * q[3]
-            a, b, c = sh_basis(V3(q[0], q[1], q[2]))
-            p0 = p0 + a[0] * L
-            p1 = p1 + a[1] * L
-            p2 = p2 + a[2] * L
-            p3 = p3 + a[3] * L
-            p4 = p4 + b[0] * L
-            p5 = p5 + b[1] * L
-            p6 = p6 + b[2] * L
-            p7 = p7 + b[3] * L
-            p8 = p8 + c * L
-        o = 9 * r
-        partials[o + 0] = p0
-        partials[o + 1] = p1
-        partials[o + 2] = p2
-        partials[o + 3] = p3
-        partials[o + 4] = p4
-        partials[o + 5] = p5
-        partials[o + 6] = p6
-        partials[o + 7] = p7
-        partials[o + 8] = p8
+            y = sh_basis(V3(q[0], q[1], q[2]))
+            for k in range(9):
+                p[k] = p[k] + y[k] * L
+        for k in range(9):
+            partials[9 * r + k] = p[k]
 
     return sh_project
 
 
 @functools.cache
-def sh_irradiance_funcs(F: Any) -> Any:
-    """``sh_irradiance(coeffs, n) -> vec4``: the closed form above for one unit normal."""
+def sh_eval_kernel(F: Any) -> Any:
+    """E(n) per normal from 9 coefficients, the closed form above.
+
+    Arguments: coeffs (9 vec4), normals (M vec3, unit), out, start.
+    """
     V3 = wp.types.vector(3, F)
     V4 = wp.types.vector(4, F)
 
-    @wp.func
-    def sh_irradiance(L: wp.array(dtype=V4), n: V3) -> V4:
+    @wp.kernel(enable_backward=False, module="unique")
+    def sh_eval(coeffs: wp.array(dtype=V4), normals: wp.array(dtype=V3), out: wp.array(dtype=V4), start: int):
+        k = wp.tid() + start
+        L = coeffs
+        n = normals[k]
         x = n[0]
         y = n[1]
         z = n[2]
@@ -162,21 +136,6 @@ def sh_irradiance_funcs(F: Any) -> Any:
         e = (c1 * (x * x - y * y)) * L[8] + (F(C3) * z * z - F(C5)) * L[6] + F(C4) * L[0]
         e = e + (F(2.0) * c1) * (x * y * L[4] + x * z * L[7] + y * z * L[5])
         e = e + (F(2.0) * c2) * (x * L[3] + y * L[1] + z * L[2])
-        return e
-
-    return sh_irradiance
-
-
-@functools.cache
-def sh_eval_kernel(F: Any) -> Any:
-    """E(n) per normal from 9 coefficients. Arguments: coeffs (9 vec4), normals (M vec3), out, start."""
-    V3 = wp.types.vector(3, F)
-    V4 = wp.types.vector(4, F)
-    sh_irradiance = sh_irradiance_funcs(F)
-
-    @wp.kernel(enable_backward=False, module="unique")
-    def sh_eval(coeffs: wp.array(dtype=V4), normals: wp.array(dtype=V3), out: wp.array(dtype=V4), start: int):
-        k = wp.tid() + start
-        out[k] = sh_irradiance(coeffs, normals[k])
+        out[k] = e
 
     return sh_eval

@@ -61,10 +61,11 @@ def make_driver_ewa(wrap_u: Wrap, wrap_v: Wrap, variant: str = "softpipe") -> Si
 
     @wp.func
     def fast_log2(x: F, table: wp.array(dtype=F)) -> F:
-        # util_fast_log2: exponent + table[mantissa rounded to 8 bits]
         if not (x > F(0.0) and wp.isfinite(x)):
             return F(-wp.inf)
-        return bits.table_log2(x, table)
+        if wp.static(lp):  # lp_build_fast_log2: (exponent − 1) + mantissa
+            return bits.piecewise_log2(x)
+        return bits.table_log2(x, table)  # util_fast_log2: exponent + table[mantissa rounded to 8 bits]
 
     wrap_i, wrap_j = tx.wrap_u, tx.wrap_v
     repeat_u, repeat_v = wrap_u == Wrap.REPEAT, wrap_v == Wrap.REPEAT
@@ -97,13 +98,6 @@ def make_driver_ewa(wrap_u: Wrap, wrap_v: Wrap, variant: str = "softpipe") -> Si
         return tx.nearest_texel(lvl, (F(u) + F(0.5)) / F(lvl[1]), (F(v) + F(0.5)) / F(lvl[2]))
 
     @wp.func
-    def piecewise_log2(x: F) -> F:
-        # lp_build_fast_log2: (exponent − 1) + mantissa
-        if not (x > F(0.0) and wp.isfinite(x)):
-            return F(-wp.inf)
-        return bits.piecewise_log2(x)
-
-    @wp.func
     def lod(params: args.SamplerParams, dx: V2, dy: V2, table: wp.array(dtype=F)):
         lod_params = params.lod
         dudx = dx[0] * params.size[0]
@@ -118,16 +112,12 @@ def make_driver_ewa(wrap_u: Wrap, wrap_v: Wrap, variant: str = "softpipe") -> Si
             pmax2 = py2
             pmin2 = px2
         max_ecc = lod_params[3] * lod_params[3]
-        lam = F(0.0)
         if wp.static(lp):
             if pmax2 > pmin2 * max_ecc:
                 pmin2 = pmax2 / max_ecc
-            lam = F(0.5) * piecewise_log2(pmin2) + lod_params[0]
-        else:
-            if pmax2 / pmin2 > max_ecc:
-                pmin2 = pmax2 / max_ecc
-            lam = F(0.5) * fast_log2(pmin2, table) + lod_params[0]
-        lam = wp.clamp(lam, lod_params[1], lod_params[2])
+        elif pmax2 / pmin2 > max_ecc:
+            pmin2 = pmax2 / max_ecc
+        lam = wp.clamp(F(0.5) * fast_log2(pmin2, table) + lod_params[0], lod_params[1], lod_params[2])
         if not (lam >= lod_params[1]):  # NaN (zero derivatives): the lowest λ allowed
             lam = lod_params[1]
         return lam, int(wp.max(lam, F(0.0))), dudx, dvdx, dudy, dvdy

@@ -29,12 +29,12 @@ from sampling.kernels.args import lookup_args, make_stats_writer
 from sampling.kernels.cube import cube_funcs
 from sampling.kernels.cube_ewa import make_cube_ewa_source
 from sampling.kernels.ewa import make_ewa_box, make_ewa_filter, make_texture_source
-from sampling.kernels.gl_filter import make_mip_blend_func, make_nearest_level_func
+from sampling.kernels.gl_filter import make_minify_levels
 from sampling.kernels.lod import make_lod_funcs
 from sampling.kernels.noise import estimate_key, make_sample_pixel, stochastic_params
 from sampling.kernels.stochastic_draws import make_draws, make_pick
 from sampling.kernels.texel import vector_types
-from sampling.kernels.types import EWA_STATS, Filter, MipRounding, Precision, Stochastic, Wrap
+from sampling.kernels.types import EWA_STATS, Filter, Precision, Stochastic, Wrap
 
 
 @functools.cache
@@ -78,18 +78,15 @@ def make_estimator(F: type, draws, fetch, Src: type, blue: bool):
 
 @functools.cache
 def make_level_pair(F: type, min_filter: Filter):
-    """``level_pair(lam, q) -> (d, f)``: the levels ``min_filter`` reads at λ (level 0 when magnifying)."""
-    blend = make_mip_blend_func(F, 0, 0.0)
-    nearest_level = make_nearest_level_func(F, MipRounding.SPEC)
-    blends, mipmapped = min_filter.blends_levels, min_filter.uses_mipmaps
+    """``level_pair(lam, q) -> (d, f)``: the levels ``min_filter`` reads at λ (GL's, level 0 when magnifying)."""
+    minify_levels = make_minify_levels(F, min_filter)
 
     @wp.func
     def level_pair(lam: F, q: int):
-        if lam <= F(0.0) or not wp.static(mipmapped):
+        if lam <= F(0.0):
             return 0, F(0.0)
-        if wp.static(blends):
-            return blend(lam, q)
-        return nearest_level(lam, q, 0), F(0.0)
+        d, d2, f = minify_levels(lam, q, 0)
+        return d, f
 
     return level_pair
 

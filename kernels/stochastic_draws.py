@@ -87,9 +87,7 @@ def make_pick(F: type, kind: Stochastic, wrap_u: Wrap, wrap_v: Wrap, level_entry
                 i = int(wp.floor(cs + x1 * e1[0] - x2 * e1[1] + F(0.5)))
                 j = int(wp.floor(ct + x1 * e1[1] + x2 * e1[0] + F(0.5)))
                 if i >= s0 and i <= s1 and j >= t0 and j <= t1:
-                    ds = F(i) - cs
-                    dt = F(j) - ct
-                    r2 = A * ds * ds + B * ds * dt + C * dt * dt
+                    r2 = ewa.texel_r2(A, B, C, F(i) - cs, F(j) - ct)
                     if r2 < F(1.0):
                         u = uniform(sp, key, px, py, k, dim + 2)
                         if u * (F(1.0) - edge) < wp.exp(-alpha * r2) - edge:

@@ -107,7 +107,7 @@ def _cube_level0(seamless: bool, channels: int):
         if face < 0:
             return vec3(F(0.0), F(0.0), F(0.0))
         s, t, ama = fn.face_st(face, d)
-        c, n = level_filter(texels, levels, 0, face, s, t)
+        c, n = level_filter(texels, levels, 0, s, t, face)
         return to_rgb(c)
 
     return lookup

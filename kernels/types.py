@@ -145,11 +145,6 @@ class Precision(Knob):
 
         return getattr(wp, self.value)
 
-    @classmethod
-    def of_dtype(cls, dtype: object) -> Precision:
-        """The precision of a NumPy float dtype."""
-        return cls(np.dtype(dtype).name)
-
 
 class Stochastic(Knob):
     """Stochastic filtering (kernels/stochastic.py): the filter whose weights the one-texel draw follows."""
