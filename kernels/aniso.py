@@ -216,6 +216,7 @@ def aniso_kernel(
 
     K = SAMPLES_PER_THREAD
     LF = wp.types.vector(K, F)
+    LV = wp.types.matrix(shape=(K, 2), dtype=F)  # row m: sample m's vec2
     LI = wp.types.vector(K, wp.int32)
     LD = wp.types.vector(K, wp.float64)
 
@@ -265,24 +266,20 @@ def aniso_kernel(
         base = (wp.tid() + start) * K
         count = uv.shape[0]
         if base + K <= count:
-            pu = LF()
-            pv = LF()
+            ps = LV()
             lams = LF()
             ns = LI()
-            du = LF()
-            dv = LF()
+            ds = LV()
             gs = LD()
             for m in range(wp.static(K)):
                 p, lam, n, d, g = aniso_probes(params, uv[base + m], duv_dx[base + m], duv_dy[base + m])
-                pu[m] = p[0]
-                pv[m] = p[1]
+                ps[m] = p
                 lams[m] = lam
                 ns[m] = n
-                du[m] = d[0]
-                dv[m] = d[1]
+                ds[m] = d
                 gs[m] = g
             for m in range(wp.static(K)):
-                filter_sample(tex, params, out, base + m, V2(pu[m], pv[m]), lams[m], ns[m], V2(du[m], dv[m]), gs[m])
+                filter_sample(tex, params, out, base + m, ps[m], lams[m], ns[m], ds[m], gs[m])
         else:
             for tid in range(base, count):
                 p, lam, n, d, g = aniso_probes(params, uv[tid], duv_dx[tid], duv_dy[tid])

@@ -72,9 +72,7 @@ def make_cube_ewa_source(F: Any, seamless: bool) -> Any:
         # On the face (most texels) the level entry is the one in hand: no second level-table read.
         if i >= 0 and i <= last and j >= 0 and j <= last:
             return texels[texel_address(lvl, i, j)]
-        if wp.static(not seamless):
-            return texels[texel_address(lvl, wp.clamp(i, 0, last), wp.clamp(j, 0, last))]
-        at = off_face_site(lvl[1], i, j, face)
+        at = site(levels, k, lvl, i, j, face)
         return texels[texel_address(levels[6 * k + at[0]], at[1], at[2])]
 
     return SimpleNamespace(level_entry=level_entry, site=site, fetch=fetch)

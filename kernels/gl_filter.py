@@ -155,12 +155,7 @@ def make_level_filter(F: type, linear: bool, wrap_u: Wrap, wrap_v: Wrap, weight_
     ):
         lvl = levels[k]
         i0, i1, j0, j1, a, b = level_taps(lvl, s, t)
-        one = F(1.0)
-        c = ((one - a) * (one - b)) * tx.fetch(texels, lvl, i0, j0, border)
-        c += (a * (one - b)) * tx.fetch(texels, lvl, i1, j0, border)
-        c += ((one - a) * b) * tx.fetch(texels, lvl, i0, j1, border)
-        c += (a * b) * tx.fetch(texels, lvl, i1, j1, border)
-        return c, 4
+        return tx.bilinear_of(texels, lvl, i0, i1, j0, j1, a, b, border), 4
 
     return rounded_level_filter
 

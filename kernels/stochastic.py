@@ -38,7 +38,7 @@ from sampling.kernels.types import EWA_STATS, Filter, Precision, Stochastic, Wra
 
 
 @functools.cache
-def make_estimator(F: type, draws, fetch, Src: type, blue: bool):
+def make_estimator(F: type, draws, fetch, Src: type):
     """``estimate(texels, levels, d, f, s, t, axes, src, sp, tid, max_texels) -> (colour, texels, levels)``.
 
     The mean of sp.spp one-texel estimates of level d blended with d + 1 by f (:func:`make_draws`).
@@ -118,7 +118,7 @@ def make_lookup(F: type, kind: Stochastic, min_filter: Filter, wrap_u: Wrap, wra
         return V4(), d, f, lam, 0
 
     draws = make_draws(F, pick, Src, stochastic_lod, blue)
-    return SimpleNamespace(choose=choose, draws=draws, estimate=make_estimator(F, draws, fetch, Src, blue))
+    return SimpleNamespace(choose=choose, draws=draws, estimate=make_estimator(F, draws, fetch, Src))
 
 
 @functools.cache

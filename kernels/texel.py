@@ -225,6 +225,7 @@ def make_texel_funcs(F: type, wrap_u: Wrap, wrap_v: Wrap) -> SimpleNamespace:
             functions, which keep them in bounds for any integer input.
         nearest(texels, lvl, s, t, border) -> vec4: GL NEAREST within one level.
         bilinear(texels, lvl, s, t, border) -> vec4: GL LINEAR within one level.
+        bilinear_of(texels, lvl, i0, i1, j0, j1, α, β, border) -> vec4: the same weighted sum of given taps.
         nearest_texel(lvl, s, t) -> (i, j) and bilinear_taps(lvl, s, t) -> (i0, i1, j0, j1, α, β):
             the texels those two read (what a texel trace records).
     """
@@ -272,8 +273,8 @@ def make_texel_funcs(F: type, wrap_u: Wrap, wrap_v: Wrap) -> SimpleNamespace:
         return i0, i1, j0, j1, a, b
 
     @wp.func
-    def bilinear(texels: wp.array(dtype=V4), lvl: wp.vec3i, s: F, t: F, border: V4) -> V4:
-        i0, i1, j0, j1, a, b = bilinear_taps(lvl, s, t)
+    def bilinear_of(texels: wp.array(dtype=V4), lvl: wp.vec3i, i0: int, i1: int, j0: int, j1: int, a: F, b: F,
+                    border: V4) -> V4:  # fmt: skip
         t00 = fetch(texels, lvl, i0, j0, border)
         t10 = fetch(texels, lvl, i1, j0, border)
         t01 = fetch(texels, lvl, i0, j1, border)
@@ -281,8 +282,13 @@ def make_texel_funcs(F: type, wrap_u: Wrap, wrap_v: Wrap) -> SimpleNamespace:
         one = F(1.0)
         return ((one - a) * (one - b)) * t00 + (a * (one - b)) * t10 + ((one - a) * b) * t01 + (a * b) * t11
 
+    @wp.func
+    def bilinear(texels: wp.array(dtype=V4), lvl: wp.vec3i, s: F, t: F, border: V4) -> V4:
+        i0, i1, j0, j1, a, b = bilinear_taps(lvl, s, t)
+        return bilinear_of(texels, lvl, i0, i1, j0, j1, a, b, border)
+
     return SimpleNamespace(
-        V2=V2, V4=V4, fetch=fetch, nearest=nearest, bilinear=bilinear, texel_coord=texel_coord,
+        V2=V2, V4=V4, fetch=fetch, nearest=nearest, bilinear=bilinear, bilinear_of=bilinear_of, texel_coord=texel_coord,
         nearest_texel=nearest_texel, bilinear_taps=bilinear_taps,
         wrap_u=wrap_i, wrap_v=wrap_j, reduce_u=reduce_s, reduce_v=reduce_t,
     )
