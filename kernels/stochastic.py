@@ -29,16 +29,16 @@ from sampling.kernels.args import lookup_args, make_stats_writer
 from sampling.kernels.cube import cube_funcs
 from sampling.kernels.cube_ewa import make_cube_ewa_source
 from sampling.kernels.ewa import make_ewa_box, make_ewa_filter, make_texture_source
-from sampling.kernels.gl_filter import make_mip_blend_func, make_nearest_level_func
+from sampling.kernels.gl_filter import make_minify_levels
 from sampling.kernels.lod import make_lod_funcs
 from sampling.kernels.noise import estimate_key, make_sample_pixel, stochastic_params
 from sampling.kernels.stochastic_draws import make_draws, make_pick
 from sampling.kernels.texel import vector_types
-from sampling.kernels.types import EWA_STATS, Filter, MipRounding, Precision, Stochastic, Wrap
+from sampling.kernels.types import EWA_STATS, Filter, Precision, Stochastic, Wrap
 
 
 @functools.cache
-def make_estimator(F: type, draws, fetch, Src: type, blue: bool):
+def make_estimator(F: type, draws, fetch, Src: type):
     """``estimate(texels, levels, d, f, s, t, axes, src, sp, tid, max_texels) -> (colour, texels, levels)``.
 
     The mean of sp.spp one-texel estimates of level d blended with d + 1 by f (:func:`make_draws`).
@@ -70,27 +70,23 @@ def make_estimator(F: type, draws, fetch, Src: type, blue: bool):
                 c = (F(1.0) - f) * c + f * c2
                 upper = 1
                 read += 1
-            total += wp.vec4d(wp.float64(c[0]), wp.float64(c[1]), wp.float64(c[2]), wp.float64(c[3]))
-        mean = total / wp.float64(sp.spp)
-        return V4(F(mean[0]), F(mean[1]), F(mean[2]), F(mean[3])), read, lower + upper
+            total += wp.vec4d(c)
+        return V4(total / wp.float64(sp.spp)), read, lower + upper
 
     return estimate
 
 
 @functools.cache
 def make_level_pair(F: type, min_filter: Filter):
-    """``level_pair(lam, q) -> (d, f)``: the levels ``min_filter`` reads at λ (level 0 when magnifying)."""
-    blend = make_mip_blend_func(F, 0, 0.0)
-    nearest_level = make_nearest_level_func(F, MipRounding.SPEC)
-    blends, mipmapped = min_filter.blends_levels, min_filter.uses_mipmaps
+    """``level_pair(lam, q) -> (d, f)``: the levels ``min_filter`` reads at λ (GL's, level 0 when magnifying)."""
+    minify_levels = make_minify_levels(F, min_filter)
 
     @wp.func
     def level_pair(lam: F, q: int):
-        if lam <= F(0.0) or not wp.static(mipmapped):
+        if lam <= F(0.0):
             return 0, F(0.0)
-        if wp.static(blends):
-            return blend(lam, q)
-        return nearest_level(lam, q, 0), F(0.0)
+        d, d2, f = minify_levels(lam, q, 0)
+        return d, f
 
     return level_pair
 
@@ -122,7 +118,7 @@ def make_lookup(F: type, kind: Stochastic, min_filter: Filter, wrap_u: Wrap, wra
         return V4(), d, f, lam, 0
 
     draws = make_draws(F, pick, Src, stochastic_lod, blue)
-    return SimpleNamespace(choose=choose, draws=draws, estimate=make_estimator(F, draws, fetch, Src, blue))
+    return SimpleNamespace(choose=choose, draws=draws, estimate=make_estimator(F, draws, fetch, Src))
 
 
 @functools.cache
