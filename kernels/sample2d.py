@@ -13,7 +13,7 @@ import functools
 import warp as wp
 
 from sampling.kernels.args import lookup_args, make_stats_writer
-from sampling.kernels.gl_filter import make_gl_filter, make_minify_levels, make_output_func, make_texel_filter
+from sampling.kernels.gl_filter import make_gl_filter, make_output_func, make_texel_filter
 from sampling.kernels.lod import make_lod_funcs
 from sampling.kernels.texel import vector_types
 from sampling.kernels.types import GL_STATS, SPEC_KNOBS, Filter, FilterKnobs, MipRounding, Precision, Wrap
@@ -82,14 +82,34 @@ def sample_kernel(
 @functools.cache
 def make_needed_level(F: type, min_filter: Filter):
     """``needed_level(lam, q) -> int``: the last mip level GL reads at λ (q the chain's last level)."""
-    minify_levels = make_minify_levels(F, min_filter)
+    lod = make_lod_funcs(F)
 
-    @wp.func
-    def needed_level(lam: F, q: int) -> int:
-        if lam <= F(0.0):
+    if min_filter.blends_levels:
+
+        @wp.func
+        def needed_level(lam: F, q: int) -> int:
+            if lam <= F(0.0):
+                return 0
+            if lam >= F(q):
+                return q
+            d1 = int(wp.floor(lam))
+            if lam > F(d1):
+                return d1 + 1
+            return d1
+
+    elif min_filter.uses_mipmaps:
+
+        @wp.func
+        def needed_level(lam: F, q: int) -> int:
+            if lam <= F(0.0):
+                return 0
+            return lod.nearest_level(lam, q)
+
+    else:
+
+        @wp.func
+        def needed_level(lam: F, q: int) -> int:
             return 0
-        k1, k2, f = minify_levels(lam, q, 0)
-        return wp.max(k1, k2)  # k2 is −1 when one level is read
 
     return needed_level
 

@@ -37,6 +37,8 @@ MORE_CASES = {
     "sat rotated": ("rotated", dict(min_filter="sat"), True),
     "llvmpipe trilinear rotated": ("rotated", dict(min_filter="linear_mipmap_linear", profile="llvmpipe"), True),
     "softpipe aniso16 plane": ("plane", dict(max_anisotropy=16, profile="softpipe"), True),
+    "bilinear axis": ("axis", dict(min_filter="linear", mag_filter="linear"), False),
+    "trilinear axis": ("axis", dict(min_filter="linear_mipmap_linear"), True),
 }
 
 
