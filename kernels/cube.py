@@ -141,6 +141,14 @@ def cube_funcs(F: Any) -> Any:
         return vec2(F(ds), F(dt))
 
     @wp.func
+    def face_texel_axes(face: int, d: vec3, ddx: vec3, ddy: vec3, size: vec2):
+        """S·∂(s, t)/∂x and S·∂(s, t)/∂y: the texel-space derivative vectors of d's footprint on ``face``.
+
+        ``size``: the face's level-0 size. The cube EWA lookup, its trace and its stochastic draw share it.
+        """
+        return wp.cw_mul(face_st_derivative(face, d, ddx), size), wp.cw_mul(face_st_derivative(face, d, ddy), size)
+
+    @wp.func
     def off_face(face: int, i: int, j: int, size: int):
         """Texel (i, j) off ``face`` in one axis: (v, nf, over), its centre v in doubled integer coordinates.
 
@@ -202,6 +210,7 @@ def cube_funcs(F: Any) -> Any:
     return SimpleNamespace(
         vec3=vec3, vec2=vec2, cube_face=_cube_face_func(F, 2, 1, 0), cube_face_xyz=_cube_face_func(F, 0, 1, 2),
         face_axes=face_axes, face_direction=face_direction, face_st=face_st, face_st_derivative=face_st_derivative,
+        face_texel_axes=face_texel_axes,
         seamless_address=seamless_address, unfolded_address=unfolded_address,
     )
 

@@ -121,8 +121,7 @@ def cube_ewa_kernel(seamless: bool, precision: str, with_stats: bool) -> Any:
             # Non-finite directions are rejected at the boundary; here they read nothing either.
             if wp.isfinite(s) and wp.isfinite(t):
                 sz = params.size
-                ax = wp.cw_mul(fn.face_st_derivative(face, d, ddx[tid]), sz)
-                ay = wp.cw_mul(fn.face_st_derivative(face, d, ddy[tid]), sz)
+                ax, ay = fn.face_texel_axes(face, d, ddx[tid], ddy[tid], sz)
                 c, lam, n, nl, pushed = ewa_lookup(tex.texels, tex.levels, tex.q, s, t, ax, ay, sz, params.lod,
                                                    params.max_texels, face)  # fmt: skip
                 probes = 1

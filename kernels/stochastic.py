@@ -239,8 +239,7 @@ def make_stochastic_cube(kind: Stochastic, min_filter: Filter, seamless: bool, p
                 ay = V2()
                 lam_base = F(0.0)
                 if wp.static(is_ewa):
-                    ax = wp.cw_mul(fn.face_st_derivative(face, dv, ddx[tid]), params.size)
-                    ay = wp.cw_mul(fn.face_st_derivative(face, dv, ddy[tid]), params.size)
+                    ax, ay = fn.face_texel_axes(face, dv, ddx[tid], ddy[tid], params.size)
                 else:
                     lam_base = lod_base[tid * lod_stride]
                 axes, d, f, lam, pushed = look.choose(tex.levels, tex.q, s, t, ax, ay, lam_base, params.lod,

@@ -129,8 +129,7 @@ def cube_ewa_trace_kernel(seamless: bool, precision: str):
             s, t, ama = fn.face_st(face, d)
             if wp.isfinite(s) and wp.isfinite(t):
                 sz = params.size
-                ax = wp.cw_mul(fn.face_st_derivative(face, d, ddx[tid]), sz)
-                ay = wp.cw_mul(fn.face_st_derivative(face, d, ddy[tid]), sz)
+                ax, ay = fn.face_texel_axes(face, d, ddx[tid], ddy[tid], sz)
                 r = trace.lookup_trace(tex.levels, tex.q, s, t, ax, ay, sz, params.lod, params.max_texels, face, rows,
                                        r0)  # fmt: skip
         rows.count[tid] = r - r0
