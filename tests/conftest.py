@@ -43,3 +43,9 @@ def poison_outputs():
 def truth_cache_dir(tmp_path_factory):
     """Keep the suite's scene truths out of the user's cache folder."""
     os.environ["TEXSIM_CACHE_DIR"] = str(tmp_path_factory.mktemp("texsim-cache"))
+
+
+def pytest_terminal_summary(terminalreporter):
+    """Say once that the device fixture's cuda:0 variants did not run (a CPU-only machine passes without them)."""
+    if "cuda:0" not in DEVICES:
+        terminalreporter.write_line("cuda:0 variants did not run: no CUDA device here, `device` tests ran on cpu only")

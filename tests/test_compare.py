@@ -6,6 +6,7 @@ import os
 import shutil
 
 import pytest
+from requires import unavailable
 
 from sampling.cli import main
 from sampling.report import available_configs
@@ -149,8 +150,11 @@ IMAGE_SIZES = """Array.from(document.images).map(i => ({src: i.getAttribute('src
 def browser():
     chromium = shutil.which("chromium")
     if chromium is None:
-        pytest.skip("no chromium on this machine: apt-get install chromium (README)")
-    from playwright.sync_api import sync_playwright
+        unavailable("no chromium on this machine: apt-get install chromium (README)")
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError as exc:
+        unavailable(f"playwright is not installed ({exc}): pip install -e '.[dev]'")
 
     with sync_playwright() as p:
         b = p.chromium.launch(executable_path=chromium, args=CHROMIUM_ARGS)

@@ -19,6 +19,7 @@ import gl_harness as gh
 import mesa_model
 import numpy as np
 import pytest
+from requires import unavailable
 
 import sampling
 
@@ -89,7 +90,7 @@ def rendered(driver: str) -> list[np.ndarray]:
 def driver(request) -> str:
     reason = gh.unavailable_reason(request.param)
     if reason:
-        pytest.skip(reason)
+        unavailable(reason)
     return request.param
 
 

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-import sampling
+from sampling.sample import sample
 from sampling.scene import _checks
 
 if TYPE_CHECKING:
@@ -198,7 +198,7 @@ def shade_textured(request: ShadeRequest) -> ShadeResult:
     if profile is not None and profile.per_quad_lod and request.rays.prim_id.ndim == 2:
         duv_dx, duv_dy = quad_derivatives(request)
         sampler = dataclasses.replace(sampler, profile=profile.replace(per_quad_lod=False, name=profile.name))
-    color, stats = sampling.sample(
+    color, stats = sample(
         material.texture,
         sampler,
         request.buffer("uv"),
