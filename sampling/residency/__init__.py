@@ -1,8 +1,10 @@
 """Residency: which tiles of which mip levels a frame needs (sampler feedback, tiled resources), docs/residency.md."""
 
+from sampling.residency.budget import POLICIES, Budget
 from sampling.residency.feedback import KINDS, NOT_REQUESTED, feedback
 from sampling.residency.layout import FORMATS, TILE_BYTES, TILE_SHAPES, ChainLayout
+from sampling.residency.render import ResidencyRender, render
 from sampling.residency.tiles import PACKED, TileSet, tiles
 
-__all__ = ["FORMATS", "KINDS", "NOT_REQUESTED", "PACKED", "TILE_BYTES", "TILE_SHAPES", "ChainLayout", "TileSet",
-           "feedback", "tiles"]
+__all__ = ["FORMATS", "KINDS", "NOT_REQUESTED", "PACKED", "POLICIES", "TILE_BYTES", "TILE_SHAPES", "Budget",
+           "ChainLayout", "ResidencyRender", "TileSet", "feedback", "render", "tiles"]
