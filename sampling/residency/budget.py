@@ -17,7 +17,7 @@ import numpy as np
 
 from sampling import _validate
 from sampling.residency.layout import TILE_BYTES, ChainLayout
-from sampling.residency.tiles import _level_bases, all_tiles, keys_to_tiles, tile_keys
+from sampling.residency.tiles import all_tiles, keys_to_tiles, level_bases, tile_keys
 
 POLICIES = ("demand", "levels")
 INT64_MAX = 2**63 - 1
@@ -52,7 +52,7 @@ def demand(layout: ChainLayout, keys: np.ndarray, weight: np.ndarray) -> np.ndar
     ``keys``: the tile key of every read (:func:`~sampling.residency.tiles.touched_keys`); a tile
     with any read has demand > 0 even when its weights are all zero.
     """
-    total = layout.faces * (int(_level_bases(layout)[0][-1]) + 1)
+    total = layout.faces * (int(level_bases(layout)[0][-1]) + 1)
     own = np.bincount(keys, np.abs(weight).astype(np.float64) + 1e-30, minlength=total)
     rows = keys_to_tiles(layout, np.arange(total))
     out = own.copy()

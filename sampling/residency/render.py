@@ -20,6 +20,7 @@ import numpy as np
 from sampling.cost.texel_trace import texel_trace
 from sampling.cost.trace import TexelTrace
 from sampling.residency.budget import Budget, check_fits, choose, demand
+from sampling.residency.feedback import read_rows
 from sampling.residency.layout import ChainLayout, texture_chain, trace_layout
 from sampling.residency.tiles import TileSet, keys_to_tiles, touched_keys
 from sampling.sample import sample
@@ -175,8 +176,6 @@ def render(texture: Texture, sampler: Sampler, uv: np.ndarray, duv_dx: np.ndarra
 
 
 def _read_mask(trace: TexelTrace) -> np.ndarray:
-    from sampling.residency.feedback import read_rows
-
     return read_rows(trace, zero_weight=True)
 
 

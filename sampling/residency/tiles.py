@@ -63,7 +63,7 @@ def tile_keys(layout: ChainLayout, tiles: np.ndarray) -> np.ndarray:
 
 def _keys(layout: ChainLayout, face, level, x, y, texels: bool = False) -> np.ndarray:
     """Keys of tiles (x, y tile indices) or, with ``texels``, of the tiles holding texels (x, y)."""
-    base, width = _level_bases(layout)
+    base, width = level_bases(layout)
     level = np.asarray(level, np.int64)
     std = level < layout.packed_first
     key = np.full(level.shape, base[-1], np.int64)
@@ -76,7 +76,7 @@ def _keys(layout: ChainLayout, face, level, x, y, texels: bool = False) -> np.nd
 
 def keys_to_tiles(layout: ChainLayout, keys: np.ndarray) -> np.ndarray:
     """The :attr:`TileSet.tiles` rows of ``keys`` (the inverse of :func:`tile_keys`)."""
-    base, width = _level_bases(layout)
+    base, width = level_bases(layout)
     face, k = np.divmod(np.asarray(keys, np.int64), base[-1] + 1)
     tail = k == base[-1]
     level = np.where(tail, layout.packed_first, np.searchsorted(base, k, "right") - 1)
@@ -87,7 +87,7 @@ def keys_to_tiles(layout: ChainLayout, keys: np.ndarray) -> np.ndarray:
     return np.stack(cols, 1).astype(np.int32)
 
 
-def _level_bases(layout: ChainLayout) -> tuple[np.ndarray, np.ndarray]:
+def level_bases(layout: ChainLayout) -> tuple[np.ndarray, np.ndarray]:
     """Per standard level, its first key (``base[-1]``: the tail's) and its tiles across."""
     grids = [layout.tile_grid(k) for k in range(layout.packed_first)]
     counts = np.asarray([nx * ny for nx, ny in grids], np.int64)
@@ -98,7 +98,7 @@ def _level_bases(layout: ChainLayout) -> tuple[np.ndarray, np.ndarray]:
 
 def all_tiles(layout: ChainLayout) -> np.ndarray:
     """Every tile of the chain as :attr:`TileSet.tiles` rows, packed tails included (a chain always has one)."""
-    base, _ = _level_bases(layout)
+    base, _ = level_bases(layout)
     return keys_to_tiles(layout, np.arange(layout.faces * (int(base[-1]) + 1)))
 
 
