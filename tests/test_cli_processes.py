@@ -19,8 +19,11 @@ from sampling._outdir import StagedFolder
 
 TINY = ["--scene", "plane", "--size", "16x12", "--repeats", "1", "--truth-strata", "16"]
 
+# The run's SIGINT is Python's KeyboardInterrupt, as for a terminal's foreground job, whatever this
+# process inherited: a shell starts background jobs (and so pytest and its children) with SIGINT ignored.
 PAUSE = """
-import os, sys, time
+import os, signal, sys, time
+signal.signal(signal.SIGINT, signal.default_int_handler)
 def pause_after(real):
     def paused(*args, **kwargs):
         out = real(*args, **kwargs)
