@@ -12,6 +12,7 @@ does not carry its own versions of them.
 from __future__ import annotations
 
 import math
+import os
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
@@ -117,9 +118,10 @@ class ScoreWorkers:
         if workers > 0:
             from concurrent.futures import ProcessPoolExecutor
 
-            from sampling.report.workers import main_module_hidden, spawn_context
+            from sampling.report.workers import end_with_parent, main_module_hidden, spawn_context
 
-            self._pool = ProcessPoolExecutor(workers, mp_context=spawn_context())
+            self._pool = ProcessPoolExecutor(workers, mp_context=spawn_context(), initializer=end_with_parent,
+                                             initargs=(os.getpid(),))
             with main_module_hidden():
                 for _ in range(workers):  # start the workers (and their imports) now, while the caller works
                     self._pool.submit(_warm_up)

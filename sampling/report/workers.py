@@ -10,6 +10,7 @@ loads it from there instead of compiling it.
 
 from __future__ import annotations
 
+import os
 import sys
 import warnings
 from collections.abc import Iterator
@@ -25,6 +26,29 @@ def spawn_context():
     import multiprocessing
 
     return multiprocessing.get_context("spawn")
+
+
+def end_with_parent(parent_pid: int, poll_s: float = 0.2) -> None:
+    """End this worker process as soon as ``parent_pid`` is no longer its parent, however the parent died.
+
+    A worker blocked on its task queue never hears of a parent killed with SIGKILL, and would keep its
+    memory (and, through the descriptor it holds, multiprocessing's resource tracker) alive. A
+    daemon thread polls the parent pid instead of relying on a parent-death signal: Linux sends
+    that when the *thread* that started the worker ends, which a live parent's helper thread may
+    do. Called first in every worker (a ``ProcessPoolExecutor`` initializer, or a target's first line).
+    """
+    import threading
+    import time
+
+    if os.getppid() != parent_pid:  # the parent died before this worker got here
+        os._exit(1)
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(poll_s)
+        os._exit(1)  # no clean-up to run: a worker holds nothing the parent did not own
+
+    threading.Thread(target=watch, name="texsim-parent-watch", daemon=True).start()
 
 
 @contextmanager
@@ -60,7 +84,8 @@ def main_module_hidden() -> Iterator[None]:
             signal.signal(signal.SIGINT, previous)
 
 
-def warm_kernels(scene_pickle: bytes, configs: list[tuple[dict[str, Any], bool]], device: str | None, stop) -> None:
+def warm_kernels(scene_pickle: bytes, configs: list[tuple[dict[str, Any], bool]], device: str | None, stop,
+                 parent_pid: int | None = None) -> None:
     """Run each (sampler fields, seamless) configuration's lookups, then its traces, on a few pixels per material.
 
     Args:
@@ -71,8 +96,12 @@ def warm_kernels(scene_pickle: bytes, configs: list[tuple[dict[str, Any], bool]]
         stop: the read end of a pipe (or anything with ``poll()``); once it is readable (a byte
             sent, or the write end closed: the caller stopped or died), the worker ends after the
             configuration it is on.
+        parent_pid: the caller's pid: the worker ends at once when the caller dies (:func:`end_with_parent`).
     """
     import pickle
+
+    if parent_pid is not None:
+        end_with_parent(parent_pid)
 
     from sampling.report.cost import DEFAULT_MODEL, frame_traces
     from sampling.report.replay import record_lookups
@@ -124,7 +153,8 @@ class KernelWarmer:
         # behind, and the worker also sees the caller's death as the write end closing.
         reader, self._stop = ctx.Pipe(duplex=False)
         order = [(c.sampler, c.seamless) for c in reversed(configs)]
-        self._process = ctx.Process(target=warm_kernels, args=(scene, order, device, reader), daemon=True)
+        self._process = ctx.Process(target=warm_kernels, args=(scene, order, device, reader, os.getpid()),
+                                    daemon=True)
         with main_module_hidden():
             self._process.start()
         reader.close()
