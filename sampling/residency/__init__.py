@@ -2,9 +2,11 @@
 
 from sampling.residency.budget import POLICIES, Budget
 from sampling.residency.feedback import KINDS, NOT_REQUESTED, feedback
+from sampling.residency.footprint import GRANULARITIES, TextureFootprint, footprint
 from sampling.residency.layout import FORMATS, TILE_BYTES, TILE_SHAPES, ChainLayout
 from sampling.residency.render import ResidencyRender, render
 from sampling.residency.tiles import PACKED, TileSet, tiles
 
-__all__ = ["FORMATS", "KINDS", "NOT_REQUESTED", "PACKED", "POLICIES", "TILE_BYTES", "TILE_SHAPES", "Budget",
-           "ChainLayout", "ResidencyRender", "TileSet", "feedback", "render", "tiles"]
+__all__ = ["FORMATS", "GRANULARITIES", "KINDS", "NOT_REQUESTED", "PACKED", "POLICIES", "TILE_BYTES", "TILE_SHAPES",
+           "Budget", "ChainLayout", "ResidencyRender", "TextureFootprint", "TileSet", "feedback", "footprint", "render",
+           "tiles"]
