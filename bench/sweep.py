@@ -1,12 +1,13 @@
-"""Time against error over filters x resolutions x texture sizes x anisotropy: JSON plus a plot.
+"""Scaling of ``texsim sweep``: one 12-task sweep on a LocalCluster of 1 worker and of 2, timed.
 
-Usage: ``python bench/sweep.py [--scene plane] [--sizes 64x48,128x96] [--textures 256,1024]
-[--filters trilinear,aniso,ewa,sat] [--repeats 3] [--out bench/sweep]``.
+Usage: ``python bench/sweep.py [--rounds 2] [--out bench/sweep-scaling.json]``.
 
-Every textured material of the scene gets the same procedural checkerboard rasterised at each
-texture size; each (resolution, texture size) pair gets its own ground truth, and every filter is
-timed (median of repeats, texture work only) and measured against it, so the plot shows how cost
-grows with the work and what it buys.
+The sweep is 2 scenes x 3 procedural textures x 2 sizes (12 tasks, a few filters each). A first
+run fills the truth cache and Warp's kernel cache, so the timed runs differ only in their worker
+count; each timed run is a fresh ``texsim sweep`` process into a fresh folder (cluster start-up and
+the workers' imports included, as a user sees them), 1 and 2 workers alternating, ``--rounds``
+times. Reported: each run's wall-clock seconds, the medians, their ratio (2 workers / 1), and the
+load average before and after, since other processes on the machine lengthen wall-clock times.
 """
 
 from __future__ import annotations
@@ -14,77 +15,48 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
+import subprocess
 import sys
+import tempfile
+import time
 
-from tqdm import tqdm
-
-from sampling import Texture
-from sampling.procedural import checkerboard
-from sampling.report import run_comparison, select_configs
-from sampling.scene.render import resolve_scene
-
-
-def with_texture_size(scene, size: int):
-    """The scene with every textured material on a size x size checkerboard."""
-    return scene.with_texture(Texture(checkerboard(checks=8).raster(size, size), name=f"checker{size}"))
+SWEEP = ["--scenes", "plane,spheres", "--textures", "procedural:checkerboard:256,procedural:noise:128,"
+         "procedural:zoneplate:256", "--sizes", "96x64,128x80", "--filters", "bilinear,trilinear,aniso4-gl,ewa",
+         "--derivatives", "exact", "--repeats", "3", "--truth-strata", "32"]  # fmt: skip
 
 
-def sweep(scene_name: str, sizes, textures, filters: str, repeats: int) -> list[dict]:
-    base = resolve_scene(scene_name)
-    configs = select_configs(filters)
-    rows = []
-    for w, h in tqdm(sizes, desc="resolutions"):
-        for t in tqdm(textures, desc="texture sizes", leave=False):
-            cmp = run_comparison(with_texture_size(base, t), configs, size=(w, h), repeats=repeats, truth_max_strata=64)
-            for r in cmp.runs:
-                n = r.numbers
-                rows.append({"width": w, "height": h, "texture": t, "name": n["name"], "family": n["family"],
-                             "max_anisotropy": n["sampler"].get("max_anisotropy", 1.0), "time_s": n["time_s"],
-                             "texels_per_pixel": n["texels_per_pixel"], "rmse": n["rmse"],
-                             "rmse_gaussian": n["rmse_gaussian"]})  # fmt: skip
-    return rows
-
-
-def plot(rows: list[dict], path: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    groups = sorted({(r["width"], r["height"], r["texture"]) for r in rows})
-    fig, axes = plt.subplots(1, len(groups), figsize=(5 * len(groups), 4.2), dpi=100, squeeze=False)
-    for ax, (w, h, t) in zip(axes[0], groups, strict=True):
-        sel = [r for r in rows if (r["width"], r["height"], r["texture"]) == (w, h, t)]
-        for r in sel:
-            ax.scatter(r["time_s"] * 1e3, r["rmse"], s=20)
-            ax.annotate(r["name"], (r["time_s"] * 1e3, r["rmse"]), fontsize=6)
-        ax.set_xscale("log")
-        ax.set_title(f"{w}x{h} px, {t}² texture", fontsize=9)
-        ax.set_xlabel("texture time per frame (ms)")
-        ax.set_ylabel("RMSE (box truth)")
-        ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+def sweep(workers: int, out: str) -> float:
+    """Wall-clock seconds of one ``texsim sweep`` with ``workers`` local workers."""
+    t0 = time.perf_counter()
+    cmd = [sys.executable, "-m", "sampling.cli", "sweep", *SWEEP, "--workers", str(workers), "--out", out]
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return time.perf_counter() - t0
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--scene", default="plane")
-    ap.add_argument("--sizes", default="64x48,128x96")
-    ap.add_argument("--textures", default="256,1024")
-    ap.add_argument("--filters", default="trilinear,aniso2-gl,aniso4-gl,aniso8-gl,aniso16-gl,ewa,sat")
-    ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "sweep"))
+    ap.add_argument("--rounds", type=int, default=2)
+    ap.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "sweep-scaling.json"))
     args = ap.parse_args()
-    sizes = [tuple(int(v) for v in s.split("x")) for s in args.sizes.split(",")]
-    textures = [int(t) for t in args.textures.split(",")]
-    rows = sweep(args.scene, sizes, textures, args.filters, args.repeats)
-    os.makedirs(args.out, exist_ok=True)
-    with open(os.path.join(args.out, "sweep.json"), "w") as fh:
-        json.dump({"scene": args.scene, "rows": rows}, fh, indent=1)
-    plot(rows, os.path.join(args.out, "sweep.png"))
-    print(f"wrote {args.out}/sweep.json and sweep.png ({len(rows)} rows)", file=sys.stderr)
+    with tempfile.TemporaryDirectory() as tmp:
+        warm = sweep(2, os.path.join(tmp, "warm"))
+        print(f"warm-up (truths, kernels): {warm:.1f} s", file=sys.stderr)
+        load_before = os.getloadavg()
+        times: dict[int, list[float]] = {1: [], 2: []}
+        for k in range(args.rounds):
+            for workers in (1, 2) if k % 2 == 0 else (2, 1):
+                times[workers].append(sweep(workers, os.path.join(tmp, f"r{k}w{workers}")))
+                print(f"round {k}: {workers} worker(s) {times[workers][-1]:.1f} s", file=sys.stderr)
+        load_after = os.getloadavg()
+    med = {w: statistics.median(t) for w, t in times.items()}
+    result = {"tasks": 12, "sweep": SWEEP, "seconds": times, "median_s": med, "ratio_2_over_1": med[2] / med[1],
+              "load_average_before": load_before, "load_average_after": load_after,
+              "cores": os.cpu_count()}  # fmt: skip
+    with open(args.out, "w") as fh:
+        json.dump(result, fh, indent=1)
+    print(f"1 worker {med[1]:.1f} s, 2 workers {med[2]:.1f} s: ratio {med[2] / med[1]:.2f} "
+          f"(load {load_before[0]:.1f} -> {load_after[0]:.1f}); {args.out}")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -20,7 +20,7 @@ from sampling._console import thread_only_progress_lock
 
 # Subcommands, in the order ``texsim --help`` lists them. A module that is missing is skipped, so a
 # partial install still answers ``--help``.
-COMMANDS = ("info", "render", "compare", "stress")
+COMMANDS = ("info", "render", "compare", "sweep", "stress")
 
 
 class UsageError(Exception):

@@ -1,0 +1,1 @@
+"""Sweeps of filter comparisons over scenes, textures and sizes on Dask distributed (``texsim sweep``)."""
