@@ -11,8 +11,9 @@ block-compressed format), then to a byte address under one of three layouts, eac
   the longer axis' remaining bits above them (``m`` = log2 of the shorter padded side), so a
   rectangular power-of-two level stays dense.
 
-The cache keeps, per set, ``ways`` lines with the clock of their last use and evicts the oldest
-(LRU). Two passes: the address pass (one thread per pixel, parallel over all cores) writes every
+The cache keeps, per set, its resident lines in a recency list (most recently used first) and
+evicts the list's last line (LRU); the lines themselves are the list's nodes, so an access costs
+the same whatever the number of ways. Two passes: the address pass (one thread per pixel, parallel over all cores) writes every
 cache's accesses as one contiguous stream of lines in rasterisation order; then, since sets never
 interact, one thread simulates a contiguous range of the sets of one cache: ``caches x partitions``
 threads, each reading its cache's whole stream and acting on its own sets' accesses, so the counts
@@ -114,8 +115,9 @@ class TraceRows:
 class CacheSets:
     """The cache's geometry and how its sets are split among threads."""
 
-    sets: int
-    set_mask: int  # sets − 1 when sets is a power of two (the set is then the line's low bits)
+    sets: wp.int64  # sets of the model (set of a line: line mod sets)
+    set_mask: wp.int64  # sets − 1 when sets is a power of two (the set is then the line's low bits)
+    held_sets: wp.int64  # sets that can hold a line: min(sets, total_lines), the per-set arrays' length per cache
     ways: int
     partitions: int  # threads per cache, each owning a contiguous range of sets
 
@@ -157,32 +159,80 @@ def make_address_kernel(layout: Layout):
     return addresses
 
 
+@wp.struct
+class LruState:
+    """Every cache's LRU state: per line a node of its set's recency list, per set the list's ends.
+
+    Lines are the nodes (a line belongs to one set), so a hit, a miss and an eviction each cost a
+    few loads and stores whatever the number of ways. Indices are per cache: line arrays at
+    ``c · total_lines + line``, set arrays at ``c · held_sets + set``; links hold lines, −1 for none.
+    """
+
+    state: wp.array(dtype=wp.uint8)  # per line: 0 never held, 1 resident, 2 evicted
+    newer: wp.array(dtype=wp.int32)  # per resident line: the next more recently used line of its set
+    older: wp.array(dtype=wp.int32)  # per resident line: the next less recently used line of its set
+    head: wp.array(dtype=wp.int32)  # per set: its most recently used line
+    tail: wp.array(dtype=wp.int32)  # per set: its least recently used line (the next victim)
+    count: wp.array(dtype=wp.int32)  # per set: resident lines
+
+
+@wp.func
+def push_front(st: LruState, lines0: wp.int64, s: wp.int64, line: int):
+    """Make ``line`` (resident or not, unlinked) the most recently used of set ``s``."""
+    first = st.head[s]
+    st.newer[lines0 + wp.int64(line)] = -1
+    st.older[lines0 + wp.int64(line)] = first
+    if first >= 0:
+        st.newer[lines0 + wp.int64(first)] = line
+    else:
+        st.tail[s] = line
+    st.head[s] = line
+
+
+@wp.func
+def unlink(st: LruState, lines0: wp.int64, s: wp.int64, line: int):
+    """Take resident ``line`` out of set ``s``'s recency list."""
+    up = st.newer[lines0 + wp.int64(line)]
+    down = st.older[lines0 + wp.int64(line)]
+    if up >= 0:
+        st.older[lines0 + wp.int64(up)] = down
+    else:
+        st.head[s] = down
+    if down >= 0:
+        st.newer[lines0 + wp.int64(down)] = up
+    else:
+        st.tail[s] = up
+
+
 @functools.cache
 def make_lru_kernel(pow2_sets: bool):
-    """``lru(lines, cache_start, geo, total_lines, tags, stamps, seen, counts, start)``.
+    """``lru(lines, cache_start, geo, total_lines, st, counts, start)``.
 
     Thread ``c · partitions + p`` reads cache c's stream ``lines[cache_start[c]:cache_start[c + 1]]``
-    and simulates its sets ``[p · sets / partitions, (p + 1) · sets / partitions)`` (contiguous, so
-    threads never share a CPU cache line of LRU state); it writes ``counts[thread] = (accesses,
-    hits, misses, cold misses)``, a cold miss being the first miss on a line in that cache.
+    and simulates its sets ``[p · held_sets / partitions, (p + 1) · held_sets / partitions)``
+    (contiguous, so threads never share a CPU cache line of set state; 64-bit, since sets x
+    partitions may pass 2^31); it writes ``counts[thread] = (accesses, hits, misses, cold
+    misses)``, a cold miss being the first miss on a line in that cache. A line's set is below
+    ``held_sets``: with ``sets`` > ``total_lines`` it is the line itself.
     """
 
     @wp.func
-    def set_of(line: wp.int64, geo: CacheSets) -> int:
+    def set_of(line: wp.int64, geo: CacheSets) -> wp.int64:
         if wp.static(pow2_sets):
-            return int(line & wp.int64(geo.set_mask))
-        return int(line % wp.int64(geo.sets))
+            return line & geo.set_mask
+        return line % geo.sets
 
     @wp.kernel(module="unique")
     def lru(lines: wp.array(dtype=wp.int64), cache_start: wp.array(dtype=wp.int32), geo: CacheSets,
-            total_lines: wp.int64, tags: wp.array(dtype=wp.int64), stamps: wp.array(dtype=wp.int64),
-            seen: wp.array(dtype=wp.uint8), counts: wp.array2d(dtype=wp.int64), start: int):  # fmt: skip
+            total_lines: wp.int64, st: LruState, counts: wp.array2d(dtype=wp.int64), start: int):  # fmt: skip
         item = wp.tid() + start
         c = item / geo.partitions
-        p = item % geo.partitions
-        lo = p * geo.sets / geo.partitions
-        hi = (p + 1) * geo.sets / geo.partitions
-        clock = wp.int64(0)
+        p = wp.int64(item % geo.partitions)
+        parts = wp.int64(geo.partitions)
+        lo = p * geo.held_sets / parts
+        hi = (p + wp.int64(1)) * geo.held_sets / parts
+        lines0 = wp.int64(c) * total_lines
+        sets0 = wp.int64(c) * geo.held_sets
         hits = wp.int64(0)
         misses = wp.int64(0)
         cold = wp.int64(0)
@@ -190,28 +240,26 @@ def make_lru_kernel(pow2_sets: bool):
             line = lines[r]
             set_index = set_of(line, geo)
             if line >= wp.int64(0) and set_index >= lo and set_index < hi:
-                first = (c * geo.sets + set_index) * geo.ways
-                hit = int(-1)  # noqa: UP018 (a typed variable: Warp loops may reassign it)
-                victim = int(0)  # noqa: UP018
-                oldest = stamps[first]
-                for w in range(geo.ways):
-                    if tags[first + w] == line:
-                        hit = w
-                    if stamps[first + w] < oldest:
-                        oldest = stamps[first + w]
-                        victim = w
-                if hit >= 0:
+                s = sets0 + set_index
+                node = lines0 + line
+                held = st.state[node]
+                if held == wp.uint8(1):
                     hits += wp.int64(1)
-                    stamps[first + hit] = clock
+                    if st.head[s] != int(line):
+                        unlink(st, lines0, s, int(line))
+                        push_front(st, lines0, s, int(line))
                 else:
                     misses += wp.int64(1)
-                    tags[first + victim] = line
-                    stamps[first + victim] = clock
-                    flag = int(wp.int64(c) * total_lines + line)
-                    if seen[flag] == wp.uint8(0):
-                        seen[flag] = wp.uint8(1)
+                    if held == wp.uint8(0):
                         cold += wp.int64(1)
-                clock += wp.int64(1)
+                    if st.count[s] == geo.ways:  # full: the least recently used line leaves
+                        victim = st.tail[s]
+                        unlink(st, lines0, s, victim)
+                        st.state[lines0 + wp.int64(victim)] = wp.uint8(2)
+                    else:
+                        st.count[s] = st.count[s] + 1
+                    push_front(st, lines0, s, int(line))
+                    st.state[node] = wp.uint8(1)
         counts[item, 0] = hits + misses
         counts[item, 1] = hits
         counts[item, 2] = misses

@@ -1,12 +1,13 @@
 """An independent texture-cache oracle in plain Python: addresses, rasterisation order and LRU sets.
 
 Written from the model's definition (docs/cost.md), not from kernels/cache.py: per-texel loops,
-tuple sort keys and an OrderedDict per set.
+tuple sort keys and an OrderedDict per set. ``policy="fifo"`` (insertion order, a hit refreshes
+nothing) exists so that tests can show their traces tell LRU from another policy.
 """
 
 from collections import OrderedDict
 
-UNIT = {"rgba32f": (16, 1), "rgba16f": (8, 1), "rgba8": (4, 1), "bc1": (8, 4), "bc7": (16, 4)}
+UNIT = {"rgba64f": (32, 1), "rgba32f": (16, 1), "rgba16f": (8, 1), "rgba8": (4, 1), "bc1": (8, 4), "bc7": (16, 4)}
 
 
 def next_pow2(n):
@@ -88,15 +89,18 @@ def raster(h, w, order, caches):
     return [[p for c, _, p in keyed if c == k] for k in range(caches)]
 
 
-def simulate(trace, size, line, ways, layout, fmt, image_shape, order, caches):
-    """Dict of accesses, hits, misses, cold_misses, distinct texels and distinct lines."""
+def simulate(trace, size, line, ways, layout, fmt, image_shape, order, caches, policy="lru"):
+    """Dict of accesses, hits, misses, cold_misses, distinct texels and distinct lines.
+
+    ``size`` None: an unbounded cache (one set that never evicts).
+    """
     h, w = image_shape
     spp = trace.num_samples // (h * w)
     to_line, _ = line_map(layout, fmt, line, trace.level_sizes, trace.faces)
     rows_of = {}
     for r, s in enumerate(trace.sample.tolist()):
         rows_of.setdefault(s, []).append(r)
-    sets = size // (line * ways)
+    sets = 1 if size is None else size // (line * ways)
     out = dict(accesses=0, hits=0, misses=0, cold_misses=0)
     texels, lines = set(), set()
     for pixels in raster(h, w, order, caches):
@@ -116,13 +120,14 @@ def simulate(trace, size, line, ways, layout, fmt, image_shape, order, caches):
                     way = lru[ln % sets]
                     if ln in way:
                         out["hits"] += 1
-                        way.move_to_end(ln)
+                        if policy == "lru":
+                            way.move_to_end(ln)
                         continue
                     out["misses"] += 1
                     if ln not in seen:
                         out["cold_misses"] += 1
                         seen.add(ln)
-                    if len(way) == ways:
+                    if size is not None and len(way) == ways:
                         way.popitem(last=False)
                     way[ln] = True
     out["texels"], out["lines"] = len(texels), len(lines)

@@ -113,6 +113,12 @@ def prepare(args: argparse.Namespace):
         configs = with_lod_sources(select_configs(args.filters), parse_sources(args.derivatives))
     except ValueError as exc:
         raise UsageError(str(exc)) from None
+    from sampling.report.cost import check_priced_models
+
+    try:
+        check_priced_models(args.cache_model, configs)
+    except ValueError as exc:
+        raise UsageError(f"--cache: {exc}") from None
     import warp as wp
 
     init_warp(args.device)

@@ -70,16 +70,25 @@ def _screen_order(h: int, w: int, order: str) -> np.ndarray:
     """Every pixel index (row-major) once, in ``order``; built by reshaping, where a sort would cost O(n log n)."""
     if order == "scanline":
         return np.arange(h * w, dtype=np.int64)
-    side = SCREEN_TILE if order == "tiles" else 1 << max(h - 1, w - 1, 1).bit_length()
-    ph, pw = -(-h // side) * side, -(-w // side) * side
+    if order == "tiles":
+        side = SCREEN_TILE
+        ph, pw = -(-h // side) * side, -(-w // side) * side
+    else:  # each axis padded to its own power of two: at most 4 x the pixels, however long and thin the image
+        by, bx = ((n - 1).bit_length() for n in (h, w))
+        ph, pw = 1 << by, 1 << bx
     grid = np.full((ph, pw), -1, dtype=np.int64)
     grid[:h, :w] = np.arange(h * w).reshape(h, w)
     if order == "tiles":  # axes (tile y, quad y, pixel y, tile x, quad x, pixel x) -> tiles, quads, pixels
         q = SCREEN_TILE // 2
         return _visit(grid.reshape(ph // side, q, 2, pw // side, q, 2).transpose(0, 3, 1, 4, 2, 5))
-    bits = side.bit_length() - 1  # Z-order: y and x bits interleaved from the most significant down
-    axes = [a for k in range(bits) for a in (k, bits + k)]
-    return _visit(grid.reshape((2,) * (2 * bits)).transpose(axes))
+    # Z-order: the longer axis' bits above the shorter's reach first, then y and x bits interleaved
+    # from the most significant down (x in the even bits); the same order as a square Z-order of the
+    # padded square, whose extra bits are zeros.
+    both = min(by, bx)
+    y_axes, x_axes = list(range(by)), list(range(by, by + bx))
+    axes = y_axes[: by - both] + x_axes[: bx - both]
+    axes += [a for k in range(both) for a in (y_axes[by - both + k], x_axes[bx - both + k])]
+    return _visit(grid.reshape((2,) * (by + bx)).transpose(axes)) if axes else grid.ravel()
 
 
 def pixel_order(image_shape: tuple[int, int], order: str, caches: int) -> tuple[np.ndarray, np.ndarray]:
@@ -108,6 +117,9 @@ def _image_shape(image_shape: object, trace: TexelTrace) -> tuple[int, int, int]
     h, w = (_validate.positive_int(v, "image_shape") for v in image_shape)
     if trace.num_samples % (h * w):
         raise ValueError(f"image_shape: {h}x{w} pixels do not divide the trace's {trace.num_samples} samples")
+    grid = trace.grid_shape
+    if grid is not None and len(grid) == 2 and trace.num_samples == h * w and grid != (h, w):
+        raise ValueError(f"image_shape: expected the trace's sample grid {grid} (height, width), got {(h, w)}")
     return h, w, trace.num_samples // (h * w)
 
 
@@ -171,6 +183,39 @@ def trace_lines(trace: TexelTrace, model: CacheModel, *, device: object = "cpu")
     return lines.numpy()
 
 
+STATE_BYTES_PER_LINE = 9  # LRU state per line of each cache: a state byte and two int32 links
+STATE_BYTES_PER_SET = 12  # per set that can hold a line: head, tail and count
+
+
+def cache_sets(model: CacheModel, total_lines: int):
+    """The LRU pass's ``CacheSets`` for ``model`` over a texture of ``total_lines`` lines (partitions unset).
+
+    Only sets that can hold a line get state: with more sets than lines, each line has a set of its own
+    (the set of line l is l itself), so the state grows with the texture, not the model. An unbounded
+    cache is that case: one line a set, nothing ever evicted. Ways past a set's lines never fill.
+    """
+    from sampling.kernels.cache import CacheSets
+
+    sets = max(total_lines, 1) if model.unbounded else model.sets
+    held = min(sets, max(total_lines, 1))
+    geo = CacheSets()
+    geo.sets, geo.held_sets = sets, held
+    geo.set_mask = sets - 1 if sets & (sets - 1) == 0 else -1
+    geo.ways = 1 if model.unbounded else min(model.ways, max(total_lines, 1))  # int32 in the kernel
+    return geo
+
+
+def check_state_bytes(caches: int, total_lines: int, held_sets: int) -> None:
+    """Refuse, naming ``caches``, a simulation whose LRU state would not fit in memory."""
+    from sampling import _memory
+
+    need = caches * (total_lines * STATE_BYTES_PER_LINE + held_sets * STATE_BYTES_PER_SET)
+    try:
+        _memory.check(f"caches: {caches} caches of a {total_lines}-line texture", need)
+    except MemoryError as exc:
+        raise ValueError(str(exc)) from None
+
+
 def simulate_cache(trace: TexelTrace, model: CacheModel, *, image_shape: tuple[int, int], order: str = "tiles",
                    caches: int = 1, device: object = "cpu", partitions: int | None = None) -> CacheStats:  # fmt: skip
     """Run ``trace`` through ``caches`` LRU set-associative caches of ``model``.
@@ -193,37 +238,38 @@ def simulate_cache(trace: TexelTrace, model: CacheModel, *, image_shape: tuple[i
     """
     import warp as wp
 
-    from sampling.kernels.cache import CacheSets, make_lru_kernel
+    from sampling.kernels.cache import CacheSets, LruState, make_lru_kernel
 
     _check_types(trace, model)
     h, w, spp = _image_shape(image_shape, trace)
     _validate.choice(order, "order", ORDERS)
     caches = _validate.positive_int(caches, "caches")
-    threads = cpu_threads()
-    partitions = threads // math.gcd(caches, threads) if partitions is None else partitions
-    partitions = min(_validate.positive_int(partitions, "partitions"), model.sets)
+    if partitions is not None:
+        partitions = _validate.positive_int(partitions, "partitions")
     if trace.rows >= 2**31:
         raise ValueError(f"trace: {trace.rows} rows; at most 2^31 − 1 are supported")
     model = priced_model(model, trace.sat_entry_bytes)  # a SAT's entries: wider than any texel
     tables = address_tables(model, trace.level_sizes, trace.faces)
-    if caches * tables.total_lines >= 2**31:
-        raise ValueError(f"caches: {caches} caches x {tables.total_lines} lines exceed the simulator's 2^31 flags")
+    geo = cache_sets(model, tables.total_lines)
+    threads = cpu_threads()
+    partitions = threads // math.gcd(caches, threads) if partitions is None else partitions
+    geo.partitions = min(partitions, geo.held_sets)
+    check_state_bytes(caches, tables.total_lines, geo.held_sets)
 
     init_warp(device)
     dev = wp.get_device(device)
     lines, texel_seen, line_seen, cache_start = _address_pass(trace, model, tables, (h, w, spp), order, caches, dev)
 
-    geo = CacheSets()
-    geo.sets, geo.ways, geo.partitions = model.sets, model.ways, partitions
-    pow2_sets = model.sets & (model.sets - 1) == 0
-    geo.set_mask = model.sets - 1 if pow2_sets else -1
-    slots = caches * model.sets * model.ways
-    tags = wp.full(slots, -1, dtype=wp.int64, device=dev)
-    stamps = wp.full(slots, -1, dtype=wp.int64, device=dev)
-    seen = wp.zeros(caches * tables.total_lines, dtype=wp.uint8, device=dev)
-    counts = wp.zeros((caches * partitions, 4), dtype=wp.int64, device=dev)
-    inputs = [lines, cache_start, geo, tables.total_lines, tags, stamps, seen, counts]
-    parallel_launch(make_lru_kernel(pow2_sets), caches * partitions, inputs, dev, min_items_per_tile=1)
+    st = LruState()
+    st.state = wp.zeros(caches * tables.total_lines, dtype=wp.uint8, device=dev)
+    st.newer = wp.empty(caches * tables.total_lines, dtype=wp.int32, device=dev)  # written before read
+    st.older = wp.empty(caches * tables.total_lines, dtype=wp.int32, device=dev)
+    st.head = wp.full(caches * geo.held_sets, -1, dtype=wp.int32, device=dev)
+    st.tail = wp.full(caches * geo.held_sets, -1, dtype=wp.int32, device=dev)
+    st.count = wp.zeros(caches * geo.held_sets, dtype=wp.int32, device=dev)
+    counts = wp.zeros((caches * geo.partitions, 4), dtype=wp.int64, device=dev)
+    inputs = [lines, cache_start, geo, tables.total_lines, st, counts]
+    parallel_launch(make_lru_kernel(geo.set_mask >= 0), caches * geo.partitions, inputs, dev, min_items_per_tile=1)
     accesses, hits, misses, cold = (int(v) for v in counts.numpy().sum(axis=0))
     texels = int(np.count_nonzero(texel_seen.numpy()))
     distinct_lines = int(np.count_nonzero(line_seen.numpy()))

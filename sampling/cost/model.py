@@ -28,9 +28,10 @@ class CacheModel:
     """An LRU set-associative texture cache over one memory layout and texel format.
 
     Args:
-        size_bytes: cache capacity.
+        size_bytes: cache capacity; None: unbounded (only compulsory misses: one per distinct line).
         line_bytes: bytes per line (a power of two, at least one unit: a texel, or a 4x4 block).
-        ways: lines per set (``size_bytes / line_bytes`` for a fully associative cache).
+        ways: lines per set (``size_bytes / line_bytes`` for a fully associative cache); None, and
+            only None, for an unbounded cache.
         layout: ``"linear"`` (each level row-major), ``"tiled"`` (a line holds a rectangle of units:
             8x4 rgba8 texels in a 128-byte line), or ``"morton"`` (Z-order within each level).
         texel_format: ``"rgba64f"`` 32, ``"rgba32f"`` 16, ``"rgba16f"`` 8, ``"rgba8"`` 4 bytes per texel, ``"bc1"``
@@ -39,21 +40,28 @@ class CacheModel:
     The defaults are Hakura & Gupta's (1997) 32 KB, 2-way, 128-byte-line cache on a tiled layout.
     """
 
-    size_bytes: int = 32768
+    size_bytes: int | None = 32768
     line_bytes: int = 128
-    ways: int = 2
+    ways: int | None = 2
     layout: str = "tiled"
     texel_format: str = "rgba8"
 
     def __post_init__(self) -> None:
-        for name in ("size_bytes", "line_bytes", "ways"):
-            _validate.positive_int(getattr(self, name), name)
+        unbounded = self.size_bytes is None
+        if unbounded and self.ways == 2:  # the default ways, which an unbounded cache has no use for
+            object.__setattr__(self, "ways", None)
+        if unbounded != (self.ways is None):
+            raise ValueError(f"ways: expected None exactly when size_bytes is None (unbounded), got {self.ways!r} "
+                             f"with size_bytes={self.size_bytes!r}")  # fmt: skip
+        # Plain ints whatever integer type came in (NumPy's lack int's methods, e.g. bit_length).
+        for name in ("line_bytes",) if unbounded else ("size_bytes", "line_bytes", "ways"):
+            object.__setattr__(self, name, _validate.positive_int(getattr(self, name), name))
         _validate.choice(self.layout, "layout", LAYOUTS)
         _validate.choice(self.texel_format, "texel_format", tuple(TEXEL_FORMATS))
         if not _power_of_two(self.line_bytes) or self.line_bytes < self.unit_bytes:
             raise ValueError(f"line_bytes: expected a power of two >= {self.unit_bytes} (one {self.texel_format} "
                              f"{'block' if self.unit_texels > 1 else 'texel'}), got {self.line_bytes}")  # fmt: skip
-        if self.size_bytes % (self.line_bytes * self.ways):
+        if not unbounded and self.size_bytes % (self.line_bytes * self.ways):
             raise ValueError(f"size_bytes: {self.size_bytes} is not a whole number of sets of "
                              f"{self.ways} x {self.line_bytes}-byte lines")  # fmt: skip
 
@@ -68,9 +76,14 @@ class CacheModel:
         return TEXEL_FORMATS[self.texel_format][1]
 
     @property
-    def sets(self) -> int:
-        """Number of sets."""
-        return self.size_bytes // (self.line_bytes * self.ways)
+    def unbounded(self) -> bool:
+        """True for a cache without capacity limit (``size_bytes=None``)."""
+        return self.size_bytes is None
+
+    @property
+    def sets(self) -> int | None:
+        """Number of sets (None for an unbounded cache)."""
+        return None if self.unbounded else self.size_bytes // (self.line_bytes * self.ways)
 
     @property
     def tile_shape(self) -> tuple[int, int]:
@@ -86,7 +99,8 @@ class CacheModel:
     def parse(cls, spec: str) -> CacheModel:
         """A model from ``"SIZE,LINE,WAYS,LAYOUT,FORMAT"`` (trailing fields may be left out: the defaults).
 
-        SIZE and LINE take a ``K`` suffix (``32K,128,2,tiled,bc1``).
+        SIZE and LINE take a ``K`` suffix (``32K,128,2,tiled,bc1``); SIZE ``unbounded`` is a cache
+        without capacity limit, its WAYS left empty or ``-`` (``unbounded,128,-,tiled``).
         """
         if not isinstance(spec, str):
             raise TypeError(f"spec: expected 'SIZE,LINE,WAYS,LAYOUT,FORMAT', got {type(spec).__name__}")
@@ -94,16 +108,21 @@ class CacheModel:
         if not 1 <= len(fields) <= 5 or "" in fields:
             raise ValueError(f"spec: expected 'SIZE,LINE,WAYS,LAYOUT,FORMAT' (e.g. '32K,128,2,tiled,rgba8'), "
                              f"got {spec!r}")  # fmt: skip
-        numbers = []
+        unbounded = fields[0].lower() == "unbounded"
+        if unbounded and len(fields) > 2 and fields[2] != "-":
+            raise ValueError(f"spec: an unbounded cache has no ways: give '-', got {fields[2]!r}")
+        values: dict = {"size_bytes": None, "ways": None} if unbounded else {}
         for name, text in zip(("size_bytes", "line_bytes", "ways"), fields[:3], strict=False):
+            if name in values:
+                continue
             scale = 1024 if text[-1] in "kK" and name != "ways" else 1
             digits = text[:-1] if scale > 1 else text
-            if not digits.isdigit():
+            if not (digits.isascii() and digits.isdigit()):  # str.isdigit() also takes other scripts' digits
                 raise ValueError(f"spec: {name} must be a whole number{' (K suffix allowed)' * (name != 'ways')}, "
                                  f"got {text!r}")  # fmt: skip
-            numbers.append(int(digits) * scale)
-        names = ("size_bytes", "line_bytes", "ways", "layout", "texel_format")
-        return cls(**dict(zip(names, [*numbers, *fields[3:]], strict=False)))
+            values[name] = int(digits) * scale
+        values.update(zip(("layout", "texel_format"), fields[3:], strict=False))
+        return cls(**values)
 
     def as_dict(self) -> dict:
         """The model's parameters (for results.json)."""

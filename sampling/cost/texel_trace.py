@@ -151,4 +151,5 @@ def texel_trace(texture: Texture, sampler: Sampler, uv: np.ndarray, duv_dx: np.n
     if kind == "sat":  # and under CLAMP_TO_BORDER one border row per box corner (its kernel counts its rows)
         counts = counts + 4 if Wrap.CLAMP_TO_BORDER in wraps else counts
         level_sizes, entry_bytes = (sat_table_size(texture, *wraps),), SAT_ENTRY_BYTES
-    return Rows(counts, device).launch(kernel, head, level_sizes, faces=1, sat_entry_bytes=entry_bytes)
+    return Rows(counts, device).launch(kernel, head, level_sizes, faces=1, sat_entry_bytes=entry_bytes,
+                                       grid_shape=tuple(inputs.shape))  # fmt: skip

@@ -64,4 +64,4 @@ def texel_trace_cube(cube: CubeFaces, sampler: Sampler, direction: np.ndarray, d
     # GL's filters and probes: a seamless corner tap reads 3 texels where the lookup counts one.
     per_read = 3 if kind in ("gl", "profile", "aniso") else 1
     rows = Rows(per_read * stats.texels.ravel().astype(np.int64), device)
-    return rows.launch(kernel, head, tuple(cube.chains()[0].sizes), faces=6)
+    return rows.launch(kernel, head, tuple(cube.chains()[0].sizes), faces=6, grid_shape=tuple(inputs.shape))

@@ -28,6 +28,9 @@ class TexelTrace:
             table (min_filter="sat") stored in this many bytes each (RGBA float64: 32), wider than
             any texel format, which a cache model prices at this size; their signed weights give
             the lookup as Σ weight · entry and do not sum to 1 (kernels/trace_sat.py).
+        grid_shape: the shape of the sample grid the lookup was given (its coordinates' shape without
+            the last axis; ``(H, W)`` for an image), or None where unknown; ``simulate_cache`` checks
+            its ``image_shape`` against it.
     """
 
     sample: np.ndarray
@@ -40,6 +43,7 @@ class TexelTrace:
     level_sizes: tuple[tuple[int, int], ...]
     faces: int = 1
     sat_entry_bytes: int = 0
+    grid_shape: tuple[int, ...] | None = None
 
     def __post_init__(self) -> None:
         dtypes = {"sample": np.int64, "level": np.int32, "x": np.int32, "y": np.int32, "face": np.int32,
@@ -63,6 +67,11 @@ class TexelTrace:
         if not sizes or min(min(s) for s in sizes) < 1:
             raise ValueError(f"level_sizes: expected (w, h) pairs >= 1, got {self.level_sizes!r}")
         object.__setattr__(self, "level_sizes", sizes)
+        if self.grid_shape is not None:
+            grid = tuple(_validate.positive_int(n, "grid_shape") for n in self.grid_shape)
+            if int(np.prod(grid, dtype=np.int64)) != self.num_samples:
+                raise ValueError(f"grid_shape: {grid} does not hold the trace's {self.num_samples} samples")
+            object.__setattr__(self, "grid_shape", grid)
         if rows == 0:
             return
         # Comparisons of neighbours and 1-D int32 gathers: a trace has millions of rows.

@@ -17,6 +17,8 @@ import numpy as np
 
 from sampling.blockcomp import BLOCK_FORMATS
 from sampling.cost import CacheModel, CacheStats, TexelTrace, simulate_cache, texel_trace, texel_trace_cube
+from sampling.cost.model import priced_model
+from sampling.cost.texel_trace import SAT_ENTRY_BYTES
 from sampling.environment.lighting import IRRADIANCE_SAMPLER
 from sampling.report.replay import LookupBatch
 from sampling.scene.environment_shading import cube_sampler, lighting_for
@@ -33,8 +35,26 @@ TRAFFIC_FIELDS = ("dram_bytes_per_pixel", "cache_hit_rate", "unique_texels_per_p
 
 def model_label(model: dict) -> str:
     """A cache model's parameters (``CacheModel.as_dict()``) in a few words, for a plot's axis."""
-    return (f"{model['size_bytes'] / 1024:g} KB {model['ways']}-way, {model['line_bytes']} B lines, "
-            f"{model['layout']} {model['texel_format']}")  # fmt: skip
+    size = "unbounded" if model["size_bytes"] is None else f"{model['size_bytes'] / 1024:g} KB {model['ways']}-way"
+    return f"{size}, {model['line_bytes']} B lines, {model['layout']} {model['texel_format']}"
+
+
+def check_priced_models(model: CacheModel, configs) -> None:
+    """Check, before any work, that ``model`` can price every configuration's traces.
+
+    A configuration's block format (``texel_format``) and a summed-area table's wider entries change
+    the unit the model addresses; a line narrower than that unit cannot hold one.
+
+    Raises:
+        ValueError: naming the first configuration that cannot be priced, and why.
+    """
+    for config in configs:
+        try:
+            priced = model if config.texel_format is None else dataclasses.replace(model, texel_format=config.texel_format)
+            if config.sampler.get("min_filter") == "sat":
+                priced_model(priced, SAT_ENTRY_BYTES)
+        except ValueError as exc:
+            raise ValueError(f"{exc}, which the {config.name} configuration needs") from None
 
 
 def _frame_trace(batch: LookupBatch, overrides: dict, image_pixels: int,
@@ -66,7 +86,7 @@ def _frame_trace(batch: LookupBatch, overrides: dict, image_pixels: int,
                                                             seamless=light.seamless and seamless,
                                                             device=request.device)  # fmt: skip
     pixels = np.asarray(batch.request.pixels, dtype=np.int64)  # increasing: the samples stay in order
-    return source, dataclasses.replace(trace, sample=pixels[trace.sample], num_samples=image_pixels)
+    return source, dataclasses.replace(trace, sample=pixels[trace.sample], num_samples=image_pixels, grid_shape=None)
 
 
 def frame_trace(batch: LookupBatch, overrides: dict, image_pixels: int, seamless: bool = True) -> TexelTrace | None:
@@ -197,11 +217,15 @@ def frame_traffic(batches: list[LookupBatch], overrides: dict, image_shape: tupl
     an undercount. ``traffic_untraced`` lists those batches, ``traffic_partial`` is true where some
     were traced and some not, and ``traffic_traced`` then holds the traced batches' figures.
     """
-    cost = frame_cost_parts(batches, overrides, image_shape, model, seamless=seamless)
+    traces = frame_traces(batches, overrides, image_shape[0] * image_shape[1], seamless)
+    cost = traces.cost(model, image_shape)
     st = cost.stats
     figures = dict.fromkeys(TRAFFIC_FIELDS) if st is None else dict(zip(TRAFFIC_FIELDS, (
         st.bytes_per_pixel, st.hit_rate, st.unique_texels_per_pixel), strict=True))  # fmt: skip
     out = figures if not cost.untraced else dict.fromkeys(TRAFFIC_FIELDS)
+    blocks = {fmt for fmt in traces.formats if fmt is not None}
+    if blocks:  # the textures are stored in a block format (a -bc1 configuration, or --cache ...,bc1)
+        out["texel_format"] = ",".join(sorted(blocks))
     out["traffic_untraced"] = list(cost.untraced)
     out["traffic_partial"] = bool(cost.untraced and cost.traced)
     if out["traffic_partial"]:
