@@ -112,7 +112,8 @@ def test_partitions_do_not_change_the_counts_past_2_31_sets_x_partitions(device)
                        num_samples=n, level_sizes=((2048, 2048),))  # fmt: skip
     model = CacheModel(size_bytes=(1 << 22) * 16, line_bytes=16, ways=1, layout="linear", texel_format="rgba32f")
     assert model.sets == 1 << 22
-    got = [counts(simulate_cache(trace, model, image_shape=(64, 64), device=device, partitions=p)) for p in (1, 2, 1000)]
+    got = [counts(simulate_cache(trace, model, image_shape=(64, 64), device=device, partitions=p))
+           for p in (1, 2, 1000)]
     assert got[0] == got[1] == got[2]
     assert got[0][0] == n
 

@@ -238,7 +238,7 @@ def simulate_cache(trace: TexelTrace, model: CacheModel, *, image_shape: tuple[i
     """
     import warp as wp
 
-    from sampling.kernels.cache import CacheSets, LruState, make_lru_kernel
+    from sampling.kernels.cache import LruState, make_lru_kernel
 
     _check_types(trace, model)
     h, w, spp = _image_shape(image_shape, trace)

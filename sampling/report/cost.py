@@ -50,7 +50,8 @@ def check_priced_models(model: CacheModel, configs) -> None:
     """
     for config in configs:
         try:
-            priced = model if config.texel_format is None else dataclasses.replace(model, texel_format=config.texel_format)
+            fmt = config.texel_format
+            priced = model if fmt is None else dataclasses.replace(model, texel_format=fmt)
             if config.sampler.get("min_filter") == "sat":
                 priced_model(priced, SAT_ENTRY_BYTES)
         except ValueError as exc:
