@@ -15,9 +15,9 @@ The cache keeps, per set, its resident lines in a recency list (most recently us
 evicts the list's last line (LRU); the lines themselves are the list's nodes, so an access costs
 the same whatever the number of ways. Two passes: the address pass (one thread per pixel,
 parallel over all cores) writes every cache's accesses as one contiguous stream of lines in
-rasterisation order; then, since sets never interact, one thread simulates a contiguous range of the sets of one cache: ``caches x partitions``
-threads, each reading its cache's whole stream and acting on its own sets' accesses, so the counts
-do not depend on ``partitions``.
+rasterisation order; then, since sets never interact, one thread simulates a contiguous range of
+the sets of one cache: ``caches x partitions`` threads, each reading its cache's whole stream and
+acting on its own sets' accesses, so the counts do not depend on ``partitions``.
 """
 
 import enum
