@@ -112,8 +112,9 @@ def test_partitions_do_not_change_the_counts_past_2_31_sets_x_partitions(device)
                        num_samples=n, level_sizes=((2048, 2048),))  # fmt: skip
     model = CacheModel(size_bytes=(1 << 22) * 16, line_bytes=16, ways=1, layout="linear", texel_format="rgba32f")
     assert model.sets == 1 << 22
-    got = [counts(simulate_cache(trace, model, image_shape=(64, 64), device=device, partitions=p))
-           for p in (1, 2, 1000)]
+    got = [
+        counts(simulate_cache(trace, model, image_shape=(64, 64), device=device, partitions=p)) for p in (1, 2, 1000)
+    ]
     assert got[0] == got[1] == got[2]
     assert got[0][0] == n
 
@@ -153,7 +154,7 @@ def test_morton_screen_order_of_a_long_thin_image():
         for caches in (1, 2):
             pixels, starts = pixel_order(shape, "morton", caches)
             want = cache_ref.raster(*shape, "morton", caches)
-            assert [pixels[starts[c]:starts[c + 1]].tolist() for c in range(caches)] == want
+            assert [pixels[starts[c] : starts[c + 1]].tolist() for c in range(caches)] == want
     tracemalloc.start()
     try:
         pixels, _ = pixel_order((1, 16384), "morton", 1)
@@ -171,7 +172,8 @@ def test_numpy_integers_become_ints(device):
     plain = CacheModel(size_bytes=4096, line_bytes=64, ways=2)
     assert model == plain
     assert simulate_cache(trace, model, image_shape=(1, 4), device=device) == simulate_cache(
-        trace, plain, image_shape=(1, 4), device=device)
+        trace, plain, image_shape=(1, 4), device=device
+    )
 
 
 def test_a_transposed_image_shape_is_refused(device):
