@@ -141,7 +141,7 @@ def test_memory_grows_with_the_trace_not_the_model(device, monkeypatch, size, wa
     """A 16-sample trace of a 64x64 texture under a 4 GiB direct-mapped, 1 GiB fully associative or 2^20-way model."""
     rng = np.random.default_rng(340)
     trace = line_sequence(rng.integers(0, 64, 16), size=(64, 64))
-    small = simulate_cache(trace, CacheModel(size_bytes=None), image_shape=(1, 16), device=device)
+    small = simulate_cache(trace, CacheModel(size_bytes=128 * 128, ways=128), image_shape=(1, 16), device=device)
     sizes = recorded_allocations(monkeypatch)
     st = simulate_cache(trace, CacheModel(size_bytes=size, ways=ways), image_shape=(1, 16), device=device)
     assert counts(st) == counts(small)  # the texture's 128 lines all fit
