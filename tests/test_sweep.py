@@ -256,3 +256,31 @@ def test_summaries_give_quartiles_cases_and_the_front_of_the_corpus_medians():
     np.testing.assert_allclose(good.stats["rmse"][2], sorted(r["rmse"] for r in rows if r["name"] == "slow-good")[2])
     assert good.cases == {"best": "t0", "median": "t2", "worst": "t4"}
     assert corpus_front(summaries) == ["fast-bad", "slow-good"]
+
+
+def test_a_sweep_stopped_by_sigint_resumes_where_it_stopped_without_a_row_lost_or_duplicated(tmp_path):
+    import signal
+
+    out = tmp_path / "out"
+    textures = ",".join(f"procedural:{n}:{s}" for n in ("checkerboard", "noise") for s in (16, 32, 48))
+    argv = ["sweep", "--scenes", "plane", "--textures", textures, "--sizes", "16x16", "--filters", "bilinear",
+            "--derivatives", "exact", "--repeats", "1", "--reports", "--out", str(out), *COMMON]  # fmt: skip
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen([sys.executable, "-m", "sampling.cli", *argv, "--workers", "1"], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)  # fmt: skip
+    try:
+        deadline = time.monotonic() + 240
+        while not (out / "results").is_dir() or not _results(out):
+            assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read().decode()
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=60) == 130
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    kept = {f.name: f.stat().st_mtime_ns for f in _results(out)}
+    assert 1 <= len(kept) < 6, kept
+    assert main([*argv, "--workers", "1"]) == 0
+    rows = _rows(out)
+    assert len(rows) == 6 and len({r["task_id"] for r in rows}) == 6
+    assert all((out / "results" / name).stat().st_mtime_ns == ns for name, ns in kept.items())
