@@ -63,17 +63,17 @@ def _face_table_funcs(V: Any, S: Any) -> Any:
     @wp.func
     def face_axes(face: int, v: V) -> V:
         """(sc, tc, ma) of vector v on ``face`` per Table 8.19 (linear in v; ma keeps its sign)."""
-        if face == 0:
-            return V(-v[2], -v[1], v[0])
-        if face == 1:
-            return V(v[2], -v[1], v[0])
-        if face == 2:
-            return V(v[0], v[2], v[1])
-        if face == 3:
-            return V(v[0], -v[2], v[1])
-        if face == 4:
-            return V(v[0], -v[1], v[2])
-        return V(-v[0], -v[1], v[2])
+        # Selects rather than a branch per face: the six returns went through memory and cost a
+        # cube lookup's λ about a third of its time (bench/simd/cube_variants.py); the values
+        # selected are the table's, negations exact, so the result is the same bit for bit.
+        x = v[0]
+        y = v[1]
+        z = v[2]
+        low = face < 2
+        sc = wp.where(low, wp.where(face == 0, -z, z), wp.where(face == 5, -x, x))
+        tc = wp.where(face == 2, z, wp.where(face == 3, -z, -y))
+        ma = wp.where(low, x, wp.where(face < 4, y, z))
+        return V(sc, tc, ma)
 
     @wp.func
     def face_direction(face: int, sc: S, tc: S, ma: S) -> V:
@@ -105,21 +105,23 @@ def cube_funcs(F: Any) -> Any:
     face_axes_int, face_direction_int = _face_table_funcs(wp.vec3i, int)
 
     @wp.func
-    def face_st(face: int, d: vec3):
-        """(s, t, |ma|) of direction d on its face (d must not be the zero vector)."""
-        a = face_axes(face, d)
+    def axes_st(a: vec3):
+        """(s, t, |ma|) from a direction's (sc, tc, ma) on its face (``face_axes``)."""
         ama = wp.abs(a[2])
         return (a[0] / ama + F(1.0)) * F(0.5), (a[1] / ama + F(1.0)) * F(0.5), ama
 
     @wp.func
-    def face_st_derivative(face: int, d: vec3, dd: vec3) -> vec2:
-        """(ds, dt) for a direction change dd at d, using |ma| (GL 4.6 eq. 8.12, its absolute value).
+    def face_st(face: int, d: vec3):
+        """(s, t, |ma|) of direction d on its face (d must not be the zero vector)."""
+        return axes_st(face_axes(face, d))
 
-        ds = (|ma| dsc - sc d|ma|) / (2 ma^2) with d|ma| = sign(ma) dma; with dma instead of d|ma|
-        the derivative is wrong on the negative faces.
+    @wp.func
+    def axes_st_derivative(a: vec3, da: vec3) -> vec2:
+        """(ds, dt) for a direction change at a direction, both given as (sc, tc, ma) on the face.
+
+        GL 4.6 eq. 8.12 with |ma|: ds = (|ma| dsc - sc d|ma|) / (2 ma^2) with d|ma| = sign(ma) dma;
+        with dma instead of d|ma| the derivative is wrong on the negative faces.
         """
-        a = face_axes(face, d)
-        da = face_axes(face, dd)
         # In float64 whatever F is: ma² over/underflows float32 for |d| beyond ~1e19 or below ~1e-19
         # (λ came out as ±inf: max_lod or min_lod), although ds is scale-invariant. Products of
         # float32 values are exact there, so ds is rounded once, to F.
@@ -139,6 +141,11 @@ def cube_funcs(F: Any) -> Any:
             ds = ds * k
             dt = dt * k
         return vec2(F(ds), F(dt))
+
+    @wp.func
+    def face_st_derivative(face: int, d: vec3, dd: vec3) -> vec2:
+        """(ds, dt) for a direction change dd at d on ``face`` (``axes_st_derivative``)."""
+        return axes_st_derivative(face_axes(face, d), face_axes(face, dd))
 
     @wp.func
     def face_texel_axes(face: int, d: vec3, ddx: vec3, ddy: vec3, size: vec2):
@@ -210,6 +217,7 @@ def cube_funcs(F: Any) -> Any:
     return SimpleNamespace(
         vec3=vec3, vec2=vec2, cube_face=_cube_face_func(F, 2, 1, 0), cube_face_xyz=_cube_face_func(F, 0, 1, 2),
         face_axes=face_axes, face_direction=face_direction, face_st=face_st, face_st_derivative=face_st_derivative,
+        axes_st=axes_st, axes_st_derivative=axes_st_derivative,
         face_texel_axes=face_texel_axes,
         seamless_address=seamless_address, unfolded_address=unfolded_address,
     )

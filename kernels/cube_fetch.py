@@ -146,11 +146,17 @@ def make_cube_level_filter(F: Any, linear: bool, seamless: bool, corner: str = "
         def level_filter(
             texels: wp.array(dtype=V4), levels: wp.array(dtype=wp.vec3i), k: int, s: F, t: F, face: int
         ):
-            size = levels[6 * k + face][1]
+            lvl = levels[6 * k + face]
+            size = lvl[1]
             i, a = texel_coord(s, size, F(0.0))
             j, b = texel_coord(t, size, F(0.0))
             # s = 1 gives i = S: the face's last texel (a cube face always clamps NEAREST to itself).
-            return fetch(texels, levels, k, face, wp.min(i, size - 1), wp.min(j, size - 1)), 1
+            i = wp.min(i, size - 1)
+            j = wp.min(j, size - 1)
+            if i >= 0 and j >= 0:
+                # On the face (every s, t in [0, 1], as face_st gives): the texel itself, one table read.
+                return texels[texel_address(lvl, i, j)], 1
+            return fetch(texels, levels, k, face, i, j), 1
 
     return level_filter
 

@@ -18,6 +18,7 @@ from sampling.kernels.args import lookup_args, make_stats_writer
 from sampling.kernels.cube import cube_funcs
 from sampling.kernels.cube_fetch import make_cube_probe
 from sampling.kernels.lod import make_lod_funcs, make_profile_lod_funcs
+from sampling.kernels.sample2d import make_needed_level
 from sampling.kernels.texel import vector_types
 from sampling.kernels.types import (
     FOOTPRINT_STATS,
@@ -134,6 +135,72 @@ def cube_sample_kernel(
         write_stats(out, tid, lam, 1, n, nl, 0)
 
     return sample_cube
+
+
+@functools.cache
+def cube_grad_kernel(min_filter: Filter, mag_filter: Filter, seamless: bool, precision: str, with_stats: bool) -> Any:
+    """TextureGrad on a cube map in one pass: λ from each direction's derivatives, then GL's probe on its face.
+
+    ``sample_cube_grad(tex, params, dirs, ddx, ddy, need, out, start)`` (records: kernels/args.py):
+    dirs and their derivatives (N vec3) and ``need`` (one int32). λ is the cube LOD pre-pass's
+    (``cube_lod_kernel`` with GL's knobs) plus the bias and clamps, bit for bit, without its launch,
+    its λ array and a second pass over the directions: the face's (sc, tc, ma) are formed once for
+    (s, t) and both derivatives. A direction whose λ reaches a level beyond the built ones raises
+    ``need`` as ``sample_grad_kernel`` does (sampling/lookup/plan.py builds them and launches again).
+    Writes out.color, and out.lod, out.probes (1, 0 for the zero direction), out.texels,
+    out.levels with stats.
+    """
+    F = Precision(precision).warp
+    args = lookup_args(F)
+    write_stats = make_stats_writer(F, with_stats, FOOTPRINT_STATS)
+    fn = cube_funcs(F)
+    lod = make_lod_funcs(F)
+    V4 = vector_types(F)[1]
+    probe = make_cube_probe(F, min_filter, mag_filter, seamless)
+    needed_level = make_needed_level(F, min_filter)
+    # One non-mipmap filter for both magnification and minification: λ changes nothing but the stats.
+    lod_free = not min_filter.uses_mipmaps and min_filter == mag_filter and not with_stats
+
+    @wp.kernel(enable_backward=False, module="unique")
+    def sample_cube_grad(
+        tex: args.MipStorage,
+        params: args.SamplerParams,
+        dirs: wp.array(dtype=fn.vec3),
+        ddx: wp.array(dtype=fn.vec3),
+        ddy: wp.array(dtype=fn.vec3),
+        need: wp.array(dtype=wp.int32),
+        out: args.LookupOutputs,
+        start: int,
+    ):
+        tid = wp.tid() + start
+        d = dirs[tid]
+        face = fn.cube_face(d)
+        a = fn.face_axes(face, d)
+        lam_base = F(-wp.inf)  # the zero direction's, as the pre-pass gives it
+        if wp.static(not lod_free):
+            if face >= 0:
+                gx = fn.axes_st_derivative(a, fn.face_axes(face, ddx[tid]))
+                gy = fn.axes_st_derivative(a, fn.face_axes(face, ddy[tid]))
+                lam_base = lod.lod_base(lod.rho(gx, gy, params.size))
+        lp = params.lod
+        lam = lod.clamp_lod(lam_base, lp[0], lp[1], lp[2])
+        c = V4(F(0.0), F(0.0), F(0.0), F(0.0))
+        probes = int(0)  # noqa: UP018 (Warp: a mutable int variable)
+        n = int(0)  # noqa: UP018 (Warp: a mutable int variable)
+        nl = int(0)  # noqa: UP018 (Warp: a mutable int variable)
+        if face >= 0:  # the zero direction reads no level, so it asks for none
+            probes = 1
+            level = needed_level(lam, params.last_level)
+            if level > tex.q:
+                wp.atomic_max(need, 0, level)
+            s, t, ama = fn.axes_st(a)
+            # Non-finite directions are rejected at the boundary; here they read nothing either.
+            if wp.isfinite(s) and wp.isfinite(t):
+                c, n, nl = probe(tex.texels, tex.levels, tex.q, s, t, lam, face, 0)
+        out.color[tid] = c
+        write_stats(out, tid, lam, probes, n, nl, 0)
+
+    return sample_cube_grad
 
 
 @functools.cache

@@ -10,6 +10,7 @@ from sampling.environment.irradiance import irradiance_map, sh9
 from sampling.environment.latlong import LatLongMap, SphereMap, sample_latlong, sample_sphere, texel_solid_angles
 from sampling.environment.lighting import EnvironmentLighting
 from sampling.footprint import Footprint, footprint
+from sampling.lookup.prepared import PreparedLookup, prepare, prepare_cube
 from sampling.mipmap import MipChain
 from sampling.profiles import PROFILES, Profile, profile
 from sampling.reference import Reference, TiltedPlane  # the function: sampling.reference.reference
@@ -25,9 +26,10 @@ _SCENE_NAMES = ("Camera", "RenderResult", "Scene", "SceneError", "load_scene", "
 
 __all__ = [
     "PROFILES", "Anisotropy", "CacheModel", "CacheStats", "CubeMap", "EnvironmentLighting", "Filter", "Footprint",
-    "LatLongMap", "MipChain", "Profile", "Reference", "SampleStats", "Sampler", "SphereMap", "TexelTrace", "Texture",
-    "TiltedPlane", "Wrap", "footprint", "irradiance_map", "profile", "sample", "sample_cube", "sample_latlong",
-    "sample_sphere", "sh9", "simulate_cache", "texel_solid_angles", "texel_trace", "texel_trace_cube",
+    "LatLongMap", "MipChain", "PreparedLookup", "Profile", "Reference", "SampleStats", "Sampler", "SphereMap",
+    "TexelTrace", "Texture", "TiltedPlane", "Wrap", "footprint", "irradiance_map", "prepare", "prepare_cube",
+    "profile", "sample", "sample_cube", "sample_latlong", "sample_sphere", "sh9", "simulate_cache",
+    "texel_solid_angles", "texel_trace", "texel_trace_cube",
     *_SCENE_NAMES,
 ]  # fmt: skip
 

@@ -46,6 +46,8 @@ def sample(
         sampler: filters, wrap modes, LOD bias and clamps.
         uv: float array (..., 2): normalised coordinates (u, v); texel (i, j) is centred at
             ((i + 0.5) / W, (j + 0.5) / H). Must be finite.
+            Or a :class:`sampling.PreparedLookup` from ``sampling.prepare`` (checked once, kept on
+            the device, for repeated lookups): it carries the derivatives and lod.
         duv_dx: float array (..., 2): ∂(u, v)/∂x in normalised units per pixel (textureGrad's dPdx).
         duv_dy: float array (..., 2): ∂(u, v)/∂y. Give both derivatives or neither.
         lod: explicit λbase (textureLod): a scalar or an array of shape ``uv.shape[:-1]``. The

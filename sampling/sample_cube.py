@@ -60,6 +60,7 @@ def sample_cube(
             edge. None: trilinear.
         direction: (..., 3), any length > 0, finite. The zero vector returns zeros (every channel)
             and reads no texel.
+            Or a :class:`sampling.PreparedLookup` from ``sampling.prepare_cube``, as for ``sample``.
         ddir_dx: (..., 3) ∂direction/∂x per pixel (e.g. the ray differential ∂R/∂x); the LOD is
             GL's ρ of S·∂(s, t), with ∂s = (|ma|·∂sc − sc·∂|ma|)/(2·ma²). Give both or neither.
         ddir_dy: (..., 3) ∂direction/∂y.

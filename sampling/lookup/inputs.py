@@ -6,11 +6,13 @@ or profile the lookup then takes, so no path can skip one.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import dataclasses
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from sampling import _validate
+from sampling._buffers import to_warp
 from sampling.kernels.types import Precision
 
 
@@ -28,6 +30,8 @@ class LookupInputs:
         precision: the kernel arithmetic.
         device: the Warp device.
         stats: whether the caller asked for a SampleStats.
+        device_arrays: the arrays above as Warp arrays, made on first use (:meth:`device_array`) and
+            shared by copies of this record (``dataclasses.replace``), so prepared inputs make them once.
     """
 
     coords: np.ndarray
@@ -39,6 +43,19 @@ class LookupInputs:
     precision: Precision
     device: object
     stats: bool
+    device_arrays: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def device_array(self, name: str):
+        """``coords``, ``dx``, ``dy`` (vector arrays) or ``lod`` (scalars) on the device, made once and kept."""
+        arr = self.device_arrays.get(name)
+        if arr is None:
+            import warp as wp
+
+            host = getattr(self, name)
+            F = self.precision.warp
+            arr = to_warp(host, F if name == "lod" else wp.types.vector(host.shape[-1], F), self.device)
+            self.device_arrays[name] = arr
+        return arr
 
     @property
     def n(self) -> int:
@@ -49,6 +66,57 @@ class LookupInputs:
     def grads(self) -> bool:
         """True for a textureGrad lookup (derivatives given)."""
         return self.dx is not None
+
+
+@dataclass(frozen=True)
+class PreparedLookup:
+    """Checked lookup coordinates, derivatives or lod, held for repeated lookups.
+
+    Attributes:
+        inputs: the checked arrays (and, once looked up, their Warp arrays).
+        cube: True for directions (``prepare_cube``), False for uv (``prepare``).
+        worst: the largest |component| of each derivative (0.0 without derivatives), for the
+            per-texture check that derivatives stay finite in texel units.
+    """
+
+    inputs: LookupInputs
+    cube: bool
+    worst: tuple[float, float] = (0.0, 0.0)
+
+    @property
+    def shape(self) -> tuple:
+        """The sample grid's shape (the coordinates' without their last axis)."""
+        return self.inputs.shape
+
+    def bind(self, names: tuple[str, str, str], size: int | None, dx, dy, lod, stats, precision,
+             device) -> LookupInputs:  # fmt: skip
+        """The inputs of one lookup over these samples; the other arguments of the call are checked here.
+
+        Raises:
+            TypeError: prepared for the other kind of lookup.
+            ValueError: derivatives or lod given again, another precision or device, derivatives
+                beyond the texture's range in texel units (``size``).
+        """
+        cname, xname, yname = names
+        if self.cube != (cname == "direction"):
+            made = "prepare_cube" if self.cube else "prepare"
+            raise TypeError(f"{cname}: prepared with sampling.{made}, which is for the other kind of lookup")
+        for name, value in ((xname, dx), (yname, dy), ("lod", lod)):
+            if value is not None:
+                raise ValueError(f"{name}: the prepared {cname} carry their derivatives and lod; give none here")
+        _validate.flag(stats, "stats")
+        prepared_in = self.inputs.precision.value
+        if precision != prepared_in:
+            raise ValueError(f"precision: the {cname} were prepared in {prepared_in}, got {precision!r}")
+        import warp as wp
+
+        _validate.warp_device(device)
+        if wp.get_device(device) != wp.get_device(self.inputs.device):
+            raise ValueError(f"device: the {cname} were prepared on {self.inputs.device!r}, got {device!r}")
+        if size is not None and self.inputs.grads:
+            for worst, name in zip(self.worst, (xname, yname), strict=True):
+                _validate.texel_scaled(np.array([worst], self.inputs.precision.numpy), name, size)
+        return dataclasses.replace(self.inputs, stats=bool(stats))
 
 
 def explicit_lod(lod, shape: tuple, what: str, dtype: type) -> tuple[np.ndarray, int]:
@@ -66,12 +134,13 @@ def explicit_lod(lod, shape: tuple, what: str, dtype: type) -> tuple[np.ndarray,
     return lam.reshape(-1), 1
 
 
-def _checked(coords, dx, dy, lod, stats, precision, device, names: tuple[str, str, str],
-             size: int | None) -> LookupInputs:  # fmt: skip
+def checked(coords, dx, dy, lod, stats, precision, device, names: tuple[str, str, str], dim: int,
+            size: int | None) -> LookupInputs:  # fmt: skip
     """The checks every lookup shares, in order; ``names``: the coordinates' and derivatives' arguments.
 
-    ``size``: a texture's larger side, for 2D coordinates whose derivatives must stay finite in texel
-    units (× the size) in the kernel's precision; None for a cube map's directions.
+    ``dim``: 2 for uv, 3 for directions. ``size``: a texture's larger side, for 2D coordinates whose
+    derivatives must stay finite in texel units (× the size) in the kernel's precision; None for a
+    cube map's directions, or for uv prepared before the texture is known (checked when it is).
     """
     cname, xname, yname = names
     _validate.choice(precision, "precision", tuple(p.value for p in Precision))
@@ -82,7 +151,6 @@ def _checked(coords, dx, dy, lod, stats, precision, device, names: tuple[str, st
     _validate.flag(stats, "stats")
     _validate.warp_device(device)
     prec = Precision(precision)
-    dim = 3 if size is None else 2
     c = _validate.coordinate_array(coords, cname, last_dim=dim, dtype=prec.numpy)
     shape = c.shape[:-1]
     if dx is not None:
@@ -98,12 +166,24 @@ def _checked(coords, dx, dy, lod, stats, precision, device, names: tuple[str, st
 
 
 def texture_inputs(texture, uv, duv_dx, duv_dy, lod, stats, precision, device) -> LookupInputs:
-    """The checked arguments of ``sampling.sample`` (the texture and sampler types checked there)."""
+    """The checked arguments of ``sampling.sample`` (the texture and sampler types checked there).
+
+    ``uv`` may be a :class:`PreparedLookup` (sampling/lookup/prepared.py): checked already, only the
+    call's own arguments are.
+    """
     names = ("uv", "duv_dx", "duv_dy")
-    return _checked(uv, duv_dx, duv_dy, lod, stats, precision, device, names, max(texture.width, texture.height))
+    size = max(texture.width, texture.height)
+    if isinstance(uv, PreparedLookup):
+        return uv.bind(names, size, duv_dx, duv_dy, lod, stats, precision, device)
+    return checked(uv, duv_dx, duv_dy, lod, stats, precision, device, names, 2, size)
 
 
 def cube_inputs(direction, ddir_dx, ddir_dy, lod, stats, precision, device) -> LookupInputs:
-    """The checked arguments of ``sampling.sample_cube`` (cube, sampler and ``seamless`` checked there)."""
+    """The checked arguments of ``sampling.sample_cube`` (cube, sampler and ``seamless`` checked there).
+
+    ``direction`` may be a :class:`PreparedLookup`, as for ``texture_inputs``.
+    """
     names = ("direction", "ddir_dx", "ddir_dy")
-    return _checked(direction, ddir_dx, ddir_dy, lod, stats, precision, device, names, None)
+    if isinstance(direction, PreparedLookup):
+        return direction.bind(names, None, ddir_dx, ddir_dy, lod, stats, precision, device)
+    return checked(direction, ddir_dx, ddir_dy, lod, stats, precision, device, names, 3, None)

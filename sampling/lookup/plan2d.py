@@ -42,10 +42,15 @@ def uses_footprint_filter(sampler: Sampler, has_derivatives: bool) -> bool:
 
 
 def _arrays(inp: LookupInputs, *arrays: np.ndarray) -> list:
-    """(N, 2) arrays as Warp vec2 arrays of the lookup's precision."""
+    """(N, 2) arrays as Warp vec2 arrays of the lookup's precision; its own uv and derivatives as it keeps them."""
     import warp as wp
 
-    return [to_warp(a, wp.types.vector(2, inp.precision.warp), inp.device) for a in arrays]
+    own = {"coords": inp.coords, "dx": inp.dx, "dy": inp.dy}
+    out = []
+    for a in arrays:
+        name = next((k for k, v in own.items() if v is a), None)
+        out.append(inp.device_array(name) if name else to_warp(a, wp.types.vector(2, inp.precision.warp), inp.device))
+    return out
 
 
 def lod_base(texture: Texture, inp: LookupInputs, knobs=None) -> tuple[np.ndarray, np.ndarray | None]:
@@ -109,7 +114,8 @@ def _gl(texture, sampler, inp, lam_base, stride, bias, knobs, levels=None, level
     s = sampler
     if levels is None:
         levels = levels_for(s, lam_base, bias, texture.mipmaps().num_levels - 1)
-    uv, lam = _arrays(inp, inp.coords)[0], to_warp(lam_base, inp.precision.warp, inp.device)
+    uv = _arrays(inp, inp.coords)[0]
+    lam = inp.device_array("lod") if lam_base is inp.lod else to_warp(lam_base, inp.precision.warp, inp.device)
     level_in = to_warp(np.zeros(1, np.int32) if level_in is None else level_in, wp.int32, inp.device)
     params = sampler_params(inp, s, _size(texture), bias)
     kernel = sample_kernel(s.min_filter, s.mag_filter, s.wrap_u, s.wrap_v, inp.precision, inp.stats, knobs)

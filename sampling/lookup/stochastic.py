@@ -124,9 +124,12 @@ def _plan(kernel, inp: LookupInputs, params, sp, levels: int, lam_base: np.ndarr
     import warp as wp
 
     V = wp.types.vector(inp.coords.shape[-1], inp.precision.warp)
-    coords, lam = to_warp(inp.coords, V, inp.device), to_warp(lam_base, inp.precision.warp, inp.device)
-    none = np.zeros((1, inp.coords.shape[-1]), inp.precision.numpy)
-    dx, dy = (to_warp(g, V, inp.device) for g in ((inp.dx, inp.dy) if ewa else (none, none)))
+    coords = inp.device_array("coords")
+    lam = inp.device_array("lod") if lam_base is inp.lod else to_warp(lam_base, inp.precision.warp, inp.device)
+    if ewa:
+        dx, dy = inp.device_array("dx"), inp.device_array("dy")
+    else:
+        dx = dy = to_warp(np.zeros((1, inp.coords.shape[-1]), inp.precision.numpy), V, inp.device)
     return Plan(kernel, EWA_STATS, levels, lambda tex: [tex, params, sp, coords, lam, stride, dx, dy])
 
 
