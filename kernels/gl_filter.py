@@ -14,7 +14,8 @@ docs/profiles.md), each a variant chosen when the kernel is built; the defaults 
 - fixed-point filtering: bilinear weights round(w·2^b)/2^b and the mip fraction floor(f·2^b)/2^b,
   output rounded to ``output_bits``-bit unorm.
 - texel coordinates (``coords``): ``float32`` forms s·size − 1/2 in float32 on the unreduced s
-  under REPEAT, as softpipe does.
+  under REPEAT, as softpipe does; ``float32_pot`` does so on power-of-two sizes and on s − floor(s)
+  (float32) on others, as llvmpipe does.
 - brilinear: levels blend only in a band of width 1/factor around λ = d + 1/2.
 - blend order (``lerp_blend``): the drivers' c1 + f·(c2 − c1) instead of GL's (1 − f)·c1 + f·c2.
 """
@@ -39,7 +40,10 @@ def make_axis_coord_func(F: type, wrap: Wrap, coords: str):
     the unreduced s; the product is formed in float64 (exact) and rounded once, so no fused
     multiply-add can skip that rounding. |u| >= 2^24 is an integer: reduced modulo size there
     (alpha 0), so the index stays an int32. Other wraps keep the exact arithmetic (softpipe's
-    mirror and clamp wraps reduce or clamp first; measured against it).
+    mirror and clamp wraps reduce or clamp first; measured against it). ``"float32_pot"``: the same
+    on power-of-two sizes (llvmpipe's lp_build_sample_wrap_linear / _nearest wrap those with an
+    AND), and on other sizes the same arithmetic on lp_build_fract_safe's s − floor(s), rounded to
+    float32 and kept below 1.
     """
     tx = make_texel_funcs(F, wrap, wrap)
     texel_coord, reduce_s = tx.texel_coord, tx.reduce_u
@@ -51,9 +55,16 @@ def make_axis_coord_func(F: type, wrap: Wrap, coords: str):
 
         return axis_coord
 
+    reduce_npot = coords == Coords.FLOAT32_POT
+
     @wp.func
     def axis_coord(s: F, size: int, half: F):
-        u = wp.float32(wp.float32(wp.float64(s) * wp.float64(size)) - wp.float32(half))
+        x = wp.float64(s)
+        if wp.static(reduce_npot):
+            if (size & (size - 1)) != 0:
+                s32 = wp.float32(s)
+                x = wp.float64(wp.min(s32 - wp.floor(s32), wp.float32(0.99999994)))
+        u = wp.float32(wp.float32(x * wp.float64(size)) - wp.float32(half))
         if not wp.isfinite(u):
             return 0, F(0.0)
         x = wp.float64(u)

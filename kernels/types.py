@@ -211,10 +211,12 @@ class CubeFaceTies(Knob):
 
 
 class Coords(Knob):
-    """Texel coordinates under REPEAT: exact (reduced, float64), or softpipe's float32 s·size − 1/2."""
+    """Texel coordinates under REPEAT: exact (reduced, float64), softpipe's float32 s·size − 1/2, or
+    llvmpipe's (float32 on the unreduced s for power-of-two sizes, on s − floor(s) for others)."""
 
     EXACT = "exact"
     FLOAT32 = "float32"
+    FLOAT32_POT = "float32_pot"
 
 
 @dataclass(frozen=True)

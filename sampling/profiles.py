@@ -73,9 +73,12 @@ class Profile:
         cube_face_ties: which face a direction with two equal largest components takes: ``"zyx"``
             (z over y over x, Vulkan's rule and texsim's) or ``"xyz"`` (softpipe).
         coords: texel-coordinate arithmetic under ``repeat``: ``"exact"`` (s reduced to one period,
-            s·size − 1/2 exact; spec, llvmpipe, hw8) or ``"float32"`` (s·size rounded to float32
-            and 1/2 subtracted in float32, no reduction: softpipe's wrap_*_repeat, whose bilinear
-            weights then move by up to half an ulp of s·size, ~5e-5 at |s| = 40 on a 37-wide level).
+            s·size − 1/2 exact; spec, hw8), ``"float32"`` (s·size rounded to float32 and 1/2
+            subtracted in float32, no reduction: softpipe's wrap_*_repeat, whose bilinear weights
+            then move by up to half an ulp of s·size, ~5e-5 at |s| = 40 on a 37-wide level) or
+            ``"float32_pot"`` (llvmpipe: the same on power-of-two sizes, where the − 1/2 rounds
+            when it crosses a power of two, 3e-5 at |s| = 8 on a 64-wide level; on other sizes the
+            same on s − floor(s) rounded to float32).
     """
 
     name: str = dataclasses.field(default="custom", compare=False)
@@ -125,7 +128,7 @@ SPEC = Profile(name="spec")
 PROFILES: dict[str, Profile] = {
     "spec": SPEC,
     "llvmpipe": Profile(name="llvmpipe", log2="piecewise", mip_rounding="llvmpipe", lod_bias_bits=8,
-                        aniso="llvmpipe"),
+                        aniso="llvmpipe", coords="float32_pot"),
     "softpipe": Profile(name="softpipe", rho="max_abs", log2="table", mip_rounding="half_up",
                         bias_under_grad=False, lod_bias_bits=8, aniso="softpipe", cube_rho="max_component",
                         cube_corner="across_s", cube_face_ties="xyz", coords="float32"),

@@ -216,12 +216,106 @@ def ground_plane_mapping(size: int, tilt_deg: float, scale: float, *, origin: Se
 
 
 @dataclasses.dataclass(frozen=True)
+class PixelMapping:
+    """Per-pixel float32 coordinates and derivatives, read by the shader with ``texelFetch``.
+
+    The shader does no arithmetic on them, so both sides sample at the same float32 values however
+    many mantissa bits those carry (a :class:`RowMapping` keeps them short and dyadic instead).
+
+    Attributes:
+        coord: float32 (height, width, 2): the coordinate of each target pixel (row j, column i).
+        ddx: float32 (height, width, 2): its derivative along x.
+        ddy: float32 (height, width, 2): along y.
+    """
+
+    coord: np.ndarray
+    ddx: np.ndarray
+    ddy: np.ndarray
+
+    @property
+    def width(self) -> int:
+        return self.coord.shape[1]
+
+    @property
+    def height(self) -> int:
+        return self.coord.shape[0]
+
+    @property
+    def dims(self) -> int:
+        return self.coord.shape[2]
+
+    def coordinates(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return (coord, d/dx, d/dy), each float64 (height, width, dims), float32-exact."""
+        return tuple(np.asarray(a, np.float32).astype(np.float64) for a in (self.coord, self.ddx, self.ddy))
+
+    def table(self) -> np.ndarray:
+        """The (height, 3·width, 4) RGBA32F image the shader reads: texels 3i, 3i+1, 3i+2 of row j."""
+        out = np.zeros((self.height, self.width, 3, 4), np.float32)
+        for k, a in enumerate((self.coord, self.ddx, self.ddy)):
+            out[:, :, k, : self.dims] = a
+        return out.reshape(self.height, 3 * self.width, 4)
+
+
+def _off_texel_edges(s: np.ndarray, sizes: Sequence[int]) -> np.ndarray:
+    """``s`` moved up by whole ulps until no s·n lands exactly on a texel edge, for n in ``sizes``.
+
+    An edge is an integer s·n, exact or in float32 (on s or on s − floor(s)): NEAREST picks a texel
+    by its floor, and drivers break such ties differently (docs/profiles.md). At |s| ~ 1e3, 1 in 256
+    float32 coordinates is one.
+    """
+    f = np.float32
+    for _ in range(64):
+        fr = np.minimum((s - np.floor(s)).astype(f), f(1 - 2**-24))
+        tie = np.zeros(s.shape, bool)
+        for n in sizes:
+            for x in (s.astype(np.float64) * n, (s * f(n)).astype(f), (fr * f(n)).astype(f)):
+                tie |= x == np.floor(x)
+        if not tie.any():
+            return s
+        s = np.where(tie, np.nextafter(s, f(np.inf)), s).astype(f)
+    raise AssertionError("could not move the coordinates off texel edges")
+
+
+def float32_plane_mapping(size: int, tilt_deg: float, scale: float, *, origin: Sequence[float] = (0.5, 0.5),
+                          yaw: tuple[float, float] = (1.0, 0.0), focal: float = 64.0,
+                          tie_free_sizes: Sequence[int] = ()) -> PixelMapping:
+    """:func:`ground_plane_mapping`'s perspective plane evaluated in float32, as a shader would.
+
+    No rounding to a short grid: coordinates use all 24 mantissa bits, so s·size and s·size − 1/2
+    round in float32 on the unreduced s (|s| up to |origin| + the plane's extent), which is what
+    tells a driver that reduces s first from one that does not. ``tie_free_sizes``: level sizes
+    whose texel edges no coordinate may hit (:func:`_off_texel_edges`).
+    """
+    f = np.float32
+    th = math.radians(tilt_deg)
+    cos_t, sin_t, c, s = f(math.cos(th)), f(math.sin(th)), f(yaw[0]), f(yaw[1])
+    X = ((np.arange(size, dtype=f) + f(0.5) - f(size // 2)) / f(focal))[None, :]
+    Y = ((np.arange(size, dtype=f) + f(0.5) - f(size)) / f(focal))[:, None]
+    w = cos_t - Y * sin_t
+    if np.any(w <= 0):
+        raise ValueError("the horizon is inside the target; lower tilt_deg or raise focal")
+    sc = f(scale)
+    a, b = sc * X * cos_t / w, sc * Y / w  # plane coordinates, scaled
+    da_x = np.broadcast_to(sc * cos_t / (w * f(focal)), a.shape)
+    da_y = sc * X * cos_t * sin_t / (w * w * f(focal))
+    db_y = np.broadcast_to(sc * cos_t / (w * w * f(focal)), a.shape)
+    o = np.asarray(origin, f)
+    coord = np.stack([o[0] + c * a - s * b, o[1] + s * a + c * b], axis=-1)
+    if tie_free_sizes:
+        coord = _off_texel_edges(coord, tie_free_sizes)
+    ddx = np.stack([c * da_x, s * da_x], axis=-1)
+    ddy = np.stack([c * da_y - s * db_y, s * da_y + c * db_y], axis=-1)
+    return PixelMapping(*(np.ascontiguousarray(v, dtype=f) for v in (coord, ddx, ddy)))
+
+
+@dataclasses.dataclass(frozen=True)
 class GLCase:
     """One full-screen textureGrad pass.
 
     Attributes:
         levels: Explicit mip levels, float32; 2D: each (h, w, 4); cube: each (6, s, s, 4), GL face order.
-        mapping: Where each pixel samples (2 components for 2D, 3 for cube directions).
+        mapping: Where each pixel samples (2 components for 2D, 3 for cube directions); a
+            :class:`PixelMapping` for 2D textureGrad only.
         min_filter: One of :data:`FILTERS`.
         mag_filter: ``"nearest"`` or ``"linear"``.
         wrap_s: One of :data:`WRAPS` (ignored by seamless cube maps).
@@ -237,7 +331,7 @@ class GLCase:
     """
 
     levels: tuple[np.ndarray, ...]
-    mapping: RowMapping
+    mapping: RowMapping | PixelMapping
     min_filter: str = "linear_mipmap_linear"
     mag_filter: str = "linear"
     wrap_s: str = "repeat"
@@ -341,7 +435,24 @@ void main() {
 """
 
 
+_FRAGMENT_PIXELS = """
+#version 330
+uniform sampler2D tex;
+uniform sampler2D pixels;
+out vec4 color;
+void main() {
+    ivec2 p = ivec2(gl_FragCoord.xy);
+    vec2 coord = texelFetch(pixels, ivec2(3 * p.x, p.y), 0).xy;
+    vec2 dx = texelFetch(pixels, ivec2(3 * p.x + 1, p.y), 0).xy;
+    vec2 dy = texelFetch(pixels, ivec2(3 * p.x + 2, p.y), 0).xy;
+    color = textureGrad(tex, coord, dx, dy);
+}
+"""
+
+
 def _fragment_source(cube: bool, lookup: str) -> str:
+    if lookup == "pixels":
+        return _FRAGMENT_PIXELS
     vec, sw = ("vec3", "xyz") if cube else ("vec2", "xy")
     call = {"grad": "color = textureGrad(tex, coord, K, X * M + N);",
             "implicit": "color = texture(tex, coord);"}[lookup]
@@ -387,7 +498,8 @@ class _GL:
 
 def _render_case(ctx, gl: _GL, programs: dict, case: GLCase) -> np.ndarray:
     m = case.mapping
-    key = (case.cube, case.lookup)
+    pixels = isinstance(m, PixelMapping)
+    key = (case.cube, "pixels" if pixels else case.lookup)
     if key not in programs:
         programs[key] = ctx.program(vertex_shader=_VERTEX, fragment_shader=_fragment_source(*key))
     prog = programs[key]
@@ -417,17 +529,21 @@ def _render_case(ctx, gl: _GL, programs: dict, case: GLCase) -> np.ndarray:
         gl.TexParameterf(target, GL_TEXTURE_MAX_ANISOTROPY, case.max_anisotropy)
     (gl.Enable if case.seamless else gl.Disable)(GL_TEXTURE_CUBE_MAP_SEAMLESS)
 
-    rows = np.ascontiguousarray(m.rows.astype(np.float32))  # (height, 4, 4) = a 4 x height RGBA image
+    # PixelMapping: a 3·width x height image of (coord, d/dx, d/dy); RowMapping: (height, 4, 4) = 4 x height
+    table = m.table() if pixels else np.ascontiguousarray(m.rows.astype(np.float32))
     names.append(gl.new_texture(1, GL_TEXTURE_2D))
-    gl.image(GL_TEXTURE_2D, 0, rows)
+    gl.image(GL_TEXTURE_2D, 0, table)
     gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0)
     gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, FILTERS["nearest"])
     gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, FILTERS["nearest"])
 
     prog["tex"].value = 0
-    prog["rows"].value = 1
-    prog["cx"].value = float(m.cx)
-    prog["origin"].value = tuple(float(np.float32(o)) for o in m.origin)
+    if pixels:
+        prog["pixels"].value = 1
+    else:
+        prog["rows"].value = 1
+        prog["cx"].value = float(m.cx)
+        prog["origin"].value = tuple(float(np.float32(o)) for o in m.origin)
     color = ctx.renderbuffer((m.width, m.height), 4, dtype="f4")
     fbo = ctx.framebuffer(color_attachments=[color])
     fbo.use()
@@ -441,6 +557,10 @@ def _render_case(ctx, gl: _GL, programs: dict, case: GLCase) -> np.ndarray:
     arr = (gl.ctypes.c_uint * len(names))(*names)
     gl.DeleteTextures(len(names), arr)
     return out
+
+
+def _mapping(fields: dict) -> RowMapping | PixelMapping:
+    return PixelMapping(**fields) if "coord" in fields else RowMapping(**fields)
 
 
 def _worker_main() -> int:
@@ -458,7 +578,7 @@ def _worker_main() -> int:
         sys.stdout.buffer.write(pickle.dumps({"error": f"{type(exc).__name__}: {exc}"}))
         return 0
     programs: dict = {}
-    cases = [GLCase(**{**d, "levels": tuple(d["levels"]), "mapping": RowMapping(**d["mapping"])})
+    cases = [GLCase(**{**d, "levels": tuple(d["levels"]), "mapping": _mapping(d["mapping"])})
              for d in request["cases"]]
     images = [_render_case(ctx, gl, programs, case) for case in cases]
     sys.stdout.buffer.write(pickle.dumps({"renderer": renderer, "images": images}))

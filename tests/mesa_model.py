@@ -189,11 +189,20 @@ def _fetch(level: np.ndarray, i: np.ndarray, j: np.ndarray, border: np.ndarray) 
 
 
 def _texel_space(s: np.ndarray, size: int, half: float, wrap: str, driver: str) -> np.ndarray:
-    """s·size − half: exact (float64), or softpipe's float32 product and difference under REPEAT
-    (its wrap_linear_repeat / wrap_nearest_repeat do not reduce s first; llvmpipe does)."""
-    if driver == "softpipe" and wrap == "repeat":
-        return (s.astype(f32) * f32(size)).astype(f32).astype(np.float64) - half  # both exact in float64
-    return s.astype(np.float64) * size - half
+    """s·size − half as ``driver`` forms it.
+
+    Exact (float64) for the spec and for wraps other than REPEAT. Under REPEAT both Mesa drivers
+    use float32: softpipe's wrap_linear_repeat / wrap_nearest_repeat multiply and subtract on the
+    unreduced s; llvmpipe's lp_build_sample_wrap_linear / _nearest do the same on power-of-two sizes
+    (the wrap is then an AND) and reduce first on other sizes (lp_build_fract_safe: s − floor(s),
+    kept below 1).
+    """
+    if wrap != "repeat" or driver == "spec":
+        return s.astype(np.float64) * size - half
+    s32 = s.astype(f32)
+    if driver == "llvmpipe" and size & (size - 1):
+        s32 = np.minimum((s32 - np.floor(s32)).astype(f32), f32(1.0 - 2.0**-24))
+    return ((s32 * f32(size)).astype(f32) - f32(half)).astype(f32).astype(np.float64)
 
 
 def filter_level(level: np.ndarray, uv: np.ndarray, filt: str, wrap_s: str, wrap_t: str,

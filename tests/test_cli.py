@@ -3,6 +3,7 @@
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from sampling.cli import main
@@ -75,3 +76,41 @@ def test_no_cuda_driver_notice_unless_cuda_is_asked_for():
     got = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert "CUDA driver" not in got.stderr and "libcuda" not in got.stderr, got.stderr
     assert int(got.stdout) >= 1
+
+
+def _srgb8_reference(linear: np.ndarray) -> np.ndarray:
+    """IEC 61966-2-1's encoding in float64, unquantised: what an 8-bit sRGB file rounds (×255)."""
+    c = np.clip(np.asarray(linear, np.float64), 0.0, 1.0)
+    return 255.0 * np.where(c <= 0.0031308, 12.92 * c, 1.055 * c ** (1 / 2.4) - 0.055)
+
+
+@pytest.mark.parametrize("ext", [".png", ".exr", ".npy"])
+def test_render_files_hold_the_rendered_image(tmp_path, monkeypatch, ext):
+    """The file's values, not only its shape: 8-bit sRGB within half a step, float files bit for bit."""
+    import sampling.scene
+
+    seen = []
+    real_write = sampling.scene.write_image
+    monkeypatch.setattr(sampling.scene, "write_image", lambda path, image: seen.append(image) or real_write(path, image))
+    target = tmp_path / f"img{ext}"
+    assert main(["render", "--scene", "plane", "--size", "24x16", "--out", str(target)]) == 0
+    (image,) = seen
+    image = np.asarray(image, np.float32)
+    assert image.shape == (16, 24, 3) and np.ptp(image) > 0.1  # a picture, not a flat field
+    if ext == ".png":
+        import imageio.v3 as iio
+
+        data = iio.imread(target)
+        assert data.dtype == np.uint8 and data.shape == image.shape
+        assert np.abs(data - _srgb8_reference(image)).max() <= 0.5 + 1e-6
+    elif ext == ".npy":
+        data = np.load(target)
+        assert data.dtype == np.float32
+        np.testing.assert_array_equal(data, image)
+    else:
+        import OpenEXR
+
+        with OpenEXR.File(str(target)) as f:
+            data = np.asarray(f.channels()["RGB"].pixels)
+        assert data.dtype == np.float32
+        np.testing.assert_array_equal(data, image)

@@ -3,6 +3,7 @@
 import os
 import stat
 
+import numpy as np
 import pytest
 
 from sampling import cli
@@ -164,12 +165,21 @@ def test_any_hostile_value_anywhere_in_a_scene_is_rendered_or_one_line(tmp_path,
             node = node[k]
         node[where[-1]] = value
 
-    scene = _scene_file(tmp_path, _edited(change))
-    out = tmp_path / "x.png"
+    edited = json.loads(_edited(change))
+    scene = _scene_file(tmp_path, json.dumps(edited))
+    out = tmp_path / "x.npy"
     code = cli.main(["render", "--scene", scene, "--size", "8x6", "--out", str(out)])
     err = capsys.readouterr().err.strip().splitlines()
     if code == 0:
+        # What renders is a picture: finite, and between the darkest and brightest thing the scene
+        # can show (its textures are procedural, in [0, 1], and unlit; the background is its colour).
+        image = np.load(out)
         out.unlink()
+        bg = edited.get("background", {}).get("color") if isinstance(edited.get("background"), dict) else None
+        bg = [float(c) for c in bg] if isinstance(bg, list) and all(isinstance(c, (int, float)) for c in bg) else []
+        lo, hi = min([0.0, *bg]), max([1.0, *bg])
+        assert image.shape == (6, 8, 3) and np.isfinite(image).all(), (where, value)
+        assert lo - 1e-6 <= image.min() and image.max() <= hi + 1e-6, (where, value, image.min(), image.max())
     else:
         assert code == 2 and len(err) == 1 and err[0].startswith("texsim: error: "), (where, value, err)
         assert not out.exists()

@@ -144,6 +144,78 @@ def test_spec_profile_does_not_match_driver(driver):
 
 
 # --------------------------------------------------------------------------------------------
+# Coordinates with all 24 mantissa bits: a perspective plane evaluated in float32, as a shader
+# does, read per pixel (gl_harness.PixelMapping). Dyadic coordinates cannot show float32 texel
+# arithmetic on power-of-two sizes: there s·size is exact, and s·size − 1/2 rounds only where it
+# crosses a power of two, which full-mantissa coordinates do.
+
+MIN_FILTERS = ("nearest", "linear", "nearest_mipmap_nearest", "linear_mipmap_nearest", "nearest_mipmap_linear",
+               "linear_mipmap_linear")
+FULL_MANTISSA_ORIGINS = ((0.3, 0.6), (9.3, -7.1), (-40.2, 33.9), (-256.3, 211.3), (999.3, -512.4))
+
+
+@functools.cache
+def full_mantissa_cases() -> list[tuple[str, gh.GLCase]]:
+    rng = np.random.default_rng(15)
+    out = []
+    for levels in (_chain(rng, 64, 64), _chain(rng, 37, 23)):
+        sizes = sorted({n for level in levels for n in level.shape[:2]})
+        name = f"{levels[0].shape[1]}x{levels[0].shape[0]}"
+        for origin in FULL_MANTISSA_ORIGINS:
+            for tilt, scale in ((60, 2.0), (75, 3.0)):
+                m = gh.float32_plane_mapping(SIZE, tilt, scale, origin=origin, yaw=(0.8, 0.6), tie_free_sizes=sizes)
+                for flt in MIN_FILTERS if tilt == 60 else ("linear_mipmap_linear", "nearest_mipmap_linear"):
+                    mag = "linear" if flt.startswith("linear") else "nearest"
+                    out.append((f"{name} plane{tilt} at {origin} {flt}", gh.GLCase(levels, m, min_filter=flt,
+                                                                                   mag_filter=mag)))
+            for wrap in ("mirrored_repeat", "clamp_to_edge"):
+                for flt, mag in (("linear_mipmap_linear", "linear"), ("nearest_mipmap_nearest", "nearest")):
+                    out.append((f"{name} plane60 at {origin} {wrap} {flt}", gh.GLCase(
+                        levels, m, min_filter=flt, mag_filter=mag, wrap_s=wrap, wrap_t=wrap)))
+    return out
+
+
+def test_full_mantissa_cases_use_every_bit():
+    """The inputs can tell the hypotheses apart: coordinates are not on a coarse dyadic grid."""
+    coords = np.concatenate([c.mapping.coord.ravel() for _, c in full_mantissa_cases()])
+    low_bit = coords.view(np.int32) & 1
+    assert 0.4 < low_bit.mean() < 0.6
+    assert np.abs(coords).max() > 990
+
+
+def test_full_mantissa_coordinates_match_driver(driver):
+    """The profile's texel arithmetic on full-mantissa coordinates at |uv| up to 1e3, every min
+    filter: llvmpipe forms s·size − 1/2 in float32 on the unreduced s on power-of-two sizes and on
+    s − floor(s) on others, softpipe on the unreduced s always.
+
+    softpipe is held to its repeat cases: under mirrored_repeat it differs far out (up to 0.77 at
+    |uv| ~ 1e3 on 64x64) and by ~2e-6 on 37x23 under mirror and clamp wraps (docs/profiles.md).
+    """
+    cases = [(label, case, img) for (label, case), img in zip(full_mantissa_cases(), rendered_full_mantissa(driver),
+                                                              strict=True)
+             if driver == "llvmpipe" or case.wrap_s == "repeat"]
+    worst = {label: float(np.abs(texsim_render(case, driver) - img).max()) for label, case, img in cases}
+    bad = {k: v for k, v in worst.items() if v > TOLERANCE[driver]}
+    assert not bad, f"texsim profile {driver!r} off by more than {TOLERANCE[driver]}: {bad}"
+    model = {label: float(np.abs(model_render(case, driver) - img).max()) for label, case, img in cases}
+    bad = {k: v for k, v in model.items() if v > TOLERANCE[driver]}
+    assert not bad, f"model of {driver} off by more than {TOLERANCE[driver]}: {bad}"
+
+
+def test_full_mantissa_cases_tell_coordinate_models_apart(driver):
+    """The bar has teeth here too: the driver's profile with exact texel coordinates misses it."""
+    exact = sampling.profile(driver, coords="exact")
+    misses = [label for (label, case), img in zip(full_mantissa_cases(), rendered_full_mantissa(driver), strict=True)
+              if case.wrap_s == "repeat" and float(np.abs(texsim_render(case, exact) - img).max()) > TOLERANCE[driver]]
+    assert len(misses) >= 4, misses
+
+
+@functools.cache
+def rendered_full_mantissa(driver: str) -> list[np.ndarray]:
+    return gh.render(driver, [case for _, case in full_mantissa_cases()])
+
+
+# --------------------------------------------------------------------------------------------
 # texture() with the driver's own derivatives: 2x2-quad differences, and the sampler's bias
 
 

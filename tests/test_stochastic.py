@@ -14,7 +14,9 @@ from sampling import CubeMap, Sampler, Texture, sample, sample_cube
 from sampling.bluenoise import blue_noise_mask, check_mask
 
 SEEDS = 1024
-N = 24
+# Many lookups per launch cost little (one launch per seed either way) and give assert_unbiased's
+# Σ z² its power: with 512 lookups x 3 channels a λ offset of 0.05 adds ~3 standard errors of the sum.
+N = 512
 SIZE = 16
 
 
@@ -44,12 +46,23 @@ def seed_runs(fn, seeds: int = SEEDS) -> np.ndarray:
 
 
 def assert_unbiased(runs: np.ndarray, expected: np.ndarray) -> None:
-    """The mean over seeds within 4 standard errors of ``expected``, per sample and channel."""
+    """The mean over seeds is ``expected``: per sample and channel within 5 standard errors, and
+    all together, Σ z² (z = (mean − expected)/se, ~χ² with n degrees of freedom when unbiased)
+    within n + 5·√(2n).
+
+    The sum is what catches a small bias shared by many samples (a λ off by 0.05 moves each mean
+    by ~0.5-1.5 standard errors at 1024 seeds, which no single sample shows at 5).
+    """
     mean = runs.mean(axis=0)
     se = runs.std(axis=0, ddof=1) / math.sqrt(runs.shape[0])
     err = np.abs(mean - expected)
-    worst = np.max(err / (se + 1e-12))
-    assert np.all(err <= 4.0 * se + 1e-6), f"worst |mean - filter| = {worst:.2f} standard errors"
+    z = err / (se + 1e-12)
+    live = se > 0  # constant elements (one texel whatever the draw) must be exact instead
+    assert np.all(err[~live] <= 1e-6), f"{int(np.sum(err[~live] > 1e-6))} noiseless samples off the filter"
+    assert np.all(err <= 5.0 * se + 1e-6), f"worst |mean - filter| = {np.max(z):.2f} standard errors"
+    n = int(live.sum())
+    chi2 = float(np.sum(z[live] ** 2))
+    assert chi2 <= n + 5.0 * math.sqrt(2.0 * n), f"Σ z² = {chi2:.1f} over {n} samples (bound {n + 5 * math.sqrt(2 * n):.1f})"
 
 
 # ---- float64 NumPy references (the filters' formulas, repeat wrap) -----------------------------------
@@ -148,6 +161,20 @@ def test_bspline_matches_numpy(texture, lookups, stochastic_lod):
     assert_unbiased(runs, bspline_reference(texture, uv, lam))
 
 
+@pytest.mark.parametrize("kind", ["bilinear", "bspline"])
+def test_assert_unbiased_fails_an_estimator_off_by_a_lod_of_005(texture, lookups, kind):
+    """The check has teeth: an estimator converging to the filter at λ + 0.05 fails it."""
+    uv, _, _, lam = lookups
+    s = Sampler(min_filter="linear_mipmap_linear", stochastic=kind)
+    runs = seed_runs(lambda seed: sample(texture, s, uv, lod=lam + 0.05, seed=seed))
+    if kind == "bspline":
+        expected = bspline_reference(texture, uv, lam)
+    else:
+        expected = sample(texture, Sampler(min_filter="linear_mipmap_linear"), uv, lod=lam, precision="float64")
+    with pytest.raises(AssertionError, match="standard errors|z²|noiseless"):
+        assert_unbiased(runs, expected)
+
+
 def test_bspline_reference_is_texsims_deterministic_bspline(texture, lookups):
     """The stochastic estimator's NumPy reference and texsim's bspline_mipmap_linear agree (two independent codes)."""
     uv, _, _, lam = lookups
@@ -177,11 +204,11 @@ def test_ewa_matches_ewa(texture, lookups, stochastic_lod):
 def test_blue_noise_is_unbiased(texture, lookups):
     uv, dx, dy, _ = lookups
     s = Sampler(min_filter="linear_mipmap_linear", stochastic="bilinear")
-    grid = uv.reshape(4, 6, 2)
-    runs = seed_runs(lambda seed: sample(texture, s, grid, dx.reshape(4, 6, 2), dy.reshape(4, 6, 2), seed=seed,
+    grid = uv.reshape(16, 32, 2)
+    runs = seed_runs(lambda seed: sample(texture, s, grid, dx.reshape(16, 32, 2), dy.reshape(16, 32, 2), seed=seed,
                                          noise="blue"))  # fmt: skip
     trilinear = Sampler(min_filter="linear_mipmap_linear")
-    expected = sample(texture, trilinear, grid, dx.reshape(4, 6, 2), dy.reshape(4, 6, 2), precision="float64")
+    expected = sample(texture, trilinear, grid, dx.reshape(16, 32, 2), dy.reshape(16, 32, 2), precision="float64")
     assert_unbiased(runs, expected)
 
 

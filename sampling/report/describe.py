@@ -39,8 +39,8 @@ FAMILY_TEXT = {
     ),
     "ewa": (
         "Elliptical weighted average (Heckbert; PBRT-v4's blend of two levels): every texel inside the pixel's "
-        "ellipse, weighted by a Gaussian of its elliptical distance. The most accurate filter, and the slowest; its "
-        "weight is the Gaussian pixel filter, so it is judged fairly only against the Gaussian truth."
+        "ellipse, weighted by a Gaussian of its elliptical distance. Its weight is the Gaussian pixel filter, so "
+        "the Gaussian truth is the fair one to judge it by; the box truth favours box-shaped footprints (SAT)."
     ),
     "sat": (
         "Summed-area table (Crow): the exact mean of level 0 over the footprint's axis-aligned bounding box, from "
@@ -172,3 +172,49 @@ def describe_scene(scene) -> dict:
         "primitives": primitive_rows(scene),
         "materials": material_rows(scene),
     }
+
+
+def _ordinal(k: int) -> str:
+    return f"{k}{'th' if 10 <= k % 100 <= 20 else {1: 'st', 2: 'nd', 3: 'rd'}.get(k % 10, 'th')}"
+
+
+def _standing(rows: list[dict], key: str, best: dict, truth: str) -> str:
+    ranked = sorted((r for r in rows if np.isfinite(r.get(key, np.nan))), key=lambda r: r[key])
+    rank = 1 + sum(r[key] < best[key] for r in ranked)
+    if rank == 1:
+        return f"the lowest error against the {truth} truth of the {len(ranked)} configurations ({best[key]:.4g})"
+    better = ", ".join(f"{r['name']} {r[key]:.4g}" for r in ranked[: min(rank - 1, 3)])
+    more = f" and {rank - 4} more" if rank - 1 > 3 else ""
+    return f"{_ordinal(rank)} of {len(ranked)} against the {truth} truth ({best[key]:.4g}; lower: {better}{more})"
+
+
+def accuracy_sentences(results: list[dict]) -> dict[str, str]:
+    """Per family, one sentence on where its most accurate configuration ranked in this run.
+
+    Descriptions of filters must not claim an accuracy the run's own numbers contradict, so what a
+    family's text says about accuracy is computed here from the results, never written in advance.
+
+    Args:
+        results: the run's result rows, each a dict with ``name`` (str), ``family`` (str), ``rmse``
+            (float, against the box-filtered truth) and optionally ``rmse_gaussian`` (float, against
+            the Gaussian-filtered truth). Non-finite errors are left out of the ranking.
+
+    Returns:
+        ``{family: sentence}`` for every family with a finite ``rmse``, e.g. "In this run, ewa: 3rd
+        of 42 against the box truth (0.0311; lower: sat 0.0287, aniso16-gl 0.0302); the lowest error
+        against the Gaussian truth of the 42 configurations (0.0123)."
+    """
+    out = {}
+    for fam in dict.fromkeys(r["family"] for r in results):
+        members = [r for r in results if r["family"] == fam and np.isfinite(r.get("rmse", np.nan))]
+        if not members:
+            continue
+        best = min(members, key=lambda r: r["rmse"])
+        parts = [_standing(results, "rmse", best, "box")]
+        if np.isfinite(best.get("rmse_gaussian", np.nan)):
+            best_g = min((r for r in members if np.isfinite(r.get("rmse_gaussian", np.nan))),
+                         key=lambda r: r["rmse_gaussian"])  # fmt: skip
+            parts.append((f"{best_g['name']}: " if best_g is not best else "") +
+                         _standing(results, "rmse_gaussian", best_g, "Gaussian"))
+        out[fam] = f"In this run, {best['name']}: " + "; ".join(parts) + "."
+    return out

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from sampling._files import atomic_write_text
 from sampling.report.assets import SCRIPT, STYLE
-from sampling.report.describe import FAMILY_DOCS, FAMILY_TEXT
+from sampling.report.describe import FAMILY_DOCS, FAMILY_TEXT, accuracy_sentences
 from sampling.report.lod_sources import lod_sources_section
 from sampling.report.sections import (
     colour_bar,
@@ -156,12 +156,13 @@ def setup_section(report: dict) -> list[str]:
         "path given (relative to the repository).</p>",
     ]
     families = list(dict.fromkeys(r["family"] for r in report["results"]))
+    standing = accuracy_sentences(report["results"])
     for fam in families:
         members = ", ".join(
             f"<a href='#f-{esc(r['name'])}'>{esc(r['name'])}</a>" for r in report["results"] if r["family"] == fam
         )
         out.append(
-            f"<h4 id='family-{esc(fam)}'>{esc(fam)}</h4><p>{esc(FAMILY_TEXT.get(fam, ''))} "
+            f"<h4 id='family-{esc(fam)}'>{esc(fam)}</h4><p>{esc(FAMILY_TEXT.get(fam, ''))} {esc(standing.get(fam, ''))} "
             f"<code>{esc(FAMILY_DOCS.get(fam, 'docs/filters.md'))}</code></p><p class='sub'>{members}</p>"
         )
     out.append("</section>")
