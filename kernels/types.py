@@ -211,8 +211,10 @@ class CubeFaceTies(Knob):
 
 
 class Coords(Knob):
-    """Texel coordinates under REPEAT: exact (reduced, float64), softpipe's float32 s·size − 1/2, or
-    llvmpipe's (float32 on the unreduced s for power-of-two sizes, on s − floor(s) for others)."""
+    """Texel coordinates under REPEAT: exact, softpipe's float32 s·size − 1/2, or llvmpipe's.
+
+    ``FLOAT32_POT`` (llvmpipe): float32 on the unreduced s for power-of-two sizes, on s − floor(s) for others.
+    """
 
     EXACT = "exact"
     FLOAT32 = "float32"

@@ -91,7 +91,8 @@ def test_render_files_hold_the_rendered_image(tmp_path, monkeypatch, ext):
 
     seen = []
     real_write = sampling.scene.write_image
-    monkeypatch.setattr(sampling.scene, "write_image", lambda path, image: seen.append(image) or real_write(path, image))
+    monkeypatch.setattr(sampling.scene, "write_image",
+                        lambda path, image: seen.append(image) or real_write(path, image))  # fmt: skip
     target = tmp_path / f"img{ext}"
     assert main(["render", "--scene", "plane", "--size", "24x16", "--out", str(target)]) == 0
     (image,) = seen

@@ -62,7 +62,8 @@ def assert_unbiased(runs: np.ndarray, expected: np.ndarray) -> None:
     assert np.all(err <= 5.0 * se + 1e-6), f"worst |mean - filter| = {np.max(z):.2f} standard errors"
     n = int(live.sum())
     chi2 = float(np.sum(z[live] ** 2))
-    assert chi2 <= n + 5.0 * math.sqrt(2.0 * n), f"Σ z² = {chi2:.1f} over {n} samples (bound {n + 5 * math.sqrt(2 * n):.1f})"
+    bound = n + 5.0 * math.sqrt(2.0 * n)
+    assert chi2 <= bound, f"Σ z² = {chi2:.1f} over {n} samples (bound {bound:.1f})"
 
 
 # ---- float64 NumPy references (the filters' formulas, repeat wrap) -----------------------------------

@@ -162,7 +162,8 @@ def setup_section(report: dict) -> list[str]:
             f"<a href='#f-{esc(r['name'])}'>{esc(r['name'])}</a>" for r in report["results"] if r["family"] == fam
         )
         out.append(
-            f"<h4 id='family-{esc(fam)}'>{esc(fam)}</h4><p>{esc(FAMILY_TEXT.get(fam, ''))} {esc(standing.get(fam, ''))} "
+            f"<h4 id='family-{esc(fam)}'>{esc(fam)}</h4>"
+            f"<p>{esc(FAMILY_TEXT.get(fam, ''))} {esc(standing.get(fam, ''))} "
             f"<code>{esc(FAMILY_DOCS.get(fam, 'docs/filters.md'))}</code></p><p class='sub'>{members}</p>"
         )
     out.append("</section>")
