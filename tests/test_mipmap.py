@@ -1,5 +1,7 @@
 """Mip chains: GL level sizes, the area-exact box filter, Lanczos, lazy building, overhead."""
 
+import math
+
 import glref
 import numpy as np
 import pytest
@@ -73,3 +75,45 @@ def test_explicit_levels_are_used_and_validated():
         Texture(l0, mip_levels=[np.zeros((3, 4, 1), np.float32)])
     with pytest.raises(ValueError, match="mip_levels"):
         Texture(l0, mip_levels=[l1] * 5)
+
+
+def _lanczos3_level(parent: np.ndarray) -> np.ndarray:
+    """The next level by a Lanczos-3 filter written from its formula, float64, one output texel at a time.
+
+    Output texel (i, j) of an (h//2, w//2) level sits at input position ((j + ½)·w/m − ½, (i + ½)·h/l − ½)
+    in texel-centre units; input texel k along an axis weighs L((k − c)/s), L(t) = sinc(t)·sinc(t/3) for
+    |t| < 3, s the level ratio, weights normalised to 1, indices beyond the edge clamped to it.
+    """
+
+    def axis_weights(n):
+        if n == 1:
+            return [[(0, 1.0)]]
+        m = n // 2
+        s = n / m
+        rows = []
+        for i in range(m):
+            c = (i + 0.5) * s - 0.5
+            taps = [(k, math.sin(math.pi * t) * math.sin(math.pi * t / 3) / (math.pi**2 * t * t / 3) if t else 1.0)
+                    for k in range(math.floor(c - 3 * s) - 1, math.ceil(c + 3 * s) + 2)
+                    for t in [(k - c) / s] if abs(t) < 3]  # fmt: skip
+            total = sum(w for _, w in taps)
+            rows.append([(min(max(k, 0), n - 1), w / total) for k, w in taps])
+        return rows
+
+    h, w, c = parent.shape
+    p = parent.astype(np.float64)
+    out = np.zeros((max(1, h // 2), max(1, w // 2), c))
+    for i, wy in enumerate(axis_weights(h)):
+        for j, wx in enumerate(axis_weights(w)):
+            out[i, j] = sum(a * b * p[y, x] for y, a in wy for x, b in wx)
+    return out
+
+
+@pytest.mark.parametrize("shape", [(16, 16), (23, 37), (9, 1)])
+def test_lanczos_levels_match_a_float64_model(shape):
+    rng = np.random.default_rng(sum(shape))
+    chain = Texture(rng.random((*shape, 2)).astype(np.float32), mip_filter="lanczos").mipmaps()
+    for k in range(1, min(chain.num_levels, 4)):
+        parent = chain.level(k - 1)
+        np.testing.assert_allclose(chain.level(k), _lanczos3_level(parent), rtol=0, atol=2e-6)
+    assert not np.allclose(chain.level(1), Texture(chain.level(0)).mipmaps().level(1), atol=1e-3)  # not the box
