@@ -56,8 +56,11 @@ def assert_unbiased(runs: np.ndarray, expected: np.ndarray) -> None:
     mean = runs.mean(axis=0)
     se = runs.std(axis=0, ddof=1) / math.sqrt(runs.shape[0])
     err = np.abs(mean - expected)
-    z = err / (se + 1e-12)
     live = se > 0  # constant elements (one texel whatever the draw) must be exact instead
+    # An element whose draws nearly always pick one texel has its standard error estimated from the
+    # few draws that did not, often far too small: floor it at a fifth of the median.
+    se = np.maximum(se, 0.2 * np.median(se[live])) if live.any() else se
+    z = err / (se + 1e-12)
     assert np.all(err[~live] <= 1e-6), f"{int(np.sum(err[~live] > 1e-6))} noiseless samples off the filter"
     assert np.all(err <= 5.0 * se + 1e-6), f"worst |mean - filter| = {np.max(z):.2f} standard errors"
     n = int(live.sum())

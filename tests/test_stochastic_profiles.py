@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 from test_profiles import random_grads, ref_lambda
+from test_stochastic import assert_unbiased
 
 from sampling import Profile, Sampler, Texture, profile, sample
 
@@ -26,15 +27,32 @@ def test_stochastic_lod_follows_the_profiles_lod_knobs(lookups, kind):
     np.testing.assert_allclose(st.lod, lam, atol=2e-6)  # the lod stat is float32
 
 
-def test_stochastic_mean_is_the_profiles_deterministic_filter(lookups):
+SEEDS, SPP = 64, 32  # 64 independent means of 32 estimates: a standard error per lookup for assert_unbiased
+
+
+@pytest.fixture(scope="module")
+def profile_runs(lookups):
     tex, uv, dx, dy = lookups
-    spp = 2048
-    got = sample(tex, Sampler(stochastic="bilinear", lod_bias=0.3, profile=LOD_KNOBS), uv, dx, dy, seed=5, spp=spp)
-    want = sample(tex, Sampler(lod_bias=0.3, profile=LOD_KNOBS), uv, dx, dy)  # trilinear at the profile's λ
-    spec = sample(tex, Sampler(lod_bias=0.3), uv, dx, dy)
-    # one estimate is a texel of [0, 1): its standard deviation is at most 1/2, the mean's 1/(2 sqrt(spp))
-    np.testing.assert_allclose(got, want, atol=4.5 / (2 * np.sqrt(spp)))
-    assert np.abs(want - spec).max() > 10 / (2 * np.sqrt(spp))  # the knobs move the result beyond the noise
+    s = Sampler(stochastic="bilinear", lod_bias=0.3, profile=LOD_KNOBS)
+    return np.stack([sample(tex, s, uv, dx, dy, seed=seed, spp=SPP) for seed in range(SEEDS)])
+
+
+def test_stochastic_mean_is_the_profiles_deterministic_filter(lookups, profile_runs):
+    tex, uv, dx, dy = lookups
+    want = sample(tex, Sampler(lod_bias=0.3, profile=LOD_KNOBS), uv, dx, dy, precision="float64")  # at the profile's λ
+    assert_unbiased(profile_runs, want)
+
+
+@pytest.mark.parametrize("knob", [{"rho": "exact"}, {"lod_bias": 0.35}])
+def test_an_ignored_knob_or_a_lod_offset_would_fail(lookups, profile_runs, knob):
+    """The check has teeth: the filter with the ρ knob off (what a stochastic path ignoring it would
+    converge to), or at a λ 0.05 higher, is not what the estimator converges to. (log2="table" and
+    the bias's 1/256 steps move λ by under 0.004 here: no test of 64 x 32 draws can see them.)"""
+    tex, uv, dx, dy = lookups
+    bias = knob.pop("lod_bias", 0.3)
+    other = sample(tex, Sampler(lod_bias=bias, profile=LOD_KNOBS.replace(**knob)), uv, dx, dy, precision="float64")
+    with pytest.raises(AssertionError, match="standard errors|z²"):
+        assert_unbiased(profile_runs, other)
 
 
 def test_fixed_point_knobs_stay_exact_with_a_warning(lookups):
