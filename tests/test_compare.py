@@ -10,7 +10,7 @@ from requires import unavailable
 
 from sampling.cli import main
 from sampling.report import available_configs
-from sampling.report.configs import with_lod_sources
+from sampling.report.configs import default_configs, studies, with_lod_sources
 
 SIZE = "48x32"
 
@@ -18,7 +18,8 @@ SIZE = "48x32"
 @pytest.fixture(scope="module")
 def report_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("report")
-    argv = ["compare", "--scene", "plane", "--size", SIZE, "--repeats", "2", "--truth-strata", "32", "--out", str(out)]
+    argv = ["compare", "--scene", "plane", "--size", SIZE, "--repeats", "2", "--truth-strata", "32", "--out", str(out),
+            "--all"]  # fmt: skip
     assert main(argv) == 0
     return out
 
@@ -37,6 +38,48 @@ def test_results_json_has_every_filter_with_finite_numbers(report_dir):
     assert report["settings"]["width"] == 48 and report["settings"]["height"] == 32
     assert report["versions"]["texsim"] and report["device"] == "cpu"
     assert report["skipped"] and report["pareto_front"] and report["pareto_front_gaussian"]
+    assert report["settings"]["studies"] == list(studies())
+    assert report["stochastic"]["rows"] and report["lod_sources"]  # every study's own results are there
+
+
+def test_a_default_run_keeps_the_chosen_set_and_names_the_studies_it_skipped(tmp_path, capsys):
+    out = tmp_path / "rep"
+    argv = ["compare", "--scene", "plane", "--size", "32x24", "--repeats", "1", "--truth-strata", "16",
+            "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    report = json.loads((out / "results.json").read_text())
+    names = [r["name"] for r in report["results"]]
+    assert names == [c.name for c in default_configs()] and len(names) >= 12
+    for r in report["results"]:
+        for key in ("time_s", "time_s_q1", "time_s_q3", "rmse", "rmse_gaussian", "texels_per_pixel",
+                    "dram_bytes_per_pixel", "time_s_textured"):  # fmt: skip
+            assert isinstance(r[key], float) and math.isfinite(r[key]), (r["name"], key)
+    assert report["settings"]["studies"] == [] and not report["stochastic"] and not report["lod_sources"]
+    assert report["settings"]["timing"]["rank_key"] == "time_s_textured"
+    page = (out / "index.html").read_text()
+    for name in studies():
+        assert f"--study {name}</code>" in page, name
+    assert "Times ranked" in page
+    # the console: the bar (on stderr), one summary line and the report's path; warnings only in the report
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 2 and lines[0].startswith("texsim compare: ") and lines[1].startswith("report: "), lines
+    assert "warning:" not in capsys.readouterr().err
+
+
+def test_a_study_adds_its_configurations_and_an_unknown_one_is_refused(tmp_path, capsys):
+    out = tmp_path / "rep"
+    argv = ["compare", "--scene", "plane", "--size", "24x16", "--repeats", "1", "--truth-strata", "16",
+            "--study", "bc,profiles", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    report = json.loads((out / "results.json").read_text())
+    names = [r["name"] for r in report["results"]]
+    assert {"trilinear-bc1", "aniso16-gl-bc1", "profile-hw8"} <= set(names) and "bspline" not in names
+    assert report["settings"]["studies"] == ["bc", "profiles"]
+    assert "--study bc,profiles,stochastic" in (out / "index.html").read_text()
+    capsys.readouterr()
+    assert main(["compare", "--study", "bc,nope", "--out", str(tmp_path / "never")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--study: unknown study 'nope'; valid: " + ", ".join(studies()) in err[0], err
 
 
 def test_results_json_has_each_filters_memory_traffic(report_dir):
@@ -69,8 +112,10 @@ def test_results_json_says_what_ran_and_where(report_dir):
 
     report = json.loads((report_dir / "results.json").read_text())
     rows = report["results"]
-    assert report["pareto_front"] == [rows[i]["name"] for i in front_of_rows(rows, "rmse")]
-    assert report["pareto_front_gaussian"] == [rows[i]["name"] for i in front_of_rows(rows, "rmse_gaussian")]
+    rank = report["settings"]["timing"]["rank_key"]
+    assert rank == "time_s_textured"  # the plane's lookups are all on textured surfaces
+    assert report["pareto_front"] == [rows[i]["name"] for i in front_of_rows(rows, "rmse", rank)]
+    assert report["pareto_front_gaussian"] == [rows[i]["name"] for i in front_of_rows(rows, "rmse_gaussian", rank)]
     m = report["machine"]
     assert m["cpu"] and m["texsim_threads"] >= 1 and m["versions"]["warp"]
     assert "compare" in report["command"] and "plane" in report["command"] and "48x32" in report["command"]
@@ -337,7 +382,7 @@ def test_the_report_shows_timing_spreads_truth_details_warnings_and_the_command(
 
 def test_warnings_print_once_as_one_line(tmp_path, capsys):
     argv = ["compare", "--scene", "default", "--filters", "trilinear,sat", "--size", "24x16", "--repeats", "1",
-            "--truth-strata", "16", "--out", str(tmp_path / "rep")]  # fmt: skip
+            "--truth-strata", "16", "--out", str(tmp_path / "rep"), "--verbose"]  # fmt: skip
     assert main(argv) == 0
     lines = [ln.strip("\r ") for ln in capsys.readouterr().err.replace("\r", "\n").splitlines()]
     sat = [ln for ln in lines if "no SAT filter" in ln]

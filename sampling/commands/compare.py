@@ -27,11 +27,22 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--texture", default=None, help="an image file replacing the textures of the scene's textured materials"
     )
-    p.add_argument("--filters", default="all", help="comma-separated filter names or families, or 'all'")
+    p.add_argument(
+        "--filters", default=None,
+        help="comma-separated filter names or families, or 'all' (default: the default set, plus what "
+        "each --study adds)",
+    )  # fmt: skip
+    p.add_argument(
+        "--study", default=None, metavar="NAME[,NAME]",
+        help=f"deeper studies to run besides the default set: {', '.join(_study_names())} (docs/usage.md)",
+    )  # fmt: skip
+    p.add_argument("--all", dest="all_studies", action="store_true", help="run every study")
+    p.add_argument("--verbose", action="store_true", help="also print each warning and the results table")
     p.add_argument(
         "--derivatives", default="default", metavar="SOURCES",
         help="LOD sources each chosen filter runs under, comma-separated from exact, coarse, fine, cone, "
-        "cone_aniso (default: exact, fine, cone and cone_aniso for trilinear and aniso16-gl, exact for the rest)",
+        "cone_aniso (default: exact; with --study lod-sources: exact, fine, cone and cone_aniso for trilinear "
+        "and aniso16-gl)",
     )  # fmt: skip
     p.add_argument(
         "--size",
@@ -65,6 +76,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
+def _study_names() -> list[str]:
+    from sampling.report.configs import studies
+
+    return list(studies())
+
+
 def _default_repeats() -> int:
     from sampling.report.runner import DEFAULT_REPEATS
 
@@ -93,7 +110,7 @@ def check_out_dir(path: str) -> None:
 def prepare(args: argparse.Namespace):
     """Validate every argument and load the scene (no rendering); raise UsageError on bad input."""
     from sampling.report import select_configs
-    from sampling.report.configs import parse_sources, with_lod_sources
+    from sampling.report.configs import default_configs, parse_sources, parse_studies, with_lod_sources
     from sampling.scene import SceneError
     from sampling.scene.render import resolve_scene
 
@@ -110,7 +127,12 @@ def prepare(args: argparse.Namespace):
     except ValueError as exc:
         raise UsageError(f"--cache: {str(exc).removeprefix('spec: ')}") from None
     try:
-        configs = with_lod_sources(select_configs(args.filters), parse_sources(args.derivatives))
+        args.studies = parse_studies(args.study, args.all_studies)
+        chosen = default_configs(args.studies) if args.filters is None else select_configs(args.filters)
+        sources = parse_sources(args.derivatives)
+        if sources is None and "lod-sources" not in args.studies:
+            sources = ("exact",)
+        configs = with_lod_sources(chosen, sources)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     from sampling.report.cost import check_priced_models
@@ -189,13 +211,32 @@ def run(args: argparse.Namespace) -> int:
         folder.acquire()
     except FolderBusyError as exc:
         raise UsageError(f"--out: {exc}") from None
+    t0 = time.perf_counter()
     try:
         report = _compare(args, scene, configs, folder)
     finally:
         folder.release()
-    print_table(report)
+    if args.verbose:
+        print_table(report)
+    print(summary_line(report, time.perf_counter() - t0))
     print(f"report: {os.path.join(args.out, 'index.html')}")
     return 0
+
+
+def summary_line(report: dict, seconds: float) -> str:
+    """The run in one line: what ran, how long it took, the pick, and how many caveats the report holds."""
+    s = report["settings"]
+    words = [f"{len(report['results'])} configurations at {s['width']}x{s['height']} in {seconds:.1f} s"]
+    pick = (report.get("good_enough") or {}).get("box")
+    rows = {r["name"]: r for r in report["results"]}
+    if pick:
+        r, key = rows[pick["name"]], s["timing"].get("rank_key", "time_s")
+        words.append(f"cheapest within {100 * pick['tolerance']:.0f} % of the best error: {pick['name']} "
+                     f"({_cell(r.get(key), 0, 3, 1e3).strip()} ms, RMSE {_cell(r.get('rmse'), 0, 4).strip()}); "
+                     f"most accurate: {pick['best']}")  # fmt: skip
+    if report["warnings"]:
+        words.append(f"{len(report['warnings'])} caveat(s) in the report")
+    return "texsim compare: " + "; ".join(words)
 
 
 def _compare(args: argparse.Namespace, scene, configs, folder) -> dict:
@@ -228,9 +269,11 @@ def _compare(args: argparse.Namespace, scene, configs, folder) -> dict:
             truth_max_strata=args.truth_strata,
             truth_cache=args.truth_cache,
             progress=work,
-            on_warning=lambda text: bar.write(f"warning: {text}", file=sys.stderr),
+            # Warnings go to the report's caveats; the console shows them only when asked.
+            on_warning=(lambda text: bar.write(f"warning: {text}", file=sys.stderr)) if args.verbose else _quiet,
             command=command_line(args.argv),
             cache_model=args.cache_model,
+            studies=args.studies,
         )
         work.start("report")
         report = write_report(cmp, folder.staging())
@@ -238,7 +281,15 @@ def _compare(args: argparse.Namespace, scene, configs, folder) -> dict:
         work.finish()
         if os.environ.get("TEXSIM_STAGES"):  # development aid: where the time went
             bar.write("stages (s): " + ", ".join(f"{k} {v:.2f}" for k, v in work.durations().items()), file=sys.stderr)
+            c = report["settings"]["compile"]
+            bar.write(f"compile: {c['modules']} modules compiled, {c['seconds']:.2f} s (up front on "
+                      f"{c['processes']} process(es) {c['compile_stage_s']:.2f} s, in the renders "
+                      f"{c['renders_s']:.2f} s)", file=sys.stderr)  # fmt: skip
     return report
+
+
+def _quiet(text: str) -> None:
+    """A warning kept for the report only."""
 
 
 REPORT_S_PER_IMAGE = 0.2

@@ -171,6 +171,92 @@ def select_configs(spec: str | None) -> list[FilterConfig]:
     return chosen
 
 
+DEFAULT_FILTERS = (
+    *GL_FILTERS, "cubic", "aniso4-gl", "aniso8-gl", "aniso16-gl", "aniso16-vulkan", "aniso16-ellipse",
+    *APPROXIMATIONS, "ewa", "sat", "stochastic-bilinear",
+)
+"""What a plain ``texsim compare`` runs: the configurations that answer "which filter, at what cost,
+how wrong" (GL's six, cubic, the anisotropic schemes at the counts a GPU offers, Feline and EWA
+probes, EWA, SAT, one stochastic filter), each under exact derivatives."""
+
+
+@dataclass(frozen=True)
+class Study:
+    """A deeper study a comparison runs on request (``--study NAME``), beside the default set.
+
+    Attributes:
+        name: what ``--study`` takes.
+        what: one line for the report's list of studies.
+        configs: names of the configurations it adds to the default set.
+    """
+
+    name: str
+    what: str
+    configs: tuple[str, ...] = ()
+
+
+def _study_list() -> list[Study]:
+    names = [c.name for c in available_configs()]
+    aniso = tuple(n for n in names if n.startswith("aniso") and "-bc" not in n and n not in DEFAULT_FILTERS)
+    return [
+        Study("perceptual", "SSIM and FLIP of every configuration against the box truth (perceptual scores)"),
+        Study("lod-sources", "trilinear and aniso16-gl under 2x2-quad differences and ray cones, with λ maps "
+              "against the exact ray differentials"),
+        Study("stochastic", "every stochastic filter, and each at 1 to 64 spp with white and blue noise: error, "
+              "bias and noise against spp", ("stochastic-bspline", "stochastic-ewa")),
+        Study("bc", "trilinear and aniso16-gl over BC1-compressed textures: traffic and error",
+              ("trilinear-bc1", "aniso16-gl-bc1")),
+        Study("profiles", "trilinear as each implementation profile approximates it, and single profile knobs",
+              tuple(n for n in names if n.startswith("profile-"))),
+        Study("aniso", "every anisotropic probe scheme (gl, vulkan, ellipse) at 2, 4, 8 and 16x", aniso),
+        Study("bspline", "the cubic B-spline filter beside Catmull-Rom", ("bspline",)),
+        Study("cube-clamped", "trilinear on a cube map without seamless filtering", ("cube-clamped",)),
+    ]  # fmt: skip
+
+
+def studies() -> dict[str, Study]:
+    """Every study by name, in the order the report lists them."""
+    return {s.name: s for s in _study_list()}
+
+
+def parse_studies(spec: str | None, every: bool = False) -> tuple[str, ...]:
+    """``"bc,profiles"`` → those study names in registry order (``every``: all of them).
+
+    Raises:
+        ValueError: one line naming the unknown study and listing the valid ones.
+    """
+    known = studies()
+    if every:
+        return tuple(known)
+    chosen = set()
+    for raw, item in _items(spec or ""):
+        if item not in known:
+            raise ValueError(f"--study: unknown study {raw!r}; valid: {', '.join(known)}")
+        chosen.add(item)
+    return tuple(n for n in known if n in chosen)
+
+
+def default_configs(chosen: tuple[str, ...] = ()) -> list[FilterConfig]:
+    """The default set plus what the ``chosen`` studies add, in report order, exact derivatives."""
+    known = studies()
+    wanted = set(DEFAULT_FILTERS).union(*(known[n].configs for n in chosen))
+    return [c for c in available_configs() if c.name in wanted]
+
+
+def studies_of(configs: list[FilterConfig]) -> tuple[str, ...]:
+    """The studies a list of configurations amounts to (for a library call that named none).
+
+    The perceptual scores are always among them: a library caller gets every figure.
+    """
+    names = {c.name for c in configs}
+    ran = ["perceptual"] + [s.name for s in _study_list() if s.configs and names & set(s.configs)]
+    if any(c.derivatives != "exact" for c in configs):
+        ran.append("lod-sources")
+    if any(c.family == "stochastic" for c in configs):
+        ran.append("stochastic")
+    return tuple(n for n in studies() if n in ran)
+
+
 LOD_SOURCES = {
     "exact": "exact ray differentials",
     "coarse": "2x2-quad differences (coarse)",

@@ -170,6 +170,49 @@ def setup_section(report: dict) -> list[str]:
     return out
 
 
+def study_command(command: str, name: str) -> str:
+    """``command`` with ``--study name`` added to the studies it already ran (``--all`` stays as is)."""
+    import shlex
+
+    try:
+        words = shlex.split(command)
+    except ValueError:
+        words = command.split()
+    if "--all" in words:
+        return command
+    chosen: list[str] = []
+    kept: list[str] = []
+    it = iter(words)
+    for w in it:
+        if w == "--study":
+            chosen += next(it, "").split(",")
+        elif w.startswith("--study="):
+            chosen += w.split("=", 1)[1].split(",")
+        else:
+            kept.append(w)
+    chosen = [c for c in dict.fromkeys([*chosen, name]) if c]
+    return shlex.join([*kept, "--study", ",".join(chosen)])
+
+
+def studies_section(report: dict) -> list[str]:
+    """The deeper studies: which ran, and for each that did not, the command that runs it."""
+    from sampling.report.configs import studies
+
+    ran = set(report["settings"].get("studies") or [])
+    out = ["<section id='studies'><h2>Studies</h2><p>A plain <code>texsim compare</code> runs the default "
+           "filter set; each study below adds its configurations or analysis (<code>--study NAME[,NAME]</code>, "
+           "or <code>--all</code> for every one).</p><div class='scroll'><table><tr><th>study</th><th>what it adds"
+           "</th><th>in this report</th></tr>"]  # fmt: skip
+    for name, study in studies().items():
+        if name in ran:
+            status = "ran"
+        else:
+            status = f"not run: <code>{esc(study_command(report['command'], name))}</code>"
+        out.append(f"<tr><td><b>{esc(name)}</b></td><td>{esc(study.what)}</td><td>{status}</td></tr>")
+    out.append("</table></div></section>")
+    return out
+
+
 def caveats_section(report: dict) -> list[str]:
     """Every warning the run printed, and what the page itself could not show."""
     warnings = list(report["warnings"])
@@ -219,7 +262,8 @@ def write_index(path: str, report: dict, pictures: dict) -> None:
     time_kind = esc(s["timing"]["time_kind"])
     parts.append(
         "<section id='plot'><h2>Time against error</h2><p>Against the box truth and against the Gaussian truth "
-        f"(EWA's own weight). Median texture {time_kind} per frame, bars q1–q3 of the interleaved repeats; "
+        f"(EWA's own weight). Median {time_kind} per frame of {esc(s['timing'].get('rank_what', 'the frame'))}; "
+        "bars q1–q3 of the interleaved repeats; "
         "rings: Pareto front (dominated only by a filter at least as accurate and faster beyond both spreads). "
         "The traffic plot puts the error against the DRAM bytes per pixel a texture cache pulls for all the "
         "frame's texture and cube-map lookups (docs/cost.md; a configuration with an untraced lookup is left out)."
@@ -234,6 +278,7 @@ def write_index(path: str, report: dict, pictures: dict) -> None:
     parts += filters_section(report, pictures)
     parts += lod_sources_section(report, pictures)
     parts += study_section(report, pictures)
+    parts += studies_section(report)
     parts += setup_section(report)
     parts += caveats_section(report)
     parts += skipped_section(report)

@@ -30,11 +30,15 @@ class Timing:
     error: float
 
 
-def timing_of(row: dict, error_key: str = "rmse") -> Timing:
-    """A results row's timing, quartiles falling back to the median where the row has none."""
-    median = float(row["time_s"])
-    q1 = row.get("time_s_q1")
-    q3 = row.get("time_s_q3")
+def timing_of(row: dict, error_key: str = "rmse", time_key: str = "time_s") -> Timing:
+    """A results row's timing, quartiles falling back to the median where the row has none.
+
+    ``time_key``: ``time_s`` (the whole frame) or ``time_s_textured``; its quartiles are
+    ``<time_key>_q1`` and ``<time_key>_q3``.
+    """
+    median = float(row[time_key])
+    q1 = row.get(f"{time_key}_q1")
+    q3 = row.get(f"{time_key}_q3")
     q1 = median if q1 is None else float(q1)
     q3 = median if q3 is None else float(q3)
     err = row.get(error_key)
@@ -58,12 +62,14 @@ def noise_aware_front(timings: Sequence[Timing]) -> list[int]:
     return sorted(front, key=lambda i: (timings[i].median, timings[i].error))
 
 
-def front_of_rows(rows: Sequence[dict], error_key: str = "rmse") -> list[int]:
-    """:func:`noise_aware_front` of results rows (``time_s``, ``time_s_q1``, ``time_s_q3``, ``error_key``)."""
-    return noise_aware_front([timing_of(r, error_key) for r in rows])
+def front_of_rows(rows: Sequence[dict], error_key: str = "rmse", time_key: str = "time_s") -> list[int]:
+    """:func:`noise_aware_front` of results rows (``time_key`` and its quartiles, ``error_key``)."""
+    return noise_aware_front([timing_of(r, error_key, time_key) for r in rows])
 
 
-def cheapest_within(rows: Sequence[dict], error_key: str = "rmse", tolerance: float = 0.10) -> int | None:
+def cheapest_within(
+    rows: Sequence[dict], error_key: str = "rmse", tolerance: float = 0.10, time_key: str = "time_s"
+) -> int | None:
     """Index of the fastest (median) row whose error is within ``tolerance`` of the best error."""
     errs = [(i, r.get(error_key)) for i, r in enumerate(rows)]
     errs = [(i, float(e)) for i, e in errs if e is not None and math.isfinite(float(e))]
@@ -71,4 +77,4 @@ def cheapest_within(rows: Sequence[dict], error_key: str = "rmse", tolerance: fl
         return None
     best = min(e for _, e in errs)
     close = [i for i, e in errs if e <= best * (1.0 + tolerance)]
-    return min(close, key=lambda i: (float(rows[i]["time_s"]), float(rows[i][error_key])))
+    return min(close, key=lambda i: (float(rows[i][time_key]), float(rows[i][error_key])))

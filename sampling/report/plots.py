@@ -30,10 +30,18 @@ def _groups(rows: Sequence[dict], ok: list[int], colours: dict):
             yield idx, colour, SOURCE_MARKERS.get(source, "o"), fam if source == "exact" else f"{fam}, LOD: {source}"
 
 
+TIME_AXES = {
+    "time_s_textured": "textured surfaces' lookups",
+    "time_s": "whole frame's lookups",
+}
+"""What the x axis of a time plot measures, per time key (``settings.timing.rank_key``)."""
+
+
 def _panel(
-    ax, rows: Sequence[dict], error_key: str, front: Sequence[int], title: str, colours: dict, time_kind: str
+    ax, rows: Sequence[dict], error_key: str, front: Sequence[int], title: str, colours: dict, time_kind: str,
+    time_key: str = "time_s",
 ) -> None:
-    t = [timing_of(r, error_key) for r in rows]
+    t = [timing_of(r, error_key, time_key) for r in rows]
     ok = [i for i, x in enumerate(t) if x.error == x.error and x.error > 0 and x.median > 0]
     for idx, colour, marker, label in _groups(rows, ok, colours):
         ax.errorbar(
@@ -64,7 +72,8 @@ def _panel(
     xs = [t[i].median * 1e3 for i in ok]
     ys = [t[i].error for i in ok]
     _label_points(ax, xs, ys, [rows[i]["name"] for i in ok],
-                  f"texture {time_kind} per frame (ms; median, bars: q1–q3 of repeats; log)",
+                  f"{TIME_AXES.get(time_key, time_key)}: {time_kind} per frame\n(ms; median, bars: q1–q3 of "
+                  "repeats; log)",
                   f"time against RMSE: ground truth with the {title}")  # fmt: skip
 
 
@@ -111,7 +120,8 @@ def _plain_log_labels(ax) -> None:
 
 
 def time_error_plot(
-    path: str, rows: Sequence[dict], error_key: str, front: Sequence[int], time_kind: str = "time"
+    path: str, rows: Sequence[dict], error_key: str, front: Sequence[int], time_kind: str = "time",
+    time_key: str = "time_s",
 ) -> tuple[int, int]:
     """Write one truth's plot to ``path`` (PNG); return its size in pixels (width, height).
 
@@ -123,9 +133,10 @@ def time_error_plot(
         error_key: ``"rmse"`` (box truth) or ``"rmse_gaussian"``.
         front: indices of the Pareto front against that truth.
         time_kind: what the times are (e.g. "CPU time (all threads)"), for the axis label.
+        time_key: which time the x axis shows (``time_s_textured``: the textured surfaces' lookups).
     """
     return _figure(path, rows, lambda ax, colours: _panel(ax, rows, error_key, front, dict(PANELS)[error_key],
-                                                           colours, time_kind))  # fmt: skip
+                                                           colours, time_kind, time_key))  # fmt: skip
 
 
 def traffic_error_plot(path: str, rows: Sequence[dict], model: str) -> tuple[int, int]:

@@ -82,6 +82,7 @@ def time_replays(
             "ns_per_pixel": max(0.0, total.median - overhead) / max(lookups, 1) * 1e9,
             "lookups": lookups,
             "time_s_by_material": {b.name: spread(t).median for b, t in zip(first, cpu[mine], strict=True)},
+            "_rounds_by_material": {b.name: list(t) for b, t in zip(first, cpu[mine], strict=True)},
             "wall_s": wall_total.median,
             "wall_s_q1": wall_total.q1,
             "wall_s_q3": wall_total.q3,

@@ -14,7 +14,7 @@ import platform
 import sys
 import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -27,7 +27,7 @@ from sampling._warp import cached_modules, wants_cuda
 from sampling.cost import CacheModel
 from sampling.report import metrics
 from sampling.report import truth_cache as truth_cache_module
-from sampling.report.configs import FilterConfig
+from sampling.report.configs import FilterConfig, studies_of
 from sampling.report.cost import DEFAULT_MODEL, DEFAULT_ORDER, frame_traffic
 from sampling.report.lod_sources import lod_maps
 from sampling.report.progress import WorkProgress
@@ -186,6 +186,7 @@ def run_comparison(
     command: str = "",
     clock: Callable[[], float] = time.perf_counter,
     cache_model: CacheModel = DEFAULT_MODEL,
+    studies: Sequence[str] | None = None,
 ) -> Comparison:
     """Render ``scene_ref`` with every configuration and measure time and error against the truth.
 
@@ -203,17 +204,23 @@ def run_comparison(
         command: the command line, kept in the result for the report.
         clock: the wall clock, seconds (injected by tests); CPU time is read as well (``time_s``).
         cache_model: the texture-cache model of each filter's memory traffic (docs/cost.md).
+        studies: the studies asked for (``configs.studies()`` names; ``settings.studies``); the spp
+            sweep of the stochastic filters runs only under ``stochastic``. None: the studies the
+            configurations amount to (:func:`~sampling.report.configs.studies_of`).
     """
+    studies = studies_of(configs) if studies is None else tuple(studies)
     with collect_warnings(on_warning) as caught:
         cmp = _run(scene_ref, configs, size, repeats, device, truth_max_strata, truth_cache, progress or WorkProgress(),
-                   clock, cache_model)  # fmt: skip
+                   clock, cache_model, "stochastic" in studies, "perceptual" in studies)  # fmt: skip
+    cmp.settings["studies"] = list(studies)
     cmp.warnings = list(caught)
     cmp.command = command
     return cmp
 
 
 def _run(
-    scene_ref, configs, size, repeats, device, truth_max_strata, truth_cache, work: WorkProgress, clock, cache_model
+    scene_ref, configs, size, repeats, device, truth_max_strata, truth_cache, work: WorkProgress, clock, cache_model,
+    spp_study: bool, perceptual: bool,
 ) -> Comparison:
     from sampling.scene import render
     from sampling.scene.render import resolve_scene
@@ -222,21 +229,23 @@ def _run(
     if size is not None:
         scene = scene.with_resolution(*size)
     pixels = scene.camera.resolution[0] * scene.camera.resolution[1]
-    pooled = pixels >= SCORE_WORKERS_MIN_PIXELS and cpu_threads() > 1
-    cold = cached_modules() < _COLD_CACHE_MODULES
+    pooled = perceptual and pixels >= SCORE_WORKERS_MIN_PIXELS and cpu_threads() > 1
+    modules_before = cached_modules()
+    cold = modules_before < _COLD_CACHE_MODULES
     # Kernels compile on one core: with a cold cache a second process compiles from the other end.
     pickled = scene_pickle(scene) if cold and cpu_threads() > 1 and len(configs) > 2 else None
     sources = len({"exact", *(c.derivatives for c in configs)})
     work.plan("geometry", 0.3 + sources * _GEOMETRY_S_PER_PIXEL * pixels + (_COLD_GEOMETRY_S if cold else 0.0))
     settings = TruthSettings(max_strata=truth_max_strata)
     hit = truth_cache and truth_cache_module.is_cached(scene, dataclasses.asdict(settings))
+    work.plan("compile", _COLD_CONFIG_S * len(configs) / 2 if pickled is not None else 0.0)
     work.plan("ground truth", _TRUTH_CACHED_S if hit else _TRUTH_S_PER_PIXEL * pixels)
-    per_render = _RENDER_S_PER_PIXEL * pixels + (0.0 if pooled else _SCORE_S_PER_PIXEL * pixels)
+    per_render = _RENDER_S_PER_PIXEL * pixels + (_SCORE_S_PER_PIXEL * pixels if perceptual and not pooled else 0.0)
     per_render += _COLD_CONFIG_S if cold else 0.0
     for config in configs:
         work.plan(f"render {config.name}", per_render)
     work.plan("scores", _SCORE_S_PER_PIXEL * pixels * len(configs) / 2 if pooled else 0.0)
-    work.plan("stochastic", study_cost(configs, pixels))
+    work.plan("stochastic", study_cost(configs, pixels) if spp_study else 0.0)
     work.plan("memory traffic", _TRAFFIC_S_PER_PIXEL * pixels * len(configs))
     work.plan("timing", 0.0)
     with metrics.ScoreWorkers(2 if pooled else 0) as scorer:
@@ -259,17 +268,19 @@ def _run(
         # filters' kernels compile on the other core (the geometry's are in the cache by now).
         warmer = KernelWarmer(pickled, configs, device) if pickled is not None else None
         try:
+            compile_stage_s = _compile_with(warmer, configs, tiny, work) if warmer is not None else 0.0
             work.start("ground truth")
             t0 = time.perf_counter()
             truth, truth_g = scene_truths(base, settings, device=device, cache=truth_cache, progress=work.fraction)
             truth_s = time.perf_counter() - t0
             work.finish()
-            runs = _render_configs(configs, batches, (truth, truth_g), scorer, work, clock)
+            runs = _render_configs(configs, batches, (truth, truth_g), scorer if perceptual else None, work, clock)
             work.plan("timing", repeats * sum(_replay_estimate(r, batches["exact"]) for r in runs))
             work.start("stochastic")
-            study = stochastic_study(configs, runs, batches["exact"], (truth, truth_g), fraction=work.fraction)
+            study = (stochastic_study(configs, runs, batches["exact"], (truth, truth_g), fraction=work.fraction)
+                     if spp_study else {})  # fmt: skip
             work.start("scores")
-            for r in runs:
+            for r in runs if perceptual else ():
                 ssim, flip_mean, r.flip_map = scorer.result(r.config.name)
                 r.numbers["ssim"], r.numbers["flip"] = ssim, flip_mean
                 work.fraction(scorer.done())
@@ -289,10 +300,17 @@ def _run(
     timing = time_replays(configs, batches, tiny, repeats, clock, work, cpu_clock=cpu_clock)
     work.finish()
     load = _check_load()
+    kinds = lookup_kinds(batches["exact"])
     for r, numbers in zip(runs, timing, strict=True):
         first_s = r.numbers.pop("_first_replay_s")
+        numbers.update(kind_times(numbers.pop("_rounds_by_material", {}), kinds))
         r.numbers.update(numbers)
         r.numbers["compile_s"] = max(0.0, first_s - numbers["wall_s"])
+    rank_key = "time_s_textured" if all("time_s_textured" in r.numbers for r in runs) else "time_s"
+    compiled = {"modules": max(0, cached_modules() - modules_before), "compile_stage_s": compile_stage_s,
+                "processes": 2 if warmer is not None else 1,
+                "renders_s": sum(r.numbers["compile_s"] for r in runs)}  # fmt: skip
+    compiled["seconds"] = compiled["compile_stage_s"] + compiled["renders_s"]
     compare_with_spec(runs)
     lookups = sum(b.lookups for b in batches["exact"])
     settings = {
@@ -300,6 +318,11 @@ def _run(
         "height": int(base.image.shape[0]),
         "repeats": repeats,
         "truth_seconds": truth_s,
+        "compile_s": compiled["seconds"],
+        "compile": {**compiled, "what": "modules: new entries in Warp's kernel cache over the run (both "
+                    "processes); compile_stage_s: the filters' kernels compiled up front, this process from the "
+                    "first configuration and a worker from the last; renders_s: what each configuration's first "
+                    "replay took over its timed median (kernels loaded or compiled there)"},
         "truth_max_strata": truth_max_strata,
         "timing": {
             "what": "the scene's recorded texture lookups replayed, one batch per material, per configuration",
@@ -315,6 +338,9 @@ def _run(
             "threads": cpu_threads(),
             "ns_per_pixel": "(time_s - overhead_s) / lookups, in ns of CPU time",
             "load_average": load,
+            "lookup_kinds": kinds,
+            "rank_key": rank_key,
+            "rank_what": RANK_WHAT[rank_key],
         },
         "cache_model": {
             **cache_model.as_dict(), "order": DEFAULT_ORDER, "caches": 1,
@@ -329,6 +355,57 @@ def _run(
     settings["lod_sources"] = {"sources": list(bases), "lambda": lod_what}
     return Comparison(scene.name, settings, truth, truth_g, runs, skipped_work(base), versions(), device, base,
                       lod_by_source=lods, stochastic=study)  # fmt: skip
+
+
+RANK_WHAT = {
+    "time_s_textured": "the textured surfaces' lookups (time_s_textured): the time the filter governs; the "
+    "cube-map lookups of mirrors and the background (time_s_cube) are shown apart, the whole frame in time_s",
+    "time_s": "the whole frame's lookups (time_s): the scene has no textured surface on screen",
+}
+"""What the summary, the Pareto fronts and the time plots rank configurations by, as the page states it."""
+
+
+def lookup_kinds(batches: list[LookupBatch]) -> dict[str, str]:
+    """Per recorded batch, what kind of lookup it makes.
+
+    ``textured`` (a 2D texture), ``cube`` (the environment cube map: mirrors and the background) or
+    ``other`` (irradiance, flat colours).
+    """
+    kinds = {}
+    for b in batches:
+        kind = getattr(b.request.material, "kind", "")
+        kinds[b.name] = "textured" if kind == "textured" else "cube" if kind in ("mirror", "environment") else "other"
+    return kinds
+
+
+def kind_times(rounds: dict[str, list[float]], kinds: dict[str, str]) -> dict[str, float]:
+    """``time_s_textured`` and ``time_s_cube`` (median, q1, q3 of the per-round sums), for the kinds present."""
+    from sampling.report.timing import spread
+
+    out = {}
+    for kind in ("textured", "cube"):
+        mine = [t for name, t in rounds.items() if kinds.get(name) == kind]
+        if mine:
+            total = spread([sum(r) for r in zip(*mine, strict=True)])
+            out.update({f"time_s_{kind}": total.median, f"time_s_{kind}_q1": total.q1,
+                        f"time_s_{kind}_q3": total.q3})  # fmt: skip
+    return out
+
+
+def _compile_with(warmer: KernelWarmer, configs: list[FilterConfig], tiny: dict, work: WorkProgress) -> float:
+    """Compile the configurations' lookup kernels on both cores; return the seconds it took.
+
+    This process runs each configuration's tiny batches from the first, the warmer from the last,
+    until they meet: the renders then load every kernel from Warp's cache.
+    """
+    work.start("compile")
+    for k, config in enumerate(configs):
+        if k >= len(configs) - warmer.finished():  # the worker has come this far from the other end
+            break
+        for batch in tiny[config.lookups_key]:
+            batch.replay(config.sampler, config.seamless)
+        work.fraction(min(1.0, (k + 1 + warmer.finished()) / len(configs)))
+    return work.finish()
 
 
 def _check_load() -> float | None:
@@ -367,7 +444,8 @@ def _render_configs(configs, batches, truths, scorer, work: WorkProgress, clock)
         first_s = clock() - t0
         image = frame.image.astype(np.float64)
         shown = metrics.display_range(image)
-        scorer.submit(config.name, shown, tv)
+        if scorer is not None:  # SSIM and FLIP: the perceptual study
+            scorer.submit(config.name, shown, tv)
         worked = frame.texels > 0
         numbers = {
             "name": config.name,

@@ -63,10 +63,15 @@ def figure(src: str, w: int, h: int, caption: str, bar: str = "") -> str:
     )
 
 
+def rank_key(report: dict) -> str:
+    """The time the summary, the fronts and the plots rank by (``time_s_textured`` or ``time_s``)."""
+    return report["settings"]["timing"].get("rank_key", "time_s")
+
+
 def _front_words(report: dict, key: str, names: list[str]) -> str:
-    rows = {r["name"]: r for r in report["results"]}
+    rows, t = {r["name"]: r for r in report["results"]}, rank_key(report)
     items = [
-        f"<a href='#f-{esc(n)}'>{esc(n)}</a> ({ms(rows[n]['time_s'])}, RMSE {num(rows[n].get(key), 3)})" for n in names
+        f"<a href='#f-{esc(n)}'>{esc(n)}</a> ({ms(rows[n].get(t))}, RMSE {num(rows[n].get(key), 3)})" for n in names
     ]
     return " → ".join(items) if items else "–"
 
@@ -80,6 +85,8 @@ def summary(report: dict) -> list[str]:
         f"{s['repeats']} timed repeats each, on {esc(report['machine']['cpu'])} "
         f"({report['machine']['texsim_threads']} threads). Errors are RMSE of linear values clamped to [0, 1].</p>"
     )
+    what = s["timing"].get("rank_what", "the whole frame's lookups (time_s)")
+    out.append(f"<p><b>Times ranked</b>: {esc(what)}.</p>")
     out.append("<p><b>Pareto front</b> (no other filter is at least as accurate <i>and</i> faster beyond both "
                "timing spreads), ordered by time, with RMSE:</p><ul>")  # fmt: skip
     out.append(f"<li>against the box truth: {_front_words(report, 'rmse', report['pareto_front'])}</li>")
@@ -94,8 +101,9 @@ def summary(report: dict) -> list[str]:
         r, b = rows[g["name"]], rows[g["best"]]
         out.append(
             f"<p><b>Cheapest within {100 * g['tolerance']:.0f} % of the best error</b> (against the {label} truth): "
-            f"<a href='#f-{esc(r['name'])}'>{esc(r['name'])}</a>, {ms(r['time_s'])}, RMSE {num(r[key], 3)}; "
-            f"the most accurate is {esc(b['name'])}, {ms(b['time_s'])}, RMSE {num(b[key], 3)}.</p>"
+            f"<a href='#f-{esc(r['name'])}'>{esc(r['name'])}</a>, {ms(r.get(rank_key(report)))}, RMSE "
+            f"{num(r[key], 3)}; the most accurate is {esc(b['name'])}, {ms(b.get(rank_key(report)))}, RMSE "
+            f"{num(b[key], 3)}.</p>"
         )
     n_warn = len(report["warnings"])
     if n_warn:
@@ -153,7 +161,10 @@ COLUMNS = [
     # key, heading, formatter (value -> text); values sort numerically via data-v
     ("name", "filter", None),
     ("family", "family", None),
-    ("time_s", "time (ms, median)", lambda v: f"{v * 1e3:.3g}"),
+    ("time_s_textured", "textured lookups (ms, median)", lambda v: f"{v * 1e3:.3g}"),
+    ("spread_textured", "textured q1–q3 (ms)", None),
+    ("time_s_cube", "cube-map lookups (ms, median)", lambda v: f"{v * 1e3:.3g}"),
+    ("time_s", "whole frame (ms, median)", lambda v: f"{v * 1e3:.3g}"),
     ("spread", "q1–q3 (ms)", None),
     ("wall_s", "wall (ms, median)", lambda v: f"{v * 1e3:.3g}"),
     ("ns_per_pixel", "ns/pixel", lambda v: f"{v:.3g}"),
@@ -177,8 +188,9 @@ def _cell(r: dict, key: str, fmt, fronts: tuple[set, set]) -> str:
         return f"<td data-v='{esc(r['name'])}'><a href='#f-{esc(r['name'])}'>{esc(r['name'])}</a></td>"
     if key == "family":
         return f"<td><a href='#family-{esc(r['family'])}'>{esc(r['family'])}</a></td>"
-    if key == "spread":
-        q1, q3 = r.get("time_s_q1"), r.get("time_s_q3")
+    if key in ("spread", "spread_textured"):
+        stem = "time_s" if key == "spread" else "time_s_textured"
+        q1, q3 = r.get(f"{stem}_q1"), r.get(f"{stem}_q3")
         if q1 is None or q3 is None:
             return "<td class='num' data-v='0'>–</td>"
         return f"<td class='num' data-v='{q3 - q1}'>{q1 * 1e3:.3g}–{q3 * 1e3:.3g}</td>"
@@ -200,7 +212,10 @@ def results_table(report: dict) -> list[str]:
     out = [
         "<section id='results'><h2>Results table</h2><p>Click a heading to sort (again to reverse). Times: texture "
         f"work per frame, {esc(report['settings']['timing']['time_kind'])}, the scene's "
-        "lookups replayed; wall: the same on the wall clock; ns/pixel: that time per lookup; overhead: fixed cost "
+        "lookups replayed: the textured surfaces' lookups (which the filter governs, and by which the summary, "
+        "fronts and plots rank), the cube-map lookups of mirrors and the background, and the whole frame (those, "
+        "the irradiance lookups and the calls' fixed cost); wall: the whole frame on the wall clock; ns/pixel: "
+        "that time per lookup; overhead: fixed cost "
         "per call, excluded from ns/pixel. DRAM B/px and cache hits: every texture and cube-map lookup of the frame "
         "through the texture-cache model, one cache per texture (docs/cost.md; – where some lookup of the "
         "configuration has no texel trace: results.json's traffic_untraced names them). Bold: on a Pareto front.</p>",

@@ -85,7 +85,7 @@ def main_module_hidden() -> Iterator[None]:
 
 
 def warm_kernels(scene_pickle: bytes, configs: list[tuple[dict[str, Any], bool]], device: str | None, stop,
-                 parent_pid: int | None = None) -> None:
+                 parent_pid: int | None = None, done=None) -> None:  # fmt: skip
     """Run each (sampler fields, seamless) configuration's lookups, then its traces, on a few pixels per material.
 
     Args:
@@ -97,6 +97,8 @@ def warm_kernels(scene_pickle: bytes, configs: list[tuple[dict[str, Any], bool]]
             sent, or the write end closed: the caller stopped or died), the worker ends after the
             configuration it is on.
         parent_pid: the caller's pid: the worker ends at once when the caller dies (:func:`end_with_parent`).
+        done: the write end of a pipe (or None): one message after each configuration's lookups
+            have run (their kernels compiled or loaded), so the caller knows where the worker is.
     """
     import pickle
 
@@ -117,6 +119,8 @@ def warm_kernels(scene_pickle: bytes, configs: list[tuple[dict[str, Any], bool]]
             return
         for batch in tiny:
             batch.replay(sampler, seamless)
+        if done is not None:
+            done.send_bytes(b"1")
     # Then the kernels of the configurations' texel traces and the cache simulation, which the
     # comparison's memory-traffic stage runs after the renders.
     pixels = int(base.image.shape[0] * base.image.shape[1])
@@ -152,12 +156,25 @@ class KernelWarmer:
         # A pipe, not an Event: it holds no named semaphore that an interrupted run could leave
         # behind, and the worker also sees the caller's death as the write end closing.
         reader, self._stop = ctx.Pipe(duplex=False)
+        self._done, writer = ctx.Pipe(duplex=False)
+        self._finished = 0
         order = [(c.sampler, c.seamless) for c in reversed(configs)]
-        self._process = ctx.Process(target=warm_kernels, args=(scene, order, device, reader, os.getpid()),
-                                    daemon=True)
+        self._process = ctx.Process(target=warm_kernels, args=(scene, order, device, reader, os.getpid(), writer),
+                                    daemon=True)  # fmt: skip
         with main_module_hidden():
             self._process.start()
         reader.close()
+        writer.close()
+
+    def finished(self) -> int:
+        """How many configurations, counted from the end of the list, the worker has run so far."""
+        try:
+            while self._done is not None and self._done.poll():
+                self._done.recv_bytes()
+                self._finished += 1
+        except (EOFError, OSError):  # the worker ended: it reports no more
+            pass
+        return self._finished
 
     def stop(self, timeout_s: float = 5.0) -> None:
         """End the worker: after the kernel it is compiling, or at once after ``timeout_s``."""
@@ -169,4 +186,5 @@ class KernelWarmer:
             self._process.terminate()  # an unfinished build leaves only its own temporary folder
             self._process.join()
         self._process.close()
-        self._process = self._stop = None
+        self._done.close()
+        self._process = self._stop = self._done = None

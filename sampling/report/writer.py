@@ -142,11 +142,13 @@ def command_line(cmp: Comparison) -> tuple[str, bool]:
     parts = ["texsim", "compare", "--scene", cmp.scene_name, "--size", f"{s['width']}x{s['height']}"]
     parts += ["--filters", filters, "--repeats", str(s["repeats"]), "--device", cmp.device]
     parts += ["--truth-strata", str(s["truth_max_strata"])]
+    if s.get("studies"):
+        parts += ["--study", ",".join(s["studies"])]
     return " ".join(parts), True
 
 
-def _summary_pick(rows: list[dict], key: str) -> dict | None:
-    i = cheapest_within(rows, key, GOOD_ENOUGH)
+def _summary_pick(rows: list[dict], key: str, time_key: str = "time_s") -> dict | None:
+    i = cheapest_within(rows, key, GOOD_ENOUGH, time_key)
     if i is None:
         return None
     best = min((r for r in rows if r.get(key) is not None), key=lambda r: r[key])
@@ -181,11 +183,12 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
 
     rows = [r.numbers for r in cmp.runs]
     time_kind = cmp.settings["timing"]["time_kind"]
-    fronts = {"rmse": front_of_rows(rows, "rmse"), "rmse_gaussian": front_of_rows(rows, "rmse_gaussian")}
+    rank = cmp.settings["timing"].get("rank_key", "time_s")
+    fronts = {key: front_of_rows(rows, key, rank) for key in ("rmse", "rmse_gaussian")}
 
     def draw_plots() -> list:
         drawn = [
-            (name, plots.time_error_plot(os.path.join(out_dir, name), rows, key, fronts[key], time_kind), title)
+            (name, plots.time_error_plot(os.path.join(out_dir, name), rows, key, fronts[key], time_kind, rank), title)
             for name, key, title in PLOTS
             if any(r.get(key) is not None for r in rows)
         ]
@@ -272,7 +275,8 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
         },
         "pareto_front": [rows[i]["name"] for i in fronts["rmse"]],
         "pareto_front_gaussian": [rows[i]["name"] for i in fronts["rmse_gaussian"]],
-        "good_enough": {"box": _summary_pick(rows, "rmse"), "gaussian": _summary_pick(rows, "rmse_gaussian")},
+        "good_enough": {"box": _summary_pick(rows, "rmse", rank),
+                        "gaussian": _summary_pick(rows, "rmse_gaussian", rank)},  # fmt: skip
         "results": rows,
         "lod_sources": lod_source_stats(cmp),
         "stochastic": {k: v for k, v in cmp.stochastic.items() if k != "images"},
