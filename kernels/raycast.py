@@ -40,19 +40,26 @@ DERIVATIVE_MODES = ("exact", "coarse", "fine", "cone", "cone_aniso")
 
 
 @functools.cache
-def scene_funcs(precision: str) -> SimpleNamespace:
+def scene_funcs(precision: str, triangles: bool = False) -> SimpleNamespace:
     """The per-ray ``@wp.func`` pieces of one precision, shared by every kernel that traces the scene.
 
     Members: ``vec2``, ``vec3``; ``ray_dir(forward, rs, ds, half_w, half_h, px, py)`` (unnormalised
     pinhole direction through image position (px, py)), ``unit_dir_diff(d, dd)`` (differential of
     d/|d|), ``intersect(kinds, params, i, o, d, clip)``, ``normal``, ``normal_diff``, ``texcoord``,
     ``texcoord_diff``, ``curvature`` (dispatch over the primitive kinds), ``reflect(d, n)``, and
-    ``closest_hit(kinds, params, n_prims, o, d) -> (prim, t)`` (prim -1 on a miss).
+    ``closest_hit(kinds, params, n_prims, mesh, o, d) -> (prim, t)`` (prim -1 on a miss).
+
+    With ``triangles`` the scene's rows ``n_prims ..`` are mesh triangles (kind TRIANGLE), row
+    ``n_prims + f`` for face f of the Warp mesh ``mesh`` (a ``wp.Mesh`` id of the same triangles in
+    float32): ``closest_hit`` asks its BVH (``wp.mesh_query_ray``) for the nearest face no farther
+    than the nearest analytic hit, then intersects that face's plane again in the kernel's precision,
+    so a float64 kernel gets a float64 hit point on the triangle the BVH chose. Without ``triangles``
+    ``mesh`` is ignored and ``geo_normal`` is ``normal``.
     """
     F = Precision.parse(precision, "precision").warp
     vec2 = wp.types.vector(2, F)
     vec3 = wp.types.vector(3, F)
-    kinds_funcs = primitive_kinds(precision)
+    kinds_funcs = primitive_kinds(precision, triangles)
     n_kinds = len(kinds_funcs)
 
     @wp.func
@@ -106,6 +113,7 @@ def scene_funcs(precision: str) -> SimpleNamespace:
         return t
 
     normal, texcoord, curvature = at_point("normal", vec3), at_point("texcoord", vec2), at_point("curvature", F)
+    geo_normal = at_point("geo_normal", vec3) if triangles else normal
     normal_diff, texcoord_diff = along("normal_diff", vec3), along("texcoord_diff", vec2)
 
     @wp.func
@@ -113,7 +121,9 @@ def scene_funcs(precision: str) -> SimpleNamespace:
         return d - F(2.0) * wp.dot(d, n) * n
 
     @wp.func
-    def closest_hit(kinds: wp.array(dtype=wp.int32), params: wp.array2d(dtype=F), n_prims: int, o: vec3, d: vec3):
+    def closest_hit(
+        kinds: wp.array(dtype=wp.int32), params: wp.array2d(dtype=F), n_prims: int, mesh: wp.uint64, o: vec3, d: vec3
+    ):
         best = wp.int32(-1)  # a dynamic variable: Warp refuses to mutate a literal in a loop
         t_best = F(0.0)
         for i in range(n_prims):
@@ -121,23 +131,38 @@ def scene_funcs(precision: str) -> SimpleNamespace:
             if t > F(0.0) and (best < 0 or t < t_best):
                 best = i
                 t_best = t
+        if wp.static(triangles):
+            max_t = wp.float32(3.0e38)
+            if best >= 0:
+                max_t = wp.float32(t_best)
+            q = wp.mesh_query_ray(mesh, wp.vec3f(o), wp.vec3f(d), max_t)
+            if q.result:
+                row = n_prims + q.face
+                t = intersect(kinds, params, row, o, d, False)
+                if not (t > F(0.0)):  # parallel to the plane in F although float32 hit it
+                    t = F(q.t)
+                if best < 0 or t < t_best:
+                    best = row
+                    t_best = t
         return best, t_best
 
     return SimpleNamespace(
         vec2=vec2, vec3=vec3, ray_dir=ray_dir, unit_dir_diff=unit_dir_diff, intersect=intersect, normal=normal,
         normal_diff=normal_diff, texcoord=texcoord, texcoord_diff=texcoord_diff, curvature=curvature,
-        reflect=reflect, closest_hit=closest_hit,
+        reflect=reflect, closest_hit=closest_hit, geo_normal=geo_normal,
     )
 
 
 @functools.cache
-def raycast_kernel(mode: str, precision: str):
+def raycast_kernel(mode: str, precision: str, triangles: bool = False):
     """The primary-ray kernel for one derivative mode and precision (cached, one module each).
 
     Arguments, in order: eye, forward, rs, ds (vec3: camera position, view direction, world step
     of one pixel right and one pixel down on the image plane at distance 1), half_w, half_h (W/2,
     H/2), width, n_pixels, kinds (int32 per primitive), params (F, (n, PARAM_WIDTH)), prim_material
-    (int32), n_prims, points (vec2 image positions, read only when use_points != 0: then ray k goes
+    (int32), n_prims, mesh (uint64 ``wp.Mesh`` id of the triangle rows, read only when the kernel is
+    built with ``triangles``; see ``scene_funcs``), points (vec2 image positions, read only when
+    use_points != 0: then ray k goes
     through points[k] instead of pixel k's centre), use_points; outputs per ray: prim_id,
     material_id, t, position, normal, uv, duv_dx, duv_dy, direction, ddir_dx, ddir_dy, reflected,
     drefl_dx, drefl_dy, cone_width, cone_spread; and the tile start index.
@@ -152,7 +177,7 @@ def raycast_kernel(mode: str, precision: str):
     cone = mode in ("cone", "cone_aniso")
     cone_aniso = mode == "cone_aniso"
 
-    fn = scene_funcs(precision)
+    fn = scene_funcs(precision, triangles)
     ray_dir, unit_dir_diff, intersect, normal = fn.ray_dir, fn.unit_dir_diff, fn.intersect, fn.normal
     normal_diff, texcoord, texcoord_diff, reflect = fn.normal_diff, fn.texcoord, fn.texcoord_diff, fn.reflect
     cn = cone_funcs(precision)
@@ -214,6 +239,7 @@ def raycast_kernel(mode: str, precision: str):
         params: wp.array2d(dtype=F),
         prim_material: wp.array(dtype=wp.int32),
         n_prims: int,
+        mesh: wp.uint64,
         points: wp.array(dtype=vec2),
         use_points: int,
         prim_id: wp.array(dtype=wp.int32),
@@ -250,7 +276,7 @@ def raycast_kernel(mode: str, precision: str):
         ddx = unit_dir_diff(d, rs)
         ddy = unit_dir_diff(d, ds)
 
-        best, t_best = fn.closest_hit(kinds, params, n_prims, eye, dv)
+        best, t_best = fn.closest_hit(kinds, params, n_prims, mesh, eye, dv)
         # The pixel spread angle: |ds| = 2 tan(fov_y/2)/H is one pixel at distance 1 on the axis.
         alpha = wp.atan(wp.length(ds))
 
@@ -327,8 +353,13 @@ def raycast_kernel(mode: str, precision: str):
             drefl_dy[pix] = dry
         elif wp.static(exact):
             dn_dot = wp.dot(dv, n)
-            dtx = -t_best * wp.dot(ddx, n) / dn_dot
-            dty = -t_best * wp.dot(ddy, n) / dn_dot
+            # The hit moves on the surface's own tangent plane: a triangle's, not its shading normal's.
+            ng = n
+            if wp.static(triangles):
+                ng = fn.geo_normal(kinds, params, best, x)
+            dg_dot = wp.dot(dv, ng)
+            dtx = -t_best * wp.dot(ddx, ng) / dg_dot
+            dty = -t_best * wp.dot(ddy, ng) / dg_dot
             dpx = t_best * ddx + dtx * dv
             dpy = t_best * ddy + dty * dv
             duv_dx[pix] = texcoord_diff(kinds, params, best, x, dpx)

@@ -26,7 +26,10 @@ PARAM_WIDTH = 16
 PLANE = 0
 QUAD = 1
 SPHERE = 2
-
+TRIANGLE = 3
+"""Mesh triangles: registered only in kernels built for scenes with meshes (``primitive_kinds(..., True)``)."""
+TRIANGLE_WIDTH = 25
+"""Parameters per row of a scene with triangles (the triangle kind's layout; the other kinds use the first 16)."""
 
 
 
@@ -45,6 +48,8 @@ class PrimitiveKind:
             every direction on the kinds registered here (planar 0, sphere 1/r); positive where the
             surface bends away from its normal, so a mirror seen from the normal's side spreads a
             reflected ray cone.
+        geo_normal: (params, i, P) -> the unit normal of the surface the hit point moves on (the
+            triangle's plane; ``normal`` itself on the analytic kinds, whose shading normal is geometric).
     """
 
     intersect: Any
@@ -53,6 +58,7 @@ class PrimitiveKind:
     texcoord: Any
     texcoord_diff: Any
     curvature: Any
+    geo_normal: Any = None
 
 
 def _uv_matrix_funcs(F):
@@ -133,7 +139,70 @@ def _planar_kind(F, bounded: bool) -> PrimitiveKind:
         da, db = local(e1, e2, dx)
         return apply_uv_linear(p, i, da, db)
 
-    return PrimitiveKind(intersect, normal, normal_diff, texcoord, texcoord_diff, curvature)
+    return PrimitiveKind(intersect, normal, normal_diff, texcoord, texcoord_diff, curvature, normal)
+
+
+def _triangle_kind(F) -> PrimitiveKind:
+    """Mesh triangle: params [p0(3), e1(3), e2(3), k, M(6), n0(3), n1 - n0(3), n2 - n0(3)].
+
+    Corners p0, p1 = p0 + e1, p2 = p0 + e2; the barycentrics (a, b) of P are the planar kind's local
+    coordinates, so uv = M [a, b, 1] with M = [uv1 - uv0, uv2 - uv0, uv0] interpolates the corner uvs
+    (Igehy 1999: the uv gradient is the triangle's own). The shading normal is the normalised
+    interpolation of the corner normals, m = n0 + a (n1 - n0) + b (n2 - n0), with dN = (dm - N (N.dm))/|m|.
+    k is the triangle's curvature toward its shading normal, precomputed from the corner normals
+    (``sampling.scene.mesh``). The bounded test is used by helper rays only with ``clip`` false (the
+    BVH finds the hit triangle), so ``intersect`` is the plane of the triangle.
+    """
+    vec3 = wp.types.vector(3, F)
+    plane = _planar_kind(F, bounded=False)
+
+    @wp.func
+    def corner_normals(p: wp.array2d(dtype=F), i: int):
+        n0 = vec3(p[i, 16], p[i, 17], p[i, 18])
+        d1 = vec3(p[i, 19], p[i, 20], p[i, 21])
+        d2 = vec3(p[i, 22], p[i, 23], p[i, 24])
+        return n0, d1, d2
+
+    @wp.func
+    def local_of(p: wp.array2d(dtype=F), i: int, q: vec3):
+        e1 = vec3(p[i, 3], p[i, 4], p[i, 5])
+        e2 = vec3(p[i, 6], p[i, 7], p[i, 8])
+        n = wp.cross(e1, e2)
+        nn = wp.dot(n, n)
+        return wp.dot(wp.cross(q, e2), n) / nn, wp.dot(wp.cross(e1, q), n) / nn
+
+    @wp.func
+    def interpolated(p: wp.array2d(dtype=F), i: int, x: vec3) -> vec3:
+        n0, d1, d2 = corner_normals(p, i)
+        a, b = local_of(p, i, x - vec3(p[i, 0], p[i, 1], p[i, 2]))
+        return n0 + a * d1 + b * d2
+
+    @wp.func
+    def normal(p: wp.array2d(dtype=F), i: int, x: vec3) -> vec3:
+        m = interpolated(p, i, x)
+        ml = wp.length(m)
+        if ml > F(0.0):
+            return m / ml
+        return plane.normal(p, i, x)
+
+    @wp.func
+    def normal_diff(p: wp.array2d(dtype=F), i: int, x: vec3, dx: vec3) -> vec3:
+        m = interpolated(p, i, x)
+        ml = wp.length(m)
+        if not (ml > F(0.0)):
+            return vec3(F(0.0), F(0.0), F(0.0))
+        n0, d1, d2 = corner_normals(p, i)
+        da, db = local_of(p, i, dx)
+        dm = da * d1 + db * d2
+        nrm = m / ml
+        return (dm - nrm * wp.dot(nrm, dm)) / ml
+
+    @wp.func
+    def curvature(p: wp.array2d(dtype=F), i: int, x: vec3) -> F:
+        return p[i, 9]
+
+    return PrimitiveKind(plane.intersect, normal, normal_diff, plane.texcoord, plane.texcoord_diff, curvature,
+                         plane.normal)  # fmt: skip
 
 
 def _sphere_kind(F) -> PrimitiveKind:
@@ -223,11 +292,16 @@ def _sphere_kind(F) -> PrimitiveKind:
             dv = (ny * drho - rho * dny) / (rho2 + ny * ny) * inv_pi
         return apply_uv_linear(p, i, du, dv)
 
-    return PrimitiveKind(intersect, normal, normal_diff, texcoord, texcoord_diff, curvature)
+    return PrimitiveKind(intersect, normal, normal_diff, texcoord, texcoord_diff, curvature, normal)
 
 
 @functools.cache
-def primitive_kinds(precision: str) -> tuple[PrimitiveKind, ...]:
-    """The registered primitive kinds for one precision, indexed by kind id (PLANE, QUAD, SPHERE)."""
+def primitive_kinds(precision: str, triangles: bool = False) -> tuple[PrimitiveKind, ...]:
+    """The registered primitive kinds for one precision, indexed by kind id (PLANE, QUAD, SPHERE[, TRIANGLE]).
+
+    ``triangles`` adds the mesh triangle kind; kernels of scenes without meshes are built without it,
+    so they dispatch over the analytic kinds only.
+    """
     F = Precision.parse(precision, "precision").warp
-    return (_planar_kind(F, bounded=False), _planar_kind(F, bounded=True), _sphere_kind(F))
+    kinds = (_planar_kind(F, bounded=False), _planar_kind(F, bounded=True), _sphere_kind(F))
+    return (*kinds, _triangle_kind(F)) if triangles else kinds

@@ -113,13 +113,13 @@ def _cube_level0(seamless: bool, channels: int):
     return lookup
 
 
-def _material_shader(spec: tuple, seamless: bool):
+def _material_shader(spec: tuple, seamless: bool, triangles: bool):
     """``shade(maps..., m, kinds, params, prim, x, dv, n) -> rgb`` of one material spec at hit x of ray dv.
 
     Each shader derives only what it reads (uv for a texture, the reflected direction for a mirror):
     a sphere's uv costs two atan2 that a mirror sphere never needs.
     """
-    sf = scene_funcs("float64")
+    sf = scene_funcs("float64", triangles)
     kind = spec[0]
     if kind not in (TEXTURE, CUBE, IRRADIANCE, CONSTANT):
         raise ValueError(f"material spec: unknown kind {kind!r}")
@@ -152,10 +152,10 @@ def _material_shader(spec: tuple, seamless: bool):
     return shade
 
 
-def _radiance_func(materials: tuple, background: tuple, seamless: bool):
+def _radiance_func(materials: tuple, background: tuple, seamless: bool, triangles: bool):
     """``radiance(cam, scene..., px, py) -> rgb``: one sub-sample through image position (px, py)."""
-    sf = scene_funcs("float64")
-    shaders = [_material_shader(spec, seamless) for spec in materials]
+    sf = scene_funcs("float64", triangles)
+    shaders = [_material_shader(spec, seamless, triangles) for spec in materials]
     n_mat = len(shaders)
     bg_cube = background[0] == CUBE
     bg_lookup = _cube_level0(seamless, background[1] if bg_cube else 4)
@@ -163,13 +163,13 @@ def _radiance_func(materials: tuple, background: tuple, seamless: bool):
     @wp.func
     def radiance(
         cam: TruthCamera, kinds: wp.array(dtype=wp.int32), params: wp.array2d(dtype=F),
-        prim_material: wp.array(dtype=wp.int32), n_prims: int,
+        prim_material: wp.array(dtype=wp.int32), n_prims: int, mesh: wp.uint64,
         tex: wp.array(dtype=vec4), tex_levels: wp.array(dtype=wp.vec3i), env: wp.array(dtype=vec4),
         env_levels: wp.array(dtype=wp.vec3i), irr: wp.array(dtype=vec4), irr_levels: wp.array(dtype=wp.vec3i),
         borders: wp.array(dtype=vec4), scales: wp.array(dtype=vec3), bg_scale: vec3, px: F, py: F,
     ) -> vec3:
         dv = wp.normalize(sf.ray_dir(cam.forward, cam.rs, cam.ds, cam.half_w, cam.half_h, px, py))
-        prim, t = sf.closest_hit(kinds, params, n_prims, cam.eye, dv)
+        prim, t = sf.closest_hit(kinds, params, n_prims, mesh, cam.eye, dv)
         if prim < 0:
             if wp.static(bg_cube):
                 return wp.cw_mul(bg_lookup(env, env_levels, dv), bg_scale)
@@ -213,7 +213,7 @@ def gaussian_weight(u: F, v: F) -> F:
 
 
 @functools.cache
-def truth_box_kernel(materials: tuple, background: tuple, seamless: bool) -> Any:
+def truth_box_kernel(materials: tuple, background: tuple, seamless: bool, triangles: bool = False) -> Any:
     """The sampling kernel for one scene shape (cached, one module each): box truth and Gaussian partial sums.
 
     Args:
@@ -224,9 +224,12 @@ def truth_box_kernel(materials: tuple, background: tuple, seamless: bool) -> Any
         background: ``("cube", channels)`` (the environment along the ray, scaled by ``bg_scale``) or
             ``("constant",)`` (``bg_scale`` is the colour).
         seamless: seamless cube-map filtering.
+        triangles: the scene has mesh triangles (``scene_funcs``): rows ``n_prims..`` of ``params``
+            and the ``wp.Mesh`` ``mesh``; the same estimator samples them.
 
-    Kernel arguments: ``cam`` (TruthCamera), ``kinds``, ``params``, ``prim_material``, ``n_prims``
-    (the ray caster's primitive arrays, float64), ``tex``/``tex_levels`` (every textured material's
+    Kernel arguments: ``cam`` (TruthCamera), ``kinds``, ``params``, ``prim_material``, ``n_prims``,
+    ``mesh`` (the ray caster's primitive arrays, float64, and the triangles' BVH), ``tex``/``tex_levels``
+    (every textured material's
     level 0, tiled, one level-table row per material), ``env``/``env_levels`` and ``irr``/``irr_levels``
     (level 0 of the environment and irradiance cube maps, 6 rows each), ``borders``, ``scales``,
     ``bg_scale``; ``pixels`` (padded-image pixel indices, in the order threads take them), ``vw`` (the
@@ -238,12 +241,12 @@ def truth_box_kernel(materials: tuple, background: tuple, seamless: bool) -> Any
     ``g_w``, ``g_wc`` (sum w c, clamped), ``g_a2``, ``g_ab``, ``g_b2`` (the paired variance terms); and
     the tile's start index.
     """
-    radiance = _radiance_func(materials, background, seamless)
+    radiance = _radiance_func(materials, background, seamless, triangles)
 
     @wp.kernel(enable_backward=False, module="unique")
     def truth_box(
         cam: TruthCamera, kinds: wp.array(dtype=wp.int32), params: wp.array2d(dtype=F),
-        prim_material: wp.array(dtype=wp.int32), n_prims: int,
+        prim_material: wp.array(dtype=wp.int32), n_prims: int, mesh: wp.uint64,
         tex: wp.array(dtype=vec4), tex_levels: wp.array(dtype=wp.vec3i), env: wp.array(dtype=vec4),
         env_levels: wp.array(dtype=wp.vec3i), irr: wp.array(dtype=vec4), irr_levels: wp.array(dtype=wp.vec3i),
         borders: wp.array(dtype=vec4), scales: wp.array(dtype=vec3), bg_scale: vec3,
@@ -282,9 +285,9 @@ def truth_box_kernel(materials: tuple, background: tuple, seamless: bool) -> Any
                     ya = (F(j) + F(wp.randf(state))) * step
                     xb = (F(2 * kx + 1) + F(wp.randf(state))) * step
                     yb = (F(j) + F(wp.randf(state))) * step
-                    fa = radiance(cam, kinds, params, prim_material, n_prims, tex, tex_levels, env, env_levels,
+                    fa = radiance(cam, kinds, params, prim_material, n_prims, mesh, tex, tex_levels, env, env_levels,
                                   irr, irr_levels, borders, scales, bg_scale, x0 + xa, y0 + ya)  # fmt: skip
-                    fb = radiance(cam, kinds, params, prim_material, n_prims, tex, tex_levels, env, env_levels,
+                    fb = radiance(cam, kinds, params, prim_material, n_prims, mesh, tex, tex_levels, env, env_levels,
                                   irr, irr_levels, borders, scales, bg_scale, x0 + xb, y0 + yb)  # fmt: skip
                     ca = clamp01(fa)
                     cb = clamp01(fb)

@@ -23,6 +23,7 @@ import numpy as np
 from sampling import Texture
 from sampling._files import atomic_write
 from sampling.reference import Reference
+from sampling.scene.mesh import TriangleMesh
 
 CACHE_FORMAT = 1
 # Modules whose code decides the truth's value: a change to any of them changes the key.
@@ -70,6 +71,8 @@ def _describe(value: Any) -> Any:
     """A JSON-able description of a scene part: textures by content, enums by name, floats exact (repr)."""
     if isinstance(value, Texture):
         return {"texture": _digest(value.data)}
+    if isinstance(value, TriangleMesh):  # its digest covers the triangles, uvs, normals and materials
+        return {"mesh": value.digest}
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         out = {"type": type(value).__name__}
         out.update({f.name: _describe(getattr(value, f.name)) for f in dataclasses.fields(value)})

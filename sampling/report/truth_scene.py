@@ -13,7 +13,6 @@ import numpy as np
 
 from sampling._buffers import to_warp
 from sampling.kernels import truth as truth_kernels
-from sampling.kernels.surfaces import PARAM_WIDTH
 from sampling.mipmap import pack_rgba
 
 
@@ -25,6 +24,7 @@ class FusedInputs:
     inputs: list
     materials: tuple
     background: tuple
+    mesh: Any = None
 
 
 def fused_inputs(base, device) -> FusedInputs | None:
@@ -38,11 +38,11 @@ def fused_inputs(base, device) -> FusedInputs | None:
         Mirror,
         Textured,
     )
-    from sampling.scene.primitives import pack_primitives
+    from sampling.scene.mesh import pack_geometry
     from sampling.scene.shaders import BACKGROUND_SHADERS, BUILTIN_SHADERS, MATERIAL_SHADERS
 
     scene = base.scene
-    used = {p.material for p in scene.primitives}
+    used = {p.material for p in scene.primitives} | {n for m in scene.meshes for n in m.materials}
     # The kernel reproduces texsim's own shaders; a scene with another registered shader (a custom
     # material) is integrated through the renderer instead.
     if not all(MATERIAL_SHADERS.get(scene.materials[m].kind) in BUILTIN_SHADERS for m in used):
@@ -120,19 +120,14 @@ def fused_inputs(base, device) -> FusedInputs | None:
     camera.half_h = height / 2.0
     camera.width = int(width)
 
-    kinds, params = pack_primitives(list(scene.primitives))
-    index = {name: k for k, name in enumerate(scene.material_names)}
-    prim_material = np.array([index[p.material] for p in scene.primitives], np.int32)
-    n_prims = len(scene.primitives)
-    if n_prims == 0:  # pad: Warp arrays can't be empty; n_prims = 0 means they are never read
-        kinds, params, prim_material = np.zeros(1, np.int32), np.zeros((1, PARAM_WIDTH)), np.zeros(1, np.int32)
+    geo = pack_geometry(scene, dev)
     tex = np.concatenate(tex_parts) if tex_parts else np.zeros((1, 4))
     inputs = [
         camera,
-        to_warp(kinds.astype(np.int32), wp.int32, dev),
-        to_warp(np.ascontiguousarray(params, np.float64), wp.float64, dev),
-        to_warp(prim_material, wp.int32, dev),
-        n_prims,
+        to_warp(geo.kinds, wp.int32, dev),
+        to_warp(np.ascontiguousarray(geo.params, np.float64), wp.float64, dev),
+        to_warp(geo.prim_material, wp.int32, dev),
+        geo.n_prims, wp.uint64(geo.mesh_id),
         to_warp(np.ascontiguousarray(tex, np.float64), wp.vec4d, dev),
         to_warp(np.asarray(tex_rows, np.int32).reshape(-1, 3), wp.vec3i, dev),
         env_storage.texels if env_storage is not None else dummy_texels,
@@ -143,5 +138,6 @@ def fused_inputs(base, device) -> FusedInputs | None:
         to_warp(np.asarray(scales, np.float64).reshape(-1, 3), wp.vec3d, dev),
         wp.vec3d(*bg_scale),
     ]
-    kernel = truth_kernels.truth_box_kernel(tuple(specs), background, bool(seamless))
-    return FusedInputs(kernel, inputs, tuple(specs), background)
+    kernel = truth_kernels.truth_box_kernel(tuple(specs), background, bool(seamless), geo.triangles)
+    # the BVH must outlive the launch: FusedInputs holds it
+    return FusedInputs(kernel, inputs, tuple(specs), background, geo.mesh)

@@ -14,6 +14,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from sampling import _memory
 from sampling.environment.hdr_files import EXR_SUFFIXES, HDR_SUFFIXES, read_hdr
 from sampling.procedural import PROCEDURALS, procedural
@@ -27,12 +29,15 @@ from sampling.scene.materials import (
     Mirror,
     Textured,
 )
+from sampling.scene.mesh import TriangleMesh
 from sampling.scene.primitives import PRIMITIVE_TYPES, UVMapping
 from sampling.scene.scene import Scene
 from sampling.texture import Texture
 
-EMBEDDED_SCENES = ("plane", "spheres", "default")
-"""Scenes shipped with texsim (package data ``sampling/scene/data/NAME.json``)."""
+EMBEDDED_SCENES = ("plane", "spheres", "default", "mesh")
+"""Scenes shipped with texsim (package data ``sampling/scene/data/NAME.json``, ``mesh.gltf``)."""
+MESH_SUFFIXES = (".gltf", ".glb", ".obj")
+"""Mesh files ``load_scene`` reads as whole scenes (and JSON/TOML scenes place through ``meshes``)."""
 
 
 class SceneError(ValueError):
@@ -44,7 +49,8 @@ class SceneError(ValueError):
         super().__init__(f"{where}: {message}" if where else message)
 
 
-_TOP_KEYS = {"name", "camera", "textures", "materials", "primitives", "environment", "background"}
+_TOP_KEYS = {"name", "camera", "textures", "materials", "primitives", "environment", "background", "meshes"}
+_MESH_KEYS = {"file", "translation", "rotation", "scale", "material"}
 # A constructor message "field: what" (see sampling.scene._checks) names a sub-key.
 _FIELD_PREFIX = re.compile(r"^([A-Za-z_][\w\[\]]*): (.*)$", re.DOTALL)
 _MATERIAL_KEYS = {"textured": {"texture", "sampler"}, "mirror": {"tint"}, "diffuse": {"albedo"}}
@@ -131,6 +137,9 @@ def load_scene(source: str | Path | Mapping[str, Any], *, base_dir: str | Path |
     if isinstance(source, Mapping):
         return _parse(source, _Context("<scene>", Path(base_dir or ".")), default_name="scene")
     text_source = str(source)
+    if text_source == "mesh":
+        path = Path(str(resources.files("sampling.scene").joinpath("data", "mesh.gltf")))
+        return _mesh_scene(path, _Context("mesh", path.parent), default_name="mesh")
     if text_source in EMBEDDED_SCENES:
         text = resources.files("sampling.scene").joinpath("data", f"{text_source}.json").read_text()
         data = _decode(text, ".json", text_source)
@@ -139,6 +148,8 @@ def load_scene(source: str | Path | Mapping[str, Any], *, base_dir: str | Path |
     if not path.is_file():
         hint = f" (embedded scenes: {', '.join(EMBEDDED_SCENES)})" if path.suffix == "" else ""
         raise SceneError(f"scene file not found{hint}", file=str(path))
+    if path.suffix.lower() in MESH_SUFFIXES:
+        return _mesh_scene(path, _Context(str(path), Path(base_dir) if base_dir else path.parent), path.stem)
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
@@ -169,7 +180,9 @@ def _decode(text: str, suffix: str, file: str) -> Any:
 
 
 def _parse(data: Any, ctx: _Context, default_name: str) -> Scene:
-    top = ctx.table("", data, _TOP_KEYS, required={"camera", "primitives", "materials"})
+    required = {"camera", "primitives", "materials"} - ({"primitives"} if isinstance(data, Mapping) and "meshes" in
+                                                        data else set())  # fmt: skip
+    top = ctx.table("", data, _TOP_KEYS, required=required)
     camera_fields = ctx.table("camera", top["camera"], _CAMERA_KEYS, _CAMERA_REQUIRED)
     for name in ("position", "look_at", "up"):
         if name in camera_fields:
@@ -184,7 +197,8 @@ def _parse(data: Any, ctx: _Context, default_name: str) -> Scene:
     materials = {}
     for name, spec in materials_spec.items():
         materials[name] = _material(ctx, f"materials.{name}", spec, textures_spec, textures)
-    prims_spec = top["primitives"]
+    meshes, caveats = _placed_meshes(ctx, top.get("meshes", []), materials)
+    prims_spec = top.get("primitives", [])
     if not isinstance(prims_spec, list):
         raise ctx.error("primitives", f"expected a list, got {type(prims_spec).__name__}")
     primitives = [_primitive(ctx, f"primitives[{k}]", spec, materials) for k, spec in enumerate(prims_spec)]
@@ -212,7 +226,88 @@ def _parse(data: Any, ctx: _Context, default_name: str) -> Scene:
         environment=environment,
         background=background,
         name=name,
+        meshes=meshes,
+        caveats=caveats,
     )
+
+
+def _read_mesh_file(ctx: _Context, key: str, path: Path, allowed_dir: Path | None = None) -> dict[str, Any]:
+    """A mesh file's scene parts (``sampling.scene.gltf`` / ``obj``), its errors as SceneErrors naming the field."""
+    from sampling.scene.gltf import GltfError, load_gltf
+    from sampling.scene.obj import load_obj
+
+    file = str(path)
+    try:
+        if path.suffix.lower() == ".obj":
+            return load_obj(path)
+        return load_gltf(path, allowed_dir=allowed_dir)
+    except GltfError as exc:
+        raise SceneError(str(exc), key=exc.key, file=file) from None
+    except (OSError, ValueError) as exc:
+        raise SceneError(str(exc), key=key, file=file) from None
+
+
+def _mesh_scene(path: Path, ctx: _Context, default_name: str) -> Scene:
+    """A whole scene from a glTF/GLB/OBJ file: its meshes, materials and first camera (or auto-framing)."""
+    from sampling.scene.gltf import auto_camera
+
+    parts = _read_mesh_file(ctx, "", path, ctx.base_dir)
+    camera = Camera(**parts["camera"]) if parts.get("camera") else auto_camera(parts["meshes"])
+    return ctx.build("", Scene, camera=camera, primitives=(), materials=parts["materials"], meshes=parts["meshes"],
+                     name=default_name, caveats=parts.get("caveats", ()))  # fmt: skip
+
+
+def _placed_meshes(ctx: _Context, spec: Any, materials: dict) -> tuple[tuple, tuple]:
+    """The ``meshes`` list of a JSON/TOML scene: files placed by translation/rotation (quaternion x, y, z, w)/scale.
+
+    ``material`` names a scene material that replaces every material of the file. The file's own
+    materials join the scene's as ``<file stem>/<name>``.
+    """
+    import dataclasses as dc
+
+    from sampling.scene.gltf import local_matrix
+
+    if not isinstance(spec, list):
+        raise ctx.error("meshes", f"expected a list, got {type(spec).__name__}")
+    meshes, caveats = [], []
+    for k, item in enumerate(spec):
+        key = f"meshes[{k}]"
+        fields = ctx.table(key, item, _MESH_KEYS, {"file"})
+        if not isinstance(fields["file"], str):
+            raise ctx.error(f"{key}.file", "expected a path string")
+        for name in ("translation", "rotation", "scale"):
+            if name in fields:
+                _bounded(ctx, f"{key}.{name}", fields[name])
+        path = (ctx.base_dir / fields["file"]).resolve()
+        if not path.is_file():
+            raise ctx.error(f"{key}.file", f"mesh file not found: {path}")
+        parts = _read_mesh_file(ctx, f"{key}.file", path)
+        node = dc.make_dataclass("Node", [("matrix", Any, None), ("translation", Any, None), ("rotation", Any, None),
+                                          ("scale", Any, None)])  # fmt: skip
+        from sampling.scene.gltf import GltfError
+
+        try:
+            m = local_matrix(node(None, fields.get("translation"), fields.get("rotation"), fields.get("scale")), key)
+        except GltfError as exc:
+            raise ctx.error(exc.key, str(exc)) from None
+        override = fields.get("material")
+        if override is not None and (not isinstance(override, str) or override not in materials):
+            raise ctx.error(f"{key}.material", f"unknown material {override!r}; defined: {sorted(materials)}")
+        for mesh in parts["meshes"]:
+            names = mesh.materials
+            if override is not None:
+                names = (override,) * len(names)
+            else:
+                names = tuple(f"{path.stem}/{n}" for n in names)
+                for n, own in zip(names, mesh.materials, strict=True):
+                    materials[n] = parts["materials"][own]
+            normals = None if mesh.normals is None else mesh.normals @ np.linalg.inv(m[:3, :3])
+            if normals is not None:
+                normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-300)
+            meshes.append(TriangleMesh(mesh.positions @ m[:3, :3].T + m[:3, 3], mesh.triangles, mesh.uv, normals,
+                                       mesh.face_material, names, source=mesh.source))  # fmt: skip
+        caveats.extend(parts.get("caveats", ()))
+    return tuple(meshes), tuple(caveats)
 
 
 def _material(ctx: _Context, key: str, spec: Any, textures_spec: Mapping, textures: dict) -> Any:

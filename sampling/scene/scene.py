@@ -21,6 +21,11 @@ class Scene:
         environment: what mirrors reflect and diffuse surfaces are lit by (None: no environment).
         background: what pixels that hit nothing show.
         name: a label for reports (the embedded scene's name or the file's stem).
+        meshes: triangle meshes (``sampling.scene.mesh.TriangleMesh``); in the render buffers a
+            triangle's ``prim_id`` is ``len(primitives)`` plus its index among all the meshes'
+            triangles, in order.
+        caveats: what the scene's files hold that texsim does not model (e.g. a glTF material's
+            normal map), one line each, for the report.
     """
 
     camera: Camera
@@ -29,14 +34,27 @@ class Scene:
     environment: Environment | None = None
     background: Background = field(default_factory=ColorBackground)
     name: str = "scene"
+    meshes: tuple = ()
+    caveats: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "primitives", tuple(self.primitives))
+        object.__setattr__(self, "meshes", tuple(self.meshes))
+        object.__setattr__(self, "caveats", tuple(self.caveats))
         for k, prim in enumerate(self.primitives):
             if prim.material not in self.materials:
                 raise ValueError(
                     f"primitives[{k}].material: unknown material {prim.material!r}; defined: {sorted(self.materials)}"
                 )
+        for k, mesh in enumerate(self.meshes):
+            for name in mesh.materials:
+                if name not in self.materials:
+                    raise ValueError(f"meshes[{k}]: unknown material {name!r}; defined: {sorted(self.materials)}")
+
+    @property
+    def n_triangles(self) -> int:
+        """Triangles in all the scene's meshes."""
+        return sum(m.n_triangles for m in self.meshes)
         if isinstance(self.background, EnvironmentBackground) and self.environment is None:
             raise ValueError("background.kind: 'environment' needs an 'environment' section")
 

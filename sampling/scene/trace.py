@@ -13,7 +13,7 @@ from sampling._validate import coordinate_array
 from sampling._warp import init_warp
 from sampling.kernels import raycast
 from sampling.kernels.types import Precision
-from sampling.scene.primitives import pack_primitives
+from sampling.scene.mesh import pack_geometry
 from sampling.scene.scene import Scene
 
 
@@ -26,7 +26,8 @@ class RayBuffers:
     ``direction`` and its derivatives are set (environment lookups use them).
 
     Attributes:
-        prim_id: index into ``scene.primitives`` (int32).
+        prim_id: index into ``scene.primitives``, or ``len(scene.primitives)`` plus the index of a mesh
+            triangle among all of ``scene.meshes``' triangles (int32).
         material_id: index into ``scene.material_names`` (int32).
         t: distance along the unit ray to the hit.
         position: hit point P (world).
@@ -122,16 +123,11 @@ def _trace(
     n = int(np.prod(shape))
     rs, ds = cam.pixel_steps()
     _, _, forward = cam.basis()
-    kinds, params = pack_primitives(list(scene.primitives))
-    material_index = {name: k for k, name in enumerate(scene.materials)}
-    prim_material = np.array([material_index[p.material] for p in scene.primitives], dtype=np.int32)
-    n_prims = len(scene.primitives)
-    if n_prims == 0:  # Warp arrays can't be empty and still be indexed safely: pad, never read.
-        kinds, params, prim_material = np.zeros(1, np.int32), np.zeros((1, raycast.PARAM_WIDTH)), np.zeros(1, np.int32)
+    geo = pack_geometry(scene, device)
     vec2 = wp.types.vector(2, scalar)
     pts = np.zeros((1, 2), dtype) if points is None else np.ascontiguousarray(points.reshape(-1, 2), dtype=dtype)
 
-    kernel = raycast.raycast_kernel(derivatives, precision)
+    kernel = raycast.raycast_kernel(derivatives, precision, geo.triangles)
     vec3 = wp.types.vector(3, scalar)
     host: dict[str, np.ndarray] = {}
     outputs = []
@@ -145,10 +141,10 @@ def _trace(
     inputs = [
         vec3(*cam.position), vec3(*forward), vec3(*rs), vec3(*ds),
         scalar(width / 2.0), scalar(height / 2.0), width, n,
-        to_warp(kinds, wp.int32, device),
-        to_warp(np.ascontiguousarray(params, dtype=dtype), scalar, device),
-        to_warp(prim_material, wp.int32, device),
-        n_prims,
+        to_warp(geo.kinds, wp.int32, device),
+        to_warp(np.ascontiguousarray(geo.params, dtype=dtype), scalar, device),
+        to_warp(geo.prim_material, wp.int32, device),
+        geo.n_prims, wp.uint64(geo.mesh_id),
         to_warp(pts, vec2, device), int(points is not None),
         *outputs,
     ]  # fmt: skip
