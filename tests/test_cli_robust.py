@@ -329,3 +329,25 @@ def test_memory_sizes_of_any_magnitude_are_written_out():
 
     assert _memory.size_text(1536 * 1024**3) == "1.5 TiB"
     assert _memory.size_text(10**400) == "more than 1e15 PiB"  # integer sizes beyond any float
+
+
+GLTF = json.loads(resources.files("sampling.scene").joinpath("data", "mesh.gltf").read_text())
+
+
+@settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(where=st.sampled_from([p for p in _leaves(GLTF) if p]), value=HOSTILE)
+def test_any_hostile_value_anywhere_in_a_gltf_is_rendered_or_one_line(tmp_path, capsys, where, value):
+    data = copy.deepcopy(GLTF)
+    node = data
+    for k in where[:-1]:
+        node = node[k]
+    node[where[-1]] = value
+    scene = _scene_file(tmp_path, json.dumps(data), "m.gltf")
+    out = tmp_path / "x.png"
+    code = cli.main(["render", "--scene", scene, "--size", "8x6", "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    if code == 0:
+        out.unlink()
+    else:
+        assert code == 2 and len(err) == 1 and err[0].startswith("texsim: error: --scene: "), (where, value, err)
+        assert not out.exists()

@@ -174,7 +174,7 @@ def prepare(args: argparse.Namespace):
     extra_sources = len({c.derivatives for c in configs} - {"exact"})
     try:
         _memory.check(f"compare --size {size[0]}x{size[1]} with {len(configs)} filters",
-                      _memory.compare_bytes(*size, len(configs) + 2 * extra_sources))  # fmt: skip
+                      _memory.compare_bytes(*size, len(configs) + 2 * extra_sources) + scene.mesh_bytes())  # fmt: skip
     except MemoryError as exc:
         raise UsageError(str(exc)) from None
     return scene.with_resolution(*size), configs

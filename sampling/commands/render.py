@@ -120,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--scene: {exc}") from None
     w, h = size or scene.camera.resolution
     try:  # the scene's textures are built by now; the render's buffers are not
-        _memory.check(f"render --size {w}x{h}", _memory.render_bytes(w, h))
+        _memory.check(f"render --size {w}x{h}", _memory.render_bytes(w, h) + scene.mesh_bytes())
     except MemoryError as exc:
         raise UsageError(str(exc)) from None
     with collect_warnings(print_warning):

@@ -226,6 +226,8 @@ def _run(
     from sampling.scene.render import resolve_scene
 
     scene = resolve_scene(scene_ref)
+    for caveat in scene.caveats:  # what the scene's files hold that texsim does not model: the report's caveats
+        warnings.warn(caveat, UserWarning, stacklevel=2)
     if size is not None:
         scene = scene.with_resolution(*size)
     pixels = scene.camera.resolution[0] * scene.camera.resolution[1]

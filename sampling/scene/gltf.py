@@ -66,8 +66,11 @@ def load_gltf(path: Path, *, allowed_dir: Path | None = None) -> dict[str, Any]:
     except Exception as exc:  # pygltflib raises what its JSON and dataclass decoders raise
         first = str(exc).splitlines()[0] if str(exc) else repr(exc)
         raise GltfError("", f"not a readable glTF 2.0 file: {first}") from None
-    reader = _Reader(gltf, path, allowed_dir or path.parent)
-    return reader.scene_parts()
+    try:
+        return _Reader(gltf, path, allowed_dir or path.parent).scene_parts()
+    except (TypeError, AttributeError, KeyError, IndexError, OverflowError) as exc:
+        # a value of the wrong JSON type where the checks above expect a number, list or object
+        raise GltfError("", f"malformed glTF structure ({type(exc).__name__}: {exc})") from None
 
 
 class _Reader:

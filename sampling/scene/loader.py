@@ -252,7 +252,10 @@ def _mesh_scene(path: Path, ctx: _Context, default_name: str) -> Scene:
     from sampling.scene.gltf import auto_camera
 
     parts = _read_mesh_file(ctx, "", path, ctx.base_dir)
-    camera = Camera(**parts["camera"]) if parts.get("camera") else auto_camera(parts["meshes"])
+    if parts.get("camera"):
+        camera = ctx.build("cameras[0]", Camera, **parts["camera"])
+    else:
+        camera = ctx.build("", auto_camera, meshes=parts["meshes"])
     return ctx.build("", Scene, camera=camera, primitives=(), materials=parts["materials"], meshes=parts["meshes"],
                      name=default_name, caveats=parts.get("caveats", ()))  # fmt: skip
 

@@ -55,6 +55,12 @@ class Scene:
     def n_triangles(self) -> int:
         """Triangles in all the scene's meshes."""
         return sum(m.n_triangles for m in self.meshes)
+
+    def mesh_bytes(self) -> int:
+        """The up-front memory estimate of the meshes in a render (kernel rows, BVH; 0 without meshes)."""
+        from sampling.scene.mesh import mesh_bytes
+
+        return sum(mesh_bytes(m.n_triangles, len(m.positions)) for m in self.meshes)
         if isinstance(self.background, EnvironmentBackground) and self.environment is None:
             raise ValueError("background.kind: 'environment' needs an 'environment' section")
 
