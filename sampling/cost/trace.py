@@ -29,8 +29,8 @@ class TexelTrace:
             any texel format, which a cache model prices at this size; their signed weights give
             the lookup as Σ weight · entry and do not sum to 1 (kernels/trace_sat.py).
         grid_shape: the shape of the sample grid the lookup was given (its coordinates' shape without
-            the last axis; ``(H, W)`` for an image), or None where unknown; ``simulate_cache`` checks
-            its ``image_shape`` against it.
+            the last axis; ``(H, W)`` for an image), or None where unknown (also where it does not
+            hold ``num_samples``); ``simulate_cache`` checks its ``image_shape`` against it.
     """
 
     sample: np.ndarray
@@ -69,9 +69,8 @@ class TexelTrace:
         object.__setattr__(self, "level_sizes", sizes)
         if self.grid_shape is not None:
             grid = tuple(_validate.positive_int(n, "grid_shape") for n in self.grid_shape)
-            if int(np.prod(grid, dtype=np.int64)) != self.num_samples:
-                raise ValueError(f"grid_shape: {grid} does not hold the trace's {self.num_samples} samples")
-            object.__setattr__(self, "grid_shape", grid)
+            # A trace rebuilt with other samples (dataclasses.replace) no longer has the grid it came from.
+            object.__setattr__(self, "grid_shape", grid if int(np.prod(grid)) == self.num_samples else None)
         if rows == 0:
             return
         # Comparisons of neighbours and 1-D int32 gathers: a trace has millions of rows.
