@@ -110,7 +110,8 @@ def test_cube_lookups_add_to_the_frame(mirror_batches):
     assert together.misses == merged.misses and together.accesses == sum(t.rows for t in traces)
     fields = dict(zip(TRAFFIC_FIELDS, (cost.stats.bytes_per_pixel, cost.stats.hit_rate,
                                        cost.stats.unique_texels_per_pixel), strict=True))  # fmt: skip
-    assert frame_traffic(mirror_batches, TRILINEAR, (24, 32), model) == {
+    out = frame_traffic(mirror_batches, TRILINEAR, (24, 32), model)
+    assert {k: v for k, v in out.items() if not k.startswith(("resident", "full_chain"))} == {
         **fields, "traffic_untraced": [], "traffic_partial": False}
 
 
@@ -135,9 +136,9 @@ def test_untraced_cube_lookups_make_the_traffic_partial(mirror_batches, monkeypa
     assert all(out[k] is None for k in TRAFFIC_FIELDS)
     rest = [b for b in mirror_batches if b.name in ("floor", "clay")]
     st = frame_cost(rest, overrides, (24, 32), model)
-    assert out["traffic_traced"] == {"dram_bytes_per_pixel": st.bytes_per_pixel, "cache_hit_rate": st.hit_rate,
-                                     "unique_texels_per_pixel": st.unique_texels_per_pixel,
-                                     "batches": ["floor", "clay"]}  # fmt: skip
+    traced = {k: v for k, v in out["traffic_traced"].items() if not k.startswith(("resident", "full_chain"))}
+    assert traced == {"dram_bytes_per_pixel": st.bytes_per_pixel, "cache_hit_rate": st.hit_rate,
+                      "unique_texels_per_pixel": st.unique_texels_per_pixel, "batches": ["floor", "clay"]}  # fmt: skip
     with pytest.raises(NotImplementedError, match="chrome"):
         frame_cost(mirror_batches, overrides, (24, 32), model)
 

@@ -21,6 +21,7 @@ from sampling.cost.model import priced_model
 from sampling.cost.texel_trace import SAT_ENTRY_BYTES
 from sampling.environment.lighting import IRRADIANCE_SAMPLER
 from sampling.report.replay import LookupBatch
+from sampling.report.residency import frame_residency
 from sampling.scene.environment_shading import cube_sampler, lighting_for
 
 # The model texsim compare reports under: Hakura & Gupta's 32 KB 2-way cache of 128-byte lines over
@@ -213,6 +214,8 @@ def frame_traffic(batches: list[LookupBatch], overrides: dict, image_shape: tupl
                   model: CacheModel = DEFAULT_MODEL, seamless: bool = True) -> dict:  # fmt: skip
     """The results.json cost fields of one configuration.
 
+    ``resident_mb`` and ``resident_share`` are the traced lookups' 64 KB tiles against the full
+    chains (:func:`~sampling.report.residency.frame_residency`).
     ``dram_bytes_per_pixel``, ``cache_hit_rate`` and ``unique_texels_per_pixel`` are the whole
     frame's, or None where any batch's lookups have no texel trace, so that no plot or table shows
     an undercount. ``traffic_untraced`` lists those batches, ``traffic_partial`` is true where some
@@ -231,4 +234,8 @@ def frame_traffic(batches: list[LookupBatch], overrides: dict, image_shape: tupl
     out["traffic_partial"] = bool(cost.untraced and cost.traced)
     if out["traffic_partial"]:
         out["traffic_traced"] = {**figures, "batches": list(cost.traced)}
+    tiles = frame_residency(traces, model.texel_format)  # the same traces' tiles (docs/residency.md)
+    out.update(tiles if not cost.untraced else dict.fromkeys(tiles))
+    if out["traffic_partial"]:
+        out["traffic_traced"].update(tiles)
     return out

@@ -174,6 +174,8 @@ COLUMNS = [
     ("probes_per_pixel", "probes/px", lambda v: f"{v:.3g}"),
     ("dram_bytes_per_pixel", "DRAM B/px", lambda v: f"{v:.3g}"),
     ("cache_hit_rate", "cache hits", lambda v: f"{v:.1%}"),
+    ("resident_mb", "resident MB", lambda v: f"{v:.3g}"),
+    ("resident_share", "of full chain", lambda v: f"{v:.1%}"),
     ("rmse", "RMSE (box truth)", lambda v: f"{v:.4g}"),
     ("rmse_gaussian", "RMSE (Gaussian truth)", lambda v: f"{v:.4g}"),
     ("psnr", "PSNR (dB)", lambda v: f"{v:.3g}"),

@@ -106,73 +106,104 @@ def render(texture: Texture, sampler: Sampler, uv: np.ndarray, duv_dx: np.ndarra
     """
     if not isinstance(residency, Budget):
         raise ValueError(f"residency: expected a sampling.residency.Budget, got {type(residency).__name__}")
-    if not isinstance(sampler, Sampler):
-        raise TypeError(f"sampler: expected sampling.Sampler, got {type(sampler).__name__}")
-    if sampler.min_filter == Filter.SAT or sampler.stochastic is not None:
-        raise ValueError("sampler: a SAT lookup reads its table and a stochastic one draws per call; "
-                         "neither has one mip chain to clamp per sample")  # fmt: skip
-    if not isinstance(texture, Texture):
-        raise TypeError(f"texture: expected a 2D sampling.Texture, got {type(texture).__name__}")
-    sizes, _, fmt = texture_chain(texture)
-    check_fits(residency, ChainLayout.of(sizes, 1, fmt))
-    uv = np.asarray(uv)
-    shape = uv.shape[:-1]
-    if truth is not None:
-        truth = np.asarray(truth)
-        if truth.shape[:-1] != shape or truth.ndim != uv.ndim:
-            raise ValueError(f"truth: expected shape {shape} + (channels,), got {truth.shape}")
-    flat = [None if a is None else np.asarray(a).reshape(-1, 2) for a in (uv, duv_dx, duv_dy)]
-    flat_lod = lod if lod is None or np.isscalar(lod) else np.asarray(lod).reshape(-1)
+    _check_truth(truth, np.shape(uv)[:-1])
+    frame = BudgetFrame(texture, sampler, uv, duv_dx, duv_dy, lod=lod, device=device, check=residency)
+    return frame.render(residency, truth)
 
-    def lookup(s: Sampler, idx: np.ndarray, trace: bool):
-        args = (texture, s, flat[0][idx], _subset(flat[1], idx), _subset(flat[2], idx))
-        lod_i = flat_lod if flat_lod is None or np.isscalar(flat_lod) else flat_lod[idx]
+
+def _check_truth(truth: np.ndarray | None, shape: tuple[int, ...]) -> np.ndarray | None:
+    if truth is None:
+        return None
+    truth = np.asarray(truth)
+    if truth.shape[:-1] != tuple(shape) or truth.ndim != len(shape) + 1:
+        raise ValueError(f"truth: expected shape {tuple(shape)} + (channels,), got {truth.shape}")
+    return truth
+
+
+class BudgetFrame:
+    """One 2D lookup prepared for rendering under many budgets: its unconstrained colours, trace and demand.
+
+    Arguments as :func:`render` (``check``: a budget to check against the packed tail before any lookup).
+    """
+
+    def __init__(self, texture: Texture, sampler: Sampler, uv: np.ndarray, duv_dx: np.ndarray | None = None,
+                 duv_dy: np.ndarray | None = None, *, lod: float | np.ndarray | None = None,
+                 device: str | None = "cpu", check: Budget | None = None):  # fmt: skip
+        if not isinstance(sampler, Sampler):
+            raise TypeError(f"sampler: expected sampling.Sampler, got {type(sampler).__name__}")
+        if sampler.min_filter == Filter.SAT or sampler.stochastic is not None:
+            raise ValueError("sampler: a SAT lookup reads its table and a stochastic one draws per call; "
+                             "neither has one mip chain to clamp per sample")  # fmt: skip
+        if not isinstance(texture, Texture):
+            raise TypeError(f"texture: expected a 2D sampling.Texture, got {type(texture).__name__}")
+        sizes, _, fmt = texture_chain(texture)
+        if check is not None:
+            check_fits(check, ChainLayout.of(sizes, 1, fmt))
+        self.texture, self.sampler, self.device = texture, sampler, device
+        uv = np.asarray(uv)
+        self.shape = uv.shape[:-1]
+        self.flat = [None if a is None else np.asarray(a).reshape(-1, 2) for a in (uv, duv_dx, duv_dy)]
+        self.lod = lod if lod is None or np.isscalar(lod) else np.asarray(lod).reshape(-1)
+        every = np.arange(self.flat[0].shape[0])
+        self.unconstrained = self.lookup(sampler, every, False)
+        self.trace = self.lookup(sampler, every, True)
+        self.layout = trace_layout(self.trace, texture)
+        self.keys = touched_keys(self.trace, self.layout, zero_weight=True)
+        self.demand = demand(self.layout, self.keys, self.trace.weight[_read_mask(self.trace)])
+
+    @property
+    def demand_bytes(self) -> int:
+        """Bytes of the demanded tiles: the budget at which the ``"demand"`` policy clamps nothing."""
+        return TileSet(keys_to_tiles(self.layout, np.flatnonzero(self.demand > 0)), self.layout).resident_bytes
+
+    def lookup(self, s: Sampler, idx: np.ndarray, trace: bool):
+        """``sample()`` (or with ``trace`` its texel trace) of the samples ``idx`` under ``s``."""
+        flat, lod = self.flat, self.lod
+        args = (self.texture, s, flat[0][idx], _subset(flat[1], idx), _subset(flat[2], idx))
+        lod_i = lod if lod is None or np.isscalar(lod) else lod[idx]
         if trace:
-            return texel_trace(*args, lod=lod_i, device=device)
-        return np.asarray(sample(*args, lod=lod_i, device=device))
+            return texel_trace(*args, lod=lod_i, device=self.device)
+        return np.asarray(sample(*args, lod=lod_i, device=self.device))
 
-    every = np.arange(flat[0].shape[0])
-    unconstrained = lookup(sampler, every, False)
-    trace0 = lookup(sampler, every, True)
-    layout = trace_layout(trace0, texture)
-    keys0 = touched_keys(trace0, layout, zero_weight=True)
-    tile_demand = demand(layout, keys0, trace0.weight[_read_mask(trace0)])
-    resident = choose(residency, layout, tile_demand)
-
-    clamp = np.zeros(every.size, np.int32)
-    work, done = [(every, trace0)], []
-    while work:  # a sample clamped past a missed read is looked up again at its new clamp
-        idx, trace = work.pop()
-        missing = _missing_levels(trace, layout, resident)
-        bad = missing >= 0
-        ok = ~bad[trace.sample]
-        done.append((idx[trace.sample[ok]], trace, ok))
-        if bad.any():
-            again = idx[bad]
-            clamp[again] = missing[bad] + 1  # > the current clamp: no read lies below it
-            for c in np.unique(clamp[again]):
-                sub = again[clamp[again] == c]
-                work.append((sub, lookup(clamped_sampler(sampler, int(c)), sub, True)))
-    final = _merge(done, every.size, trace0.level_sizes)
-
-    image = np.empty_like(unconstrained)
-    for c in np.unique(clamp):
-        idx = np.flatnonzero(clamp == c)
-        image[idx] = unconstrained[idx] if c == 0 else lookup(clamped_sampler(sampler, int(c)), idx, False)
-    image = image.reshape(*shape, -1)
-    unconstrained = unconstrained.reshape(*shape, -1)
-    needed_keys = np.unique(keys0)
-    result = dict(image=image, unconstrained=unconstrained, clamp=clamp.reshape(shape),
-                  needed=TileSet(keys_to_tiles(layout, needed_keys), layout),
-                  resident=TileSet(keys_to_tiles(layout, np.flatnonzero(resident)), layout),
-                  demand_bytes=int(TileSet(keys_to_tiles(layout, np.flatnonzero(tile_demand > 0)), layout)
-                                   .resident_bytes),
-                  trace=final, budget=residency, rmse_unconstrained=_rmse(image, unconstrained))  # fmt: skip
-    if truth is not None:
-        c = truth.shape[-1]
-        result.update(rmse_truth=_rmse(image[..., :c], truth), rmse_truth_unconstrained=_rmse(unconstrained[..., :c],
-                                                                                            truth))  # fmt: skip
-    return ResidencyRender(**result)
+    def render(self, residency: Budget, truth: np.ndarray | None = None) -> ResidencyRender:
+        """The lookup under ``residency`` (see :func:`render`)."""
+        if not isinstance(residency, Budget):
+            raise ValueError(f"residency: expected a sampling.residency.Budget, got {type(residency).__name__}")
+        shape, layout, sampler = self.shape, self.layout, self.sampler
+        truth = _check_truth(truth, shape)
+        resident = choose(residency, layout, self.demand)
+        every = np.arange(self.flat[0].shape[0])
+        clamp = np.zeros(every.size, np.int32)
+        work, done = [(every, self.trace)], []
+        while work:  # a sample clamped past a missed read is looked up again at its new clamp
+            idx, trace = work.pop()
+            missing = _missing_levels(trace, layout, resident)
+            bad = missing >= 0
+            ok = ~bad[trace.sample]
+            done.append((idx[trace.sample[ok]], trace, ok))
+            if bad.any():
+                again = idx[bad]
+                clamp[again] = missing[bad] + 1  # > the current clamp: no read lies below it
+                for c in np.unique(clamp[again]):
+                    sub = again[clamp[again] == c]
+                    work.append((sub, self.lookup(clamped_sampler(sampler, int(c)), sub, True)))
+        image = np.empty_like(self.unconstrained)
+        for c in np.unique(clamp):
+            idx = np.flatnonzero(clamp == c)
+            image[idx] = self.unconstrained[idx] if c == 0 else self.lookup(clamped_sampler(sampler, int(c)), idx,
+                                                                             False)  # fmt: skip
+        image = image.reshape(*shape, -1)
+        unconstrained = self.unconstrained.reshape(*shape, -1)
+        result = dict(image=image, unconstrained=unconstrained, clamp=clamp.reshape(shape),
+                      needed=TileSet(keys_to_tiles(layout, np.unique(self.keys)), layout),
+                      resident=TileSet(keys_to_tiles(layout, np.flatnonzero(resident)), layout),
+                      demand_bytes=self.demand_bytes, trace=_merge(done, every.size, self.trace.level_sizes),
+                      budget=residency, rmse_unconstrained=_rmse(image, unconstrained))  # fmt: skip
+        if truth is not None:
+            c = truth.shape[-1]
+            result.update(rmse_truth=_rmse(image[..., :c], truth),
+                          rmse_truth_unconstrained=_rmse(unconstrained[..., :c], truth))  # fmt: skip
+        return ResidencyRender(**result)
 
 
 def _read_mask(trace: TexelTrace) -> np.ndarray:

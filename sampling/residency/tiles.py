@@ -7,6 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from sampling import _validate
+from sampling._buffers import to_warp
+from sampling._launch import parallel_launch
 from sampling.cost.trace import TexelTrace
 from sampling.residency.feedback import read_rows
 from sampling.residency.layout import TILE_BYTES, ChainLayout, trace_layout
@@ -108,7 +110,34 @@ def touched_keys(trace: TexelTrace, layout: ChainLayout, zero_weight: bool = Fal
     return _keys(layout, trace.face[keep], trace.level[keep], trace.x[keep], trace.y[keep], texels=True)
 
 
-def tiles(trace: TexelTrace, texture, *, texel_format: str | None = None, zero_weight: bool = False) -> TileSet:
+def touched_tile_keys(trace: TexelTrace, layout: ChainLayout, zero_weight: bool = False,
+                      device: str | None = "cpu") -> np.ndarray:  # fmt: skip
+    """The sorted distinct keys of the tiles ``trace`` reads: :func:`touched_keys`' set, one Warp pass over the rows."""
+    import warp as wp
+
+    from sampling.kernels.residency import mark_tiles_kernel
+
+    base, width = level_bases(layout)
+    per_face = int(base[-1]) + 1
+    touched = np.zeros(layout.faces * per_face, np.int32)  # an accumulator: rows mark it, nothing reads it first
+    if trace.rows:
+
+        def ints(a):
+            return to_warp(np.ascontiguousarray(a, np.int32), wp.int32, device)
+
+        sizes = np.asarray(layout.level_sizes, np.int32)
+        out = ints(touched)
+        parallel_launch(mark_tiles_kernel, trace.rows, [
+            ints(trace.level), ints(trace.x), ints(trace.y), ints(trace.face),
+            to_warp(trace.weight, wp.float32, device), ints(sizes[:, 0]), ints(sizes[:, 1]), ints(base),
+            ints(width), *layout.tile_shape, layout.packed_first, per_face, layout.faces, int(zero_weight), out,
+        ], device)  # fmt: skip
+        touched = out.numpy()
+    return np.flatnonzero(touched)
+
+
+def tiles(trace: TexelTrace, texture, *, texel_format: str | None = None, zero_weight: bool = False,
+          device: str | None = "cpu") -> TileSet:  # fmt: skip
     """The 64 KB tiles of ``texture``'s tiled mip chain that the lookup of ``trace`` reads.
 
     Args:
@@ -117,10 +146,11 @@ def tiles(trace: TexelTrace, texture, *, texel_format: str | None = None, zero_w
         texel_format: the format the chain is tiled in (``rgba32f``, ``rgba16f``, ``rgba8``, ``bc1``,
             ``bc7``); None: the texture's own (cube maps: rgba32f). A SAT trace tiles its table.
         zero_weight: count reads of zero filter weight too (default: only weighted texels).
+        device: the Warp device of the marking pass (the trace's arrays are host arrays).
 
     Returns:
         A :class:`TileSet`: ``.tiles``, ``.resident_bytes``, ``.full_chain_bytes``.
     """
     zero_weight = _validate.flag(zero_weight, "zero_weight")
     layout = trace_layout(trace, texture, texel_format)
-    return TileSet(keys_to_tiles(layout, np.unique(touched_keys(trace, layout, zero_weight))), layout)
+    return TileSet(keys_to_tiles(layout, touched_tile_keys(trace, layout, zero_weight, device)), layout)

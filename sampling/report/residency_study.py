@@ -1,0 +1,141 @@
+"""The report's residency study: the error of rendering within a texture-memory budget, per filter.
+
+For each studied filter, every textured material's lookups (the scene's recorded uv and derivatives)
+are prepared once (:class:`~sampling.residency.render.BudgetFrame`) and rendered under budgets from
+100 % of the demanded tiles down to the packed tail alone, each texture getting the same share of
+its own demanded bytes above its tail (``"demand"`` policy). The error is the RMSE over the textured
+pixels (the lookups a budget governs) against the box truth and against the unconstrained render.
+The MinMip feedback map of each texture under each filter is kept for the pictures
+(docs/residency.md).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import time
+
+import numpy as np
+
+from sampling._files import atomic_write
+from sampling.report.images import Scale, false_colour
+from sampling.residency import NOT_REQUESTED, TILE_BYTES, Budget, feedback
+from sampling.residency.render import BudgetFrame
+from sampling.scene.materials import to_rgb
+from sampling.scene.render import sampler_overrides
+
+STUDY_FILTERS = ("trilinear", "aniso16", "ewa")
+STUDY_SHARES = (1.0, 0.5, 0.25, 0.1, 0.0)
+STUDY_PIXELS = 320 * 200  # above this the study takes a regular grid of every step-th row and column
+FEEDBACK_REGION = (16, 16)
+STUDY_PLOT = "residency_budget.png"
+PLOT_SIZE = (900, 420)
+
+
+def _rmse(a: np.ndarray, b: np.ndarray) -> float:
+    d = np.asarray(a, np.float64) - np.asarray(b, np.float64)
+    return float(np.sqrt(np.mean(d * d))) if d.size else 0.0
+
+
+def study_step(pixels: int) -> int:
+    """Row and column step of the study's pixel grid: about :data:`STUDY_PIXELS` pixels at any size."""
+    return max(1, int(np.ceil(np.sqrt(pixels / STUDY_PIXELS) - 1e-9)))
+
+
+def residency_study(batches, truth: np.ndarray, filters=STUDY_FILTERS, shares=STUDY_SHARES, *,
+                    device: str | None = "cpu", fraction=None) -> dict:  # fmt: skip
+    """Rows (filter, share, budget and resident bytes, RMSE to the truth and to the unconstrained) and feedback maps.
+
+    Args:
+        batches: the scene's recorded lookups (``record_lookups``), one batch per material.
+        truth: the box truth (H, W, 3), linear.
+        filters: filter names (:func:`~sampling.scene.render.sampler_overrides`).
+        shares: budget shares of the demanded bytes above the packed tails (1: nothing clamped, 0: tails alone).
+        device: the Warp device.
+        fraction: called with the share of the study done (progress).
+    """
+    t0 = time.perf_counter()
+    textured = [b for b in batches if getattr(b.request.material, "kind", None) == "textured"]
+    flat_truth = np.asarray(truth, np.float64).reshape(-1, 3)
+    height, width = truth.shape[:2]
+    step = study_step(height * width)
+    rows, maps = [], {}
+    for k, name in enumerate(filters):
+        overrides = sampler_overrides(name)
+        frames = []
+        for b in textured:
+            material, req = b.request.material, b.request
+            y, x = np.divmod(np.asarray(req.pixels), width)
+            on = (y % step == 0) & (x % step == 0)
+            if not on.any():
+                continue
+            sampler = dataclasses.replace(material.sampler, **overrides)
+            frame = BudgetFrame(material.texture, sampler, req.buffer("uv")[on], req.buffer("duv_dx")[on],
+                                req.buffer("duv_dy")[on], device=device)  # fmt: skip
+            frames.append((np.asarray(req.pixels)[on], frame))
+            maps[(name, b.name)] = feedback(frame.trace, material.texture, FEEDBACK_REGION)
+        pixels = np.concatenate([p for p, _ in frames]) if frames else np.zeros(0, np.int64)
+        for j, share in enumerate(shares):
+            images, unconstrained, budget, resident, clamped = [], [], 0, 0, 0
+            for _, frame in frames:
+                tail = frame.layout.tail_bytes
+                spare = (frame.demand_bytes - tail) // TILE_BYTES
+                b_bytes = tail + int(round(share * spare)) * TILE_BYTES
+                r = frame.render(Budget(b_bytes))
+                images.append(to_rgb(r.image))
+                unconstrained.append(to_rgb(r.unconstrained))
+                budget, resident = budget + b_bytes, resident + r.resident.resident_bytes
+                clamped += int((r.clamp > 0).sum())
+            image = np.concatenate(images) if images else np.zeros((0, 3))
+            base = np.concatenate(unconstrained) if unconstrained else np.zeros((0, 3))
+            rows.append({"filter": name, "share": share, "budget_bytes": budget, "resident_bytes": resident,
+                         "demand_bytes": sum(f.demand_bytes for _, f in frames),
+                         "rmse": _rmse(image, flat_truth[pixels]), "rmse_unconstrained": _rmse(image, base),
+                         "rmse_full": _rmse(base, flat_truth[pixels]),
+                         "clamped_share": clamped / max(pixels.size, 1)})  # fmt: skip
+            if fraction is not None:
+                fraction((k + (j + 1) / len(shares)) / len(filters))
+    return {"rows": rows, "feedback": maps, "region": list(FEEDBACK_REGION), "filters": list(filters),
+            "shares": list(shares), "pixel_step": step, "seconds": time.perf_counter() - t0}  # fmt: skip
+
+
+def study_plot(rows: list[dict], path: str) -> None:
+    """RMSE against the box truth (solid) and against the unconstrained render (dashed) over resident MB."""
+    from matplotlib import colormaps
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(PLOT_SIZE[0] / 100, PLOT_SIZE[1] / 100), dpi=100)
+    ax = fig.subplots()
+    for k, name in enumerate(dict.fromkeys(r["filter"] for r in rows)):
+        sel = [r for r in rows if r["filter"] == name]
+        colour = colormaps["tab10"](k % 10)
+        x = [r["resident_bytes"] / 2**20 for r in sel]
+        ax.plot(x, [r["rmse"] for r in sel], "-o", ms=4, color=colour, label=f"{name}: vs box truth")
+        ax.plot(x, [r["rmse_unconstrained"] for r in sel], "--x", ms=4, color=colour, label=f"{name}: vs unconstrained")
+    ax.set_xlabel("resident MB (all textures; left end: packed tails alone, right end: every demanded tile)")
+    ax.set_ylabel("linear RMSE over the textured pixels")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    atomic_write(path, lambda tmp: fig.savefig(tmp, format="png"), suffix=".png")
+
+
+def feedback_picture(min_mip: np.ndarray, levels: int, zoom: int = 8) -> np.ndarray:
+    """A MinMip map as 8-bit RGB: the level through viridis (0 = finest), unrequested regions grey, ``zoom`` x."""
+    scale = Scale("viridis", 0.0, float(max(levels - 1, 1)), False, "MinMip: most detailed level requested")
+    rgb = false_colour(min_mip.astype(np.float64), scale, mask=min_mip != NOT_REQUESTED)
+    return np.repeat(np.repeat(rgb, zoom, 0), zoom, 1)
+
+
+def study_pictures(study: dict, put, plot_path: str | None) -> dict:
+    """The plot and one feedback picture per (filter, material) (``put(name, rgb8)`` writes one)."""
+    if not study.get("rows"):
+        return {}
+    if plot_path:
+        study_plot(study["rows"], plot_path)
+        plot_path = f"images/{os.path.basename(plot_path)}"
+    shown = {}
+    for (name, material), m in study["feedback"].items():
+        levels = int(m[m != NOT_REQUESTED].max()) + 1 if (m != NOT_REQUESTED).any() else 1
+        shown[(name, material)] = put(f"residency_{name}_{material}", feedback_picture(m, max(levels, 2)))
+    return {"plot": plot_path, "feedback": shown}
