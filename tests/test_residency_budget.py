@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import sampling
+from sampling.cost.trace import TexelTrace
 from sampling.residency import Budget, render
 
 TILE = 65536
@@ -83,9 +84,9 @@ def test_budget_render_reads_only_resident_tiles(scene, name):
                 finer = sampling.texel_trace(tex, _clamped(sampler, int(c) - 1), uv[idx], dx[idx], dy[idx])
                 for j in range(len(idx)):
                     rows = finer.sample == j
-                    sub = dataclasses.replace(finer, sample=finer.sample[rows] * 0, level=finer.level[rows],
-                                              x=finer.x[rows], y=finer.y[rows], face=finer.face[rows],
-                                              weight=finer.weight[rows], num_samples=1)
+                    sub = TexelTrace(sample=finer.sample[rows] * 0, level=finer.level[rows], x=finer.x[rows],
+                                     y=finer.y[rows], face=finer.face[rows], weight=finer.weight[rows], num_samples=1,
+                                     level_sizes=finer.level_sizes)  # fmt: skip
                     assert not _tile_rows(sub, packed) <= resident
         assert _tile_rows(r.trace, packed) <= resident
         assert r.rmse_unconstrained > 0
