@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from test_stochastic import assert_unbiased
 
 from sampling import Sampler, Texture, sample
 from sampling.scene import render
@@ -38,10 +39,8 @@ def test_scene_mean_over_seeds_is_the_deterministic_render(base):
     """Textured and mirror pixels alike: the 1-spp renders' mean is trilinear's render."""
     runs = np.stack([render("default", filter="stochastic-bilinear-lod", rays=base.rays, seed=s).image
                      for s in range(128)])  # fmt: skip
-    mean = runs.mean(axis=0)
-    se = runs.std(axis=0, ddof=1) / np.sqrt(len(runs))
     looked_up = base.texels > 0
-    assert np.all(np.abs(mean - base.image)[looked_up] <= 4 * se[looked_up] + 1e-5)
+    assert_unbiased(runs[:, looked_up], base.image[looked_up])
 
 
 def test_mirror_and_background_lookups_are_stochastic(base):
@@ -63,23 +62,73 @@ def test_render_rejects_stochastic_arguments_of_a_deterministic_filter(base):
         render("default", filter="stochastic-box", rays=base.rays)
 
 
-def test_the_study_separates_bias_and_noise():
-    from sampling.report import run_comparison, select_configs
-    from sampling.report.stochastic import NOISES, STUDY_SPP
+STUDY_SEEDS = 8  # the report's 2 seeds would let a bias of 0.79 of the per-pixel noise through
+STUDY_SPP = (1, 64)
 
-    cmp = run_comparison("plane", select_configs("trilinear,ewa,bspline,stochastic"), size=(32, 24), repeats=1,
-                         truth_max_strata=16, truth_cache=False)  # fmt: skip
-    rows = cmp.stochastic["rows"]
+
+@pytest.fixture(scope="module")
+def study():
+    """The comparison's study at 8 seeds (spp 1 and 64), and the inputs it was given."""
+    from sampling.report import run_comparison, runner, select_configs
+    from sampling.report.stochastic import stochastic_study
+
+    given = []
+
+    def recorded(*args, **kwargs):
+        given.append(args)
+        return stochastic_study(*args, **{**kwargs, "spp": STUDY_SPP, "seeds": STUDY_SEEDS})
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(runner, "stochastic_study", recorded)
+        cmp = run_comparison("plane", select_configs("trilinear,ewa,bspline,stochastic"), size=(32, 24), repeats=1,
+                             truth_max_strata=16, truth_cache=False)  # fmt: skip
+    return cmp.stochastic["rows"], given[0]
+
+
+def bias_bound(row: dict) -> float:
+    """What bias an unbiased estimator stays under: bias² = floor² (1 ± √(2/P)) over P pixels; 6 of those."""
+    pixels = row["pixels"] - row["pixels_skipped"]
+    return row["bias_floor"] * np.sqrt(1 + 6 * np.sqrt(2 / pixels)) + 1e-6
+
+
+def test_the_study_separates_bias_and_noise(study):
+    from sampling.report.stochastic import NOISES
+
+    rows, _ = study
     assert len(rows) == 3 * len(NOISES) * len(STUDY_SPP)
     assert {r["deterministic"] for r in rows} == {"trilinear", "ewa", "bspline"}
     for r in rows:
+        assert r["seeds"] == STUDY_SEEDS
         assert r["texels_per_pixel"] == pytest.approx(r["spp"])  # stochastic LOD: one texel per estimate
-        assert r["bias"] <= 1.5 * r["bias_floor"] + 1e-4, r  # unbiased: mean − filter is the seeds' noise
+        assert r["bias"] <= bias_bound(r), r  # unbiased: mean − filter is the seeds' noise
     for f in ("stochastic-bilinear", "stochastic-bspline", "stochastic-ewa"):
         white = {r["spp"]: r for r in rows if r["filter"] == f and r["noise"] == "white"}
         ratio = white[1]["std"] / white[64]["std"]
         assert 8 / 1.3 <= ratio <= 8 * 1.3, (f, ratio)  # std falls as 1/sqrt(spp)
         assert white[64]["rmse"] < white[1]["rmse"]
+
+
+@pytest.mark.parametrize("offset", [0.0, 0.05])
+def test_the_studys_bias_tells_a_lod_offset_of_005(study, monkeypatch, offset):
+    """At 64 seeds of 64 spp the bias bound passes the estimator and fails it against its
+    deterministic filter at λ + 0.05 (a bias of ~0.1 of the 64-spp noise per pixel)."""
+    from sampling.report import stochastic
+    from sampling.report.replay import replay_frame
+    from sampling.scene.render import sampler_overrides
+
+    real = stochastic._deterministic
+
+    def shifted(config, runs, batches):
+        name, _ = real(config, runs, batches)
+        sampler = {**sampler_overrides(name), "lod_bias": offset}
+        return name, replay_frame(batches, sampler, config.seamless).image.astype(np.float64)
+
+    monkeypatch.setattr(stochastic, "_deterministic", shifted)
+    _, given = study
+    configs = [c for c in given[0] if c.name == "stochastic-bilinear"]
+    rows = stochastic.stochastic_study(configs, *given[1:], spp=(64,), seeds=64)["rows"]
+    said = [(r["noise"], r["bias"], bias_bound(r)) for r in rows]
+    assert len(rows) == 2 and all((r["bias"] > bias_bound(r)) == (offset > 0) for r in rows), said
 
 
 def test_large_images_sweep_a_regular_grid_of_about_19200_pixels():
