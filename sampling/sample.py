@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from sampling.lookup.floor import FLOOR, run_floor
 from sampling.lookup.inputs import LookupInputs, texture_inputs
 from sampling.lookup.outputs import SampleStats
 from sampling.lookup.plan import run
@@ -84,6 +85,8 @@ def sample(
         raise TypeError(f"sampler: expected sampling.Sampler, got {type(sampler).__name__}")
     inputs = texture_inputs(texture, uv, duv_dx, duv_dy, lod, stats, precision, device)
     options = stochastic_options(sampler, seed, spp, noise, pixel, inputs.shape)
+    if FLOOR.enabled:
+        return run_floor(inputs, texture.channels)
     return run(plan_2d(texture, sampler, inputs, options), texture.mipmaps(), inputs)
 
 

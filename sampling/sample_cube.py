@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from sampling.environment.cube_faces import CubeFaces
+from sampling.lookup.floor import FLOOR, run_floor
 from sampling.lookup.inputs import cube_inputs
 from sampling.lookup.outputs import SampleStats
 from sampling.lookup.plan import run
@@ -100,4 +101,6 @@ def sample_cube(
         raise TypeError(f"seamless: expected a bool, got {type(seamless).__name__}")
     inputs = cube_inputs(direction, ddir_dx, ddir_dy, lod, stats, precision, device)
     options = stochastic_options(sampler, seed, spp, noise, pixel, inputs.shape)
+    if FLOOR.enabled:
+        return run_floor(inputs, cube.channels)
     return run(plan_cube(cube, sampler, inputs, bool(seamless), options), cube, inputs)

@@ -214,3 +214,25 @@ def test_kernel_warmer_runs_the_lookups_and_stops():
     with pytest.raises(ProcessLookupError):
         os.kill(pid, 0)
     warmer.stop()  # a second stop is harmless
+
+
+def test_floor_replay_reads_the_inputs_and_writes_constants(small_default):
+    from sampling.lookup.floor import floor_lookups
+
+    _, base = small_default
+    batches = record_lookups(base)
+    with floor_lookups():
+        frame = replay_frame(batches, {}, True)
+    lit = np.isin(base.rays.material_id, [base.scene.material_names.index(b.name) for b in batches
+                                          if b.request.material.kind in ("textured", "mirror")])  # fmt: skip
+    lit |= base.rays.prim_id < 0  # the environment background is a cube lookup too
+    assert np.all(frame.image[lit] == 0.0) and np.all(frame.texels[lit] == 0) and np.all(frame.probes[lit] == 1)
+    assert np.isfinite(frame.lod[lit]).all()  # written: outputs start poisoned under the tests
+    normal = replay_frame(batches, {}, True)
+    assert normal.image[lit].any()  # outside the floor the same batches filter again
+    configs = select_configs("nearest,trilinear")
+    floor = {}
+    rows = time_replays(configs, batches, record_lookups(base, limit=4), repeats=3, clock=counting_clock(0.5),
+                        cpu_clock=counting_clock(2.0), floor_out=floor)  # fmt: skip
+    assert floor["floor_s"] == pytest.approx(2.0) and floor["floor_s_q1"] <= floor["floor_s"] <= floor["floor_s_q3"]
+    assert rows[0]["time_s"] == pytest.approx(2.0 * len(batches))  # the floor item leaves the rows as they were

@@ -8,10 +8,12 @@ copy of what it does, keeps every detail the image has: the configuration's samp
 the material's, ``cube_sampler`` for mirror and background lookups, per-quad LOD profiles, and
 seamless or clamped cube maps.
 
-The per-pixel buffers are gathered once at recording time, so a replay does no gathering of its
-own; what remains besides the lookup kernels is the shaders' colour conversion and a call's fixed
-cost (validation, allocation, launches), which :func:`record_lookups` lets a caller measure
-separately on a tiny batch (``limit``).
+The per-pixel buffers are gathered once at recording time, and the lookups' coordinates and
+derivatives are checked and put on the device once (``sampling.prepare``), so a replay neither
+gathers nor converts nor validates them; what remains besides the lookup kernels is the shaders'
+colour conversion and a call's fixed cost (allocation, launches), which :func:`record_lookups` lets
+a caller measure separately on a tiny batch (``limit``), and the floor
+(:func:`sampling.lookup.floor.floor_lookups`) with a kernel that only reads the inputs.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from sampling.lookup.prepared import prepare, prepare_cube
 from sampling.scene.materials import ShadeRequest, ShadeResult
 from sampling.scene.shaders import BACKGROUND_SHADERS, MATERIAL_SHADERS
 
@@ -36,6 +39,7 @@ class RecordedRequest(ShadeRequest):
     """
 
     recorded: dict[str, np.ndarray] = field(default_factory=dict)
+    prepared: dict[tuple, Any] = field(default_factory=dict)
 
     def buffer(self, name: str) -> np.ndarray:
         """The named ray buffer at this request's pixels, gathered (contiguously) once."""
@@ -44,6 +48,19 @@ class RecordedRequest(ShadeRequest):
             arr = np.ascontiguousarray(super().buffer(name))
             self.recorded[name] = arr
         return arr
+
+    def lookup_args(self, coords: str, dx: str, dy: str, cube: bool = False) -> tuple:
+        """The lookup's coordinates and derivatives, prepared once (``sampling.prepare``).
+
+        Every replay after the first launches on the same checked device arrays.
+        """
+        key = (coords, dx, dy, self.precision, str(self.device))
+        prepared = self.prepared.get(key)
+        if prepared is None:
+            make = prepare_cube if cube else prepare
+            prepared = make(*super().lookup_args(coords, dx, dy), precision=self.precision, device=self.device)
+            self.prepared[key] = prepared
+        return prepared, None, None
 
 
 @dataclass

@@ -11,6 +11,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+from sampling.lookup.floor import floor_lookups
 from sampling.report.configs import FilterConfig
 from sampling.report.progress import WorkProgress
 from sampling.report.replay import LookupBatch
@@ -25,6 +26,7 @@ def time_replays(
     clock: Callable[[], float] = time.perf_counter,
     work: WorkProgress | None = None,
     cpu_clock: Callable[[], float] = time.process_time,
+    floor_out: dict[str, float] | None = None,
 ) -> list[dict[str, Any]]:
     """Time every configuration's replay of ``batches`` (and of ``tiny``, its fixed cost), round-robin.
 
@@ -35,6 +37,11 @@ def time_replays(
     clocks: this process's CPU time over all threads (``cpu_clock``), which is what the filtering
     costs and which other processes competing for the cores do not lengthen, and the wall clock
     (``clock``), which is what the frame took here.
+
+    With ``floor_out`` each round also replays the first configuration's batches inside
+    :func:`~sampling.lookup.floor.floor_lookups` (the same calls, a kernel that reads the inputs and
+    writes a constant), and ``floor_out`` receives ``floor_s``, ``floor_s_q1``, ``floor_s_q3``: CPU
+    seconds per frame, on ``time_s``'s clock.
 
     Returns:
         Per configuration, its results.json timing entries, CPU seconds: ``time_s`` (median),
@@ -50,9 +57,16 @@ def time_replays(
         items += [(config, [b]) for b in of_source(batches, config)] + [(config, of_source(tiny, config))]
     first = of_source(batches, configs[0]) if configs else []
     per_config = len(first) + 1
+    if floor_out is not None and first:
+        items.append((None, first))
 
     def run(item) -> None:
         config, group = item
+        if config is None:
+            with floor_lookups():
+                for batch in group:
+                    batch.replay({}, True)
+            return
         for batch in group:
             batch.replay(config.sampler, config.seamless)
 
@@ -67,6 +81,9 @@ def time_replays(
 
     wall, cpu = interleaved(items, run, repeats, clocks=(clock, cpu_clock), after_each=after_each)
     lookups = sum(b.lookups for b in first)
+    if floor_out is not None and first:
+        floor = spread(cpu[-1])
+        floor_out.update(floor_s=floor.median, floor_s_q1=floor.q1, floor_s_q3=floor.q3)
     out = []
     for c in range(len(configs)):
         mine = slice(c * per_config, (c + 1) * per_config - 1)

@@ -299,7 +299,8 @@ def _run(
     # A CUDA lookup's work is not this process's CPU time: on a GPU both clocks are the wall clock.
     on_gpu = wants_cuda(device)
     cpu_clock = clock if on_gpu else time.process_time
-    timing = time_replays(configs, batches, tiny, repeats, clock, work, cpu_clock=cpu_clock)
+    floor: dict[str, float] = {}  # the replay with a kernel that only reads its inputs: the time axis's floor
+    timing = time_replays(configs, batches, tiny, repeats, clock, work, cpu_clock=cpu_clock, floor_out=floor)
     work.finish()
     load = _check_load()
     kinds = lookup_kinds(batches["exact"])
@@ -330,6 +331,9 @@ def _run(
             "what": "the scene's recorded texture lookups replayed, one batch per material, per configuration",
             "lookups": lookups,
             "lookups_by_material": {b.name: b.lookups for b in batches["exact"]},
+            "floor_s": floor.get("floor_s"),
+            "floor_s_q1": floor.get("floor_s_q1"),
+            "floor_s_q3": floor.get("floor_s_q3"),
             "overhead_lookups_per_material": OVERHEAD_LOOKUPS,
             "order": "round-robin: every configuration once per round, after its untimed first replay (the image)",
             "clock": "time_s and wall_s: the wall clock (time.perf_counter), on a CUDA device"

@@ -69,9 +69,7 @@ def _lookup(request, direction: str, ddx: str, ddy: str, scale: np.ndarray):
     color, st = sample_cube(
         light.environment,
         sampler,
-        request.buffer(direction),
-        request.buffer(ddx),
-        request.buffer(ddy),
+        *request.lookup_args(direction, ddx, ddy, cube=True),
         stats=True,
         seamless=light.seamless and request.seamless,
         precision=request.precision,

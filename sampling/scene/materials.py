@@ -144,6 +144,14 @@ class ShadeRequest:
         lead = self.rays.prim_id.ndim  # (H, W) for a render, any shape for rays cast through points
         return arr.reshape(-1, *arr.shape[lead:])[self.pixels]
 
+    def lookup_args(self, coords: str, dx: str, dy: str, cube: bool = False) -> tuple:
+        """The coordinates and derivatives a lookup of these pixels passes: the named buffers.
+
+        A request whose lookups repeat (the report's recorded replays) gives a prepared lookup
+        instead (``sampling.prepare``), checked once; ``cube``: directions for ``sample_cube``.
+        """
+        return self.buffer(coords), self.buffer(dx), self.buffer(dy)
+
     def stochastic_args(self, sampler: Any) -> dict[str, Any]:
         """``sample()``'s stochastic keywords for ``sampler``: none for a deterministic one.
 
@@ -193,17 +201,15 @@ def shade_textured(request: ShadeRequest) -> ShadeResult:
     """
     material: Textured = request.material
     sampler = dataclasses.replace(material.sampler, **request.sampler_overrides)
-    duv_dx, duv_dy = request.buffer("duv_dx"), request.buffer("duv_dy")
+    lookup = request.lookup_args("uv", "duv_dx", "duv_dy")
     profile = getattr(sampler, "profile", None)
     if profile is not None and profile.per_quad_lod and request.rays.prim_id.ndim == 2:
-        duv_dx, duv_dy = quad_derivatives(request)
+        lookup = (request.buffer("uv"), *quad_derivatives(request))
         sampler = dataclasses.replace(sampler, profile=profile.replace(per_quad_lod=False, name=profile.name))
     color, stats = sample(
         material.texture,
         sampler,
-        request.buffer("uv"),
-        duv_dx,
-        duv_dy,
+        *lookup,
         stats=True,
         precision=request.precision,
         device=request.device,
