@@ -8,7 +8,9 @@ non-anisotropic filters, max abs error <= 1e-5 for llvmpipe and <= 1e-6 for soft
 The cases: perspective ground planes at 45, 60, 70 and 85 degrees (rotated in texture space),
 magnification and an affine minification, all six GL filters, every wrap mode, LOD bias and
 clamps, a 64x64 and a non-power-of-two 37x23 texture; and magnification and a 60 degree plane at
-|uv| from 10 to 300 (repeat, mirrored_repeat, clamp_to_edge), where s·37 rounds in float32.
+|uv| from 10 to 300 (repeat, mirrored_repeat, clamp_to_edge), where s·37 rounds in float32; and
+perspective planes evaluated in float32 (full-mantissa coordinates read per pixel) at |uv| up to
+1e3 with every min filter, where s·size − 1/2 rounds on power-of-two sizes too.
 Kernels compiled: about 9 lookup kernels and 2 LOD pre-passes per profile (cached by Warp after
 the first run).
 """
@@ -188,8 +190,8 @@ def test_full_mantissa_coordinates_match_driver(driver):
     filter: llvmpipe forms s·size − 1/2 in float32 on the unreduced s on power-of-two sizes and on
     s − floor(s) on others, softpipe on the unreduced s always.
 
-    softpipe is held to its repeat cases: under mirrored_repeat it differs far out (up to 0.77 at
-    |uv| ~ 1e3 on 64x64) and by ~2e-6 on 37x23 under mirror and clamp wraps (docs/profiles.md).
+    softpipe is held to its repeat cases: under mirrored_repeat it differs far out (up to 0.58 at
+    |uv| ~ 256 to 1e3 on 64x64) and by ~2e-6 on 37x23 under mirror and clamp wraps (docs/profiles.md).
     """
     cases = [(label, case, img) for (label, case), img in zip(full_mantissa_cases(), rendered_full_mantissa(driver),
                                                               strict=True)
