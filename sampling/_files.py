@@ -3,7 +3,8 @@
 A failure (or an interrupted run) leaves no file at the destination, never a partial one, and the
 finished file gets the permissions an ordinary ``open(path, "w")`` would give it (mkstemp's are 0600).
 Only regular files are ever replaced: a rename over a device node, a pipe or a socket would swap
-the node itself for a regular file (as root, ``--out /dev/full`` would replace the device).
+the node itself for a regular file (as root, ``--out /dev/full`` would replace the device). A
+symbolic link is written through: its target is replaced, the link stays.
 """
 
 from __future__ import annotations
@@ -66,6 +67,15 @@ def check_writable_folder(folder: str | os.PathLike) -> None:
     os.unlink(probe)
 
 
+def write_target(path: str | os.PathLike) -> str:
+    """The file a write to ``path`` replaces: ``path``, or the file a symbolic link there points to.
+
+    A link is written through (it stays a link, to the new content), as ``open(path, "w")`` would.
+    """
+    path = os.fspath(path)
+    return os.path.realpath(path) if os.path.islink(path) else path
+
+
 def check_output_file(path: str | os.PathLike) -> None:
     """Fail before any work unless ``path`` can be written as a regular file.
 
@@ -73,7 +83,7 @@ def check_output_file(path: str | os.PathLike) -> None:
         ValueError: ``path`` exists and is not a regular file, or its folder is missing or not writable.
     """
     _check_regular(path)
-    check_writable_folder(os.path.dirname(os.path.abspath(path)))
+    check_writable_folder(os.path.dirname(os.path.abspath(write_target(path))))
 
 
 def atomic_write(path: str | os.PathLike, write: Callable[[str], None], suffix: str = "") -> None:
@@ -87,7 +97,7 @@ def atomic_write(path: str | os.PathLike, write: Callable[[str], None], suffix: 
     Raises:
         ValueError: ``path`` exists and is not a regular file (nothing is written).
     """
-    path = os.fspath(path)
+    path = write_target(path)
     _check_regular(path)
     folder = os.path.dirname(os.path.abspath(path))
     tmp = None

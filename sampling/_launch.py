@@ -16,10 +16,17 @@ MIN_ITEMS_PER_TILE = 4096
 
 
 def cpu_threads() -> int:
-    """Worker threads for CPU launches: ``TEXSIM_THREADS`` or the usable core count."""
+    """Worker threads for CPU launches: ``TEXSIM_THREADS`` or the usable core count.
+
+    Raises:
+        ValueError: naming ``TEXSIM_THREADS`` when it is set but not a positive integer.
+    """
     env = os.environ.get("TEXSIM_THREADS")
-    if env:
-        return max(1, int(env))
+    if env is not None and env.strip():
+        text = env.strip()
+        if not (text.isascii() and text.isdigit()) or int(text) < 1:
+            raise ValueError(f"TEXSIM_THREADS: expected a positive whole number of worker threads, got {env!r}")
+        return int(text)
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - not Linux

@@ -61,7 +61,9 @@ class StagedFolder:
     """
 
     def __init__(self, path: str | os.PathLike, allowed: frozenset[str] = REPORT_ENTRIES):
-        self.path = os.path.abspath(os.fspath(path))
+        # A link is written through: the report replaces the link's target and the link stays (swapping
+        # the link itself would leave the target holding the old report).
+        self.path = os.path.realpath(os.fspath(path))
         self.parent, self.name = os.path.split(self.path)
         self.allowed = allowed
         self.lock_path = os.path.join(self.parent, f".{self.name}.lock")

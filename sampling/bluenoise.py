@@ -86,7 +86,10 @@ def blue_noise_mask(size: int = DEFAULT_SIZE, seed: int = 0) -> np.ndarray:
 
 def check_mask(mask: object, name: str = "noise") -> np.ndarray:
     """A square 2D mask of finite values in [0, 1), as float64 (values of 1.0 wrap to 0)."""
-    arr = np.asarray(mask, dtype=np.float64) if not isinstance(mask, str) else None
+    raw = None if isinstance(mask, str) else np.asarray(mask)
+    if raw is not None and raw.dtype.kind not in "buif":  # complex, strings, objects: not a mask of numbers
+        raise ValueError(f"{name}: expected a real-valued mask array (floats in [0, 1]), got dtype {raw.dtype}")
+    arr = None if raw is None else raw.astype(np.float64)
     if arr is None or arr.ndim != 2 or arr.shape[0] != arr.shape[1] or arr.shape[0] < 1:
         raise ValueError(f"{name}: expected 'white', 'blue' or a square 2D mask array, got {mask!r:.80}")
     if not np.all(np.isfinite(arr)) or arr.min() < 0.0 or arr.max() > 1.0:

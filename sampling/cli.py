@@ -133,6 +133,16 @@ class _WatchedStream:
         return getattr(self._stream, name)
 
 
+def _check_environment() -> None:
+    """The environment variables texsim reads, checked before any work (a bad one is a usage error)."""
+    from sampling._launch import cpu_threads
+
+    try:
+        cpu_threads()
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
 def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     try:
@@ -141,6 +151,7 @@ def _main(argv: list[str] | None) -> int:
         if args.command is None:
             parser.print_help()
             return 0
+        _check_environment()
         code = int(args.run(args) or 0)
         failed = _flush_stdout()
         if failed is not None:
@@ -174,4 +185,8 @@ def _main(argv: list[str] | None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # Run as ``python -m sampling.cli`` this file is ``__main__``, a second copy of the module: the
+    # commands raise ``sampling.cli.UsageError``, which this copy's ``except UsageError`` would not catch.
+    from sampling.cli import main as _main_of_the_module
+
+    sys.exit(_main_of_the_module())

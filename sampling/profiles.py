@@ -29,6 +29,7 @@ from sampling.kernels.types import (
 )
 
 _USER_ROUNDINGS = tuple(m.value for m in MipRounding if m != MipRounding.EXPONENT)
+_FLOAT32_MAX = float(np.finfo(np.float32).max)  # the largest brilinear factor a float32 kernel holds
 
 # llvmpipe applies TEXTURE_MAX_LOD in the shader only below this (lp_sampler_static_sampler_state:
 # max_lod < PIPE_MAX_TEXTURE_LEVELS - 1); its exponent shortcut for nearest mips needs no clamp at all.
@@ -109,9 +110,15 @@ class Profile:
             value = getattr(self, field)
             if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 16:
                 raise ValueError(f"{field}: expected an integer in 0..16, got {value!r}")
+        for field in ("per_quad_lod", "bias_under_grad"):  # "False" is true: only booleans say what they mean
+            value = getattr(self, field)
+            if not isinstance(value, (bool, np.bool_)):
+                raise ValueError(f"{field}: expected True or False, got {value!r}")
+            object.__setattr__(self, field, bool(value))
         b = self.brilinear
-        if isinstance(b, bool) or not isinstance(b, (int, float)) or not (b == 0 or 1 <= b < float("inf")):
-            raise ValueError(f"brilinear: expected 0 (off) or a finite factor >= 1, got {b!r}")
+        # The kernels read the factor in the lookup's precision: past float32's largest value it would be inf.
+        if isinstance(b, bool) or not isinstance(b, (int, float)) or not (b == 0 or 1 <= b <= _FLOAT32_MAX):
+            raise ValueError(f"brilinear: expected 0 (off) or a factor in [1, {_FLOAT32_MAX:.7g}], got {b!r}")
         object.__setattr__(self, "brilinear", float(b))
 
     @property

@@ -154,6 +154,15 @@ class Sampler:
                                  f"profile='spec', got profile {self.profile.name!r}")  # fmt: skip
             if self.min_filter == Filter.SAT:
                 raise ValueError("stochastic: min_filter='sat' has no stochastic variant")
+            if self.stochastic != Stochastic.EWA:  # min_filter only picks the levels: say what would be ignored
+                kind = self.stochastic.name.lower()
+                if self.min_filter == Filter.EWA or self.min_filter.texel_filter_is_cubic:
+                    raise ValueError(f"min_filter: stochastic={kind!r} draws its own texel filter and takes only the "
+                                     f"levels of a GL min_filter (e.g. 'linear_mipmap_linear'), got "
+                                     f"{self.min_filter.name.lower()!r}; stochastic='ewa' is EWA's")  # fmt: skip
+                if self.max_anisotropy != 1.0:
+                    raise ValueError(f"max_anisotropy: stochastic={kind!r} reads an isotropic footprint; only "
+                                     f"stochastic='ewa' takes max_anisotropy, got {self.max_anisotropy:g}")  # fmt: skip
         if not isinstance(self.stochastic_lod, (bool, np.bool_)):
             raise ValueError(f"stochastic_lod: expected a bool, got {self.stochastic_lod!r}")
         set_(self, "stochastic_lod", bool(self.stochastic_lod))

@@ -255,7 +255,8 @@ def test_cube_ewa_matches_ewa(cube):
 @pytest.mark.parametrize("kind", ["bilinear", "bspline", "gaussian", "ewa"])
 def test_mse_falls_as_one_over_spp(texture, lookups, kind):
     uv, dx, dy, _ = lookups
-    s = Sampler(min_filter="linear_mipmap_linear", stochastic=kind, stochastic_lod=True, max_anisotropy=8)
+    s = Sampler(min_filter="linear_mipmap_linear", stochastic=kind, stochastic_lod=True,
+                max_anisotropy=8 if kind == "ewa" else 1)
     exact = sample(texture, s, uv, dx, dy, seed=0, spp=4096, precision="float64")  # the mean to ~1.5 %
     mse = []
     for spp in (1, 16):
@@ -384,8 +385,8 @@ def test_stress_inputs_stay_in_bounds_and_in_range(texture, kind):
     uv = np.array([[1e6, -3e5], [0.5, 0.5], [-1e-30, 1.0], [0.25, 0.75]])
     dx = np.array([[1e4, 0.0], [0.0, 0.0], [1e-3, 1e-3], [3e3, 2e3]])
     dy = np.array([[0.0, 1e4], [0.0, 0.0], [1e-3, 1e-3], [0.0, 1e-9]])
-    s = Sampler(stochastic=kind, max_anisotropy=64, wrap_u="clamp_to_border", wrap_v="mirrored_repeat",
-                stochastic_sigma=3.0)  # fmt: skip
+    s = Sampler(stochastic=kind, max_anisotropy=64 if kind == "ewa" else 1, wrap_u="clamp_to_border",
+                wrap_v="mirrored_repeat", stochastic_sigma=3.0)  # fmt: skip
     c, st = sample(texture, s, uv, dx, dy, seed=5, spp=8, stats=True)
     assert np.all(np.isfinite(c)) and np.all(c >= 0.0) and np.all(c <= 1.0)
     assert np.all(st.texels >= 8) and np.all(st.texels <= 16)

@@ -89,6 +89,8 @@ def parse_size(text: str | None) -> tuple[int, int] | None:
 
 def run(args: argparse.Namespace) -> int:
     """Validate every argument and the scene, render, then write the image (nothing on failure)."""
+    from sampling.lookup.stochastic import stochastic_options
+    from sampling.sampler import Sampler
     from sampling.scene import SceneError, load_scene, render, sampler_overrides, write_image
     from sampling.scene.output import check_output_path
 
@@ -98,14 +100,21 @@ def run(args: argparse.Namespace) -> int:
             if value != default:
                 raise UsageError(f"--{name}: only stochastic filters take it (--filter stochastic-<kind>), "
                                  f"got {value!r}")  # fmt: skip
+    if args.out is not None and not args.out.strip():
+        raise UsageError(f"--out: expected an image file name, got {args.out!r} (leave --out out for {DEFAULT_OUT})")
     try:
-        out = check_output_path(args.out or DEFAULT_OUT)
+        out = check_output_path(DEFAULT_OUT if args.out is None else args.out)
     except ValueError as exc:
         raise UsageError(f"--{exc}") from None
     try:
-        sampler_overrides(args.filter)
+        overrides = sampler_overrides(args.filter)
     except ValueError as exc:
         raise UsageError(f"--{exc}") from None
+    if _stochastic(args.filter):  # checked before the scene loads, as the flags they are
+        try:
+            stochastic_options(Sampler(**overrides), args.seed, args.spp, args.noise)
+        except ValueError as exc:
+            raise UsageError(f"--{exc}") from None
     if args.device != "cpu":
         import warp as wp
 
@@ -144,6 +153,6 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"wrote {where} ({w}x{h}, scene {result.scene.name}, {result.timings['total']:.2f} s; "
         f"{textured} textured pixels of {w * h})"
-        + ("" if args.out else f"; no --out given, so {DEFAULT_OUT} in the current folder")
+        + ("" if args.out is not None else f"; no --out given, so {DEFAULT_OUT} in the current folder")
     )
     return 0

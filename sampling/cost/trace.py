@@ -58,7 +58,10 @@ class TexelTrace:
                     raise TypeError(f"{name}: expected {np.dtype(dtype).name} values, got dtype {arr.dtype}")
                 arr = arr.astype(dtype)
             object.__setattr__(self, name, np.ascontiguousarray(arr))
-        _validate.positive_int(self.num_samples, "num_samples")
+        if isinstance(self.num_samples, bool) or not isinstance(self.num_samples, (int, np.integer)) \
+                or self.num_samples < 0:  # 0: the trace of an empty batch (sample() takes one too)
+            raise ValueError(f"num_samples: expected an integer >= 0, got {self.num_samples!r}")
+        object.__setattr__(self, "num_samples", int(self.num_samples))
         if self.sat_entry_bytes != 0:
             _validate.positive_int(self.sat_entry_bytes, "sat_entry_bytes")
         if self.faces not in (1, 6):

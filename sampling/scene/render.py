@@ -208,6 +208,10 @@ def render(
     scene = resolve_scene(scene)
     overrides = sampler_overrides(filter)
     stochastic = _stochastic_args(overrides, seed, spp, noise)
+    if rays is not None:  # the rays fix the image's shape and their differentials: these would be ignored
+        for name, value, default in (("size", size, None), ("derivatives", derivatives, "exact")):
+            if value != default:
+                raise ValueError(f"{name}: the given rays= decide it (cast them with it); got {name}={value!r}")
     if size is not None:
         if len(size) != 2 or not all(isinstance(s, (int, np.integer)) and s >= 1 for s in size):
             raise ValueError(f"size: expected (width, height) of positive integers, got {size!r}")
