@@ -91,8 +91,9 @@ def stochastic_fields(filter: str, spec: str) -> dict[str, Any]:
         raise ValueError(f"filter: {filter!r}: expected stochastic-<kind>[-lod], kind one of {STOCHASTIC_KINDS}")
     fields = {"min_filter": "linear_mipmap_linear", "mag_filter": "linear", "stochastic": kind,
               "stochastic_lod": lod == "lod"}  # fmt: skip
-    if kind == "ewa":
-        fields["max_anisotropy"] = 16.0
+    # EWA's eccentricity clamp; the other kinds read an isotropic footprint (a material's own
+    # max_anisotropy would be refused with them, not ignored)
+    fields["max_anisotropy"] = 16.0 if kind == "ewa" else 1.0
     return fields
 
 
