@@ -77,15 +77,30 @@ def make_pick(F: type, kind: Stochastic, wrap_u: Wrap, wrap_v: Wrap, level_entry
             h2 = F(1.0) / wp.sqrt(wp.max(mean - rad, F(1.0e-30))) + margin
             ci = int(wp.floor(cs + F(0.5)))
             cj = int(wp.floor(ct + F(0.5)))
+            # Proposals cover every texel EWA sums (the box, clipped by the texel bound, within the
+            # ellipse): uniform over the ellipse's eigen-frame rectangle, or over the box's texels
+            # when those are fewer (a clipped box is a small part of its ellipse: proposals over
+            # the whole rectangle would all miss it).
+            ns = s1 - s0 + 1
+            nt = t1 - t0 + 1
+            in_box = F(ns) * F(nt) < F(4.0) * h1 * h2
             found = bool(False)  # noqa: UP018 - Warp: a mutable local, not a constant
             attempt = int(0)  # noqa: UP018 - Warp: a mutable local, not a constant
             while not found and attempt < EWA_TRIES:
                 dim = stream + 3 * attempt
                 attempt += 1
-                x1 = (F(2.0) * uniform(sp, key, px, py, k, dim) - F(1.0)) * h1
-                x2 = (F(2.0) * uniform(sp, key, px, py, k, dim + 1) - F(1.0)) * h2
-                i = int(wp.floor(cs + x1 * e1[0] - x2 * e1[1] + F(0.5)))
-                j = int(wp.floor(ct + x1 * e1[1] + x2 * e1[0] + F(0.5)))
+                u1 = uniform(sp, key, px, py, k, dim)
+                u2 = uniform(sp, key, px, py, k, dim + 1)
+                i = int(0)  # noqa: UP018 - Warp: a mutable local, not a constant
+                j = int(0)  # noqa: UP018 - Warp: a mutable local, not a constant
+                if in_box:
+                    i = s0 + wp.min(int(u1 * F(ns)), ns - 1)
+                    j = t0 + wp.min(int(u2 * F(nt)), nt - 1)
+                else:
+                    x1 = (F(2.0) * u1 - F(1.0)) * h1
+                    x2 = (F(2.0) * u2 - F(1.0)) * h2
+                    i = int(wp.floor(cs + x1 * e1[0] - x2 * e1[1] + F(0.5)))
+                    j = int(wp.floor(ct + x1 * e1[1] + x2 * e1[0] + F(0.5)))
                 if i >= s0 and i <= s1 and j >= t0 and j <= t1:
                     r2 = ewa.texel_r2(A, B, C, F(i) - cs, F(j) - ct)
                     if r2 < F(1.0):
