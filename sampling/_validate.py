@@ -62,6 +62,13 @@ def choice(value: object, name: str, valid: tuple[str, ...]) -> str:
     return value
 
 
+def non_negative_int(value: object, name: str) -> int:
+    """Check that ``value`` is an integer >= 0."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise ValueError(f"{name}: expected an integer >= 0, got {value!r}")
+    return int(value)
+
+
 def positive_int(value: object, name: str) -> int:
     """Check that ``value`` is an integer >= 1."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:

@@ -58,10 +58,8 @@ class TexelTrace:
                     raise TypeError(f"{name}: expected {np.dtype(dtype).name} values, got dtype {arr.dtype}")
                 arr = arr.astype(dtype)
             object.__setattr__(self, name, np.ascontiguousarray(arr))
-        if isinstance(self.num_samples, bool) or not isinstance(self.num_samples, (int, np.integer)) \
-                or self.num_samples < 0:  # 0: the trace of an empty batch (sample() takes one too)
-            raise ValueError(f"num_samples: expected an integer >= 0, got {self.num_samples!r}")
-        object.__setattr__(self, "num_samples", int(self.num_samples))
+        # 0: the trace of an empty batch (sample() takes one too)
+        object.__setattr__(self, "num_samples", _validate.non_negative_int(self.num_samples, "num_samples"))
         if self.sat_entry_bytes != 0:
             _validate.positive_int(self.sat_entry_bytes, "sat_entry_bytes")
         if self.faces not in (1, 6):
@@ -71,7 +69,8 @@ class TexelTrace:
             raise ValueError(f"level_sizes: expected (w, h) pairs >= 1, got {self.level_sizes!r}")
         object.__setattr__(self, "level_sizes", sizes)
         if self.grid_shape is not None:
-            grid = tuple(_validate.positive_int(n, "grid_shape") for n in self.grid_shape)
+            # an empty batch's grid has a 0 in it, as its coordinates' shape has
+            grid = tuple(_validate.non_negative_int(n, "grid_shape") for n in self.grid_shape)
             # A trace rebuilt with other samples (dataclasses.replace) no longer has the grid it came from.
             object.__setattr__(self, "grid_shape", grid if int(np.prod(grid)) == self.num_samples else None)
         if rows == 0:
