@@ -70,8 +70,8 @@ def front_plot(path: str, summaries: Sequence[ConfigSummary], rows: Sequence[dic
 
     fig, ax = plt.subplots(figsize=(6.8, 5.2), dpi=100)
     for k, front in enumerate(texture_fronts(rows, key).values()):
-        ax.plot([r["time_s"] * 1e3 for r in front], [r[key] for r in front], "-", lw=0.7, alpha=0.6,
-                color="0.55", label="each texture's own front" if k == 0 else None)  # fmt: skip
+        ax.plot([r["time_s"] * 1e3 for r in front], [r[key] for r in front], "-", marker=".", ms=3, lw=0.7,
+                alpha=0.6, color="0.55", label="each texture's own front" if k == 0 else None)  # fmt: skip
     medians = [s.median_row() for s in summaries]
     ok = [m for m in medians if m.get(key) and m["time_s"] > 0]
     palette = plt.get_cmap("tab10")
@@ -83,8 +83,9 @@ def front_plot(path: str, summaries: Sequence[ConfigSummary], rows: Sequence[dic
         ax.annotate(m["name"], (m["time_s"] * 1e3, m[key]), fontsize=6, xytext=(3, 2), textcoords="offset points")
     front = {n for n in corpus_front(summaries, key)}
     line = sorted((m for m in ok if m["name"] in front), key=lambda m: m["time_s"])
-    ax.plot([m["time_s"] * 1e3 for m in line], [m[key] for m in line], "-", color="k", lw=2, zorder=2,
-            label="front of the corpus medians")  # fmt: skip
+    # ringed as well as joined: a front of one configuration is a point, not a line
+    ax.plot([m["time_s"] * 1e3 for m in line], [m[key] for m in line], "-", marker="o", ms=11, mfc="none", mec="k",
+            color="k", lw=2, zorder=2, label="front of the corpus medians")  # fmt: skip
     for fam in families:
         ax.plot([], [], "o", color=palette(families.index(fam) % 10), label=fam)
     ax.set_xscale("log")
@@ -205,7 +206,7 @@ def write_page(out: str, tasks: Sequence[Task], rows: Sequence[dict], failures: 
                      "</section>")  # fmt: skip
         parts.append("<section id='front'><h2>Pareto front</h2><p>Each configuration at its corpus median (bars: "
                      "the median over the tasks of their repeats' q1–q3); bold: the noise-aware front of those "
-                     "medians; thin grey lines: each texture's own front.</p><div class='grid'>")  # fmt: skip
+                     "medians (rings); thin grey lines: each texture's own front.</p><div class='grid'>")  # fmt: skip
         for key, title in ERRORS:
             name = f"front_{key}.png"
             pw, ph = front_plot(os.path.join(out, "images", name), summaries, rows, key, title, time_kind)
