@@ -31,11 +31,12 @@ from sampling.report.configs import FilterConfig, studies_of
 from sampling.report.cost import DEFAULT_MODEL, DEFAULT_ORDER, frame_traffic
 from sampling.report.lod_sources import lod_maps
 from sampling.report.progress import WorkProgress
+from sampling.report.ranking import RANK_WHAT, kind_times, lookup_kinds
 from sampling.report.replay import LookupBatch, record_lookups, replay_frame, with_materials
 from sampling.report.replay_timing import time_replays
 from sampling.report.stochastic import stochastic_study, study_cost
 from sampling.report.truth import SceneTruth, TruthSettings, scene_truths
-from sampling.report.workers import KernelWarmer, scene_pickle
+from sampling.report.workers import KernelWarmer, compile_up_front, scene_pickle
 
 DEFAULT_REPEATS = 3
 """Timed replays per configuration (docs/performance.md: why three)."""
@@ -235,12 +236,14 @@ def _run(
     modules_before = cached_modules()
     cold = modules_before < _COLD_CACHE_MODULES
     # Kernels compile on one core: with a cold cache a second process compiles from the other end.
-    pickled = scene_pickle(scene) if cold and cpu_threads() > 1 and len(configs) > 2 else None
+    # The scene is pickled before any render touches it; whether the cache is cold is known for
+    # sure only once the geometry's own kernels have compiled or loaded.
+    pickled = scene_pickle(scene) if cpu_threads() > 1 and len(configs) > 2 else None
     sources = len({"exact", *(c.derivatives for c in configs)})
     work.plan("geometry", 0.3 + sources * _GEOMETRY_S_PER_PIXEL * pixels + (_COLD_GEOMETRY_S if cold else 0.0))
     settings = TruthSettings(max_strata=truth_max_strata)
     hit = truth_cache and truth_cache_module.is_cached(scene, dataclasses.asdict(settings))
-    work.plan("compile", _COLD_CONFIG_S * len(configs) / 2 if pickled is not None else 0.0)
+    work.plan("compile", _COLD_CONFIG_S * len(configs) / 2 if cold and pickled is not None else 0.0)
     work.plan("ground truth", _TRUTH_CACHED_S if hit else _TRUTH_S_PER_PIXEL * pixels)
     per_render = _RENDER_S_PER_PIXEL * pixels + (_SCORE_S_PER_PIXEL * pixels if perceptual and not pooled else 0.0)
     per_render += _COLD_CONFIG_S if cold else 0.0
@@ -268,9 +271,11 @@ def _run(
                 tiny[c.lookups_key] = with_materials(tiny[c.derivatives], encoded[c.texel_format])
         # Started before the truth: while this process compiles and runs the truth's kernel, the
         # filters' kernels compile on the other core (the geometry's are in the cache by now).
-        warmer = KernelWarmer(pickled, configs, device) if pickled is not None else None
+        # A stale cache (texsim's kernels changed since they were cached) compiled the geometry's.
+        cold = cold or cached_modules() > modules_before
+        warmer = KernelWarmer(pickled, configs, device) if cold and pickled is not None else None
         try:
-            compile_stage_s = _compile_with(warmer, configs, tiny, work) if warmer is not None else 0.0
+            compile_stage_s = compile_up_front(warmer, configs, tiny, work) if warmer is not None else 0.0
             work.start("ground truth")
             t0 = time.perf_counter()
             truth, truth_g = scene_truths(base, settings, device=device, cache=truth_cache, progress=work.fraction)
@@ -361,57 +366,6 @@ def _run(
     settings["lod_sources"] = {"sources": list(bases), "lambda": lod_what}
     return Comparison(scene.name, settings, truth, truth_g, runs, skipped_work(base), versions(), device, base,
                       lod_by_source=lods, stochastic=study)  # fmt: skip
-
-
-RANK_WHAT = {
-    "time_s_textured": "the textured surfaces' lookups (time_s_textured): the time the filter governs; the "
-    "cube-map lookups of mirrors and the background (time_s_cube) are shown apart, the whole frame in time_s",
-    "time_s": "the whole frame's lookups (time_s): the scene has no textured surface on screen",
-}
-"""What the summary, the Pareto fronts and the time plots rank configurations by, as the page states it."""
-
-
-def lookup_kinds(batches: list[LookupBatch]) -> dict[str, str]:
-    """Per recorded batch, what kind of lookup it makes.
-
-    ``textured`` (a 2D texture), ``cube`` (the environment cube map: mirrors and the background) or
-    ``other`` (irradiance, flat colours).
-    """
-    kinds = {}
-    for b in batches:
-        kind = getattr(b.request.material, "kind", "")
-        kinds[b.name] = "textured" if kind == "textured" else "cube" if kind in ("mirror", "environment") else "other"
-    return kinds
-
-
-def kind_times(rounds: dict[str, list[float]], kinds: dict[str, str]) -> dict[str, float]:
-    """``time_s_textured`` and ``time_s_cube`` (median, q1, q3 of the per-round sums), for the kinds present."""
-    from sampling.report.timing import spread
-
-    out = {}
-    for kind in ("textured", "cube"):
-        mine = [t for name, t in rounds.items() if kinds.get(name) == kind]
-        if mine:
-            total = spread([sum(r) for r in zip(*mine, strict=True)])
-            out.update({f"time_s_{kind}": total.median, f"time_s_{kind}_q1": total.q1,
-                        f"time_s_{kind}_q3": total.q3})  # fmt: skip
-    return out
-
-
-def _compile_with(warmer: KernelWarmer, configs: list[FilterConfig], tiny: dict, work: WorkProgress) -> float:
-    """Compile the configurations' lookup kernels on both cores; return the seconds it took.
-
-    This process runs each configuration's tiny batches from the first, the warmer from the last,
-    until they meet: the renders then load every kernel from Warp's cache.
-    """
-    work.start("compile")
-    for k, config in enumerate(configs):
-        if k >= len(configs) - warmer.finished():  # the worker has come this far from the other end
-            break
-        for batch in tiny[config.lookups_key]:
-            batch.replay(config.sampler, config.seamless)
-        work.fraction(min(1.0, (k + 1 + warmer.finished()) / len(configs)))
-    return work.finish()
 
 
 def _check_load() -> float | None:

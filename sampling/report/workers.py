@@ -188,3 +188,22 @@ class KernelWarmer:
         self._process.close()
         self._done.close()
         self._process = self._stop = self._done = None
+
+
+def compile_up_front(warmer: KernelWarmer, configs, tiny: dict, work) -> float:
+    """Compile the configurations' lookup kernels on both cores; return the seconds it took.
+
+    ``configs``: the comparison's ``FilterConfig`` list, as given to ``warmer``; ``tiny``: each
+    lookups key's tiny batches; ``work``: the ``WorkProgress`` its ``compile`` stage is on.
+
+    This process runs each configuration's tiny batches from the first, the warmer from the last,
+    until they meet: the renders then load every kernel from Warp's cache.
+    """
+    work.start("compile")
+    for k, config in enumerate(configs):
+        if k >= len(configs) - warmer.finished():  # the worker has come this far from the other end
+            break
+        for batch in tiny[config.lookups_key]:
+            batch.replay(config.sampler, config.seamless)
+        work.fraction(min(1.0, (k + 1 + warmer.finished()) / len(configs)))
+    return work.finish()
