@@ -11,6 +11,7 @@ the total (wall clock; CPU time too, for a loaded machine).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import statistics
 import tempfile
 import time
@@ -87,21 +88,17 @@ def main() -> None:
         for _ in range(args.repeats):
             t0, c0 = time.perf_counter(), time.process_time()
             scene = load_scene(path)
-            t1 = time.perf_counter()
-            from sampling.scene.mesh import warp_mesh
-
-            warp_mesh(scene.meshes, "cpu")  # the BVH build (cast_rays reuses it)
-            t2 = time.perf_counter()
-            import dataclasses
-
+            t1, c1 = time.perf_counter(), time.process_time()
+            # cast_rays builds the BVH (a second thread) while it packs the triangle rows, then casts
             rays = cast_rays(dataclasses.replace(scene, camera=camera), derivatives="exact")
-            t3, c3 = time.perf_counter(), time.process_time()
-            rows.append((t1 - t0, t2 - t1, t3 - t2, t3 - t0, c3 - c0))
+            t2, c2 = time.perf_counter(), time.process_time()
+            rows.append((t1 - t0, t2 - t1, t2 - t0, c1 - c0, c2 - c1, c2 - c0))
             assert rays.hit.any()
         med = [statistics.median(c) for c in zip(*rows, strict=True)]
         spread = [max(c) - min(c) for c in zip(*rows, strict=True)]
         print(f"{n} triangles, {w}x{h} rays (exact derivatives), {args.repeats} repeats, median (spread) s:")
-        for name, m, s in zip(("load", "BVH build", "rays", "total", "total CPU time"), med, spread, strict=True):
+        names = ("load", "BVH + rows + rays", "total", "load CPU", "BVH + rays CPU", "total CPU")
+        for name, m, s in zip(names, med, spread, strict=True):
             print(f"  {name:15s} {m:7.3f} ({s:.3f})")
 
 

@@ -43,9 +43,12 @@ def edited(path, value=None, delete=False):
 def test_embedded_scenes_load(name):
     scene = load_scene(name)
     assert scene.name == name
-    assert len(scene.primitives) >= 2
     kinds = {m.kind for m in scene.materials.values()}
     assert "textured" in kinds
+    if name == "mesh":  # a glTF file: triangles, no analytic primitive (tests/test_mesh.py)
+        assert scene.n_triangles > 1000 and not scene.primitives
+        return
+    assert len(scene.primitives) >= 2
     if name != "plane":
         assert {"mirror", "diffuse"} <= kinds and scene.environment is not None
 

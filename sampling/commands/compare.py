@@ -23,7 +23,8 @@ DEFAULT_SIZE = "640x400"
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """Register ``texsim compare``."""
     p = sub.add_parser("compare", help="compare every filter against a supersampled ground truth (HTML/JSON report)")
-    p.add_argument("--scene", default="default", help="default, plane, spheres, or a scene file (JSON/TOML)")
+    p.add_argument("--scene", default="default",
+                   help="default, plane, spheres, mesh, or a scene file (JSON/TOML, glTF/GLB, OBJ)")
     p.add_argument(
         "--texture", default=None, help="an image file replacing the textures of the scene's textured materials"
     )

@@ -22,13 +22,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "render",
         help="render a scene (embedded or from a file) to an image",
         description="Render a scene with exact ray differentials and write the image. "
-        "Embedded scenes: plane, spheres, default.",
+        "Embedded scenes: plane, spheres, default, mesh.",
     )
     p.add_argument(
         "--scene",
         default="default",
         metavar="NAME|FILE",
-        help="embedded scene name or a .json/.toml scene file (default: default)",
+        help="embedded scene name or a .json/.toml, .gltf/.glb or .obj scene file (default: default)",
     )
     p.add_argument(
         "--filter",

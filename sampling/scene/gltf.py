@@ -349,13 +349,16 @@ class _Reader:
                     if len(uv) != count:
                         raise GltfError(f"accessors[{acc}].count", f"{len(uv)} uvs for {count} positions")
                     uv = uv @ transform[:2, :2].T + transform[:2, 2]
-                wpos = pos @ world[:3, :3].T + world[:3, 3]
+                identity = np.array_equal(world, np.eye(4))  # most files: no transform to apply
+                wpos = pos if identity else pos @ world[:3, :3].T + world[:3, 3]
                 if prim.attributes.NORMAL is not None:
                     nrm = self.accessor(prim.attributes.NORMAL, "NORMAL")
                     if len(nrm) != count:
                         raise GltfError(f"accessors[{prim.attributes.NORMAL}].count", "one normal per position needed")
-                    nrm = nrm @ np.linalg.inv(world[:3, :3])
-                    normals.append(nrm / np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-300))
+                    if not identity:  # the inverse transpose, then unit length again
+                        nrm = nrm @ np.linalg.inv(world[:3, :3])
+                        nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-300)
+                    normals.append(nrm)
                 else:
                     has_normals = False
                     normals.append(np.zeros((count, 3)))
@@ -471,8 +474,9 @@ def decode_image(data: bytes, key: str) -> np.ndarray:
 
 def auto_camera(meshes, fov_y: float = 45.0, resolution=(512, 512)) -> Camera:
     """A camera framing the meshes' bounding box from the front-right-above, its sphere filling the view."""
-    lo = np.min([m.bounds()[0] for m in meshes], axis=0)
-    hi = np.max([m.bounds()[1] for m in meshes], axis=0)
+    boxes = [m.bounds() for m in meshes]
+    lo = np.min([b[0] for b in boxes], axis=0)
+    hi = np.max([b[1] for b in boxes], axis=0)
     center = (lo + hi) / 2
     radius = max(float(np.linalg.norm(hi - lo)) / 2, 1e-6)
     direction = np.array([0.35, 0.45, 1.0])

@@ -126,7 +126,9 @@ class _Context:
 
 
 def load_scene(source: str | Path | Mapping[str, Any], *, base_dir: str | Path | None = None) -> Scene:
-    """Load a scene: an embedded name (``plane``, ``spheres``, ``default``), a .json/.toml file, or a dict.
+    """Load a scene: an embedded name, a .json/.toml, glTF 2.0 (.gltf, .glb) or Wavefront .obj file, or a dict.
+
+    Embedded names: ``plane``, ``spheres``, ``default``, ``mesh``; meshes: docs/meshes.md.
 
     Relative texture and environment paths are resolved against the scene file's folder (or
     ``base_dir`` for a dict).

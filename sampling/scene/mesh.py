@@ -87,8 +87,10 @@ class TriangleMesh:
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """(lo, hi): the axis-aligned bounding box of the vertices the triangles use."""
-        used = self.positions[np.unique(self.triangles)]
-        return used.min(axis=0), used.max(axis=0)
+        used = np.zeros(len(self.positions), bool)
+        used[self.triangles.ravel()] = True
+        pts = self.positions[used]
+        return pts.min(axis=0), pts.max(axis=0)
 
     def rows(self) -> np.ndarray:
         """The triangles' kernel rows, float64 (T, TRIANGLE_WIDTH) (layout in ``surfaces._triangle_kind``)."""
@@ -99,8 +101,11 @@ class TriangleMesh:
 
 def face_normals(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """Unnormalised (T, 3) normals (p1 - p0) x (p2 - p0): twice each triangle's area, along its normal."""
-    p = positions[triangles]
-    return np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    p0 = positions[triangles[:, 0]]
+    a, b = positions[triangles[:, 1]] - p0, positions[triangles[:, 2]] - p0
+    # the cross product written out: np.cross on (T, 3) rows is several times slower
+    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)  # fmt: skip
 
 
 def triangle_rows(positions: np.ndarray, triangles: np.ndarray, uv: np.ndarray, normals: np.ndarray | None):
@@ -111,28 +116,34 @@ def triangle_rows(positions: np.ndarray, triangles: np.ndarray, uv: np.ndarray, 
     edge that the interpolated normals describe (1/r on a tessellated sphere, 0 on a flat triangle),
     taken toward n0's side; flat triangles (no normals) have 0.
     """
-    p = positions[triangles]
-    t = uv[triangles]
-    rows = np.zeros((len(triangles), surfaces.TRIANGLE_WIDTH))
-    rows[:, 0:3] = p[:, 0]
-    rows[:, 3:6] = p[:, 1] - p[:, 0]
-    rows[:, 6:9] = p[:, 2] - p[:, 0]
-    rows[:, 10], rows[:, 11], rows[:, 12] = t[:, 1, 0] - t[:, 0, 0], t[:, 2, 0] - t[:, 0, 0], t[:, 0, 0]
-    rows[:, 13], rows[:, 14], rows[:, 15] = t[:, 1, 1] - t[:, 0, 1], t[:, 2, 1] - t[:, 0, 1], t[:, 0, 1]
+    corners = [positions[triangles[:, c]] for c in range(3)]
+    t = [uv[triangles[:, c]] for c in range(3)]
+    rows = np.empty((len(triangles), surfaces.TRIANGLE_WIDTH))
+    rows[:, 0:3] = corners[0]
+    np.subtract(corners[1], corners[0], out=rows[:, 3:6])
+    np.subtract(corners[2], corners[0], out=rows[:, 6:9])
+    rows[:, 9] = 0.0
+    np.subtract(t[1][:, 0], t[0][:, 0], out=rows[:, 10])
+    np.subtract(t[2][:, 0], t[0][:, 0], out=rows[:, 11])
+    rows[:, 12] = t[0][:, 0]
+    np.subtract(t[1][:, 1], t[0][:, 1], out=rows[:, 13])
+    np.subtract(t[2][:, 1], t[0][:, 1], out=rows[:, 14])
+    rows[:, 15] = t[0][:, 1]
     if normals is None:
         fn = face_normals(positions, triangles)
-        n = np.repeat((fn / np.linalg.norm(fn, axis=1, keepdims=True))[:, None, :], 3, axis=1)
+        fn /= np.sqrt(np.einsum("ij,ij->i", fn, fn))[:, None]
+        n = [fn, fn, fn]
     else:
-        n = normals[triangles]
-        n = n / np.maximum(np.linalg.norm(n, axis=2, keepdims=True), 1e-300)
-        k = np.zeros(len(triangles))
+        unit = normals / np.maximum(np.sqrt(np.einsum("ij,ij->i", normals, normals)), 1e-300)[:, None]
+        n = [unit[triangles[:, c]] for c in range(3)]
+        k = rows[:, 9]
         for i, j in ((0, 1), (1, 2), (2, 0)):
-            dp = p[:, j] - p[:, i]
-            k += np.einsum("ij,ij->i", n[:, j] - n[:, i], dp) / np.einsum("ij,ij->i", dp, dp)
-        rows[:, 9] = k / 3.0
-    rows[:, 16:19] = n[:, 0]
-    rows[:, 19:22] = n[:, 1] - n[:, 0]
-    rows[:, 22:25] = n[:, 2] - n[:, 0]
+            dp = corners[j] - corners[i]
+            k += np.einsum("ij,ij->i", n[j] - n[i], dp) / np.einsum("ij,ij->i", dp, dp)
+        k /= 3.0
+    rows[:, 16:19] = n[0]
+    np.subtract(n[1], n[0], out=rows[:, 19:22])
+    np.subtract(n[2], n[0], out=rows[:, 22:25])
     return rows
 
 
@@ -176,15 +187,23 @@ def pack_geometry(scene, device) -> PackedGeometry:
             kinds, params = np.zeros(1, np.int32), np.zeros((1, surfaces.PARAM_WIDTH))
             prim_material = np.zeros(1, np.int32)
         return PackedGeometry(kinds, params, prim_material, n_prims, None, False)
-    rows = np.zeros((n_prims, surfaces.TRIANGLE_WIDTH))
-    rows[:, : surfaces.PARAM_WIDTH] = params
-    tri_rows = [m.rows() for m in meshes]
-    tri_material = [np.array([index[n] for n in m.materials], np.int32)[m.face_material] for m in meshes]
-    n_tri = sum(len(r) for r in tri_rows)
-    kinds = np.concatenate([kinds, np.full(n_tri, surfaces.TRIANGLE, np.int32)])
-    params = np.concatenate([rows, *tri_rows])
-    prim_material = np.concatenate([prim_material, *tri_material])
-    return PackedGeometry(kinds, params, prim_material, n_prims, warp_mesh(meshes, device), True)
+    from concurrent.futures import ThreadPoolExecutor
+
+    # Warp builds the BVH in native code without the GIL: on a second core while NumPy packs the rows.
+    on_cpu = str(device).startswith("cpu")
+    with ThreadPoolExecutor(1) as pool:
+        bvh = pool.submit(warp_mesh, meshes, device) if on_cpu else None
+        rows = np.zeros((n_prims, surfaces.TRIANGLE_WIDTH))
+        rows[:, : surfaces.PARAM_WIDTH] = params
+        tri_rows = [m.rows() for m in meshes]
+        tri_material = [np.array([index[n] for n in m.materials], np.int32)[m.face_material] for m in meshes]
+        n_tri = sum(len(r) for r in tri_rows)
+        kinds = np.concatenate([kinds, np.full(n_tri, surfaces.TRIANGLE, np.int32)])
+        # one mesh and no analytic primitive (a glTF scene): its rows are the parameters, no copy
+        params = tri_rows[0] if n_prims == 0 and len(tri_rows) == 1 else np.concatenate([rows, *tri_rows])
+        prim_material = np.concatenate([prim_material, *tri_material])
+        mesh = bvh.result() if on_cpu else warp_mesh(meshes, device)
+    return PackedGeometry(kinds, params, prim_material, n_prims, mesh, True)
 
 
 _WARP_MESHES: dict = {}
@@ -205,7 +224,9 @@ def warp_mesh(meshes: tuple[TriangleMesh, ...], device):
         base += len(m.positions)
     pts = wp.array(np.concatenate(points).astype(np.float32), dtype=wp.vec3, device=device)
     idx = wp.array(np.concatenate(indices).astype(np.int32).reshape(-1), dtype=wp.int32, device=device)
-    mesh = wp.Mesh(points=pts, indices=idx)
+    # the median split builds about 1.6x faster than Warp's default on the CPU (1 M triangles: 0.8 s
+    # against 1.3 s CPU time), and primary rays are a small part of a render
+    mesh = wp.Mesh(points=pts, indices=idx, bvh_constructor="median")
     _WARP_MESHES.clear()  # one scene's BVH at a time: a 1 M-triangle tree is ~100 MB
     _WARP_MESHES[key] = (meshes, mesh)
     return mesh
