@@ -90,7 +90,9 @@ def test_only_materials_on_screen_are_shaded_and_misses_do_no_texture_work(monke
         calls.append((tex, np.asarray(uv).shape))
         return real(tex, sampler, uv, *args, **kwargs)
 
-    monkeypatch.setattr(sampling, "sample", spy)
+    from sampling.scene import materials
+
+    monkeypatch.setattr(materials, "sample", spy)  # where the textured shader looks it up
     seen, hidden = texture(256, seed=1), texture(seed=2)
     scene = Scene(
         Camera((0, 2, 1), (0, 0, 0), (0, 1, 0), 40, (40, 30)),
