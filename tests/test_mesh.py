@@ -335,3 +335,25 @@ def test_obj_with_mtl(tmp_path):
     # OBJ's v points up: texsim's v = 1 - v
     order = np.argsort(m.positions[:, 0] + 2 * m.positions[:, 1])
     np.testing.assert_allclose(m.uv[order], [[0, 1], [1, 1], [0, 0]])
+
+
+def test_cone_spread_from_interpolated_normals_matches_the_sphere(device):
+    from sampling.scene import Sphere
+
+    p, n, uv, idx = demo_mesh._sphere(96, 48)
+    tris = idx.astype(np.int64)
+    mats = _textured()
+    cam = Camera((0.3, 0.4, 3.2), (0, 0, 0), fov_y=40, resolution=(40, 40))
+    mesh = TriangleMesh(p, tris, uv, n, np.zeros(len(tris)), ("m",))
+    # normals n = p / r on a sphere: every edge's (n_j - n_i).(p_j - p_i) / |p_j - p_i|^2 is 1/r exactly
+    np.testing.assert_allclose(mesh.rows()[:, 9], 1.0, rtol=1e-9)
+    tri_scene = Scene(cam, (), mats, meshes=(mesh,))
+    ball = Scene(cam, (Sphere((0, 0, 0), 1.0, "m"),), mats)
+    for mode in ("cone", "cone_aniso"):
+        rt = cast_rays(tri_scene, derivatives=mode, precision="float64", device=device)
+        rb = cast_rays(ball, derivatives=mode, precision="float64", device=device)
+        both = rt.hit & rb.hit
+        assert both.sum() > 400
+        # the hit distance differs by the tessellation's sagitta (r (1 - cos(pi/48)) ~ 2e-3)
+        np.testing.assert_allclose(rt.cone_spread[both], rb.cone_spread[both], rtol=5e-3)
+        np.testing.assert_allclose(rt.normal[both], rb.normal[both], atol=2e-2)  # grazing hits move more
