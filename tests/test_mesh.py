@@ -357,3 +357,27 @@ def test_cone_spread_from_interpolated_normals_matches_the_sphere(device):
         # the hit distance differs by the tessellation's sagitta (r (1 - cos(pi/48)) ~ 2e-3)
         np.testing.assert_allclose(rt.cone_spread[both], rb.cone_spread[both], rtol=5e-3)
         np.testing.assert_allclose(rt.normal[both], rb.normal[both], atol=2e-2)  # grazing hits move more
+
+
+def test_external_buffers_images_and_glb_load_the_same_scene(tmp_path):
+    from importlib import resources
+
+    import pygltflib
+
+    src = str(tmp_path / "src.gltf")  # pygltflib writes the buffer files beside the file it loaded
+    (tmp_path / "src.gltf").write_text(resources.files("sampling.scene").joinpath("data", "mesh.gltf").read_text())
+    embedded = load_scene("mesh")
+    ext = pygltflib.GLTF2().load(src)
+    ext.convert_images(pygltflib.ImageFormat.FILE, path=str(tmp_path) + "/")
+    ext.convert_buffers(pygltflib.BufferFormat.BINFILE)
+    ext.save(str(tmp_path / "ext.gltf"))
+    glb = pygltflib.GLTF2().load(src)
+    glb.convert_buffers(pygltflib.BufferFormat.BINARYBLOB)
+    glb.save_binary(str(tmp_path / "bin.glb"))
+    assert any(p.suffix == ".bin" for p in tmp_path.iterdir()) and any(p.suffix == ".png" for p in tmp_path.iterdir())
+    for name in ("ext.gltf", "bin.glb"):
+        scene = load_scene(tmp_path / name)
+        np.testing.assert_array_equal(scene.meshes[0].positions, embedded.meshes[0].positions)
+        np.testing.assert_array_equal(scene.meshes[0].uv, embedded.meshes[0].uv)
+        for key, m in embedded.materials.items():
+            np.testing.assert_array_equal(scene.materials[key].texture.data, m.texture.data)
