@@ -7,6 +7,7 @@ or profile the lookup then takes, so no path can skip one.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -60,7 +61,7 @@ class LookupInputs:
     @property
     def n(self) -> int:
         """The number of samples."""
-        return int(np.prod(self.shape, dtype=np.int64))
+        return math.prod(self.shape)
 
     @property
     def grads(self) -> bool:
