@@ -35,7 +35,7 @@ _WRAPS = {10497: "repeat", 33071: "clamp_to_edge", 33648: "mirrored_repeat"}
 _MAG = {9728: "nearest", 9729: "linear"}
 _MIN = {9728: "nearest", 9729: "linear", 9984: "nearest_mipmap_nearest", 9985: "linear_mipmap_nearest",
         9986: "nearest_mipmap_linear", 9987: "linear_mipmap_linear"}  # fmt: skip
-SUPPORTED_REQUIRED = ("KHR_texture_transform", "KHR_materials_emissive_strength", "KHR_mesh_quantization")
+SUPPORTED_REQUIRED = ("KHR_texture_transform", "KHR_materials_emissive_strength")
 """``extensionsRequired`` entries texsim honours (the others are refused by name)."""
 _TRIANGLE_MODES = (4, 5, 6)
 
