@@ -23,8 +23,20 @@ def output_array(shape: tuple[int, ...], dtype: type) -> np.ndarray:
     """A host array for kernel output: uninitialised, or poisoned when ``POISON.enabled``."""
     if not POISON.enabled:
         return np.empty(shape, dtype=dtype)
-    fill = np.nan if np.issubdtype(np.dtype(dtype), np.floating) else -1
-    return np.full(shape, fill, dtype=dtype)
+    return np.full(shape, _poison_value(dtype), dtype=dtype)
+
+
+def _poison_value(dtype: type) -> float:
+    return np.nan if np.issubdtype(np.dtype(dtype), np.floating) else -1
+
+
+def poison(host: np.ndarray, warr) -> None:
+    """Poison an output buffer kept for another launch: ``host`` and its Warp array ``warr``."""
+    host.fill(_poison_value(host.dtype))
+    if warr.device.is_cuda:  # on the CPU ``warr`` is ``host``
+        import warp as wp
+
+        wp.copy(warr, to_warp(host, warr.dtype, warr.device))
 
 
 def is_cpu(device: object) -> bool:

@@ -39,6 +39,36 @@ def test_prepared_2d_matches_plain_calls(device):
           sampling.sample(tex, TRILINEAR, uv, lod=lods, stats=True, device=device))  # fmt: skip
 
 
+def test_prepared_outputs_are_reused_only_when_released(device, monkeypatch):
+    """A repeated lookup writes into the previous one's buffers only once its results are dropped."""
+    import sampling.lookup.outputs as outputs_module
+    from sampling._buffers import POISON
+
+    rng = np.random.default_rng(14)
+    tex = Texture(rng.random((64, 32, 4), dtype=np.float32))
+    uv, dx, dy = _uv_inputs(rng)
+    prepared = sampling.prepare(uv, dx, dy, device=device)
+    nearest = Sampler(min_filter="nearest", mag_filter="nearest")
+    held = sampling.sample(tex, TRILINEAR, prepared, stats=True, device=device)
+    kept = (held[0].copy(), held[1].lod.copy(), held[1].texels.copy())
+    other = sampling.sample(tex, nearest, prepared, stats=True, device=device)
+    assert not np.shares_memory(held[0], other[0])
+    for a, b in zip((held[0], held[1].lod, held[1].texels), kept, strict=True):
+        np.testing.assert_array_equal(a, b)  # the second lookup left the held results alone
+    _same(other, sampling.sample(tex, nearest, uv, dx, dy, stats=True, device=device))
+    address = other[0].__array_interface__["data"][0]
+    ref = other[0].copy()
+    del held, other
+    again = sampling.sample(tex, nearest, prepared, stats=True, device=device)
+    assert again[0].__array_interface__["data"][0] == address  # released: the same buffers again
+    np.testing.assert_array_equal(again[0], ref)
+    del again
+    assert POISON.enabled
+    monkeypatch.setattr(outputs_module, "parallel_launch", lambda *args, **kwargs: None)
+    skipped = sampling.sample(tex, nearest, prepared, device=device)
+    assert np.isnan(skipped).all()  # reused buffers are poisoned again before each launch
+
+
 def test_prepared_cube_matches_plain_calls(device):
     rng = np.random.default_rng(12)
     cube = sampling.CubeMap(rng.random((6, 32, 32, 4), dtype=np.float32))

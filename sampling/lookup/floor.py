@@ -18,7 +18,7 @@ import numpy as np
 from sampling._buffers import to_warp
 from sampling.kernels.types import FOOTPRINT_STATS
 from sampling.lookup.inputs import LookupInputs
-from sampling.lookup.outputs import LookupOutputs
+from sampling.lookup.outputs import give_back, reused_outputs
 
 
 @dataclass
@@ -47,13 +47,19 @@ def run_floor(inputs: LookupInputs, channels: int):
     if inputs.grads:
         dx, dy = inputs.device_array("dx"), inputs.device_array("dy")
     else:
-        import warp as wp
+        # Kept with the device arrays, as a lookup keeps what it makes once per prepared input.
+        dx = dy = inputs.device_arrays.get("no_grads")
+        if dx is None:
+            import warp as wp
 
-        dx = dy = to_warp(np.zeros((1, dim), inputs.precision.numpy), wp.types.vector(dim, inputs.precision.warp),
-                          inputs.device)  # fmt: skip
-    outputs = LookupOutputs(inputs.n, inputs.precision, inputs.device, FOOTPRINT_STATS, inputs.stats)
+            dx = dy = to_warp(np.zeros((1, dim), inputs.precision.numpy), wp.types.vector(dim, inputs.precision.warp),
+                              inputs.device)  # fmt: skip
+            inputs.device_arrays["no_grads"] = dx
+    outputs = reused_outputs(inputs, FOOTPRINT_STATS)
     kernel = floor_kernel(inputs.precision, dim, inputs.stats)
     head = [inputs.device_array("coords"), dx, dy, inputs.device_array("lod"), inputs.lod_stride]
     outputs.launch(kernel, inputs.n, head, inputs.device)
     colours = outputs.colours(channels, inputs.shape)
-    return (colours, outputs.sample_stats(inputs.shape, None)) if inputs.stats else colours
+    stats = outputs.sample_stats(inputs.shape, None) if inputs.stats else None
+    give_back(inputs, outputs)
+    return colours if stats is None else (colours, stats)

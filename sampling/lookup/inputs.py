@@ -33,6 +33,8 @@ class LookupInputs:
         stats: whether the caller asked for a SampleStats.
         device_arrays: the arrays above as Warp arrays, made on first use (:meth:`device_array`) and
             shared by copies of this record (``dataclasses.replace``), so prepared inputs make them once.
+        outputs_cache: for prepared inputs, their lookups' output buffers kept between lookups
+            (sampling/lookup/outputs.py, shared by copies like ``device_arrays``); None: made per lookup.
     """
 
     coords: np.ndarray
@@ -45,6 +47,7 @@ class LookupInputs:
     device: object
     stats: bool
     device_arrays: dict = field(default_factory=dict, repr=False, compare=False)
+    outputs_cache: dict | None = field(default=None, repr=False, compare=False)
 
     def device_array(self, name: str):
         """``coords``, ``dx``, ``dy`` (vector arrays) or ``lod`` (scalars) on the device, made once and kept."""

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import numpy as np
 
-from sampling._buffers import from_warp, output_array, to_warp
+from sampling._buffers import POISON, from_warp, output_array, poison, to_warp
 from sampling._launch import parallel_launch
 from sampling.kernels.types import STAT_NAMES, Precision
 
@@ -39,9 +40,12 @@ class LookupOutputs:
         device: Warp device.
         stats: the stats the kernel writes, names from :data:`STAT_NAMES`.
         with_stats: allocate full stats buffers (else length-1 buffers the kernel does not write).
+        reused: the buffers may serve more than one lookup (:func:`reused_outputs`): a poisoned run
+            re-poisons them before each launch.
     """
 
-    def __init__(self, n: int, precision: Precision, device, stats: tuple[str, ...], with_stats: bool):
+    def __init__(self, n: int, precision: Precision, device, stats: tuple[str, ...], with_stats: bool,
+                 reused: bool = False):  # fmt: skip
         import warp as wp
 
         from sampling.kernels.args import lookup_args
@@ -49,6 +53,8 @@ class LookupOutputs:
         precision = Precision(precision)
         F, dtype = precision.warp, precision.numpy
         self.names = stats
+        self.reused = reused
+        self.with_stats = with_stats
         self.colour = output_array((n, 4), dtype)
         m = n if with_stats else 1
         self.stats = {s: output_array((m if s in stats else 1,), dtype if s == "lod" else np.int32)
@@ -60,11 +66,22 @@ class LookupOutputs:
         self.record.color = self._warp[0]
         for name, warr in zip(STAT_NAMES, self._warp[1:], strict=True):
             setattr(self.record, name, warr)
+        self._own_refs = self._refs()
+
+    def _refs(self) -> list[int]:
+        return [sys.getrefcount(host) for host in self._host]
+
+    def idle(self) -> bool:
+        """True when nothing outside this record refers to its host buffers (no results handed out live on)."""
+        return self._refs() == self._own_refs
 
     def launch(self, kernel, n: int, head: list, device) -> None:
         """Launch ``kernel`` on ``head``, then this record; bring the results to the host."""
         if n == 0:
             return
+        if self.reused and POISON.enabled:
+            for warr, host in zip(self._warp, self._host, strict=True):
+                poison(host, warr)
         parallel_launch(kernel, n, [*head, self.record], device)
         for warr, host in zip(self._warp, self._host, strict=True):
             from_warp(warr, host)
@@ -85,3 +102,28 @@ class LookupOutputs:
             levels=st["levels"],
             coarser=st.get("coarser"),
         )
+
+
+def reused_outputs(inputs, stats: tuple[str, ...]) -> LookupOutputs:
+    """The output buffers of a lookup over ``inputs`` writing ``stats``: kept for prepared inputs.
+
+    A prepared lookup (``inputs.outputs_cache`` not None) keeps its buffers, their Warp arrays and
+    the kernels' output record per stats choice, and the next lookup writes into them again when
+    the results handed out last time are gone (no array refers to the buffers any more: a replay
+    that shades and drops them); while a caller still holds them, that lookup gets new buffers, so
+    results handed out never change. A lookup that is not repeated gets its own. A buffer set is
+    taken out of the cache while a lookup uses it, so concurrent lookups never share one.
+    """
+    cache = inputs.outputs_cache
+    if cache is None:
+        return LookupOutputs(inputs.n, inputs.precision, inputs.device, stats, inputs.stats)
+    outputs = cache.pop((stats, inputs.stats), None)
+    if outputs is None or not outputs.idle():
+        outputs = LookupOutputs(inputs.n, inputs.precision, inputs.device, stats, inputs.stats, reused=True)
+    return outputs
+
+
+def give_back(inputs, outputs: LookupOutputs) -> None:
+    """Return ``outputs`` (from :func:`reused_outputs`) to its prepared inputs' cache."""
+    if outputs.reused and inputs.outputs_cache is not None:
+        inputs.outputs_cache[(outputs.names, outputs.with_stats)] = outputs

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sampling.lookup.inputs import LookupInputs
-from sampling.lookup.outputs import LookupOutputs, SampleStats
+from sampling.lookup.outputs import SampleStats, give_back, reused_outputs
 
 
 @dataclass
@@ -68,7 +68,7 @@ def sampler_params(inputs: LookupInputs, sampler, size: tuple[float, float], bia
 def run(plan: Plan, source, inputs: LookupInputs) -> np.ndarray | tuple[np.ndarray, SampleStats]:
     """Build the planned levels of ``source`` (a MipChain or CubeMap), launch, and shape the results."""
     n, device, precision = inputs.n, inputs.device, inputs.precision.value
-    outputs = LookupOutputs(n, inputs.precision, device, plan.stats, inputs.stats)
+    outputs = reused_outputs(inputs, plan.stats)
     levels = plan.levels
     while True:
         storage = source.storage(levels, precision, device) if levels else None
@@ -80,9 +80,9 @@ def run(plan: Plan, source, inputs: LookupInputs) -> np.ndarray | tuple[np.ndarr
             break
         levels = needed
     colours = outputs.colours(source.channels, inputs.shape)
-    if not inputs.stats:
-        return colours
-    return colours, outputs.sample_stats(inputs.shape, plan.probes)
+    stats = outputs.sample_stats(inputs.shape, plan.probes) if inputs.stats else None
+    give_back(inputs, outputs)
+    return colours if stats is None else (colours, stats)
 
 
 def per_quad_lod(prof, inp: LookupInputs, stacklevel: int = 5) -> bool:

@@ -4,11 +4,16 @@
 run the checks ``sample()`` and ``sample_cube()`` run on every call (the same messages), once; the
 result goes where the coordinates go (``sample(texture, sampler, prepared)``), and each call then
 checks only what depends on the call: the texture's size against the derivatives (kept as their
-largest magnitude), the precision and the device. The Warp arrays are made on the first lookup and
-kept, so a repeated lookup converts nothing and launches directly.
+largest magnitude), the precision and the device. The Warp arrays, and the output buffers with the
+kernels' output record, are made on the first lookup and kept, so a repeated lookup converts and
+allocates nothing and launches directly. The buffers are written again only once the previous
+lookup's results are no longer referenced (sampling/lookup/outputs.py), so results a caller holds
+never change.
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 
@@ -24,7 +29,7 @@ def _prepare(coords, dx, dy, lod, precision, device, names, dim: int) -> Prepare
     inputs = checked(coords, dx, dy, lod, False, precision, device, names, dim, None)
     worst = tuple(float(np.abs([g.min(), g.max()]).max()) if g is not None and g.size else 0.0
                   for g in (inputs.dx, inputs.dy))  # fmt: skip
-    return PreparedLookup(inputs, dim == 3, worst)
+    return PreparedLookup(dataclasses.replace(inputs, outputs_cache={}), dim == 3, worst)
 
 
 def prepare(uv, duv_dx=None, duv_dy=None, *, lod=None, precision: str = "float32",
