@@ -291,7 +291,7 @@ def _png_header_only(path, width: int, height: int) -> None:
     "argv,words",
     [
         (["render", "--scene", "plane", "--size", "20000x20000"], ["render --size 20000x20000", "62.6 GiB"]),
-        (["compare", "--scene", "plane", "--size", "20000x20000"], ["compare --size 20000x20000", "TiB"]),
+        (["compare", "--scene", "plane", "--size", "30000x30000"], ["compare --size 30000x30000", "TiB"]),
         (["render", "--scene", "SIZE100K"], ["textures.checker.size", "100000x100000", "GiB"]),
         (["render", "--scene", "BIGPNG"], ["textures.checker.path", "16384x16384", "5.33 GiB"]),
         (["compare", "--scene", "plane", "--size", "16x12", "--texture", "PNG"], ["--texture", "5.33 GiB"]),
