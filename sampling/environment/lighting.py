@@ -13,10 +13,12 @@ import time
 
 import numpy as np
 
+from sampling._channels import times_channels
 from sampling.environment.cube_faces import check_directions
 from sampling.environment.cubemap import CubeMap
 from sampling.environment.irradiance import METHODS, irradiance_map
 from sampling.environment.sky import default_environment
+from sampling.lookup.prepared import PreparedLookup
 from sampling.sample_cube import DEFAULT_CUBE_SAMPLER, sample_cube
 from sampling.sampler import Sampler
 
@@ -123,10 +125,12 @@ class EnvironmentLighting:
         """Outgoing radiance (..., 3) of a Lambertian surface: E(n)·albedo/π.
 
         Args:
-            normals: (..., 3) world-space normals (any length > 0).
+            normals: (..., 3) world-space normals (any length > 0), or the same prepared once with
+                ``sampling.prepare_cube(normals)`` (float32, the CPU: the irradiance lookup's) for
+                repeated shading of the same pixels.
             albedo: (..., 3) or (3,) diffuse reflectance in linear RGB.
         """
-        n = check_directions(normals, "normals")
+        n = normals if isinstance(normals, PreparedLookup) else check_directions(normals, "normals")
         a = np.asarray(albedo, np.float64)
         if a.shape[-1:] != (3,) or not np.isfinite(a).all():
             raise ValueError(f"albedo: expected finite values of shape (3,) or (..., 3), got {a.shape}")
@@ -134,7 +138,7 @@ class EnvironmentLighting:
         t0 = time.perf_counter()
         e = sample_cube(irradiance, IRRADIANCE_SAMPLER, n, seamless=self.seamless)
         rgb = np.broadcast_to(e[..., :1], e.shape[:-1] + (3,)) if e.shape[-1] < 3 else e[..., :3]
-        out = (rgb * a / np.pi).astype(np.float32)
+        out = (times_channels(rgb, a) / np.pi).astype(np.float32)
         self.timings["diffuse_shade"] += time.perf_counter() - t0
         return out
 

@@ -54,13 +54,20 @@ class RecordedRequest(ShadeRequest):
 
         Every replay after the first launches on the same checked device arrays.
         """
-        key = (coords, dx, dy, self.precision, str(self.device))
+        make = prepare_cube if cube else prepare
+        prepared = self._kept((coords, dx, dy, self.precision, str(self.device)), lambda: make(
+            *super(RecordedRequest, self).lookup_args(coords, dx, dy), precision=self.precision, device=self.device))
+        return prepared, None, None
+
+    def irradiance_directions(self, name: str):
+        """The named directions prepared once for the irradiance map's lookup (``sampling.prepare_cube``)."""
+        return self._kept((name, "irradiance"), lambda: prepare_cube(self.buffer(name)))
+
+    def _kept(self, key: tuple, make: Callable[[], Any]) -> Any:
         prepared = self.prepared.get(key)
         if prepared is None:
-            make = prepare_cube if cube else prepare
-            prepared = make(*super().lookup_args(coords, dx, dy), precision=self.precision, device=self.device)
-            self.prepared[key] = prepared
-        return prepared, None, None
+            prepared = self.prepared[key] = make()
+        return prepared
 
 
 @dataclass

@@ -27,6 +27,7 @@ import warnings
 
 import numpy as np
 
+from sampling._channels import times_channels
 from sampling.environment.cubemap import CubeMap
 from sampling.environment.latlong import LatLongMap
 from sampling.environment.lighting import EnvironmentLighting
@@ -76,7 +77,9 @@ def _lookup(request, direction: str, ddx: str, ddy: str, scale: np.ndarray):
         device=request.device,
         **request.stochastic_args(sampler),
     )
-    rgb = (to_rgb(np.asarray(color, np.float32)) * scale).astype(np.float32)
+    color = np.asarray(color, np.float32)
+    rgb = times_channels(color[..., :3] if color.shape[-1] >= 3 else to_rgb(color), scale)
+    rgb = rgb.astype(np.float32, copy=False)
     return ShadeResult(rgb, lod=st.lod, texels=st.texels, probes=st.probes, stats=st)
 
 
@@ -95,7 +98,8 @@ def shade_diffuse(request):
     if env is None:
         return shade_diffuse_flat(request)
     light = lighting_for(env)
-    rgb = light.shade_diffuse(request.buffer("normal"), request.material.albedo) * np.float32(env.intensity)
+    rgb = light.shade_diffuse(request.irradiance_directions("normal"), request.material.albedo)
+    rgb = rgb * np.float32(env.intensity)
     return ShadeResult(rgb.astype(np.float32))
 
 

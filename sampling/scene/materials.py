@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from sampling._channels import copy_channels
 from sampling.sample import sample
 from sampling.scene import _checks
 
@@ -152,6 +153,13 @@ class ShadeRequest:
         """
         return self.buffer(coords), self.buffer(dx), self.buffer(dy)
 
+    def irradiance_directions(self, name: str) -> Any:
+        """The named direction buffer, as the irradiance map's lookup (float32, the CPU) takes it.
+
+        A request whose lookups repeat gives it prepared (``sampling.prepare_cube``), checked once.
+        """
+        return self.buffer(name)
+
     def stochastic_args(self, sampler: Any) -> dict[str, Any]:
         """``sample()``'s stochastic keywords for ``sampler``: none for a deterministic one.
 
@@ -241,7 +249,7 @@ def to_rgb(color: np.ndarray) -> np.ndarray:
         return np.repeat(color, 3, axis=-1)
     if c == 2:
         return np.concatenate([color, np.zeros_like(color[..., :1])], axis=-1)
-    return color[..., :3].copy()
+    return copy_channels(color[..., :3])
 
 
 def shade_mirror_flat(request: ShadeRequest) -> ShadeResult:
