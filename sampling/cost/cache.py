@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -91,6 +92,7 @@ def _screen_order(h: int, w: int, order: str) -> np.ndarray:
     return _visit(grid.reshape((2,) * (by + bx)).transpose(axes)) if axes else grid.ravel()
 
 
+@functools.lru_cache(maxsize=8)  # every texture of every configuration of a report visits the same pixels
 def pixel_order(image_shape: tuple[int, int], order: str, caches: int) -> tuple[np.ndarray, np.ndarray]:
     """Pixels (row-major indices) cache by cache, and where each cache's pixels start.
 
@@ -102,12 +104,18 @@ def pixel_order(image_shape: tuple[int, int], order: str, caches: int) -> tuple[
     h, w = image_shape
     pixels = _screen_order(h, w, order)
     if caches == 1:
-        return pixels.astype(np.int32), np.array([0, h * w], dtype=np.int32)
+        return _frozen(pixels.astype(np.int32)), _frozen(np.array([0, h * w], dtype=np.int32))
     y, x = np.divmod(pixels, w)
     cache = (((y // SCREEN_TILE) * -(-w // SCREEN_TILE) + x // SCREEN_TILE) % caches).astype(np.int32)
     pixels = pixels[np.argsort(cache, kind="stable")]
     starts = np.searchsorted(np.sort(cache), np.arange(caches + 1))
-    return pixels.astype(np.int32), starts.astype(np.int32)
+    return _frozen(pixels.astype(np.int32)), _frozen(starts.astype(np.int32))
+
+
+def _frozen(arr: np.ndarray) -> np.ndarray:
+    """``arr`` made read-only: :func:`pixel_order` hands the same arrays to every caller."""
+    arr.flags.writeable = False
+    return arr
 
 
 def _image_shape(image_shape: object, trace: TexelTrace) -> tuple[int, int, int]:

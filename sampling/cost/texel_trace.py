@@ -91,7 +91,7 @@ class Rows:
         keep = slice(None)
         if not np.array_equal(count, n):  # the rows past a sample's count were not written
             keep = np.arange(self.starts[-1]) < np.repeat(self.starts[:-1] + count, n)
-        return TexelTrace(sample=np.repeat(np.arange(num_samples, dtype=np.int64), count),
+        return TexelTrace.unchecked(sample=np.repeat(np.arange(num_samples, dtype=np.int64), count),
                           **{name: host[name][keep] for name in ("level", "x", "y", "face", "weight")},
                           num_samples=num_samples, level_sizes=level_sizes, **fields)  # fmt: skip
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -85,6 +86,30 @@ class TexelTrace:
             size = np.asarray([s[axis] for s in sizes], dtype=np.int32)[self.level]
             if np.any(arr < -1) or np.any(arr > size):
                 raise ValueError(f"{name}: texel indices outside −1..size of their level")
+
+    def rebuilt(self, **changes) -> TexelTrace:
+        """This trace with ``changes`` (fields), not checked again: for rows a caller derived from it.
+
+        Reordering the rows of pixels, renumbering samples monotonically or concatenating checked
+        traces of one texture keeps every invariant ``__post_init__`` checks; its passes over
+        millions of rows are then pure cost. ``grid_shape`` is dropped unless given.
+        """
+        kept = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "grid_shape"}
+        return TexelTrace.unchecked(**{**kept, **changes})
+
+    @classmethod
+    def unchecked(cls, **fields) -> TexelTrace:
+        """A trace of ``fields`` (every field but the defaulted ones), none of them checked or converted.
+
+        For the rows a trace kernel wrote (its tests check them against the lookup) and traces
+        rebuilt from checked ones: the checks' passes over millions of rows would cost more than
+        the kernel that wrote them.
+        """
+        out = object.__new__(cls)
+        for f in dataclasses.fields(cls):
+            object.__setattr__(out, f.name, fields[f.name] if f.name in fields else f.default)
+        object.__setattr__(out, "level_sizes", tuple((int(w), int(h)) for w, h in out.level_sizes))
+        return out
 
     @property
     def rows(self) -> int:

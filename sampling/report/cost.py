@@ -31,6 +31,7 @@ DEFAULT_ORDER = "tiles"
 # The ray buffers each cube-map shader passes to sample_cube (sampling/scene/environment_shading.py):
 # direction, its x and y differentials.
 CUBE_LOOKUPS = {"mirror": ("reflected", "drefl_dx", "drefl_dy"), "environment": ("direction", "ddir_dx", "ddir_dy")}
+_TRACE_ROWS = ("sample", "level", "x", "y", "face", "weight")
 TRAFFIC_FIELDS = ("dram_bytes_per_pixel", "cache_hit_rate", "unique_texels_per_pixel")
 
 
@@ -88,7 +89,7 @@ def _frame_trace(batch: LookupBatch, overrides: dict, image_pixels: int,
                                                             seamless=light.seamless and seamless,
                                                             device=request.device)  # fmt: skip
     pixels = np.asarray(batch.request.pixels, dtype=np.int64)  # increasing: the samples stay in order
-    return source, dataclasses.replace(trace, sample=pixels[trace.sample], num_samples=image_pixels, grid_shape=None)
+    return source, trace.rebuilt(sample=pixels[trace.sample], num_samples=image_pixels)
 
 
 def frame_trace(batch: LookupBatch, overrides: dict, image_pixels: int, seamless: bool = True) -> TexelTrace | None:
@@ -107,10 +108,20 @@ def merge_traces(traces: list[TexelTrace]) -> TexelTrace:
     """One texture's traces from batches of disjoint pixels as one trace, pixels in order."""
     if len(traces) == 1:
         return traces[0]
-    fields = {name: np.concatenate([getattr(t, name) for t in traces]) for name in
-              ("sample", "level", "x", "y", "face", "weight")}  # fmt: skip
-    order = np.argsort(fields["sample"], kind="stable")  # a pixel's rows keep their order
-    return dataclasses.replace(traces[0], **{name: arr[order] for name, arr in fields.items()})
+    # The stable sort of the concatenated rows by sample, in O(rows): each trace's rows go to their
+    # sample's slot after the rows earlier traces put there (each trace's samples are in order).
+    n = traces[0].num_samples
+    counts = [np.bincount(t.sample, minlength=n) for t in traces]
+    filled = np.concatenate([[0], np.cumsum(sum(counts))[:-1]]).astype(np.int64)  # each sample's next free row
+    total = sum(t.rows for t in traces)
+    fields = {name: np.empty(total, dtype=getattr(traces[0], name).dtype) for name in _TRACE_ROWS}
+    for t, count in zip(traces, counts, strict=True):
+        first = np.concatenate([[0], np.cumsum(count)[:-1]])  # each sample's first row in t
+        dest = filled[t.sample] + (np.arange(t.rows) - first[t.sample])
+        for name in _TRACE_ROWS:
+            fields[name][dest] = getattr(t, name)
+        filled += count
+    return traces[0].rebuilt(**fields)
 
 
 @dataclass(frozen=True)
