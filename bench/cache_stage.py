@@ -2,8 +2,9 @@
 
 ``python bench/cache_stage.py [--scene default] [--size 640x400] [--filters NAMES]`` records the
 scene's lookups once, then for each configuration of ``texsim compare`` (``--filters`` as there;
-its default set by default) times, in CPU time (``time.process_time``, which other processes on a
-shared machine inflate less than the wall clock), building the frame's texel traces
+its default set, ``DEFAULT_FILTERS``, by default; ``all`` for every one) times, in CPU time
+(``time.process_time``, which other processes on a shared machine inflate less than the wall
+clock), building the frame's texel traces
 (``frame_traces``: each lookup re-run with stats, then its trace kernel) and pricing them under the
 default cache model (``FrameTraces.cost``: the address and LRU passes); with ``--profile`` it also
 prints cProfile's top entries of the whole stage.
@@ -27,6 +28,7 @@ def main() -> None:
     args = p.parse_args()
 
     from sampling.report import select_configs
+    from sampling.report.configs import DEFAULT_FILTERS
     from sampling.report.cost import DEFAULT_MODEL, frame_traces
     from sampling.report.replay import record_lookups, with_materials
     from sampling.scene import render
@@ -34,7 +36,7 @@ def main() -> None:
     w, h = (int(v) for v in args.size.lower().split("x"))
     base = render(args.scene, filter="bilinear", size=(w, h))
     plain = record_lookups(base)
-    configs = [c for c in select_configs(args.filters) if c.derivatives == "exact"]
+    configs = [c for c in select_configs(args.filters or ",".join(DEFAULT_FILTERS)) if c.derivatives == "exact"]
     encoded = {}
 
     def batches_of(config):
