@@ -246,7 +246,7 @@ def to_rgb(color: np.ndarray) -> np.ndarray:
     """(n, C) -> (n, 3): grey is replicated, two channels get blue 0, alpha is dropped."""
     c = color.shape[-1]
     if c == 1:
-        return np.repeat(color, 3, axis=-1)
+        return copy_channels(np.broadcast_to(color, color.shape[:-1] + (3,)))
     if c == 2:
         return np.concatenate([color, np.zeros_like(color[..., :1])], axis=-1)
     return copy_channels(color[..., :3])
