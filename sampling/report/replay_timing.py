@@ -40,8 +40,8 @@ def time_replays(
 
     With ``floor_out`` each round also replays the first configuration's batches inside
     :func:`~sampling.lookup.floor.floor_lookups` (the same calls, a kernel that reads the inputs and
-    writes a constant), and ``floor_out`` receives ``floor_s``, ``floor_s_q1``, ``floor_s_q3``: CPU
-    seconds per frame, on ``time_s``'s clock.
+    writes a constant), after one untimed replay of it, and ``floor_out`` receives ``floor_s``,
+    ``floor_s_q1``, ``floor_s_q3``: CPU seconds per frame, on ``time_s``'s clock.
 
     Returns:
         Per configuration, its results.json timing entries, CPU seconds: ``time_s`` (median),
@@ -70,6 +70,8 @@ def time_replays(
         for batch in group:
             batch.replay(config.sampler, config.seamless)
 
+    if floor_out is not None and first:
+        run(items[-1])  # the floor's kernel and buffers made untimed, as the callers' first replays make theirs
     started = clock()
 
     def after_each(r: int, k: int) -> None:
