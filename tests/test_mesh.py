@@ -381,3 +381,28 @@ def test_external_buffers_images_and_glb_load_the_same_scene(tmp_path):
         np.testing.assert_array_equal(scene.meshes[0].uv, embedded.meshes[0].uv)
         for key, m in embedded.materials.items():
             np.testing.assert_array_equal(scene.materials[key].texture.data, m.texture.data)
+
+
+def test_camera_flag_replaces_the_files_camera_and_bad_values_are_one_line(tmp_path):
+    import dataclasses
+
+    from sampling.cli import UsageError
+    from sampling.commands.render import parse_camera
+
+    scene = load_scene("mesh")
+    moved = parse_camera("0.5,1.25,3.5,0,0.25,0,35", scene)
+    assert moved.camera == Camera((0.5, 1.25, 3.5), (0.0, 0.25, 0.0), fov_y=35.0, resolution=scene.camera.resolution)
+    assert moved.camera != scene.camera and parse_camera(None, scene) is scene
+    out = tmp_path / "moved.npy"
+    cli = "import sys; from sampling.cli import main; sys.exit(main())"
+    proc = subprocess.run([sys.executable, "-c", cli, "render", "--scene", "mesh", "--size", "40x30",
+                           "--camera", "0.5,1.25,3.5,0,0.25,0,35", "--out", str(out)],
+                          capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    expected = render(dataclasses.replace(scene, camera=moved.camera), size=(40, 30)).image
+    np.testing.assert_array_equal(np.load(out), expected.astype(np.float32))
+    original = render(scene, size=(40, 30)).image
+    assert not np.array_equal(original, expected)
+    for bad in ("1,2,3", "1,2,3,4,5,nan", "0,0,0,0,0,0", "0,1,0,0,0,0", "0,0,5,0,0,0,180", "a,b,c,d,e,f"):
+        with pytest.raises(UsageError, match="^--camera: "):
+            parse_camera(bad, scene)

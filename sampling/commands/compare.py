@@ -14,7 +14,7 @@ from sampling._files import check_writable_folder, not_regular
 from sampling._outdir import FolderBusyError, StagedFolder
 from sampling._warp import init_warp
 from sampling.cli import UsageError
-from sampling.commands.render import parse_size  # --size follows the same rule as texsim render's
+from sampling.commands.render import add_camera_argument, parse_camera, parse_size  # as texsim render's
 from sampling.cost import CacheModel
 
 DEFAULT_SIZE = "640x400"
@@ -25,6 +25,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("compare", help="compare every filter against a supersampled ground truth (HTML/JSON report)")
     p.add_argument("--scene", default="default",
                    help="default, plane, spheres, mesh, or a scene file (JSON/TOML, glTF/GLB, OBJ)")
+    add_camera_argument(p)
     p.add_argument(
         "--texture", default=None, help="an image file replacing the textures of the scene's textured materials"
     )
@@ -156,6 +157,7 @@ def prepare(args: argparse.Namespace):
         scene = resolve_scene(args.scene)
     except (SceneError, OSError, ValueError) as exc:
         raise UsageError(f"--scene: {exc}") from None
+    scene = parse_camera(args.camera, scene)
     if args.texture is not None:
         from sampling import Texture
 

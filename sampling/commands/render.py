@@ -57,6 +57,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         choices=("exact", "coarse", "fine", "cone", "cone_aniso"),
         help="exact ray differentials, GPU-style 2x2-quad differences (coarse/fine), or ray cones (cone/cone_aniso)",
     )
+    add_camera_argument(p)
     p.add_argument("--precision", default="float32", choices=("float32", "float64"))
     p.add_argument("--device", default="cpu", help="Warp device: cpu or cuda:0")
     p.add_argument("--spp", type=int, default=1, help="a stochastic filter's estimates per pixel (default 1)")
@@ -85,6 +86,46 @@ def parse_size(text: str | None) -> tuple[int, int] | None:
     if max(w, h) > MAX_SIDE:
         raise UsageError(f"--size: {w}x{h}: each side must be at most {MAX_SIDE} pixels")
     return w, h
+
+
+def add_camera_argument(p: argparse.ArgumentParser) -> None:
+    """``--camera``, shared by the commands that render a scene."""
+    p.add_argument(
+        "--camera",
+        default=None,
+        metavar="PX,PY,PZ,LX,LY,LZ[,FOV]",
+        help="replace the scene's camera (a file's own, or the framing of a mesh without one): eye position, "
+        "the point it looks at, and optionally the vertical field of view in degrees (default 45); up is +y",
+    )
+
+
+def parse_camera(text: str | None, scene):
+    """``--camera``'s value applied to ``scene`` (None: the scene as it is), keeping its resolution.
+
+    Raises:
+        UsageError: naming --camera, for anything but 6 or 7 finite numbers or a camera that cannot look
+            (position equal to look_at, a view along +y, a field of view outside (0, 180)).
+    """
+    if text is None:
+        return scene
+    import dataclasses
+    import math
+
+    from sampling.scene.camera import Camera
+
+    parts = [p.strip() for p in text.split(",")]
+    try:
+        numbers = [float(p) for p in parts]
+    except ValueError:
+        numbers = []
+    if len(numbers) not in (6, 7) or not all(math.isfinite(v) for v in numbers):
+        raise UsageError(f"--camera: expected 6 or 7 finite numbers PX,PY,PZ,LX,LY,LZ[,FOV], got {text!r}")
+    fov = numbers[6] if len(numbers) == 7 else 45.0
+    try:
+        camera = Camera(tuple(numbers[:3]), tuple(numbers[3:6]), fov_y=fov, resolution=scene.camera.resolution)
+    except ValueError as exc:
+        raise UsageError(f"--camera: {exc}") from None
+    return dataclasses.replace(scene, camera=camera)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -127,6 +168,7 @@ def run(args: argparse.Namespace) -> int:
         scene = load_scene(args.scene)
     except SceneError as exc:
         raise UsageError(f"--scene: {exc}") from None
+    scene = parse_camera(args.camera, scene)
     w, h = size or scene.camera.resolution
     try:  # the scene's textures are built by now; the render's buffers are not
         _memory.check(f"render --size {w}x{h}", _memory.render_bytes(w, h) + scene.mesh_bytes())
