@@ -160,8 +160,9 @@ def test_ctrl_c_ends_the_score_workers_and_the_kernel_warmer(tmp_path):
     runner.scene_truths = lambda *args, **kwargs: (None, None)
     runner._render_configs = paused
     """
-    argv = ["compare", *TINY, "--size", "200x200", "--filters", "nearest,bilinear,trilinear", "--out",
-            str(tmp_path / "rep")]  # fmt: skip
+    # SSIM and FLIP (the score workers) run with the perceptual study
+    argv = ["compare", *TINY, "--size", "200x200", "--filters", "nearest,bilinear,trilinear", "--study", "perceptual",
+            "--out", str(tmp_path / "rep")]  # fmt: skip
     proc, ready = _start(tmp_path, patch, argv)
     with open(ready) as fh:
         pids = json.load(fh)
