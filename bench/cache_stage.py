@@ -1,13 +1,13 @@
-"""Where the report's memory-traffic stage goes: texel traces vs the cache simulation vs the rest, per configuration.
+"""Where the report's memory-traffic stage goes, per configuration, as ``texsim compare`` runs it.
 
-``python bench/cache_stage.py [--scene default] [--size 640x400] [--filters NAMES]`` records the
-scene's lookups once, then for each configuration of ``texsim compare`` (``--filters`` as there;
-its default set, ``DEFAULT_FILTERS``, by default; ``all`` for every one) times, in CPU time
-(``time.process_time``, which other processes on a shared machine inflate less than the wall
-clock), building the frame's texel traces
-(``frame_traces``: each lookup re-run with stats, then its trace kernel) and pricing them under the
-default cache model (``FrameTraces.cost``: the address and LRU passes); with ``--profile`` it also
-prints cProfile's top entries of the whole stage.
+``python bench/cache_stage.py [--scene default] [--size 640x400] [--filters NAMES] [--repeats 3]``
+records the scene's lookups once and renders each configuration of ``texsim compare`` (``--filters``
+as there; its default set, ``DEFAULT_FILTERS``, by default; ``all`` for every one), then times the
+stage as the report runs it: ``frame_traffic`` per configuration with the render's λ and texel
+counts (``lookup_stats``) and one memo across the configurations. It prints each configuration's
+CPU time (``time.process_time``, which other processes on a shared machine inflate less than the
+wall clock) and the stage's wall and CPU seconds per repeat, with the load average; with
+``--profile`` also cProfile's top entries of the last repeat.
 """
 
 from __future__ import annotations
@@ -24,13 +24,16 @@ def main() -> None:
     p.add_argument("--scene", default="default")
     p.add_argument("--size", default="640x400")
     p.add_argument("--filters", default=None)
+    p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--profile", action="store_true")
     args = p.parse_args()
+    import warnings
 
+    warnings.simplefilter("ignore")  # the report's caveats, not this benchmark's
     from sampling.report import select_configs
     from sampling.report.configs import DEFAULT_FILTERS
-    from sampling.report.cost import DEFAULT_MODEL, frame_traces
-    from sampling.report.replay import record_lookups, with_materials
+    from sampling.report.cost import DEFAULT_MODEL, frame_traffic
+    from sampling.report.replay import record_lookups, replay_frame, with_materials
     from sampling.scene import render
 
     w, h = (int(v) for v in args.size.lower().split("x"))
@@ -46,28 +49,37 @@ def main() -> None:
             encoded[config.texel_format] = with_materials(plain, base.scene.with_texel_format(config.texel_format))
         return encoded[config.texel_format]
 
-    for config in configs:  # compile and warm up
-        frame_traces(batches_of(config), config.sampler, w * h, config.seamless).cost(DEFAULT_MODEL, (h, w))
-    print(f"{args.scene} {w}x{h}, {len(configs)} configurations, load average {os.getloadavg()[0]:.1f}; CPU s")
-    total_t = total_s = 0.0
-    rows = 0
-    prof = cProfile.Profile() if args.profile else None
-    for config in configs:
-        if prof:
-            prof.enable()
-        t0 = time.process_time()
-        traces = frame_traces(batches_of(config), config.sampler, w * h, config.seamless)
-        t1 = time.process_time()
-        traces.cost(DEFAULT_MODEL, (h, w))
-        t2 = time.process_time()
-        if prof:
-            prof.disable()
-        n = sum(t.rows for t in traces.traces)
-        rows += n
-        total_t, total_s = total_t + t1 - t0, total_s + t2 - t1
-        print(f"{config.name:28s} traces {t1 - t0:6.3f}  simulate {t2 - t1:6.3f}  rows {n / 1e6:6.2f} M")
-    print(f"{'all':28s} traces {total_t:6.3f}  simulate {total_s:6.3f}  rows {rows / 1e6:6.2f} M "
-          f"({rows / max(total_s, 1e-9) / 1e6:.1f} M accesses/s simulated)")  # fmt: skip
+    frames = {c.name: replay_frame(batches_of(c), c.sampler, c.seamless) for c in configs}
+
+    def stage(prof=None, per_config=None):
+        memo: dict = {}
+        for config in configs:
+            frame = frames[config.name]
+            t0 = time.process_time()
+            if prof:
+                prof.enable()
+            frame_traffic(batches_of(config), config.sampler, (h, w), DEFAULT_MODEL, seamless=config.seamless,
+                          lookup_stats=(frame.lod, frame.texels), memo=memo)  # fmt: skip
+            if prof:
+                prof.disable()
+            if per_config is not None:
+                per_config[config.name] = time.process_time() - t0
+
+    stage()  # compile and warm up
+    print(f"{args.scene} {w}x{h}, {len(configs)} configurations")
+    prof = None
+    for k in range(args.repeats):
+        per_config: dict[str, float] = {}
+        prof = cProfile.Profile() if args.profile and k == args.repeats - 1 else None
+        load = os.getloadavg()[0]
+        t0, c0 = time.perf_counter(), time.process_time()
+        stage(prof, per_config)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        if k == 0:
+            for name, s in per_config.items():
+                print(f"  {name:28s} {s:6.3f} CPU s")
+        print(f"stage: wall {wall:.2f} s, CPU {cpu:.2f} s (load average {load:.1f} before, "
+              f"{os.getloadavg()[0]:.1f} after)")  # fmt: skip
     if prof:
         pstats.Stats(prof).sort_stats("cumulative").print_stats(25)
 

@@ -99,16 +99,17 @@ class AddressMap:
 
 @wp.struct
 class TraceRows:
-    """A texel trace on the device, and the order its pixels are visited in."""
+    """A texel trace on the device, each pixel's rows wherever they lie, and the order pixels are visited in."""
 
     level: wp.array(dtype=wp.int32)
     x: wp.array(dtype=wp.int32)
     y: wp.array(dtype=wp.int32)
     face: wp.array(dtype=wp.int32)
-    row_start: wp.array(dtype=wp.int32)  # rows of sample s: row_start[s] .. row_start[s + 1]
+    weight: wp.array(dtype=wp.float32)
+    start: wp.array(dtype=wp.int32)  # rows of pixel p: start[p] .. start[p] + count[p]
+    count: wp.array(dtype=wp.int32)
     order: wp.array(dtype=wp.int32)  # pixels, cache by cache, each cache's in rasterisation order
     stream_start: wp.array(dtype=wp.int32)  # where order[i]'s rows go in the line stream
-    samples_per_pixel: int
 
 
 @wp.struct
@@ -124,24 +125,25 @@ class CacheSets:
 
 @functools.cache
 def make_address_kernel(layout: Layout):
-    """``addresses(rows, amap, lines, texel_seen, line_seen, start)``: one thread per visited pixel.
+    """``addresses(rows, amap, lines, texel_seen, weighted, line_seen, start)``: one thread per visited pixel.
 
     Thread i writes the lines of pixel ``order[i]``'s rows, in trace order, to
     ``lines[stream_start[i]:]`` (−1 for a border read, which touches no memory), so each cache's
-    accesses form one contiguous stream; it raises the flags of the texels and lines they read
-    (every writer writes 1, so threads racing on a flag agree). Rows outside their level are
-    CLAMP_TO_BORDER's border colour.
+    accesses form one contiguous stream; it raises the flags of the texels and lines they read, and
+    ``weighted`` of the texels read with a non-zero weight (every writer writes 1, so threads racing
+    on a flag agree). Rows outside their level are CLAMP_TO_BORDER's border colour.
     """
     line_of = make_line_func(layout)
 
     @wp.kernel(module="unique")
     def addresses(rows: TraceRows, amap: AddressMap, lines: wp.array(dtype=wp.int64),
-                  texel_seen: wp.array(dtype=wp.uint8), line_seen: wp.array(dtype=wp.uint8), start: int):  # fmt: skip
+                  texel_seen: wp.array(dtype=wp.uint8), weighted: wp.array(dtype=wp.uint8),
+                  line_seen: wp.array(dtype=wp.uint8), start: int):  # fmt: skip
         i = wp.tid() + start
         pixel = rows.order[i]
         out = rows.stream_start[i]
-        spp = rows.samples_per_pixel
-        for r in range(rows.row_start[pixel * spp], rows.row_start[pixel * spp + spp]):
+        first = rows.start[pixel]
+        for r in range(first, first + rows.count[pixel]):
             k = rows.level[r]
             lv = amap.lv[k]
             x, y = rows.x[r], rows.y[r]
@@ -151,7 +153,10 @@ def make_address_kernel(layout: Layout):
                 ux, uy = x >> amap.block_shift, y >> amap.block_shift
                 line = line_of(lv, amap.base[slot], ux, uy, amap.unit_shift, amap.line_shift, amap.tile_w_shift,
                                amap.tile_h_shift)  # fmt: skip
-                texel_seen[int(amap.texel_base[slot] + wp.int64(y) * wp.int64(lv[0]) + wp.int64(x))] = wp.uint8(1)
+                texel = int(amap.texel_base[slot] + wp.int64(y) * wp.int64(lv[0]) + wp.int64(x))
+                texel_seen[texel] = wp.uint8(1)
+                if rows.weight[r] != 0.0:
+                    weighted[texel] = wp.uint8(1)
                 line_seen[int(line)] = wp.uint8(1)
             lines[out] = line
             out += 1

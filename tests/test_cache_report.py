@@ -52,7 +52,7 @@ def untraced(monkeypatch, name: str, only=lambda *args: True):
 
 
 def test_untraced_filters_raise(batches, monkeypatch):
-    untraced(monkeypatch, "texel_trace")
+    untraced(monkeypatch, "texel_rows")
     with pytest.raises(NotImplementedError):
         frame_cost(batches, {"min_filter": "linear_mipmap_linear"}, (16, 24))
 
@@ -129,7 +129,7 @@ def test_merged_trace_keeps_each_pixels_rows():
 def test_untraced_cube_lookups_make_the_traffic_partial(mirror_batches, monkeypatch):
     """Environment lookups without a trace make the figures null, never the rest's alone."""
     overrides = {"min_filter": "linear_mipmap_linear", "max_anisotropy": 8.0}
-    untraced(monkeypatch, "texel_trace_cube", only=lambda cube, sampler, *rest: sampler is not IRRADIANCE_SAMPLER)
+    untraced(monkeypatch, "texel_rows_cube", only=lambda cube, sampler, *rest: sampler is not IRRADIANCE_SAMPLER)
     model = CacheModel(size_bytes=4096)
     out = frame_traffic(mirror_batches, overrides, (24, 32), model)
     assert out["traffic_partial"] and sorted(out["traffic_untraced"]) == ["background", "chrome"]
@@ -144,7 +144,7 @@ def test_untraced_cube_lookups_make_the_traffic_partial(mirror_batches, monkeypa
 
 
 def test_nothing_traced_is_null_not_partial(batches, monkeypatch):
-    untraced(monkeypatch, "texel_trace")
+    untraced(monkeypatch, "texel_rows")
     out = frame_traffic(batches, {"min_filter": "linear_mipmap_linear", "max_anisotropy": 16.0}, (16, 24))
     assert not out["traffic_partial"] and all(out[k] is None for k in TRAFFIC_FIELDS)
     assert out["traffic_untraced"]

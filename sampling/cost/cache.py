@@ -13,7 +13,7 @@ from sampling._buffers import to_warp
 from sampling._launch import cpu_threads, parallel_launch
 from sampling._warp import init_warp
 from sampling.cost.model import CacheModel, address_tables, priced_model
-from sampling.cost.trace import TexelTrace
+from sampling.cost.trace import IndexedRows, TexelTrace
 
 ORDERS = ("tiles", "scanline", "morton")
 SCREEN_TILE = 8  # pixels per side of the screen tiles GPUs rasterise (and deal to their SMs)
@@ -138,40 +138,45 @@ def _check_types(trace: object, model: object) -> None:
         raise TypeError(f"model: expected a CacheModel, got {type(model).__name__}")
 
 
-def _address_pass(trace: TexelTrace, model: CacheModel, tables, shape: tuple[int, int, int], order: str,
+def _address_pass(rows: IndexedRows, model: CacheModel, tables, image_shape: tuple[int, int], order: str,
                   caches: int, dev) -> tuple:  # fmt: skip
-    """The line stream in ``order`` (cache by cache), the texel and line flags, and where each cache's stream starts."""
+    """The line stream in ``order`` (cache by cache), the flags, and where each cache's stream starts.
+
+    The flags: texels read, texels read with a non-zero weight, lines read. ``rows`` holds one unit
+    per pixel (row-major over ``image_shape``).
+    """
     import warp as wp
 
     from sampling.kernels.cache import AddressMap, Layout, TraceRows, make_address_kernel
 
-    h, w, spp = shape
+    h, w = image_shape
     pixels, starts = pixel_order((h, w), order, caches)
-    row_start = trace.row_starts()
-    pixel_rows = row_start[spp::spp] - row_start[:-1:spp]
-    stream_start = np.concatenate([[0], np.cumsum(pixel_rows[pixels])])
-    rows = TraceRows()
+    count = np.ascontiguousarray(rows.count, dtype=np.int32)
+    stream_start = np.concatenate([[0], np.cumsum(count[pixels], dtype=np.int64)])
+    dev_rows = TraceRows()
     for name in ("level", "x", "y", "face"):
-        setattr(rows, name, to_warp(getattr(trace, name), wp.int32, dev))
-    rows.row_start = to_warp(row_start.astype(np.int32), wp.int32, dev)
-    rows.order = to_warp(pixels, wp.int32, dev)
-    rows.stream_start = to_warp(stream_start[:-1].astype(np.int32), wp.int32, dev)
-    rows.samples_per_pixel = spp
+        setattr(dev_rows, name, to_warp(getattr(rows, name), wp.int32, dev))
+    dev_rows.weight = to_warp(rows.weight, wp.float32, dev)
+    dev_rows.start = to_warp(np.ascontiguousarray(rows.start, dtype=np.int32), wp.int32, dev)
+    dev_rows.count = to_warp(count, wp.int32, dev)
+    dev_rows.order = to_warp(pixels, wp.int32, dev)
+    dev_rows.stream_start = to_warp(stream_start[:-1].astype(np.int32), wp.int32, dev)
     amap = AddressMap()
     amap.lv = to_warp(tables.lv, wp.vec4i, dev)
     amap.base = to_warp(tables.base, wp.int64, dev)
     amap.texel_base = to_warp(tables.texel_base, wp.int64, dev)
-    amap.levels = len(trace.level_sizes)
+    amap.levels = len(rows.level_sizes)
     amap.block_shift = model.unit_texels.bit_length() - 1
     amap.unit_shift = model.unit_bytes.bit_length() - 1
     amap.line_shift = model.line_bytes.bit_length() - 1
     amap.tile_w_shift, amap.tile_h_shift = (side.bit_length() - 1 for side in model.tile_shape)
-    lines = wp.empty(trace.rows, dtype=wp.int64, device=dev)
+    lines = wp.empty(int(stream_start[-1]), dtype=wp.int64, device=dev)
     texel_seen = wp.zeros(tables.total_texels, dtype=wp.uint8, device=dev)
+    weighted = wp.zeros(tables.total_texels, dtype=wp.uint8, device=dev)
     line_seen = wp.zeros(tables.total_lines, dtype=wp.uint8, device=dev)
-    parallel_launch(make_address_kernel(Layout[model.layout.upper()]), h * w, [rows, amap, lines, texel_seen,
-                    line_seen], dev)  # fmt: skip
-    return lines, texel_seen, line_seen, to_warp(stream_start[starts].astype(np.int32), wp.int32, dev)
+    parallel_launch(make_address_kernel(Layout[model.layout.upper()]), h * w, [dev_rows, amap, lines, texel_seen,
+                    weighted, line_seen], dev)  # fmt: skip
+    return lines, texel_seen, weighted, line_seen, to_warp(stream_start[starts].astype(np.int32), wp.int32, dev)
 
 
 def trace_lines(trace: TexelTrace, model: CacheModel, *, device: object = "cpu") -> np.ndarray:
@@ -187,7 +192,8 @@ def trace_lines(trace: TexelTrace, model: CacheModel, *, device: object = "cpu")
     model = priced_model(model, trace.sat_entry_bytes)
     tables = address_tables(model, trace.level_sizes, trace.faces)
     # One "pixel" per sample in scanline order: the stream is then the rows in trace order.
-    lines, *_ = _address_pass(trace, model, tables, (1, trace.num_samples, 1), "scanline", 1, wp.get_device(device))
+    lines, *_ = _address_pass(IndexedRows.of_trace(trace), model, tables, (1, trace.num_samples), "scanline", 1,
+                              wp.get_device(device))  # fmt: skip
     return lines.numpy()
 
 
@@ -244,20 +250,58 @@ def simulate_cache(trace: TexelTrace, model: CacheModel, *, image_shape: tuple[i
     Returns:
         The :class:`CacheStats` of all caches together.
     """
-    import warp as wp
-
-    from sampling.kernels.cache import LruState, make_lru_kernel
-
     _check_types(trace, model)
     h, w, spp = _image_shape(image_shape, trace)
     _validate.choice(order, "order", ORDERS)
     caches = _validate.positive_int(caches, "caches")
     if partitions is not None:
-        partitions = _validate.positive_int(partitions, "partitions")
+        _validate.positive_int(partitions, "partitions")
     if trace.rows >= 2**31:
         raise ValueError(f"trace: {trace.rows} rows; at most 2^31 − 1 are supported")
-    model = priced_model(model, trace.sat_entry_bytes)  # a SAT's entries: wider than any texel
-    tables = address_tables(model, trace.level_sizes, trace.faces)
+    rows = IndexedRows.of_trace(trace, spp)
+    return simulate_rows(rows, model, image_shape=(h, w), order=order, caches=caches, device=device,
+                         partitions=partitions).stats  # fmt: skip
+
+
+@dataclass(frozen=True)
+class SimulatedRows:
+    """What :func:`simulate_rows` found: the stats, and which texels were read with a non-zero weight.
+
+    Attributes:
+        stats: the :class:`CacheStats`.
+        weighted: (total texels,) uint8 flags, 1 where a row of non-zero weight read the texel; texel
+            ids as the model's :class:`~sampling.cost.model.AddressTables` number them (face, level,
+            row-major), which do not depend on the model.
+    """
+
+    stats: CacheStats
+    weighted: np.ndarray
+
+
+def simulate_rows(rows: IndexedRows, model: CacheModel, *, image_shape: tuple[int, int], order: str = "tiles",
+                  caches: int = 1, device: object = "cpu", partitions: int | None = None) -> SimulatedRows:  # fmt: skip
+    """:func:`simulate_cache` of rows held per pixel (``rows``: one unit per pixel of ``image_shape``, row-major).
+
+    The rows of several batches of one texture need not be merged: each pixel's rows are read where
+    they lie. Arguments and stats as :func:`simulate_cache`'s.
+    """
+    import warp as wp
+
+    from sampling.kernels.cache import LruState, make_lru_kernel
+
+    if not isinstance(model, CacheModel):
+        raise TypeError(f"model: expected a CacheModel, got {type(model).__name__}")
+    h, w = (_validate.positive_int(v, "image_shape") for v in image_shape)
+    if rows.count.size != h * w:
+        raise ValueError(f"rows: expected one unit per pixel of {h}x{w}, got {rows.count.size}")
+    _validate.choice(order, "order", ORDERS)
+    caches = _validate.positive_int(caches, "caches")
+    if partitions is not None:
+        partitions = _validate.positive_int(partitions, "partitions")
+    if rows.rows >= 2**31:
+        raise ValueError(f"rows: {rows.rows} rows; at most 2^31 − 1 are supported")
+    model = priced_model(model, rows.sat_entry_bytes)  # a SAT's entries: wider than any texel
+    tables = address_tables(model, rows.level_sizes, rows.faces)
     geo = cache_sets(model, tables.total_lines)
     threads = cpu_threads()
     partitions = threads // math.gcd(caches, threads) if partitions is None else partitions
@@ -266,7 +310,8 @@ def simulate_cache(trace: TexelTrace, model: CacheModel, *, image_shape: tuple[i
 
     init_warp(device)
     dev = wp.get_device(device)
-    lines, texel_seen, line_seen, cache_start = _address_pass(trace, model, tables, (h, w, spp), order, caches, dev)
+    lines, texel_seen, weighted, line_seen, cache_start = _address_pass(rows, model, tables, (h, w), order, caches,
+                                                                        dev)  # fmt: skip
 
     st = LruState()
     st.state = wp.zeros(caches * tables.total_lines, dtype=wp.uint8, device=dev)
@@ -282,7 +327,7 @@ def simulate_cache(trace: TexelTrace, model: CacheModel, *, image_shape: tuple[i
     texels = int(np.count_nonzero(texel_seen.numpy()))
     distinct_lines = int(np.count_nonzero(line_seen.numpy()))
     n_pixels = h * w
-    return CacheStats(
+    stats = CacheStats(
         accesses=accesses,
         hits=hits,
         misses=misses,
@@ -293,3 +338,4 @@ def simulate_cache(trace: TexelTrace, model: CacheModel, *, image_shape: tuple[i
         unique_texels_per_pixel=texels / n_pixels,
         lines_per_pixel=distinct_lines / n_pixels,
     )
+    return SimulatedRows(stats, weighted.numpy())

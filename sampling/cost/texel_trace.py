@@ -13,7 +13,7 @@ import numpy as np
 
 from sampling._buffers import output_array, to_warp
 from sampling._launch import parallel_launch
-from sampling.cost.trace import TexelTrace
+from sampling.cost.trace import IndexedRows, TexelTrace
 from sampling.filtering import sat_table_size
 from sampling.kernels.types import SPEC_KNOBS, AnisoMode
 from sampling.lookup.inputs import texture_inputs
@@ -77,8 +77,8 @@ class Rows:
         for name, arr in self.host.items():
             setattr(self.record, name, to_warp(arr, wp.float32 if name == "weight" else wp.int32, device))
 
-    def launch(self, kernel, head: list, level_sizes, **fields) -> TexelTrace:
-        """Run ``kernel(*head, rows, start)`` over the samples: the :class:`TexelTrace` of the rows each counted."""
+    def launch(self, kernel, head: list, level_sizes, **fields) -> IndexedRows:
+        """Run ``kernel(*head, rows, start)`` over the samples: the rows each sample counted, where it wrote them."""
         import warp as wp
 
         num_samples = self.host["count"].size
@@ -86,14 +86,8 @@ class Rows:
         host = self.host
         if not wp.get_device(self.device).is_cpu:  # copy the results back from a CUDA device
             host = {name: getattr(self.record, name).numpy() for name in self.host}
-        count = host["count"].astype(np.int64)
-        n = np.diff(self.starts)
-        keep = slice(None)
-        if not np.array_equal(count, n):  # the rows past a sample's count were not written
-            keep = np.arange(self.starts[-1]) < np.repeat(self.starts[:-1] + count, n)
-        return TexelTrace.unchecked(sample=np.repeat(np.arange(num_samples, dtype=np.int64), count),
-                          **{name: host[name][keep] for name in ("level", "x", "y", "face", "weight")},
-                          num_samples=num_samples, level_sizes=level_sizes, **fields)  # fmt: skip
+        return IndexedRows(**{name: host[name] for name in ("level", "x", "y", "face", "weight", "count")},
+                           start=self.starts[:-1].astype(np.int32), level_sizes=level_sizes, **fields)  # fmt: skip
 
 
 def texel_trace(texture: Texture, sampler: Sampler, uv: np.ndarray, duv_dx: np.ndarray | None = None,
@@ -108,6 +102,24 @@ def texel_trace(texture: Texture, sampler: Sampler, uv: np.ndarray, duv_dx: np.n
     sampler's rows are the texels its estimates drew for ``seed``, ``spp``, ``noise`` and ``pixel``,
     each weighted 1/spp (times 1 − f and f where two levels blend).
     """
+    rows = texel_rows(texture, sampler, uv, duv_dx, duv_dy, lod=lod, device=device, seed=seed, spp=spp, noise=noise,
+                      pixel=pixel)  # fmt: skip
+    return rows.trace(grid_shape=tuple(np.shape(uv)[:-1]))
+
+
+def texel_rows(texture: Texture, sampler: Sampler, uv: np.ndarray, duv_dx: np.ndarray | None = None,
+               duv_dy: np.ndarray | None = None, *, lod: float | np.ndarray | None = None,
+               device: str | None = "cpu", seed: int | None = None, spp: int = 1, noise: str | np.ndarray = "white",
+               pixel: np.ndarray | None = None, lookup_stats: tuple[np.ndarray, np.ndarray] | None = None,
+               ) -> IndexedRows:  # fmt: skip
+    """:func:`texel_trace`'s rows as the trace kernel wrote them, per sample (not compacted).
+
+    The arguments are :func:`texel_trace`'s, and ``lookup_stats``: ``(lod, texels)``, the λ and
+    texel count per sample (``SampleStats.lod`` and ``.texels``, of ``uv.shape[:-1]``'s size) that
+    this very lookup reported when it ran on ``texture`` (same arguments, float32); the lookup is
+    then not run again. Counts that are not the lookup's own make the kernel write other rows than
+    the lookup reads.
+    """
     import warp as wp
 
     from sampling.kernels.trace import aniso_trace_kernel, trace_kernel
@@ -118,10 +130,13 @@ def texel_trace(texture: Texture, sampler: Sampler, uv: np.ndarray, duv_dx: np.n
     if not isinstance(sampler, Sampler):
         raise TypeError(f"sampler: expected sampling.Sampler, got {type(sampler).__name__}")
     kind = traced_kind(sampler, duv_dx is not None or duv_dy is not None)
-    _, stats = sample(texture, sampler, uv, duv_dx, duv_dy, lod=lod, stats=True, device=device, seed=seed, spp=spp,
-                      noise=noise, pixel=pixel)  # fmt: skip
-    # The lookup's own plan: its levels (built by the sample() call above) and its arguments.
+    if lookup_stats is None:
+        stats = sample(texture, sampler, uv, duv_dx, duv_dy, lod=lod, stats=True, device=device, seed=seed, spp=spp,
+                       noise=noise, pixel=pixel)[1]  # fmt: skip
+        lookup_stats = (stats.lod, stats.texels)
+    # The lookup's own plan: its levels (built by the lookup that ran) and its arguments.
     inputs = texture_inputs(texture, uv, duv_dx, duv_dy, lod, True, "float32", device)
+    lam, texels = flat_stats(lookup_stats, inputs.n)
     options = stochastic_options(sampler, seed, spp, noise, pixel, inputs.shape)
     plan = plan_2d(texture, sampler, inputs, options)
     chain = texture.mipmaps()
@@ -133,7 +148,6 @@ def texel_trace(texture: Texture, sampler: Sampler, uv: np.ndarray, duv_dx: np.n
         if kind == "profile":
             knobs, level_in = plan.kernel.knobs, head[5]  # sample_kernel(tex, params, uv, lod_base, stride, level_in)
         kernel = trace_kernel(*filters, *wraps, "float32", knobs)
-        lam = np.ascontiguousarray(stats.lod.ravel(), dtype=np.float32)
         head = [head[0], to_warp(inputs.coords, wp.vec2f, device), to_warp(lam, wp.float32, device), level_in]
     elif kind == "aniso":  # the other traces take the lookup kernel's own arguments
         kernel = aniso_trace_kernel(s.anisotropy, *filters, *wraps, "float32", plan.kernel.knobs)
@@ -146,10 +160,17 @@ def texel_trace(texture: Texture, sampler: Sampler, uv: np.ndarray, duv_dx: np.n
     else:
         kernel = stochastic_trace_kernel(s.stochastic, s.min_filter, *wraps, "float32", s.stochastic_lod,
                                          options.mask is not None)  # fmt: skip
-    counts = stats.texels.ravel().astype(np.int64)  # a 2D lookup's rows are its texel reads
+    counts = texels  # a 2D lookup's rows are its texel reads
     level_sizes, entry_bytes = tuple(chain.sizes), 0
     if kind == "sat":  # and under CLAMP_TO_BORDER one border row per box corner (its kernel counts its rows)
         counts = counts + 4 if Wrap.CLAMP_TO_BORDER in wraps else counts
         level_sizes, entry_bytes = (sat_table_size(texture, *wraps),), SAT_ENTRY_BYTES
-    return Rows(counts, device).launch(kernel, head, level_sizes, faces=1, sat_entry_bytes=entry_bytes,
-                                       grid_shape=tuple(inputs.shape))  # fmt: skip
+    return Rows(counts, device).launch(kernel, head, level_sizes, faces=1, sat_entry_bytes=entry_bytes)
+
+
+def flat_stats(lookup_stats: tuple[np.ndarray, np.ndarray], n: int) -> tuple[np.ndarray, np.ndarray]:
+    """A lookup's ``(λ, texels)`` as flat contiguous float32 and int64, checked to hold ``n`` samples each."""
+    lam, texels = (np.ravel(a) for a in lookup_stats)
+    if lam.size != n or texels.size != n:
+        raise ValueError(f"lookup_stats: expected λ and texel counts of {n} samples, got {lam.size} and {texels.size}")
+    return np.ascontiguousarray(lam, dtype=np.float32), texels.astype(np.int64)

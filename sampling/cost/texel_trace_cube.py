@@ -9,8 +9,8 @@ from __future__ import annotations
 import numpy as np
 
 from sampling._buffers import to_warp
-from sampling.cost.texel_trace import Rows, traced_kind
-from sampling.cost.trace import TexelTrace
+from sampling.cost.texel_trace import Rows, flat_stats, traced_kind
+from sampling.cost.trace import IndexedRows, TexelTrace
 from sampling.environment.cube_faces import CubeFaces
 from sampling.lookup.inputs import cube_inputs
 from sampling.lookup.plan import mip_storage
@@ -33,6 +33,21 @@ def texel_trace_cube(cube: CubeFaces, sampler: Sampler, direction: np.ndarray, d
     texel). Samples are the flattened directions; the zero direction reads nothing (no rows).
     Arguments as :func:`sampling.sample_cube`.
     """
+    rows = texel_rows_cube(cube, sampler, direction, ddir_dx, ddir_dy, lod=lod, seamless=seamless, device=device,
+                           seed=seed, spp=spp, noise=noise, pixel=pixel)  # fmt: skip
+    return rows.trace(grid_shape=tuple(np.shape(direction)[:-1]))
+
+
+def texel_rows_cube(cube: CubeFaces, sampler: Sampler, direction: np.ndarray, ddir_dx: np.ndarray | None = None,
+                    ddir_dy: np.ndarray | None = None, *, lod: float | np.ndarray | None = None, seamless: bool = True,
+                    device: str | None = "cpu", seed: int | None = None, spp: int = 1,
+                    noise: str | np.ndarray = "white", pixel: np.ndarray | None = None,
+                    lookup_stats: tuple[np.ndarray, np.ndarray] | None = None) -> IndexedRows:  # fmt: skip
+    """:func:`texel_trace_cube`'s rows as the trace kernel wrote them, per sample (not compacted).
+
+    ``lookup_stats``: ``(lod, texels)`` that this very ``sample_cube`` lookup reported, as
+    :func:`~sampling.cost.texel_trace.texel_rows` takes them; the others as :func:`texel_trace_cube`.
+    """
     import warp as wp
 
     from sampling.kernels.trace_cube import cube_aniso_trace_kernel, cube_trace_kernel
@@ -42,9 +57,12 @@ def texel_trace_cube(cube: CubeFaces, sampler: Sampler, direction: np.ndarray, d
     if not isinstance(sampler, Sampler):
         raise TypeError(f"sampler: expected sampling.Sampler, got {type(sampler).__name__}")
     kind = traced_kind(sampler, ddir_dx is not None or ddir_dy is not None, cube=True)
-    _, stats = sample_cube(cube, sampler, direction, ddir_dx, ddir_dy, lod=lod, seamless=seamless, stats=True,
-                           device=device, seed=seed, spp=spp, noise=noise, pixel=pixel)  # fmt: skip
+    if lookup_stats is None:
+        stats = sample_cube(cube, sampler, direction, ddir_dx, ddir_dy, lod=lod, seamless=seamless, stats=True,
+                            device=device, seed=seed, spp=spp, noise=noise, pixel=pixel)[1]  # fmt: skip
+        lookup_stats = (stats.lod, stats.texels)
     inputs = cube_inputs(direction, ddir_dx, ddir_dy, lod, True, "float32", device)
+    lam, texels = flat_stats(lookup_stats, inputs.n)
     options = stochastic_options(sampler, seed, spp, noise, pixel, inputs.shape)
     s, seamless = sampler, bool(seamless)
     plan = plan_cube(cube, s, inputs, seamless, options)
@@ -52,7 +70,6 @@ def texel_trace_cube(cube: CubeFaces, sampler: Sampler, direction: np.ndarray, d
     if kind in ("gl", "profile"):  # a profile's cube lookups take only its corner and face-tie knobs
         kernel = cube_trace_kernel(s.min_filter, s.mag_filter, seamless, "float32", s.profile.cube_corner,
                                    s.profile.cube_face_ties)  # fmt: skip
-        lam = np.ascontiguousarray(stats.lod.ravel(), dtype=np.float32)
         head = [head[0], to_warp(inputs.coords, wp.vec3f, device), to_warp(lam, wp.float32, device)]
     elif kind == "aniso":  # the other traces take the lookup kernel's own arguments
         kernel = cube_aniso_trace_kernel(s.anisotropy, s.min_filter, s.mag_filter, seamless, "float32")
@@ -63,5 +80,4 @@ def texel_trace_cube(cube: CubeFaces, sampler: Sampler, direction: np.ndarray, d
                                               options.mask is not None)  # fmt: skip
     # GL's filters and probes: a seamless corner tap reads 3 texels where the lookup counts one.
     per_read = 3 if kind in ("gl", "profile", "aniso") else 1
-    rows = Rows(per_read * stats.texels.ravel().astype(np.int64), device)
-    return rows.launch(kernel, head, tuple(cube.chains()[0].sizes), faces=6, grid_shape=tuple(inputs.shape))
+    return Rows(per_read * texels, device).launch(kernel, head, tuple(cube.chains()[0].sizes), faces=6)

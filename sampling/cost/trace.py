@@ -125,3 +125,57 @@ class TexelTrace:
 def _check_range(arr: np.ndarray, name: str, low: int, high: int) -> None:
     if arr.min() < low or arr.max() > high:
         raise ValueError(f"{name}: expected values in {low}..{high}, got {arr.min()}..{arr.max()}")
+
+
+@dataclass(frozen=True)
+class IndexedRows:
+    """Trace rows as the trace kernels write them: unit u's rows are ``start[u]`` .. ``start[u] + count[u]``.
+
+    A unit is a sample (a trace kernel's output, before it is compacted into a :class:`TexelTrace`)
+    or a pixel (what the cache simulation visits: a pixel's samples' rows, wherever the batches that
+    shaded it put them). Rows outside every unit's range are unused; the arrays are never checked or
+    copied, so they are only built from kernel output or from checked traces.
+
+    Attributes:
+        level, x, y, face, weight: (R,) as :class:`TexelTrace`'s.
+        start: (U,) int32 first row of each unit; count: (U,) int32 its rows.
+        level_sizes, faces, sat_entry_bytes: as :class:`TexelTrace`'s.
+    """
+
+    level: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    face: np.ndarray
+    weight: np.ndarray
+    start: np.ndarray
+    count: np.ndarray
+    level_sizes: tuple[tuple[int, int], ...]
+    faces: int = 1
+    sat_entry_bytes: int = 0
+
+    @property
+    def rows(self) -> int:
+        """Rows the units hold (not counting unused ones)."""
+        return int(self.count.sum(dtype=np.int64))
+
+    @classmethod
+    def of_trace(cls, trace: TexelTrace, samples_per_pixel: int = 1) -> IndexedRows:
+        """``trace``'s rows by pixel: pixel p holds samples ``p·k`` .. ``p·k + k − 1`` (k: ``samples_per_pixel``)."""
+        starts = trace.row_starts()[::samples_per_pixel]
+        return cls(trace.level, trace.x, trace.y, trace.face, trace.weight, starts[:-1].astype(np.int32),
+                   np.diff(starts).astype(np.int32), trace.level_sizes, trace.faces, trace.sat_entry_bytes)  # fmt: skip
+
+    def trace(self, grid_shape: tuple[int, ...] | None = None) -> TexelTrace:
+        """The :class:`TexelTrace` of these rows, one sample per unit, the unused rows dropped."""
+        count = self.count.astype(np.int64)
+        n = count.size
+        ends = np.concatenate([self.start[1:], [self.level.shape[0]]]).astype(np.int64) if n else np.zeros(0, np.int64)
+        rows = {name: getattr(self, name) for name in ("level", "x", "y", "face", "weight")}
+        dense = n == 0 or (self.start[0] == 0 and np.array_equal(ends - self.start, count))
+        if not dense:  # keep each unit's first count rows (the units' ranges are in order, as kernels write them)
+            keep = np.repeat(self.start.astype(np.int64) - np.concatenate([[0], np.cumsum(count)[:-1]]), count)
+            keep += np.arange(keep.size)
+            rows = {name: arr[keep] for name, arr in rows.items()}
+        return TexelTrace.unchecked(sample=np.repeat(np.arange(n, dtype=np.int64), count), **rows, num_samples=n,
+                                    level_sizes=self.level_sizes, faces=self.faces,
+                                    sat_entry_bytes=self.sat_entry_bytes, grid_shape=grid_shape)  # fmt: skip

@@ -11,17 +11,21 @@ from __future__ import annotations
 
 import dataclasses
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from sampling.blockcomp import BLOCK_FORMATS
-from sampling.cost import CacheModel, CacheStats, TexelTrace, simulate_cache, texel_trace, texel_trace_cube
+from sampling.cost import CacheModel, CacheStats, TexelTrace, simulate_cache
+from sampling.cost.cache import simulate_rows
 from sampling.cost.model import priced_model
-from sampling.cost.texel_trace import SAT_ENTRY_BYTES
+from sampling.cost.texel_trace import SAT_ENTRY_BYTES, texel_rows
+from sampling.cost.texel_trace_cube import texel_rows_cube
+from sampling.cost.trace import IndexedRows
 from sampling.environment.lighting import IRRADIANCE_SAMPLER
 from sampling.report.replay import LookupBatch
-from sampling.report.residency import frame_residency
+from sampling.report.residency import flagged_tile_keys, residency_figures, residency_layout, tile_bytes
 from sampling.scene.environment_shading import cube_sampler, lighting_for
 
 # The model texsim compare reports under: Hakura & Gupta's 32 KB 2-way cache of 128-byte lines over
@@ -60,36 +64,64 @@ def check_priced_models(model: CacheModel, configs) -> None:
             raise ValueError(f"{exc}, which the {config.name} configuration needs") from None
 
 
-def _frame_trace(batch: LookupBatch, overrides: dict, image_pixels: int,
-                 seamless: bool) -> tuple[object, TexelTrace] | None:  # fmt: skip
-    """(the texture or cube map read, the batch's trace, samples the image's pixels), None if it reads none."""
+def _batch_lookup(batch: LookupBatch, overrides: dict, seamless: bool) -> _BatchLookup | None:
+    """What the batch's shader looks up under ``overrides``; None for a batch that reads no texture."""
     request = batch.request
     material = request.material
     kind = getattr(material, "kind", None)
     environment = request.scene.environment
+    buffers = request.buffer
     if kind == "textured":
         sampler = dataclasses.replace(material.sampler, **overrides)
-        source, trace = material.texture, texel_trace(material.texture, sampler, request.buffer("uv"),
-                                                      request.buffer("duv_dx"), request.buffer("duv_dy"),
-                                                      device=request.device)  # fmt: skip
-    elif environment is None or kind not in ("diffuse", *CUBE_LOOKUPS):  # the flat shaders read no texture
+        # The shader's lookup (materials.shade_textured), per-quad LOD aside: its stats are the trace's counts.
+        same = request.precision == "float32" and not sampler.profile.per_quad_lod
+        return _BatchLookup(material.texture, (sampler,), same, lambda stats: texel_rows(
+            material.texture, sampler, buffers("uv"), buffers("duv_dx"), buffers("duv_dy"), device=request.device,
+            lookup_stats=stats, **request.stochastic_args(sampler)))  # fmt: skip
+    if environment is None or kind not in ("diffuse", *CUBE_LOOKUPS):  # the flat shaders read no texture
         return None
-    elif kind == "diffuse":  # the same bilinear lookup whatever the filter: part of the frame's traffic all the same
-        light = lighting_for(environment)
-        source, trace = light.irradiance, texel_trace_cube(light.irradiance, IRRADIANCE_SAMPLER,
-                                                           request.buffer("normal"), seamless=light.seamless,
-                                                           device=request.device)  # fmt: skip
-    else:
-        light = lighting_for(environment)
-        with warnings.catch_warnings():  # the replay has warned already of a filter cube maps lack
-            warnings.simplefilter("ignore")
-            sampler = cube_sampler(overrides)
-        direction, ddx, ddy = (request.buffer(name) for name in CUBE_LOOKUPS[kind])
-        source, trace = light.environment, texel_trace_cube(light.environment, sampler, direction, ddx, ddy,
-                                                            seamless=light.seamless and seamless,
-                                                            device=request.device)  # fmt: skip
+    light = lighting_for(environment)
+    if kind == "diffuse":  # the same bilinear lookup whatever the filter: part of the frame's traffic all the same
+        return _BatchLookup(light.irradiance, (IRRADIANCE_SAMPLER, light.seamless), False, lambda _: texel_rows_cube(
+            light.irradiance, IRRADIANCE_SAMPLER, buffers("normal"), seamless=light.seamless, device=request.device))
+    with warnings.catch_warnings():  # the replay has warned already of a filter cube maps lack
+        warnings.simplefilter("ignore")
+        sampler = cube_sampler(overrides)
+    direction, ddx, ddy = (buffers(name) for name in CUBE_LOOKUPS[kind])
+    on_seams = light.seamless and seamless
+    same = request.precision == "float32" and not sampler.profile.per_quad_lod
+    return _BatchLookup(light.environment, (sampler, on_seams), same, lambda stats: texel_rows_cube(
+        light.environment, sampler, direction, ddx, ddy, seamless=on_seams, device=request.device, lookup_stats=stats,
+        **request.stochastic_args(sampler)))  # fmt: skip
+
+
+@dataclass(frozen=True)
+class _BatchLookup:
+    """One batch's lookups of one texture or cube map, to be traced.
+
+    Attributes:
+        source: the texture or cube map read.
+        key: what, besides the source and the pixels, decides the rows (sampler, seamless).
+        reports_stats: the shader's replay reports this lookup's own λ and texel counts (``Frame.lod``,
+            ``Frame.texels``), which the trace can take instead of running the lookup again.
+        rows: ``rows(lookup_stats or None)``: the rows per sample (the batch's pixels, in order).
+    """
+
+    source: object
+    key: tuple
+    reports_stats: bool
+    rows: Callable[[tuple | None], IndexedRows]
+
+
+def _frame_trace(batch: LookupBatch, overrides: dict, image_pixels: int,
+                 seamless: bool) -> tuple[object, TexelTrace] | None:  # fmt: skip
+    """(the texture or cube map read, the batch's trace, samples the image's pixels), None if it reads none."""
+    lookup = _batch_lookup(batch, overrides, seamless)
+    if lookup is None:
+        return None
+    trace = lookup.rows(None).trace()
     pixels = np.asarray(batch.request.pixels, dtype=np.int64)  # increasing: the samples stay in order
-    return source, trace.rebuilt(sample=pixels[trace.sample], num_samples=image_pixels)
+    return lookup.source, trace.rebuilt(sample=pixels[trace.sample], num_samples=image_pixels)
 
 
 def frame_trace(batch: LookupBatch, overrides: dict, image_pixels: int, seamless: bool = True) -> TexelTrace | None:
@@ -221,32 +253,133 @@ def frame_cost(batches: list[LookupBatch], overrides: dict, image_shape: tuple[i
     return cost.stats if cost.stats is not None else CacheStats.total([], model.line_bytes)
 
 
+def pixel_rows(parts: list[tuple[np.ndarray, IndexedRows]], image_pixels: int) -> IndexedRows:
+    """One texture's rows per pixel of the image, from batches of disjoint pixels (``(pixels, rows per sample)``).
+
+    Nothing is reordered: each pixel's unit points at its sample's rows, the batches' rows one after another.
+    """
+    first = parts[0][1]
+    capacities = [rows.level.shape[0] for _, rows in parts]
+    if sum(capacities) >= 2**31:
+        raise ValueError(f"the frame's trace of one texture would have {sum(capacities)} rows; at most 2^31 − 1")
+    fields = {name: getattr(first, name) if len(parts) == 1 else np.concatenate([getattr(r, name) for _, r in parts])
+              for name in ("level", "x", "y", "face", "weight")}  # fmt: skip
+    start = np.zeros(image_pixels, np.int32)
+    count = np.zeros(image_pixels, np.int32)
+    offset = 0
+    for (pixels, rows), capacity in zip(parts, capacities, strict=True):
+        start[pixels] = rows.start + offset
+        count[pixels] = rows.count
+        offset += capacity
+    return IndexedRows(**fields, start=start, count=count, level_sizes=first.level_sizes, faces=first.faces,
+                       sat_entry_bytes=first.sat_entry_bytes)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class _PricedTexture:
+    """One texture's share of a frame's traffic and residency (its traced batches' rows together)."""
+
+    stats: CacheStats | None  # None: no rows
+    resident_bytes: int
+    full_chain_bytes: int
+    block_format: str | None
+    traced: tuple[str, ...]
+    untraced: tuple[str, ...]
+
+
+def _price_texture(group: list, model: CacheModel, image_shape: tuple[int, int],
+                   lookup_stats: tuple[np.ndarray, np.ndarray] | None) -> _PricedTexture:  # fmt: skip
+    """Trace one texture's batches (``(batch, _BatchLookup)``), simulate its cache and find its tiles in one pass."""
+    source = group[0][1].source
+    fmt = getattr(source, "texel_format", None)
+    fmt = fmt if fmt in BLOCK_FORMATS else None
+    parts, traced, untraced = [], [], []
+    for batch, lookup in group:
+        stats = None
+        if lookup_stats is not None and lookup.reports_stats:
+            pixels = batch.request.pixels
+            stats = tuple(np.asarray(a).reshape(-1)[pixels] for a in lookup_stats)
+        try:
+            rows = lookup.rows(stats)
+        except NotImplementedError:
+            untraced.append(batch.name)
+            continue
+        traced.append(batch.name)
+        parts.append((np.asarray(batch.request.pixels, dtype=np.int64), rows))
+    if not parts:
+        return _PricedTexture(None, 0, 0, None, (), tuple(untraced))
+    h, w = image_shape
+    rows = pixel_rows(parts, h * w)
+    layout = residency_layout(rows.level_sizes, rows.faces, rows.sat_entry_bytes, fmt, model.texel_format)
+    stats, resident = None, 0
+    if rows.rows:
+        priced = model if fmt is None else dataclasses.replace(model, texel_format=fmt)
+        sim = simulate_rows(rows, priced, image_shape=image_shape)
+        stats, resident = sim.stats, tile_bytes(layout, flagged_tile_keys(layout, sim.weighted))
+    return _PricedTexture(stats, resident, layout.full_chain_bytes, fmt, tuple(traced), tuple(untraced))
+
+
 def frame_traffic(batches: list[LookupBatch], overrides: dict, image_shape: tuple[int, int],
-                  model: CacheModel = DEFAULT_MODEL, seamless: bool = True) -> dict:  # fmt: skip
+                  model: CacheModel = DEFAULT_MODEL, seamless: bool = True, *,
+                  lookup_stats: tuple[np.ndarray, np.ndarray] | None = None,
+                  memo: dict | None = None) -> dict:  # fmt: skip
     """The results.json cost fields of one configuration.
 
     ``resident_mb`` and ``resident_share`` are the traced lookups' 64 KB tiles against the full
-    chains (:func:`~sampling.report.residency.frame_residency`).
+    chains (:func:`~sampling.report.residency.frame_residency`'s figures, from the same pass).
     ``dram_bytes_per_pixel``, ``cache_hit_rate`` and ``unique_texels_per_pixel`` are the whole
     frame's, or None where any batch's lookups have no texel trace, so that no plot or table shows
     an undercount. ``traffic_untraced`` lists those batches, ``traffic_partial`` is true where some
     were traced and some not, and ``traffic_traced`` then holds the traced batches' figures.
+
+    Args:
+        batches: the frame's recorded lookups.
+        overrides: the configuration's sampler fields.
+        image_shape: (height, width).
+        model: the cache model.
+        seamless: the configuration's seamless setting for cube maps.
+        lookup_stats: ``(lod, texels)``, (H, W) each: the frame's λ and texel counts per pixel from
+            the replay of ``batches`` under ``overrides`` (``Frame.lod``, ``Frame.texels``); the
+            lookups whose shaders report them are then not run again to count their rows.
+        memo: a dict the caller keeps across one report's configurations: a texture whose lookups
+            (the same batches, sampler and seamless setting) were already priced under ``model`` is
+            not traced again (the irradiance lookups, the same for every filter; the cube lookups of
+            configurations that differ only where cube maps do not look).
     """
-    traces = frame_traces(batches, overrides, image_shape[0] * image_shape[1], seamless)
-    cost = traces.cost(model, image_shape)
-    st = cost.stats
+    image_shape = (int(image_shape[0]), int(image_shape[1]))
+    reads: dict[int, list] = {}  # the batches of each texture or cube map, in batch order
+    for batch in batches:
+        lookup = _batch_lookup(batch, overrides, seamless)
+        if lookup is not None:
+            reads.setdefault(id(lookup.source), []).append((batch, lookup))
+    priced = []
+    for group in reads.values():
+        key = (repr(model), image_shape, id(group[0][1].source), *((id(b.request), repr(lk.key)) for b, lk in group))
+        found = memo.get(key) if memo is not None else None
+        if found is None:
+            # The entry keeps the group (its source and requests) alive: no id in its key is reused meanwhile.
+            found = (_price_texture(group, model, image_shape, lookup_stats), group)
+            if memo is not None:
+                memo[key] = found
+        priced.append(found[0])
+    order = {b.name: k for k, b in enumerate(batches)}
+    traced = tuple(sorted((n for p in priced for n in p.traced), key=order.get))
+    untraced = tuple(sorted((n for p in priced for n in p.untraced), key=order.get))
+    parts = [p.stats for p in priced if p.stats is not None]
+    st = CacheStats.total(parts, model.line_bytes) if traced else None
     figures = dict.fromkeys(TRAFFIC_FIELDS) if st is None else dict(zip(TRAFFIC_FIELDS, (
         st.bytes_per_pixel, st.hit_rate, st.unique_texels_per_pixel), strict=True))  # fmt: skip
-    out = figures if not cost.untraced else dict.fromkeys(TRAFFIC_FIELDS)
-    blocks = {fmt for fmt in traces.formats if fmt is not None}
+    out = figures if not untraced else dict.fromkeys(TRAFFIC_FIELDS)
+    blocks = {p.block_format for p in priced if p.traced and p.block_format is not None}
     if blocks:  # the textures are stored in a block format (a -bc1 configuration, or --cache ...,bc1)
         out["texel_format"] = ",".join(sorted(blocks))
-    out["traffic_untraced"] = list(cost.untraced)
-    out["traffic_partial"] = bool(cost.untraced and cost.traced)
+    out["traffic_untraced"] = list(untraced)
+    out["traffic_partial"] = bool(untraced and traced)
     if out["traffic_partial"]:
-        out["traffic_traced"] = {**figures, "batches": list(cost.traced)}
-    tiles = frame_residency(traces, model.texel_format)  # the same traces' tiles (docs/residency.md)
-    out.update(tiles if not cost.untraced else dict.fromkeys(tiles))
+        out["traffic_traced"] = {**figures, "batches": list(traced)}
+    read = [p for p in priced if p.traced]
+    tiles = residency_figures(sum(p.resident_bytes for p in read), sum(p.full_chain_bytes for p in read), len(read))
+    out.update(tiles if not untraced else dict.fromkeys(tiles))
     if out["traffic_partial"]:
         out["traffic_traced"].update(tiles)
     return out

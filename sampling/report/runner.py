@@ -292,9 +292,11 @@ def _run(
                 r.numbers["ssim"], r.numbers["flip"] = ssim, flip_mean
                 work.fraction(scorer.done())
             work.start("memory traffic")
+            traffic_memo: dict = {}  # textures whose lookups several configurations share are priced once
             for k, r in enumerate(runs):
                 r.numbers.update(frame_traffic(batches[r.config.lookups_key], r.config.sampler, base.image.shape[:2],
-                                               cache_model, seamless=r.config.seamless))  # fmt: skip
+                                               cache_model, seamless=r.config.seamless, lookup_stats=(r.lod, r.texels),
+                                               memo=traffic_memo))  # fmt: skip
                 work.fraction((k + 1) / len(runs))
         finally:
             # Until here the worker compiles the texel traces' kernels too; the timing wants both cores.
