@@ -211,6 +211,8 @@ def _study_list() -> list[Study]:
         Study("aniso", "every anisotropic probe scheme (gl, vulkan, ellipse) at 2, 4, 8 and 16x", aniso),
         Study("bspline", "the cubic B-spline filter beside Catmull-Rom", ("bspline",)),
         Study("cube-clamped", "trilinear on a cube map without seamless filtering", ("cube-clamped",)),
+        Study("residency", "error against the texture-memory budget for trilinear, aniso16 and EWA, from every "
+              "demanded tile down to the packed tails, and the MinMip feedback maps (docs/residency.md)"),
     ]  # fmt: skip
 
 

@@ -10,6 +10,7 @@ from sampling._files import atomic_write_text
 from sampling.report.assets import SCRIPT, STYLE
 from sampling.report.describe import FAMILY_DOCS, FAMILY_TEXT, accuracy_sentences
 from sampling.report.lod_sources import lod_sources_section
+from sampling.report.residency_study import residency_section
 from sampling.report.sections import (
     colour_bar,
     display_zoom,
@@ -278,6 +279,7 @@ def write_index(path: str, report: dict, pictures: dict) -> None:
     parts += filters_section(report, pictures)
     parts += lod_sources_section(report, pictures)
     parts += study_section(report, pictures)
+    parts += residency_section(report, pictures)
     parts += studies_section(report)
     parts += setup_section(report)
     parts += caveats_section(report)

@@ -19,6 +19,7 @@ import numpy as np
 
 from sampling._files import atomic_write
 from sampling.report.images import Scale, false_colour
+from sampling.report.sections import esc, figure, num
 from sampling.residency import NOT_REQUESTED, TILE_BYTES, Budget, feedback
 from sampling.residency.render import BudgetFrame
 from sampling.scene.materials import to_rgb
@@ -30,6 +31,15 @@ STUDY_PIXELS = 320 * 200  # above this the study takes a regular grid of every s
 FEEDBACK_REGION = (16, 16)
 STUDY_PLOT = "residency_budget.png"
 PLOT_SIZE = (900, 420)
+
+
+_S_PER_STUDY_PIXEL = 2.5e-4  # seconds per study pixel, all filters and budgets (640x400: every 2nd pixel, ~16 s)
+
+
+def residency_study_cost(pixels: int) -> float:
+    """Estimated seconds of the study on an image of ``pixels`` pixels (for the progress estimate)."""
+    step = study_step(pixels)
+    return _S_PER_STUDY_PIXEL * pixels / step**2
 
 
 def _rmse(a: np.ndarray, b: np.ndarray) -> float:
@@ -139,3 +149,39 @@ def study_pictures(study: dict, put, plot_path: str | None) -> dict:
         levels = int(m[m != NOT_REQUESTED].max()) + 1 if (m != NOT_REQUESTED).any() else 1
         shown[(name, material)] = put(f"residency_{name}_{material}", feedback_picture(m, max(levels, 2)))
     return {"plot": plot_path, "feedback": shown}
+
+
+def residency_section(report: dict, pictures: dict) -> list[str]:
+    """The study's HTML: the error-vs-budget plot, the feedback maps, and the table."""
+    study, shown = report.get("residency") or {}, pictures.get("residency") or {}
+    rows = study.get("rows") or []
+    if not rows or not shown:
+        return []
+    step = study.get("pixel_step", 1)
+    out = [
+        "<section id='residency'><h2>Residency: error against the texture-memory budget</h2>"
+        "<p>Each textured material's lookups rendered with only a budget's worth of its texture's 64 KB tiles "
+        "resident: the packed mip tail, then the tiles the frame demands, coarse levels first and by demand within "
+        "a level; every sample clamped to the finest level at which all it reads is resident (textureClamp with a "
+        "residency retry). Budgets run from every demanded tile (right: the unconstrained render) down to the "
+        "packed tails alone (left). Solid: RMSE over the textured pixels against the box truth; dashed: against "
+        f"the unconstrained render{'' if step == 1 else f'; every {step}th row and column'} "
+        "(docs/residency.md).</p>",
+    ]
+    if shown.get("plot"):
+        out.append(f"<div class='scroll'><img src='{esc(shown['plot'])}' width='{PLOT_SIZE[0]}' "
+                   f"height='{PLOT_SIZE[1]}' alt='error against the texture-memory budget'></div>")  # fmt: skip
+    region = study.get("region", list(FEEDBACK_REGION))
+    out.append(f"<p>MinMip feedback maps ({region[0]}x{region[1]}-texel regions of level 0): the most detailed "
+               "level each region's reads request, viridis from level 0 (dark) to the coarsest read (yellow); "
+               "grey: not requested.</p><div class='grid'>")  # fmt: skip
+    for (name, material), src in shown["feedback"].items():
+        out.append(figure(src, 256, 256, f"{name}: {material}"))
+    out.append("</div>")
+    keys = ("share", "budget_bytes", "resident_bytes", "clamped_share", "rmse", "rmse_unconstrained")
+    out.append("<table><tr><th>filter</th>" + "".join(f"<th>{esc(k)}</th>" for k in keys) + "</tr>")
+    for r in rows:
+        out.append(f"<tr><td>{esc(r['filter'])}</td>" + "".join(f"<td class='num'>{num(r[k])}</td>" for k in keys)
+                   + "</tr>")  # fmt: skip
+    out.append("</table></section>")
+    return out

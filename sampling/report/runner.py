@@ -34,6 +34,7 @@ from sampling.report.progress import WorkProgress
 from sampling.report.ranking import RANK_WHAT, kind_times, lookup_kinds
 from sampling.report.replay import LookupBatch, record_lookups, replay_frame, with_materials
 from sampling.report.replay_timing import time_replays
+from sampling.report.residency_study import residency_study, residency_study_cost
 from sampling.report.stochastic import stochastic_study, study_cost
 from sampling.report.truth import SceneTruth, TruthSettings, scene_truths
 from sampling.report.workers import KernelWarmer, compile_up_front, scene_pickle
@@ -92,6 +93,7 @@ class Comparison:
         command: the command line that ran it ("" when called as a library).
         lod_by_source: λ of the base render (H, W) per LOD source the configurations use, and
             ``exact`` always (the reference of the λ-difference maps).
+        residency: the residency study's rows and feedback maps (``--study residency``; else empty).
     """
 
     scene_name: str
@@ -107,6 +109,7 @@ class Comparison:
     command: str = ""
     lod_by_source: dict[str, np.ndarray] = field(repr=False, default_factory=dict)
     stochastic: dict[str, Any] = field(repr=False, default_factory=dict)
+    residency: dict[str, Any] = field(repr=False, default_factory=dict)
 
 
 def skipped_work(base) -> dict[str, str]:
@@ -212,7 +215,8 @@ def run_comparison(
     studies = studies_of(configs) if studies is None else tuple(studies)
     with collect_warnings(on_warning) as caught:
         cmp = _run(scene_ref, configs, size, repeats, device, truth_max_strata, truth_cache, progress or WorkProgress(),
-                   clock, cache_model, "stochastic" in studies, "perceptual" in studies)  # fmt: skip
+                   clock, cache_model, "stochastic" in studies, "perceptual" in studies,
+                   "residency" in studies)  # fmt: skip
     cmp.settings["studies"] = list(studies)
     cmp.warnings = list(caught)
     cmp.command = command
@@ -221,7 +225,7 @@ def run_comparison(
 
 def _run(
     scene_ref, configs, size, repeats, device, truth_max_strata, truth_cache, work: WorkProgress, clock, cache_model,
-    spp_study: bool, perceptual: bool,
+    spp_study: bool, perceptual: bool, budget_study: bool = False,
 ) -> Comparison:
     from sampling.scene import render
     from sampling.scene.render import resolve_scene
@@ -251,6 +255,7 @@ def _run(
         work.plan(f"render {config.name}", per_render)
     work.plan("scores", _SCORE_S_PER_PIXEL * pixels * len(configs) / 2 if pooled else 0.0)
     work.plan("stochastic", study_cost(configs, pixels) if spp_study else 0.0)
+    work.plan("residency", residency_study_cost(pixels) if budget_study else 0.0)
     work.plan("memory traffic", _TRAFFIC_S_PER_PIXEL * pixels * len(configs))
     work.plan("timing", 0.0)
     with metrics.ScoreWorkers(2 if pooled else 0) as scorer:
@@ -286,6 +291,9 @@ def _run(
             work.start("stochastic")
             study = (stochastic_study(configs, runs, batches["exact"], (truth, truth_g), fraction=work.fraction)
                      if spp_study else {})  # fmt: skip
+            work.start("residency")
+            budgets = (residency_study(batches["exact"], truth.reference.image, device=device, fraction=work.fraction)
+                       if budget_study else {})  # fmt: skip
             work.start("scores")
             for r in runs if perceptual else ():
                 ssim, flip_mean, r.flip_map = scorer.result(r.config.name)
@@ -367,7 +375,7 @@ def _run(
     lod_what, lods = lod_maps(runs, bases)
     settings["lod_sources"] = {"sources": list(bases), "lambda": lod_what}
     return Comparison(scene.name, settings, truth, truth_g, runs, skipped_work(base), versions(), device, base,
-                      lod_by_source=lods, stochastic=study)  # fmt: skip
+                      lod_by_source=lods, stochastic=study, residency=budgets)  # fmt: skip
 
 
 def _check_load() -> float | None:

@@ -24,6 +24,8 @@ from sampling.report.images import Scale
 from sampling.report.lod_sources import lod_source_pictures, lod_source_stats
 from sampling.report.machine import machine_info
 from sampling.report.pareto import cheapest_within, front_of_rows
+from sampling.report.residency_study import STUDY_PLOT as RESIDENCY_PLOT
+from sampling.report.residency_study import study_pictures as residency_pictures
 from sampling.report.runner import Comparison
 from sampling.report.stochastic import STUDY_PLOT, study_pictures
 
@@ -233,6 +235,7 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
     ]
     pictures["lod_sources"] = lod_source_pictures(cmp, put)
     pictures["stochastic"] = study_pictures(cmp.stochastic, put, os.path.join(img_dir, STUDY_PLOT))
+    pictures["residency"] = residency_pictures(cmp.residency, put, os.path.join(img_dir, RESIDENCY_PLOT))
 
     images.write_pngs(jobs)
 
@@ -280,6 +283,7 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
         "results": rows,
         "lod_sources": lod_source_stats(cmp),
         "stochastic": {k: v for k, v in cmp.stochastic.items() if k != "images"},
+        "residency": {k: v for k, v in cmp.residency.items() if k != "feedback"},
     }
     report = _json_safe(report)
     atomic_write_text(os.path.join(out_dir, "results.json"), json.dumps(report, indent=2))
