@@ -130,8 +130,12 @@ def study_plot(rows: list[dict], path: str) -> None:
     atomic_write(path, lambda tmp: fig.savefig(tmp, format="png"), suffix=".png")
 
 
-def feedback_picture(min_mip: np.ndarray, levels: int, zoom: int = 8) -> np.ndarray:
-    """A MinMip map as 8-bit RGB: the level through viridis (0 = finest), unrequested regions grey, ``zoom`` x."""
+def feedback_picture(min_mip: np.ndarray, levels: int, zoom: int | None = None) -> np.ndarray:
+    """A MinMip map as 8-bit RGB: the level through viridis (0 = finest), unrequested regions grey.
+
+    ``zoom``: whole-pixel magnification (None: the largest that keeps the picture within 256 pixels, at least 1).
+    """
+    zoom = max(1, 256 // max(min_mip.shape)) if zoom is None else zoom
     scale = Scale("viridis", 0.0, float(max(levels - 1, 1)), False, "MinMip: most detailed level requested")
     rgb = false_colour(min_mip.astype(np.float64), scale, mask=min_mip != NOT_REQUESTED)
     return np.repeat(np.repeat(rgb, zoom, 0), zoom, 1)
@@ -147,7 +151,8 @@ def study_pictures(study: dict, put, plot_path: str | None) -> dict:
     shown = {}
     for (name, material), m in study["feedback"].items():
         levels = int(m[m != NOT_REQUESTED].max()) + 1 if (m != NOT_REQUESTED).any() else 1
-        shown[(name, material)] = put(f"residency_{name}_{material}", feedback_picture(m, max(levels, 2)))
+        picture = feedback_picture(m, max(levels, 2))
+        shown[(name, material)] = (put(f"residency_{name}_{material}", picture), picture.shape[1], picture.shape[0])
     return {"plot": plot_path, "feedback": shown}
 
 
@@ -169,19 +174,21 @@ def residency_section(report: dict, pictures: dict) -> list[str]:
         "(docs/residency.md).</p>",
     ]
     if shown.get("plot"):
-        out.append(f"<div class='scroll'><img src='{esc(shown['plot'])}' width='{PLOT_SIZE[0]}' "
-                   f"height='{PLOT_SIZE[1]}' alt='error against the texture-memory budget'></div>")  # fmt: skip
+        plot = esc(shown["plot"])  # a link, as the report's pictures are: a click opens the file
+        out.append(f"<div class='scroll'><a href='{plot}'><img src='{plot}' width='{PLOT_SIZE[0]}' "
+                   f"height='{PLOT_SIZE[1]}' alt='error against the texture-memory budget'></a></div>")  # fmt: skip
     region = study.get("region", list(FEEDBACK_REGION))
     out.append(f"<p>MinMip feedback maps ({region[0]}x{region[1]}-texel regions of level 0): the most detailed "
                "level each region's reads request, viridis from level 0 (dark) to the coarsest read (yellow); "
                "grey: not requested.</p><div class='grid'>")  # fmt: skip
-    for (name, material), src in shown["feedback"].items():
-        out.append(figure(src, 256, 256, f"{name}: {material}"))
+    for (name, material), (src, w, h) in shown["feedback"].items():
+        out.append(figure(src, w, h, f"{name}: {material}"))
     out.append("</div>")
     keys = ("share", "budget_bytes", "resident_bytes", "clamped_share", "rmse", "rmse_unconstrained")
-    out.append("<table><tr><th>filter</th>" + "".join(f"<th>{esc(k)}</th>" for k in keys) + "</tr>")
+    out.append("<div class='scroll'><table><tr><th>filter</th>" + "".join(f"<th>{esc(k)}</th>" for k in keys)
+               + "</tr>")  # fmt: skip
     for r in rows:
         out.append(f"<tr><td>{esc(r['filter'])}</td>" + "".join(f"<td class='num'>{num(r[k])}</td>" for k in keys)
                    + "</tr>")  # fmt: skip
-    out.append("</table></section>")
+    out.append("</table></div></section>")
     return out
