@@ -25,9 +25,11 @@ import tempfile
 from sampling._files import current_umask
 
 REPORT_ENTRIES = frozenset(
-    {"index.html", "results.json", "images", "time_vs_error.png", "time_vs_error_gaussian.png", "traffic_vs_error.png"}
-)
-"""What a ``texsim compare`` folder holds; a folder holding anything else is not replaced."""
+    {"index.html", "results.json", "images", "time_vs_error.svg", "time_vs_error_gaussian.svg", "traffic_vs_error.svg",
+     "time_vs_error.png", "time_vs_error_gaussian.png", "traffic_vs_error.png"}
+)  # fmt: skip
+"""What a ``texsim compare`` folder holds (the plots were PNGs in older reports); a folder holding anything else
+is not replaced."""
 
 _RENAME_EXCHANGE = 2
 

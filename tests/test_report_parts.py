@@ -1,5 +1,7 @@
 """Report building blocks on synthetic data: crop choice, colour scales, the scene in words (no rendering)."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -97,3 +99,123 @@ def test_the_scene_in_words_names_every_surface_and_the_zone_plate():
     assert "procedural sky" in d["environment"] and "2 quads" in d["summary"] and "2 spheres" in d["summary"]
     kinds = {m["name"]: m["kind"] for m in d["materials"]}
     assert kinds == {"checker": "textured", "zoneplate": "textured", "chrome": "mirror", "clay": "diffuse"}
+
+
+def test_the_stored_colour_maps_are_matplotlibs():
+    from sampling.report import colormaps
+
+    for name in colormaps.TABLES:
+        np.testing.assert_array_equal(colormaps.table(name), colormaps.from_matplotlib(name), err_msg=name)
+    assert colormaps.table("plasma").shape == (colormaps.LEVELS, 3)  # not stored: read from matplotlib
+
+
+def test_a_false_colour_map_is_a_palette_of_its_colour_map_and_grey():
+    from sampling.report.colormaps import LEVELS, table
+    from sampling.report.images import colour_index
+
+    rng = np.random.default_rng(7)
+    values = rng.uniform(-0.5, 1.5, (9, 13))
+    values[0, 0], values[0, 1], values[0, 2] = np.nan, np.inf, -np.inf
+    mask = rng.random((9, 13)) > 0.2
+    p = colour_index(values, Scale("viridis", 0.0, 1.0), mask)
+    want = np.rint(np.clip(np.nan_to_num(values, nan=0.0), 0.0, 1.0) * (LEVELS - 1)).astype(int)
+    got = p.index.astype(int)
+    np.testing.assert_array_equal(got[mask], want[mask])
+    assert (got[~mask] == LEVELS).all() and (p.palette[LEVELS] == 64).all()
+    np.testing.assert_array_equal(p.rgb()[mask], table("viridis")[want[mask]])
+
+
+def test_srgb_codes_are_the_direct_encodings_rounded():
+    from sampling.report.images import _srgb8_tables, to_srgb8
+    from sampling.texture import linear_to_srgb
+
+    next_first, _ = _srgb8_tables()
+    steps = next_first[:255].astype(np.int64)  # each code's first float32: the values on either side of it
+    near = np.concatenate([steps + d for d in (-2, -1, 0, 1, 2)]).astype(np.uint32).view(np.float32)
+    rng = np.random.default_rng(11)
+    spread = np.concatenate([near, rng.random(50_000), 10.0 ** rng.uniform(-12, 0, 50_000)]).astype(np.float32)
+    direct = np.round(linear_to_srgb(spread) * 255.0).astype(np.uint8)  # float32 throughout, as images are
+    np.testing.assert_array_equal(to_srgb8(spread.reshape(-1, 1, 1))[:, 0, 0], direct)
+    exact = np.round(linear_to_srgb(spread.astype(np.float64)) * 255.0)  # float64: at most a rounding tie apart
+    assert np.abs(direct - exact).max() <= 1
+    odd = to_srgb8(np.array([[[np.nan, -1.0, 2.0], [np.inf, -np.inf, 0.5]]]))
+    half = int(np.round(linear_to_srgb(np.float32(0.5)) * 255.0))
+    assert odd.tolist() == [[[0, 0, 255], [255, 0, half]]]
+    assert to_srgb8(np.zeros((2, 3))).shape == (2, 3, 3) and to_srgb8(np.ones((2, 3, 4))).shape == (2, 3, 3)
+
+
+def test_linear_ticks_are_matplotlibs():
+    from matplotlib.ticker import MaxNLocator
+
+    from sampling.report.ticks import linear_ticks
+
+    rng = np.random.default_rng(5)
+    for _ in range(300):
+        lo = 0.0 if rng.random() < 0.2 else rng.normal() * 10 ** rng.uniform(-4, 4)
+        hi = lo + 10 ** rng.uniform(-4, 4)
+        span = hi - lo
+        want = [v for v in MaxNLocator(5, steps=[1, 2, 2.5, 5, 10]).tick_values(lo, hi)
+                if lo - 1e-9 * span <= v <= hi + 1e-9 * span]  # fmt: skip
+        np.testing.assert_allclose(linear_ticks(lo, hi, 5), want, rtol=1e-9, atol=1e-9 * span, err_msg=(lo, hi))
+
+
+def test_log_ticks_label_decades_and_enough_digits_between():
+    from sampling.report.ticks import log_ticks
+
+    wide = log_ticks(0.5, 2000.0)
+    assert [v for v, labelled in wide if labelled] == [1.0, 10.0, 100.0, 1000.0]
+    assert [v for v, labelled in log_ticks(0.02, 0.2) if labelled] == [0.02, 0.03, 0.05, 0.1, 0.2]
+    narrow = log_ticks(21.0, 38.0)
+    assert [v for v, labelled in narrow if labelled] == [30.0] and all(21 <= v <= 38 for v, _ in narrow)
+
+
+def _rows(n: int, rng) -> list[dict]:
+    families = ["gl", "aniso", "ewa", "approx"]
+    rows = []
+    for k in range(n):
+        t = 0.02 * 1.3 ** rng.normal(size=1)[0] if k % 3 else 0.02  # a crowd near 20 ms
+        rows.append({"name": f"filter-{k:02d}-{'x' * (k % 9)}", "family": families[k % 4], "time_s": t,
+                     "time_s_q1": t * 0.97, "time_s_q3": t * 1.04, "rmse": 0.03 * 1.2 ** rng.normal(),
+                     "rmse_gaussian": 0.02, "dram_bytes_per_pixel": 10.0 + k,
+                     "derivatives": "exact" if k % 5 else "cone"})  # fmt: skip
+    return rows
+
+
+def test_plot_labels_stay_inside_the_axes_and_overlap_no_other_label():
+    from sampling.report.plots import Box, place_labels
+
+    rng = np.random.default_rng(2)
+    centres = [(300 + rng.normal() * 25, 200 + rng.normal() * 25) for _ in range(30)]  # one dense cluster
+    names = [f"aniso{k}-gl" for k in range(30)]
+    area = Box(66, 34, 636, 434)
+    placed = place_labels(centres, names, [Box(x - 4, y - 4, x + 4, y + 4) for x, y in centres], area)
+    boxes = [p.box for p in placed]
+    assert len(boxes) == 30
+    for k, a in enumerate(boxes):
+        assert area.x0 <= a.x0 and a.x1 <= area.x1 and area.y0 <= a.y0 and a.y1 <= area.y1
+        for b in boxes[k + 1 :]:
+            assert min(a.x1, b.x1) <= max(a.x0, b.x0) or min(a.y1, b.y1) <= max(a.y0, b.y0), (a, b)
+    far = [p for p, (x, y) in zip(placed, centres, strict=True) if math.dist(p.box.nearest(x, y), (x, y)) > 12]
+    assert all(p.leader for p in far)  # a label that had to move away is joined to its point
+
+
+def test_the_time_plot_is_svg_with_every_point_its_spread_label_and_the_front_ringed(tmp_path):
+    import xml.etree.ElementTree as ET
+
+    from sampling.report.plots import time_error_plot, traffic_error_plot
+
+    rows = _rows(17, np.random.default_rng(4))
+    front = [0, 3, 6]
+    svg, w, h = time_error_plot(str(tmp_path / "t.svg"), rows, "rmse", front, "CPU time", "time_s")
+    assert (tmp_path / "t.svg").read_text().strip() == svg.strip()
+    root = ET.fromstring(svg)
+    ns = "{http://www.w3.org/2000/svg}"
+    assert root.tag == f"{ns}svg" and (int(root.get("width")), int(root.get("height"))) == (w, h)
+    tips = [g.find(f"{ns}title").text for g in root.iter(f"{ns}g") if g.find(f"{ns}title") is not None]
+    assert len(tips) == 17 and all(r["name"] in tip for r, tip in zip(rows, tips, strict=True))
+    assert sum("Pareto front" in tip for tip in tips) == 3
+    texts = {t.text for t in root.iter(f"{ns}text")}
+    assert {r["name"] for r in rows} <= texts and "Pareto front" in texts and "aniso, LOD: cone" in texts
+    assert sum(1 for p in root.iter(f"{ns}path") if "v5" in p.get("d", "")) == 17  # q1–q3 bars with caps
+    svg2, _, _ = traffic_error_plot(str(tmp_path / "m.svg"), rows, "model")
+    assert len([g for g in ET.fromstring(svg2).iter(f"{ns}g") if g.find(f"{ns}title") is not None]) == 17

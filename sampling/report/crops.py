@@ -59,8 +59,22 @@ def window_sums(values: np.ndarray, side: int) -> np.ndarray:
 
 def disagreement(images: list[np.ndarray]) -> np.ndarray:
     """Per-pixel variance across ``images`` (each (H, W, C), display range), mean over channels."""
-    stack = np.stack([np.asarray(i, np.float32) for i in images])
-    return stack.var(axis=0).mean(axis=-1)
+    # Running sums, one image at a time (a stack of every filter's image would be the report's
+    # largest array), of the differences from the first image: the variance is theirs, and float32
+    # sums of small differences lose nothing that matters to where the crops go.
+    ref = np.asarray(images[0], np.float32)
+    total = np.zeros(ref.shape, np.float32)
+    squares = np.zeros_like(total)
+    for image in images[1:]:
+        d = np.subtract(image, ref, dtype=np.float32)
+        total += d
+        d *= d
+        squares += d
+    total /= len(images)
+    squares /= len(images)
+    total *= total
+    squares -= total
+    return np.maximum(squares, 0.0).mean(axis=-1)
 
 
 def _take(scores: np.ndarray, side: int, taken: list[tuple[int, int]]) -> tuple[int, int] | None:

@@ -18,6 +18,7 @@ from sampling.report.sections import (
     figure,
     ms,
     num,
+    plot_figure,
     results_table,
     summary,
     toc,
@@ -265,13 +266,14 @@ def write_index(path: str, report: dict, pictures: dict) -> None:
         "<section id='plot'><h2>Time against error</h2><p>Against the box truth and against the Gaussian truth "
         f"(EWA's own weight). Median {time_kind} per frame of {esc(s['timing'].get('rank_what', 'the frame'))}; "
         "bars q1–q3 of the interleaved repeats; "
-        "rings: Pareto front (dominated only by a filter at least as accurate and faster beyond both spreads). "
+        "rings: Pareto front (dominated only by a filter at least as accurate and faster beyond both spreads); "
+        "hover a point for its numbers. "
         "The traffic plot puts the error against the DRAM bytes per pixel a texture cache pulls for all the "
         "frame's texture and cube-map lookups (docs/cost.md; a configuration with an untraced lookup is left out)."
         "</p><div class='grid'>"
     )
-    for src, (pw, ph), caption in pictures["plots"]:
-        parts.append(figure(src, pw, ph, caption))
+    for src, (svg, _, _), caption in pictures["plots"]:
+        parts.append(plot_figure(src, svg, caption))
     parts.append("</div></section>")
     parts += results_table(report)
     parts += crops_section(report, pictures)

@@ -1,8 +1,11 @@
 """Pictures for reports: sRGB PNGs, false-colour maps with their colour bars, zoomed crops.
 
-A report writes a few hundred PNGs (every filter's image and maps at the report's size), so the
-colour maps go through a 256-entry lookup table and the PNGs are written with zlib's fastest level
-on a thread pool (zlib releases the GIL); the files are larger but a 640x400 report takes seconds.
+A report writes a few hundred PNGs (every filter's image and maps at the report's size), so encoding
+them is most of its cost. A false-colour map is a paletted PNG, one byte per pixel through its colour
+map's 255 colours (:mod:`sampling.report.colormaps`) and a grey for "no value": about five times
+faster to encode than the same map as RGB, and half the size (Pillow writes it). An RGB picture is
+encoded by imagecodecs' libpng with one PNG row filter (Paeth), about twice as fast as Pillow, which
+tries every filter on every row, for files of the same size. Both use zlib's fastest level.
 """
 
 from __future__ import annotations
@@ -17,47 +20,110 @@ import numpy as np
 
 from sampling._files import atomic_write
 from sampling._launch import cpu_threads
+from sampling.report.colormaps import LEVELS, table
+from sampling.report.ticks import linear_ticks
 from sampling.texture import linear_to_srgb
 
-# zlib level 1: several times faster than the default 6 on these images, files ~30 % larger
 PNG_COMPRESS_LEVEL = 1
 NO_DATA_GREY = 64
 
 
-def write_png(path: str, rgb8: np.ndarray) -> None:
-    """Write an 8-bit image to ``path`` atomically (no partial file is ever left)."""
-    import imageio.v3 as iio
+@dataclass(frozen=True)
+class Paletted:
+    """An 8-bit paletted picture: what a false-colour map is before it becomes RGB.
 
-    atomic_write(
-        path,
-        lambda tmp: iio.imwrite(tmp, rgb8, extension=".png", compress_level=PNG_COMPRESS_LEVEL),
-        suffix=".png",
-    )
+    Attributes:
+        index: (H, W) uint8, each pixel's palette entry.
+        palette: (N, 3) uint8 RGB, N ≤ 256.
+    """
+
+    index: np.ndarray
+    palette: np.ndarray
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        """(H, W, 3), the shape of :meth:`rgb`."""
+        return (*self.index.shape, 3)
+
+    def rgb(self) -> np.ndarray:
+        """The picture as 8-bit RGB (H, W, 3)."""
+        return np.take(self.palette, self.index, axis=0)
 
 
-def write_pngs(jobs: Iterable[tuple[str, np.ndarray]]) -> None:
-    """Write every (path, image) of ``jobs`` on a thread pool; the first error is raised."""
+def write_png(path: str, picture: np.ndarray | Paletted) -> None:
+    """Write an 8-bit RGB (H, W, 3) or grey (H, W) image, or a :class:`Paletted` one, to ``path`` atomically."""
+    if isinstance(picture, Paletted):
+        from PIL import Image
+
+        img = Image.fromarray(np.ascontiguousarray(picture.index, np.uint8))
+        img.putpalette(np.ascontiguousarray(picture.palette, np.uint8).tobytes())
+        atomic_write(path, lambda tmp: img.save(tmp, format="PNG", compress_level=PNG_COMPRESS_LEVEL), suffix=".png")
+        return
+    import imagecodecs
+
+    data = imagecodecs.png_encode(np.ascontiguousarray(picture, np.uint8), level=PNG_COMPRESS_LEVEL,
+                                  filter=imagecodecs.PNG.FILTER.PAETH)  # fmt: skip
+
+    def write(tmp: str) -> None:
+        with open(tmp, "wb") as fh:
+            fh.write(data)
+
+    atomic_write(path, write, suffix=".png")
+
+
+def write_pngs(jobs: Iterable[tuple[str, np.ndarray | Paletted]]) -> None:
+    """Write every (path, picture) of ``jobs`` on a thread pool (zlib releases the GIL); the first error is raised."""
     with ThreadPoolExecutor(max_workers=cpu_threads()) as pool:
         for f in [pool.submit(write_png, p, img) for p, img in jobs]:
             f.result()
 
 
 def to_srgb8(linear: np.ndarray) -> np.ndarray:
-    """Linear colours (H, W, C) → 8-bit sRGB (H, W, 3)."""
+    """Linear colours (H, W, C) → 8-bit sRGB (H, W, 3): ``round(255 * linear_to_srgb(float32 value))``, NaN → 0."""
     img = np.asarray(linear, np.float32)  # float32 rounds to the same 8-bit levels, twice as fast
     if img.ndim == 2:
         img = img[..., None]
     if img.shape[-1] == 1:
         img = np.repeat(img, 3, axis=-1)
-    img = img[..., :3]
-    return np.round(linear_to_srgb(img) * 255.0).astype(np.uint8)
+    clipped = np.empty((*img.shape[:-1], 3), np.float32)
+    np.fmax(img[..., :3], 0.0, out=clipped)  # fmax and fmin take the number over a NaN
+    np.fmin(clipped, 1.0, out=clipped)
+    next_first, codes = _srgb8_tables()
+    bits = clipped.view(np.uint32)
+    code = np.take(codes, bits >> _BIN_SHIFT)  # np.take: several times faster than indexing with an array
+    code += bits >= np.take(next_first, code)
+    return code
+
+
+# The 8-bit sRGB code of a linear value is a step function of the float32 value: the code each
+# bin of 2^13 consecutive float32 values (below 0.1 % of a value wide) starts with, plus one where
+# the value has passed the next code's first value, is exactly what sRGB-encoding and rounding
+# each value gives, at a fifth of the cost (the power function is most of a report's colour work).
+_BIN_SHIFT = 13
+_ONE_BITS = 0x3F800000  # 1.0f
+
+
+def _srgb8_exact(values: np.ndarray) -> np.ndarray:
+    """The 8-bit codes of float32 ``values`` in [0, 1] the direct way: the encoding, then rounding."""
+    return np.round(linear_to_srgb(np.asarray(values, np.float32)) * 255.0).astype(np.uint8)
 
 
 @cache
-def _lut(cmap: str) -> np.ndarray:
-    import matplotlib
-
-    return (matplotlib.colormaps[cmap](np.linspace(0.0, 1.0, 256))[:, :3] * 255.0 + 0.5).astype(np.uint8)
+def _srgb8_tables() -> tuple[np.ndarray, np.ndarray]:
+    """(the bits of the smallest float32 whose code is k + 1, for k = 0..255; the code of each bin's start)."""
+    lo = np.zeros(256, np.int64)
+    hi = np.full(256, _ONE_BITS + 1, np.int64)  # bisect over the bits: non-negative floats sort as their bits
+    wanted = np.arange(256)
+    while (hi > lo).any():
+        mid = (lo + hi) // 2
+        below = _srgb8_exact(np.minimum(mid, _ONE_BITS).astype(np.uint32).view(np.float32)) < wanted
+        lo, hi = np.where(below, mid + 1, lo), np.where(below, hi, mid)
+    first = np.append(lo, 2**32 - 1).astype(np.uint32)  # code 256: never reached (first[0] is 0)
+    starts = (np.arange((_ONE_BITS >> _BIN_SHIFT) + 1, dtype=np.uint32) << _BIN_SHIFT).view(np.float32)
+    codes = _srgb8_exact(starts)
+    if np.any(np.diff(first[1:256] >> _BIN_SHIFT) == 0):  # two steps in one bin: a bin is too wide
+        raise AssertionError("the sRGB tables' bins are too wide for 8-bit codes")
+    return first[1:].copy(), codes
 
 
 @dataclass(frozen=True)
@@ -78,14 +144,18 @@ class Scale:
     label: str = ""
 
     def normalise(self, values: np.ndarray) -> np.ndarray:
-        """Values → [0, 1] along the bar (clipped at both ends; NaN → 0)."""
-        v = np.asarray(values, np.float32)  # 256 colours: float32 is ample, and twice as fast
+        """Values → [0, 1] along the bar (clipped at both ends; NaN → 0), float32."""
+        v = np.array(values, np.float32)  # 255 colours: float32 is ample, and twice as fast
         lo, hi = self.vmin, self.vmax
         if self.log:
-            v = np.log10(np.maximum(v, np.float32(lo)))
+            np.maximum(v, np.float32(lo), out=v)
+            np.log10(v, out=v)
             lo, hi = math.log10(lo), math.log10(hi)
         span = hi - lo if hi > lo else 1.0
-        return np.clip((np.nan_to_num(v, nan=lo) - np.float32(lo)) * np.float32(1.0 / span), 0.0, 1.0)
+        v -= np.float32(lo)
+        v *= np.float32(1.0 / span)
+        np.fmax(v, 0.0, out=v)  # fmax and fmin take the number over a NaN: NaN → 0
+        return np.fmin(v, 1.0, out=v)
 
     def ticks(self, count: int = 5) -> list[tuple[float, str]]:
         """(position in [0, 1], label) of the bar's ticks: decades on a log scale, even steps otherwise."""
@@ -94,27 +164,32 @@ class Scale:
             decades = range(math.ceil(lo - 1e-9), math.floor(hi + 1e-9) + 1)
             span = hi - lo or 1.0
             return [((d - lo) / span, f"1e{d}" if d else "1") for d in decades]
-        from matplotlib.ticker import MaxNLocator
-
         span = self.vmax - self.vmin or 1.0
-        values = [v for v in MaxNLocator(count, steps=[1, 2, 2.5, 5, 10]).tick_values(self.vmin, self.vmax)
-                  if self.vmin - 1e-9 * span <= v <= self.vmax + 1e-9 * span]  # fmt: skip
-        return [((v - self.vmin) / span, f"{0.0 if abs(v) < 1e-12 * span else v:.3g}") for v in values]
+        return [((v - self.vmin) / span, f"{0.0 if abs(v) < 1e-12 * span else v:.3g}")
+                for v in linear_ticks(self.vmin, self.vmax, count)]  # fmt: skip
 
     def gradient_stops(self, count: int = 17) -> list[str]:
         """CSS colours along the bar, evenly spaced (for a ``linear-gradient``)."""
-        lut = _lut(self.cmap)
-        rgb = [lut[int(round(k * 255 / (count - 1)))] for k in range(count)]
+        lut = table(self.cmap)
+        rgb = [lut[int(round(k * (LEVELS - 1) / (count - 1)))] for k in range(count)]
         return [f"#{int(r):02x}{int(g):02x}{int(b):02x}" for r, g, b in rgb]
 
 
-def false_colour(values: np.ndarray, scale: Scale, mask: np.ndarray | None = None) -> np.ndarray:
-    """A scalar map (H, W) as 8-bit RGB through ``scale``; pixels where ``mask`` is False are grey."""
-    idx = np.round(scale.normalise(values) * 255.0).astype(np.uint8)
-    rgb = _lut(scale.cmap)[idx]
+def colour_index(values: np.ndarray, scale: Scale, mask: np.ndarray | None = None) -> Paletted:
+    """A scalar map (H, W) through ``scale`` as a paletted picture; pixels where ``mask`` is False are grey."""
+    t = scale.normalise(values)
+    t *= np.float32(LEVELS - 1)
+    t += np.float32(0.5)
+    idx = t.astype(np.uint8)  # rounded: t is not negative
     if mask is not None:
-        rgb[~mask] = NO_DATA_GREY
-    return rgb
+        idx[~np.asarray(mask, bool)] = LEVELS  # the palette's entry after the map's colours
+    palette = np.concatenate([table(scale.cmap), np.full((1, 3), NO_DATA_GREY, np.uint8)])
+    return Paletted(idx, palette)
+
+
+def false_colour(values: np.ndarray, scale: Scale, mask: np.ndarray | None = None) -> np.ndarray:
+    """A scalar map (H, W) as 8-bit RGB (H, W, 3) through ``scale``; pixels where ``mask`` is False are grey."""
+    return colour_index(values, scale, mask).rgb()
 
 
 def zoom(rgb8: np.ndarray, box: tuple[int, int, int, int], scale: int) -> np.ndarray:

@@ -63,6 +63,14 @@ def figure(src: str, w: int, h: int, caption: str, bar: str = "") -> str:
     )
 
 
+def plot_figure(src: str, svg: str, caption: str) -> str:
+    """A plot drawn inline (``svg``: hover a point for its numbers), a caption, and a link to its file ``src``."""
+    return (
+        f"<figure class='plot'><div class='scroll'>{svg}</div><figcaption>{esc(caption)} "
+        f"(<a href='{esc(src)}'>{esc(src)}</a>)</figcaption></figure>"
+    )
+
+
 def rank_key(report: dict) -> str:
     """The time the summary, the fronts and the plots rank by (``time_s_textured`` or ``time_s``)."""
     return report["settings"]["timing"].get("rank_key", "time_s")

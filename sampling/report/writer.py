@@ -10,12 +10,13 @@ import json
 import math
 import os
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 
 import numpy as np
 
 from sampling._files import atomic_write_text
 from sampling._launch import cpu_threads
-from sampling.report import images, metrics, plots
+from sampling.report import images, plots
 from sampling.report.cost import model_label
 from sampling.report.crops import choose_crops, crop_zoom
 from sampling.report.describe import describe_scene, zone_plate_material
@@ -35,8 +36,8 @@ GOOD_ENOUGH = 0.10
 ERROR_DECADES = 4
 SIGNED_PERCENTILE = 90
 PLOTS = (
-    ("time_vs_error.png", "rmse", "against the box truth"),
-    ("time_vs_error_gaussian.png", "rmse_gaussian", "against the Gaussian truth (EWA's own weight)"),
+    ("time_vs_error.svg", "rmse", "against the box truth"),
+    ("time_vs_error_gaussian.svg", "rmse_gaussian", "against the Gaussian truth (EWA's own weight)"),
 )
 
 
@@ -60,10 +61,43 @@ def _two_digits(x: float) -> float:
     return float(f"{max(x, 1e-12):.2g}")
 
 
-def map_scales(cmp: Comparison, signed: list[np.ndarray]) -> dict[str, Scale]:
+def display32(image: np.ndarray) -> np.ndarray:
+    """:func:`metrics.display_range` in float32: what the pictures and the crop choice need, at half the cost."""
+    return np.clip(np.asarray(image, np.float32), 0.0, 1.0)
+
+
+@dataclass
+class Shown:
+    """One filter's image as the report shows it, and the statistics its maps' shared scales come from.
+
+    Attributes:
+        image: display range, float32 (H, W, 3).
+        signed: filter − box truth, mean of R, G, B, display range, float32 (H, W).
+        signed_p: the 90th percentile of |signed|.
+        error_top: the 99.9th percentile of the |error| map.
+    """
+
+    image: np.ndarray
+    signed: np.ndarray
+    signed_p: float
+    error_top: float
+
+
+def shown_of(r, truth_mean: np.ndarray) -> Shown:
+    """``r``'s :class:`Shown` (``truth_mean``: the box truth's display-range channel mean, float32 (H, W))."""
+    image = display32(r.image)
+    signed = image[..., 0] + image[..., 1]  # the channels' mean, a third faster than .mean(axis=-1)
+    signed += image[..., 2]
+    signed /= 3.0
+    signed -= truth_mean
+    return Shown(image, signed, float(np.percentile(np.abs(signed), SIGNED_PERCENTILE)),
+                 float(np.percentile(r.error_map, 99.9)))  # fmt: skip
+
+
+def map_scales(cmp: Comparison, shown: list[Shown]) -> dict[str, Scale]:
     """The shared colour scales of every filter's maps (one scale per kind of map, stated on the page)."""
     runs = cmp.runs
-    top = _decade_above(max(float(np.percentile(r.error_map, 99.9)) for r in runs))
+    top = _decade_above(max(s.error_top for s in shown))
     # Below the truth's own noise a difference means nothing: that is where the scale starts.
     hit = cmp.base.rays.prim_id >= 0
     stderr = cmp.truth.reference.stderr
@@ -71,8 +105,8 @@ def map_scales(cmp: Comparison, signed: list[np.ndarray]) -> dict[str, Scale]:
     lo = min(max(noise, top * 10.0**-ERROR_DECADES), top * 0.1)
     # The median filter's 90th percentile of |difference|: a higher one is set by the few pixels on
     # texture edges and leaves the broad bias (blur, darkening toward the horizon) too pale to see.
-    half = _two_digits(float(np.median([np.percentile(np.abs(d), SIGNED_PERCENTILE) for d in signed])))
-    lods = np.concatenate([r.lod[np.isfinite(r.lod)] for r in runs] + [np.zeros(1)])
+    half = _two_digits(float(np.median([s.signed_p for s in shown])))
+    lods = np.concatenate([r.lod[np.isfinite(r.lod)] for r in runs] + [np.zeros(1, np.float32)])
     # the horizon's few pixels reach λ ~ 20; the 0.5..99.5 % range leaves the ground's levels readable
     lod_lo, lod_hi = (float(x) for x in np.percentile(lods, [0.5, 99.5]))
     max_texels = max(int(r.texels.max()) for r in runs)
@@ -157,17 +191,17 @@ def _summary_pick(rows: list[dict], key: str, time_key: str = "time_s") -> dict 
     return {"name": rows[i]["name"], "best": best["name"], "tolerance": GOOD_ENOUGH}
 
 
-def filter_images(r, diff: np.ndarray, scales: dict[str, Scale], crops: list, crop_scale: int) -> dict:
-    """One filter's pictures by kind: image, the maps on the shared scales, crop0, crop1, ..."""
+def filter_images(r, signed: np.ndarray, scales: dict[str, Scale], crops: list, crop_scale: int) -> dict:
+    """One filter's pictures by kind: image, the maps on the shared scales (paletted), crop0, crop1, ..."""
     rgb = images.to_srgb8(r.image)
     worked = r.texels > 0
     out = {
         "image": rgb,
-        "error": images.false_colour(r.error_map, scales["error"]),
-        "signed": images.false_colour(diff, scales["signed"]),
-        "lod": images.false_colour(r.lod, scales["lod"], mask=np.isfinite(r.lod)),
-        "texels": images.false_colour(r.texels, scales["texels"], mask=worked),
-        "probes": images.false_colour(r.probes, scales["probes"], mask=worked),
+        "error": images.colour_index(r.error_map, scales["error"]),
+        "signed": images.colour_index(signed, scales["signed"]),
+        "lod": images.colour_index(r.lod, scales["lod"], mask=np.isfinite(r.lod)),
+        "texels": images.colour_index(r.texels, scales["texels"], mask=worked),
+        "probes": images.colour_index(r.probes, scales["probes"], mask=worked),
     }
     out.update({f"crop{k}": images.zoom(rgb, c.box, crop_scale) for k, c in enumerate(crops)})
     return out
@@ -177,10 +211,10 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
     """Write the report into ``out_dir`` (created if needed); return the results.json content."""
     img_dir = os.path.join(out_dir, "images")
     os.makedirs(img_dir, exist_ok=True)
-    jobs: list[tuple[str, np.ndarray]] = []
+    jobs: list[tuple[str, np.ndarray | images.Paletted]] = []
 
-    def put(name: str, rgb8: np.ndarray) -> str:
-        jobs.append((os.path.join(img_dir, f"{name}.png"), rgb8))
+    def put(name: str, picture: np.ndarray | images.Paletted) -> str:
+        jobs.append((os.path.join(img_dir, f"{name}.png"), picture))
         return f"images/{name}.png"
 
     rows = [r.numbers for r in cmp.runs]
@@ -188,73 +222,66 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
     rank = cmp.settings["timing"].get("rank_key", "time_s")
     fronts = {key: front_of_rows(rows, key, rank) for key in ("rmse", "rmse_gaussian")}
 
-    def draw_plots() -> list:
-        drawn = [
-            (name, plots.time_error_plot(os.path.join(out_dir, name), rows, key, fronts[key], time_kind, rank), title)
-            for name, key, title in PLOTS
-            if any(r.get(key) is not None for r in rows)
-        ]
-        if any(r.get("dram_bytes_per_pixel") for r in rows):
-            model = model_label(cmp.settings["cache_model"])
-            name = "traffic_vs_error.png"
-            drawn.append((name, plots.traffic_error_plot(os.path.join(out_dir, name), rows, model),
-                          f"memory traffic against the box truth ({model})"))  # fmt: skip
-        return drawn
-
-    # The plots' label placement is single-threaded Python: it runs on its own thread (the only
-    # one using pyplot) while the image pool colours and encodes, which mostly releases the GIL.
-    plotter = ThreadPoolExecutor(max_workers=1, thread_name_prefix="texsim-plots")
-    plotted = plotter.submit(draw_plots)
+    # (file, its SVG, caption) per plot: drawn in milliseconds, shown inline and written beside the page
+    drawn = [(name, plots.time_error_plot(os.path.join(out_dir, name), rows, key, fronts[key], time_kind, rank), title)
+             for name, key, title in PLOTS if any(r.get(key) is not None for r in rows)]  # fmt: skip
+    if any(r.get("dram_bytes_per_pixel") for r in rows):
+        model = model_label(cmp.settings["cache_model"])
+        drawn.append(("traffic_vs_error.svg", plots.traffic_error_plot(os.path.join(out_dir, "traffic_vs_error.svg"),
+                      rows, model), f"memory traffic against the box truth ({model})"))  # fmt: skip
 
     truth = cmp.truth.reference
-    tv = metrics.display_range(truth.image)
     truth8 = images.to_srgb8(truth.image)
-    shown = [metrics.display_range(r.image) for r in cmp.runs]
-    signed = [(s - tv).mean(axis=-1) for s in shown]
-    scales = map_scales(cmp, signed)
+    truth_mean = display32(truth.image).mean(axis=-1)
+    # One pool for all the pixel work: NumPy's array operations and zlib release the GIL.
+    pool = ThreadPoolExecutor(max_workers=cpu_threads(), thread_name_prefix="texsim-report")
+    try:
+        shown = list(pool.map(lambda r: shown_of(r, truth_mean), cmp.runs))
+        scales = map_scales(cmp, shown)
+        scene = cmp.base.scene
+        zone = zone_plate_material(scene)
+        zone_id = scene.material_names.index(zone) if zone is not None else None
+        crops = choose_crops([s.image for s in shown], cmp.base.rays.material_id, zone_id,
+                             material_names=scene.material_names)  # fmt: skip
+        crop_scale = crop_zoom(crops[0].x1 - crops[0].x0) if crops else 1
 
-    scene = cmp.base.scene
-    zone = zone_plate_material(scene)
-    zone_id = scene.material_names.index(zone) if zone is not None else None
-    crops = choose_crops(shown, cmp.base.rays.material_id, zone_id, material_names=scene.material_names)
-    crop_scale = crop_zoom(crops[0].x1 - crops[0].x0) if crops else 1
+        pictures: dict = {"truth": put("truth", truth8), "scales": scales}
+        pictures["truth_outlined"] = put("truth_crops_outlined", images.outline(truth8, [c.box for c in crops]))
+        stderr_top = _decade_above(float(np.percentile(truth.stderr, 99.9)))
+        scales["stderr"] = Scale("viridis", stderr_top * 1e-3, stderr_top, True, "standard error of the truth (linear)")
+        pictures["truth_stderr"] = put("truth_stderr", images.colour_index(truth.stderr, scales["stderr"]))
+        samples_map = cmp.truth.samples_map
+        if samples_map is not None:
+            scales["samples"] = Scale("magma", 1.0, float(max(int(np.max(samples_map)), 10)), True, "sub-samples/pixel")
+            pictures["truth_samples"] = put("truth_samples", images.colour_index(samples_map, scales["samples"]))
+        if cmp.truth_gaussian is not None:
+            pictures["truth_gaussian"] = put("truth_gaussian", images.to_srgb8(cmp.truth_gaussian.reference.image))
+        pictures["truth_crops"] = [
+            put(f"truth_crop{k}", images.zoom(truth8, c.box, crop_scale)) for k, c in enumerate(crops)
+        ]
+        pictures["lod_sources"] = lod_source_pictures(cmp, put)
+        pictures["stochastic"] = study_pictures(cmp.stochastic, put, os.path.join(img_dir, STUDY_PLOT))
+        pictures["residency"] = residency_pictures(cmp.residency, put, os.path.join(img_dir, RESIDENCY_PLOT))
+        written = [pool.submit(images.write_png, path, picture) for path, picture in jobs]
 
-    pictures: dict = {"truth": put("truth", truth8), "scales": scales}
-    pictures["truth_outlined"] = put("truth_crops_outlined", images.outline(truth8, [c.box for c in crops]))
-    stderr_top = _decade_above(float(np.percentile(truth.stderr, 99.9)))
-    scales["stderr"] = Scale("viridis", stderr_top * 1e-3, stderr_top, True, "standard error of the truth (linear)")
-    pictures["truth_stderr"] = put("truth_stderr", images.false_colour(truth.stderr, scales["stderr"]))
-    samples_map = cmp.truth.samples_map
-    if samples_map is not None:
-        scales["samples"] = Scale("magma", 1.0, float(max(int(np.max(samples_map)), 10)), True, "sub-samples/pixel")
-        pictures["truth_samples"] = put("truth_samples", images.false_colour(samples_map, scales["samples"]))
-    if cmp.truth_gaussian is not None:
-        pictures["truth_gaussian"] = put("truth_gaussian", images.to_srgb8(cmp.truth_gaussian.reference.image))
-    pictures["truth_crops"] = [
-        put(f"truth_crop{k}", images.zoom(truth8, c.box, crop_scale)) for k, c in enumerate(crops)
-    ]
-    pictures["lod_sources"] = lod_source_pictures(cmp, put)
-    pictures["stochastic"] = study_pictures(cmp.stochastic, put, os.path.join(img_dir, STUDY_PLOT))
-    pictures["residency"] = residency_pictures(cmp.residency, put, os.path.join(img_dir, RESIDENCY_PLOT))
+        def one_filter(r, signed: np.ndarray) -> dict:
+            # one filter's colouring and PNG encoding, on a worker
+            name, paths = r.config.name, {}
+            for kind, picture in filter_images(r, signed, scales, crops, crop_scale).items():
+                stem = name if kind == "image" else f"{name}_{kind}"
+                images.write_png(os.path.join(img_dir, f"{stem}.png"), picture)
+                paths[kind] = f"images/{stem}.png"
+            paths["crops"] = [paths.pop(f"crop{k}") for k in range(len(crops))]
+            return paths
 
-    images.write_pngs(jobs)
-
-    def one_filter(r, diff: np.ndarray) -> dict:
-        # colouring and PNG encoding of one filter, on a worker: NumPy and zlib release the GIL
-        name, paths = r.config.name, {}
-        for kind, rgb8 in filter_images(r, diff, scales, crops, crop_scale).items():
-            stem = name if kind == "image" else f"{name}_{kind}"
-            images.write_png(os.path.join(img_dir, f"{stem}.png"), rgb8)
-            paths[kind] = f"images/{stem}.png"
-        paths["crops"] = [paths.pop(f"crop{k}") for k in range(len(crops))]
-        return paths
-
-    with ThreadPoolExecutor(max_workers=cpu_threads()) as pool:
-        for r, paths in zip(cmp.runs, pool.map(one_filter, cmp.runs, signed), strict=True):
-            pictures[r.config.name] = paths
-
-    pictures["plots"] = plotted.result()
-    plotter.shutdown()
+        filters = [pool.submit(one_filter, r, s.signed) for r, s in zip(cmp.runs, shown, strict=True)]
+        for f in written:
+            f.result()
+        for r, f in zip(cmp.runs, filters, strict=True):
+            pictures[r.config.name] = f.result()
+    finally:
+        pool.shutdown(cancel_futures=True)
+    pictures["plots"] = drawn
     truth_info = truth_details(cmp)
     command, rebuilt = command_line(cmp)
     report = {
