@@ -22,14 +22,24 @@ def random_lookup(rng, n=(6, 5)):
     return uv, dx, dy
 
 
-@pytest.mark.parametrize("wrap", WRAPS)
-@pytest.mark.parametrize("min_filter", GL_FILTERS)
-def test_weights_times_texels_is_the_lookup(device, min_filter, wrap):
-    rng = np.random.default_rng(zlib.crc32(f"{min_filter} {wrap}".encode()))
+def covering_cases() -> list[tuple[str, str, str, str]]:
+    """(min_filter, mag_filter, wrap_u, wrap_v): every filter twice, and every wrap on each axis under both a
+    nearest-tap and a linear-tap min filter (how a wrap enters a trace: one texel or a 2x2 footprint)."""
+    cases = []
+    for taps in (GL_FILTERS[0::2], GL_FILTERS[1::2]):  # nearest, nearest_mipmap_*; linear, linear_mipmap_*
+        for i in range(6):
+            mag = ("linear", "nearest")[i % 2]
+            cases.append((taps[i % 3], mag, WRAPS[i % 5], WRAPS[(i + 2) % 5]))
+    return cases
+
+
+@pytest.mark.parametrize(("min_filter", "mag_filter", "wrap_u", "wrap_v"), covering_cases())
+def test_weights_times_texels_is_the_lookup(device, min_filter, mag_filter, wrap_u, wrap_v):
+    rng = np.random.default_rng(zlib.crc32(f"{min_filter} {wrap_u}".encode()))
     texture = sampling.Texture(rng.random((16, 12, 3)).astype(np.float32))
     border = (0.9, 0.2, 0.4, 1.0)
-    sampler = sampling.Sampler(min_filter=min_filter, mag_filter=str(rng.choice(["nearest", "linear"])), wrap_u=wrap,
-                               wrap_v=str(rng.choice(WRAPS)), border_color=border)  # fmt: skip
+    sampler = sampling.Sampler(min_filter=min_filter, mag_filter=mag_filter, wrap_u=wrap_u, wrap_v=wrap_v,
+                               border_color=border)  # fmt: skip
     uv, dx, dy = random_lookup(rng)
     trace = texel_trace(texture, sampler, uv, dx, dy, device=device)
     expected = sampling.sample(texture, sampler, uv, dx, dy, device=device).reshape(-1, 3)
@@ -82,8 +92,8 @@ def test_anisotropic_probes(device, scheme, min_filter):
     uv, dx, dy = random_lookup(rng)
     dx[..., 0] *= 6  # stretched footprints: several probes
     trace = texel_trace(texture, sampler, uv, dx, dy, device=device)
-    _, stats = sampling.sample(texture, sampler, uv, dx, dy, stats=True, device=device)
-    expected = sampling.sample(texture, sampler, uv, dx, dy, device=device).reshape(-1, 2)
+    expected, stats = sampling.sample(texture, sampler, uv, dx, dy, stats=True, device=device)
+    expected = expected.reshape(-1, 2)
     np.testing.assert_allclose(reconstruct(trace, texture, border), expected, rtol=0, atol=2e-6)
     np.testing.assert_allclose(np.bincount(trace.sample, weights=trace.weight), 1.0, rtol=0, atol=1e-6)
     assert stats.probes.max() > 1 and not np.isnan(trace.weight).any()
@@ -101,12 +111,11 @@ def test_cube_weights_times_texels_is_the_lookup(device, min_filter, seamless):
     dx, dy = ((rng.normal(size=(60, 3)) * scale).astype(np.float32) for _ in range(2))
     dx[:3], dy[:3] = [0.3, 0, 0], [0, 0.3, 0]  # the corners minified: their taps read across two edges
     trace = sampling.texel_trace_cube(cube, sampler, d, dx, dy, seamless=seamless, device=device)
-    expected = sampling.sample_cube(cube, sampler, d, dx, dy, seamless=seamless, device=device)
+    expected, stats = sampling.sample_cube(cube, sampler, d, dx, dy, seamless=seamless, stats=True, device=device)
     np.testing.assert_allclose(reconstruct_cube(trace, cube), expected, rtol=0, atol=2e-6)
     sums = np.bincount(trace.sample, weights=trace.weight, minlength=60)
     np.testing.assert_allclose(np.delete(sums, 4), 1.0, rtol=0, atol=1e-6)
     assert sums[4] == 0 and trace.faces == 6 and set(np.unique(trace.face)) <= set(range(6))
     if seamless and sampling.Filter[min_filter.upper()].texel_filter_is_linear:
-        _, stats = sampling.sample_cube(cube, sampler, d, dx, dy, seamless=seamless, stats=True, device=device)
         rows = np.bincount(trace.sample, minlength=60)
         assert (rows[:3] > stats.texels[:3]).all()  # a corner tap: its texel and the two across the edges

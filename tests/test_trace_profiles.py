@@ -45,12 +45,13 @@ def check_profile_trace(device, texture, sampler, uv, dx=None, dy=None, **kwargs
     prof = sampler.profile
     # output_bits rounds the result, not a texel: the weights reproduce the lookup without that rounding.
     unrounded = dataclasses.replace(sampler, profile=prof.replace(output_bits=0))
-    before = sampling.sample(texture, unrounded, uv, dx, dy, device=device, **kwargs).reshape(got.shape)
+    # stats=True as below: without output rounding the two lookups are the same kernel, compiled once
+    before, _ = sampling.sample(texture, unrounded, uv, dx, dy, stats=True, device=device, **kwargs)
+    before = before.reshape(got.shape)
     np.testing.assert_allclose(got, before, rtol=0, atol=ATOL)
-    after = sampling.sample(texture, sampler, uv, dx, dy, device=device, **kwargs).reshape(got.shape)
+    after, stats = sampling.sample(texture, sampler, uv, dx, dy, stats=True, device=device, **kwargs)
     step = 0.5 / (2**prof.output_bits - 1) if prof.output_bits else 0.0
-    np.testing.assert_allclose(got, after, rtol=0, atol=step + ATOL)
-    _, stats = sampling.sample(texture, sampler, uv, dx, dy, stats=True, device=device, **kwargs)
+    np.testing.assert_allclose(got, after.reshape(got.shape), rtol=0, atol=step + ATOL)
     np.testing.assert_array_equal(np.bincount(trace.sample, minlength=trace.num_samples), stats.texels.ravel())
     return trace
 
@@ -109,7 +110,7 @@ def test_cube_profiles(device, profile, seamless):
     sampler = sampling.Sampler(min_filter=str(rng.choice(GL_FILTERS[2:])), mag_filter="linear", profile=profile)
     d, dx, dy = cube_directions(rng, 70)
     trace = texel_trace_cube(cube, sampler, d, dx, dy, seamless=seamless, device=device)
-    expected = sampling.sample_cube(cube, sampler, d, dx, dy, seamless=seamless, device=device)
+    expected, _ = sampling.sample_cube(cube, sampler, d, dx, dy, seamless=seamless, stats=True, device=device)
     check_rows(trace, 70, faces=6)
     np.testing.assert_allclose(reconstruct_cube(trace, cube), expected, rtol=0, atol=ATOL)
     sums = weight_sums(trace)

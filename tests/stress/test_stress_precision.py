@@ -39,13 +39,22 @@ def _lookups(rng, n: int, magnitude: float):
 
 
 def _max_error(sampler: Sampler, uv, dx, dy) -> float:
-    c32 = sampling.sample(TEX, sampler, uv, dx, dy).astype(np.float64)
-    c64 = sampling.sample(TEX, sampler, uv, dx, dy, precision="float64")
-    return float(np.abs(c32 - c64).max())
+    # with stats, as the probe-count tests below: their kernels are these (compiled once for both)
+    c32, _ = sampling.sample(TEX, sampler, uv, dx, dy, stats=True)
+    c64, _ = sampling.sample(TEX, sampler, uv, dx, dy, stats=True, precision="float64")
+    return float(np.abs(c32.astype(np.float64) - c64).max())
 
 
-@pytest.mark.parametrize("wrap", WRAPS)
-@pytest.mark.parametrize("name", list(FILTERS))
+# Every filter under both periodic wraps, whose texel coordinates at large |uv| come from a reduction
+# that float32 can get wrong; each clamping wrap under two filters (with |uv| >= 1, as _lookups draws
+# them, a clamping wrap puts every tap on the edge whatever the rounding: more filters under it would
+# tell nothing apart).
+WRAP_CASES = [(name, wrap) for name in FILTERS for wrap in WRAPS[:2]] + [
+    (name, wrap) for k, wrap in enumerate(WRAPS[2:]) for name in list(FILTERS)[2 * k : 2 * k + 2]
+]
+
+
+@pytest.mark.parametrize(("name", "wrap"), WRAP_CASES)
 @pytest.mark.parametrize("magnitude", [1.0, 1e2, 1e3])
 def test_float32_within_1e5_of_float64_up_to_uv_1e3(name, wrap, magnitude):
     """The probes at uv + t·d were rounded at |uv|: 1.9e-3 at |uv| = 1e3 for the three schemes (repeat)."""
@@ -55,10 +64,10 @@ def test_float32_within_1e5_of_float64_up_to_uv_1e3(name, wrap, magnitude):
 
 
 @SETTINGS
-@given(name=st.sampled_from(list(FILTERS)), wrap=st.sampled_from(WRAPS), log_mag=st.floats(-1, 3),
-       seed=st.integers(0, 2**32 - 1))  # fmt: skip
-def test_float32_tracks_float64_for_any_uv_up_to_1e3(name, wrap, log_mag, seed):
-    """Property: any filter, wrap and |uv| <= 2e3: |f32 − f64| <= 1e-5."""
+@given(case=st.sampled_from(WRAP_CASES), log_mag=st.floats(-1, 3), seed=st.integers(0, 2**32 - 1))
+def test_float32_tracks_float64_for_any_uv_up_to_1e3(case, log_mag, seed):
+    """Property: any filter, wrap (the kernels of WRAP_CASES) and |uv| <= 2e3: |f32 − f64| <= 1e-5."""
+    name, wrap = case
     rng = np.random.default_rng(seed)
     sampler = dataclasses.replace(FILTERS[name], wrap_u=wrap, wrap_v=wrap)
     assert _max_error(sampler, *_lookups(rng, 16, 10.0**log_mag)) <= BOUND
