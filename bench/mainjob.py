@@ -14,7 +14,11 @@ inside it), and compares the median wall-clock time with the budget:
 environment (``pip install -e .``, about 50 s on the 2-core machine) is not timed unless
 ``--venv`` is given, which builds a fresh one per run of (a) and adds its seconds to the line.
 Every run prints its wall and CPU seconds (user + sys of the process and its workers) and the
-stages ``TEXSIM_STAGES=1`` reports; the exit status is 1 when a median is over its budget.
+stages ``TEXSIM_STAGES=1`` reports, and checks its results.json: the medians of the rank time
+(``settings.timing.rank_key``) order nearest_mipmap_nearest < bilinear < trilinear < aniso16-gl <
+ewa, each one's q3 below the next one's q1, and the floor (``settings.timing.floor_s``) is at most
+10 % of trilinear's ``time_s``. The exit status is 1 when a median is over its budget or a check
+fails in any run.
 ``--dry`` runs each case once on a tiny image (the plane, 32x24) and checks only that the
 machinery works (what tests/test_mainjob.py runs).
 
@@ -25,6 +29,7 @@ machinery works (what tests/test_mainjob.py runs).
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import re
 import resource
@@ -55,6 +60,7 @@ class Run:
     stages: dict[str, float] = field(default_factory=dict)
     compile_line: str = ""
     venv_s: float = 0.0
+    checks: list[tuple[str, bool]] = field(default_factory=list)
 
 
 def _env(root: str, warp_dir: str, truth_dir: str) -> dict[str, str]:
@@ -93,7 +99,23 @@ def compare_once(args: list[str], env: dict[str, str], workdir: str, python: str
     text = got.stderr.replace("\r", "\n")
     line = COMPILE.findall(text)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    return Run(wall, cpu, _stages(text), line[-1] if line else "")
+    with open(os.path.join(out, "results.json"), encoding="utf-8") as fh:
+        results = json.load(fh)
+    return Run(wall, cpu, _stages(text), line[-1] if line else "", checks=timing_checks(results))
+
+
+def timing_checks(results: dict) -> list[tuple[str, bool]]:
+    """The time axis's checks on one run's results.json: the ordering beyond spreads, the floor's share."""
+    from replay_timing import FLOOR_BOUND, checks  # bench/, this script's folder
+
+    timing = results["settings"]["timing"]
+    rows = {r["name"]: r for r in results["results"]}
+    out = checks(rows, timing.get("rank_key", "time_s"))
+    if timing.get("floor_s") is not None and "trilinear" in rows:
+        share = timing["floor_s"] / rows["trilinear"]["time_s"]
+        out.append((f"floor {timing['floor_s'] * 1e3:.2f} ms = {share:.1%} of trilinear's time_s "
+                    f"(<= {FLOOR_BOUND:.0%})", share <= FLOOR_BOUND))  # fmt: skip
+    return out
 
 
 def _fresh_venv(root: str) -> tuple[str, float]:
@@ -141,6 +163,8 @@ def run_case(case: str, runs: int, compare_args: list[str], base: str, venv: boo
         print(f"  ({case}) run {k + 1}: {run.wall_s:.1f} s wall{extra}, {run.cpu_s:.1f} s CPU; {stages}")
         if run.compile_line:
             print(f"      {run.compile_line}")
+        for what, ok in run.checks:
+            print(f"      {'ok  ' if ok else 'FAIL'} {what}")
         sys.stdout.flush()
     return out
 
@@ -177,12 +201,14 @@ def main(argv: list[str] | None = None) -> int:
                   f"{'dry run' if args.dry else 'within' if ok else 'OVER'} budget {budget:g} s")  # fmt: skip
             if not ok:
                 failed.append(case)
+            if not args.dry and not all(ok for r in got for _, ok in r.checks):
+                failed.append(f"{case} (time-axis checks)")
     finally:
         if not args.keep:
             shutil.rmtree(base, ignore_errors=True)
     print(f"load average {os.getloadavg()[0]:.1f} at the end")
     if failed:
-        print(f"over budget: {', '.join(failed)}")
+        print(f"over budget or failed: {', '.join(failed)}")
         return 1
     return 0
 

@@ -32,6 +32,7 @@ from sampling.kernels.texel import make_reduce_func, vector_types
 from sampling.kernels.types import (
     FOOTPRINT_STATS,
     MAX_ANISOTROPY_PROBES,
+    SAMPLES_PER_THREAD,
     SPEC_KNOBS,
     Anisotropy,
     Filter,
@@ -41,8 +42,6 @@ from sampling.kernels.types import (
 )
 from sampling.kernels.weighted_probes import make_probe_weight, make_weighted_plan
 
-# Samples one thread filters (the launch counts groups of this many: sampling/_launch.py).
-SAMPLES_PER_THREAD = 4
 RATIO_SLACK = 1e-12  # the ellipse scheme's float64 ratios within this above an integer round down
 
 

@@ -16,11 +16,16 @@ from sampling.kernels.args import lookup_args, make_stats_writer
 from sampling.kernels.gl_filter import make_gl_filter, make_output_func, make_texel_filter
 from sampling.kernels.lod import make_lod_funcs
 from sampling.kernels.texel import vector_types
-from sampling.kernels.types import GL_STATS, SPEC_KNOBS, Filter, FilterKnobs, MipRounding, Precision, Wrap
-
-# Samples one thread of the textureGrad kernel filters (its launch counts groups of this many:
-# sampling/_launch.py). 4 and 8 measured the same; 4 keeps the unrolled kernel smaller.
-SAMPLES_PER_THREAD = 4
+from sampling.kernels.types import (
+    GL_STATS,
+    SAMPLES_PER_THREAD,
+    SPEC_KNOBS,
+    Filter,
+    FilterKnobs,
+    MipRounding,
+    Precision,
+    Wrap,
+)
 
 
 @functools.cache

@@ -16,6 +16,9 @@ import numpy as np
 # implementation clamp the degree to its MAX_TEXTURE_MAX_ANISOTROPY; hardware stops at 16). 1024
 # trilinear probes read at most 8192 texels, EWA's default bound twice over; the count must also
 # stay an int32 (2^31 probes wrapped to −2^31).
+# Samples one thread of a lookup kernel filters (its launch counts groups of this many:
+# sampling/_launch.py). 4 and 8 measured the same; 4 keeps the unrolled kernels smaller.
+SAMPLES_PER_THREAD = 4
 MAX_ANISOTROPY_PROBES = 1024
 # GL's MAX_TEXTURE_LOD_BIAS as Mesa reports it; the spec requires at least 2.
 MAX_TEXTURE_LOD_BIAS = 16.0

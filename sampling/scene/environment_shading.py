@@ -77,9 +77,9 @@ def _lookup(request, direction: str, ddx: str, ddy: str, scale: np.ndarray):
         device=request.device,
         **request.stochastic_args(sampler),
     )
-    color = np.asarray(color, np.float32)
-    rgb = times_channels(color[..., :3] if color.shape[-1] >= 3 else to_rgb(color), scale)
-    rgb = rgb.astype(np.float32, copy=False)
+    rgb = to_rgb(np.asarray(color, np.float32))
+    if np.any(scale != 1):  # an environment of intensity 1 seen untinted needs no product
+        rgb = times_channels(rgb, scale).astype(np.float32, copy=False)
     return ShadeResult(rgb, lod=st.lod, texels=st.texels, probes=st.probes, stats=st)
 
 

@@ -243,13 +243,17 @@ def quad_derivatives(request: ShadeRequest) -> tuple[np.ndarray, np.ndarray]:
 
 
 def to_rgb(color: np.ndarray) -> np.ndarray:
-    """(n, C) -> (n, 3): grey is replicated, two channels get blue 0, alpha is dropped."""
+    """(n, C) -> (n, 3): grey is replicated, two channels get blue 0, alpha is dropped.
+
+    Three or more channels give a view of the first three (the callers copy them into the image),
+    so a timed replay pays no copy that a GPU's shader would not make.
+    """
     c = color.shape[-1]
     if c == 1:
         return copy_channels(np.broadcast_to(color, color.shape[:-1] + (3,)))
     if c == 2:
         return np.concatenate([color, np.zeros_like(color[..., :1])], axis=-1)
-    return copy_channels(color[..., :3])
+    return color[..., :3]
 
 
 def shade_mirror_flat(request: ShadeRequest) -> ShadeResult:
