@@ -3,11 +3,13 @@
 ``python bench/cache_stage.py [--scene default] [--size 640x400] [--filters NAMES] [--repeats 3]``
 records the scene's lookups once and renders each configuration of ``texsim compare`` (``--filters``
 as there; its default set, ``DEFAULT_FILTERS``, by default; ``all`` for every one), then times the
-stage as the report runs it: ``frame_traffic`` per configuration with the render's λ and texel
-counts (``lookup_stats``) and one memo across the configurations. It prints each configuration's
-CPU time (``time.process_time``, which other processes on a shared machine inflate less than the
-wall clock) and the stage's wall and CPU seconds per repeat, with the load average; with
-``--profile`` also cProfile's top entries of the last repeat.
+stage two ways, interleaved: as the report runs it (``frames_traffic``: every configuration's
+textures as tasks on one worker thread per core, each with the render's λ and texel counts), and
+configuration after configuration (``frame_traffic`` with the same counts and one memo, each
+launch split over the cores). It prints each configuration's CPU time in the second way
+(``time.process_time``, which other processes on a shared machine inflate less than the wall
+clock) and both ways' wall and CPU seconds per repeat, with the load average; with ``--profile``
+also cProfile's top entries of the last sequential repeat.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ def main() -> None:
     warnings.simplefilter("ignore")  # the report's caveats, not this benchmark's
     from sampling.report import select_configs
     from sampling.report.configs import DEFAULT_FILTERS
-    from sampling.report.cost import DEFAULT_MODEL, frame_traffic
+    from sampling.report.cost import DEFAULT_MODEL, TrafficJob, frame_traffic, frames_traffic
     from sampling.report.replay import record_lookups, replay_frame, with_materials
     from sampling.scene import render
 
@@ -65,21 +67,31 @@ def main() -> None:
             if per_config is not None:
                 per_config[config.name] = time.process_time() - t0
 
+    def tasks():
+        jobs = [TrafficJob(batches_of(c), c.sampler, c.seamless, (frames[c.name].lod, frames[c.name].texels))
+                for c in configs]  # fmt: skip
+        frames_traffic(jobs, (h, w), DEFAULT_MODEL)
+
     stage()  # compile and warm up
+    tasks()
     print(f"{args.scene} {w}x{h}, {len(configs)} configurations")
     prof = None
     for k in range(args.repeats):
         per_config: dict[str, float] = {}
         prof = cProfile.Profile() if args.profile and k == args.repeats - 1 else None
-        load = os.getloadavg()[0]
-        t0, c0 = time.perf_counter(), time.process_time()
-        stage(prof, per_config)
-        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        for way in ("tasks", "sequential"):
+            load = os.getloadavg()[0]
+            t0, c0 = time.perf_counter(), time.process_time()
+            if way == "tasks":
+                tasks()
+            else:
+                stage(prof, per_config)
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+            print(f"{way:10s} stage: wall {wall:.2f} s, CPU {cpu:.2f} s (load average {load:.1f} before, "
+                  f"{os.getloadavg()[0]:.1f} after)", flush=True)  # fmt: skip
         if k == 0:
-            for name, s in per_config.items():
-                print(f"  {name:28s} {s:6.3f} CPU s")
-        print(f"stage: wall {wall:.2f} s, CPU {cpu:.2f} s (load average {load:.1f} before, "
-              f"{os.getloadavg()[0]:.1f} after)")  # fmt: skip
+            for name, sec in per_config.items():
+                print(f"  {name:28s} {sec:6.3f} CPU s")
     if prof:
         pstats.Stats(prof).sort_stats("cumulative").print_stats(25)
 

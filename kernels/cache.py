@@ -125,39 +125,39 @@ class CacheSets:
 
 @functools.cache
 def make_address_kernel(layout: Layout):
-    """``addresses(rows, amap, lines, texel_seen, weighted, line_seen, start)``: one thread per visited pixel.
+    """``addresses(rows, amap, lines, texel_seen, weighted, start)``: one thread per visited pixel.
 
     Thread i writes the lines of pixel ``order[i]``'s rows, in trace order, to
     ``lines[stream_start[i]:]`` (−1 for a border read, which touches no memory), so each cache's
-    accesses form one contiguous stream; it raises the flags of the texels and lines they read, and
+    accesses form one contiguous stream; it raises the flags of the texels they read, and
     ``weighted`` of the texels read with a non-zero weight (every writer writes 1, so threads racing
-    on a flag agree). Rows outside their level are CLAMP_TO_BORDER's border colour.
+    on a flag agree). Rows outside their level are CLAMP_TO_BORDER's border colour. (The lines read
+    are those the LRU pass leaves a state for.)
     """
     line_of = make_line_func(layout)
 
     @wp.kernel(module="unique")
     def addresses(rows: TraceRows, amap: AddressMap, lines: wp.array(dtype=wp.int64),
-                  texel_seen: wp.array(dtype=wp.uint8), weighted: wp.array(dtype=wp.uint8),
-                  line_seen: wp.array(dtype=wp.uint8), start: int):  # fmt: skip
+                  texel_seen: wp.array(dtype=wp.uint8), weighted: wp.array(dtype=wp.uint8), start: int):  # fmt: skip
         i = wp.tid() + start
         pixel = rows.order[i]
         out = rows.stream_start[i]
         first = rows.start[pixel]
+        levels, block_shift = amap.levels, amap.block_shift
         for r in range(first, first + rows.count[pixel]):
             k = rows.level[r]
             lv = amap.lv[k]
-            x, y = rows.x[r], rows.y[r]
+            x = rows.x[r]
+            y = rows.y[r]
             line = wp.int64(-1)
             if x >= 0 and y >= 0 and x < lv[0] and y < lv[1]:
-                slot = rows.face[r] * amap.levels + k
-                ux, uy = x >> amap.block_shift, y >> amap.block_shift
-                line = line_of(lv, amap.base[slot], ux, uy, amap.unit_shift, amap.line_shift, amap.tile_w_shift,
-                               amap.tile_h_shift)  # fmt: skip
+                slot = rows.face[r] * levels + k
+                line = line_of(lv, amap.base[slot], x >> block_shift, y >> block_shift, amap.unit_shift,
+                               amap.line_shift, amap.tile_w_shift, amap.tile_h_shift)  # fmt: skip
                 texel = int(amap.texel_base[slot] + wp.int64(y) * wp.int64(lv[0]) + wp.int64(x))
                 texel_seen[texel] = wp.uint8(1)
                 if rows.weight[r] != 0.0:
                     weighted[texel] = wp.uint8(1)
-                line_seen[int(line)] = wp.uint8(1)
             lines[out] = line
             out += 1
 

@@ -8,19 +8,42 @@ each a launch whose last kernel argument is the tile's first index. On CUDA it i
 from __future__ import annotations
 
 import os
+import threading
+from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
 from functools import cache
 
 # Below this many work items a second thread costs more than it saves (launch overhead ~20 µs).
 MIN_ITEMS_PER_TILE = 4096
 
 
+_THIS_THREAD = threading.local()
+
+
+@contextmanager
+def launch_threads(threads: int) -> Iterator[None]:
+    """Within the block, the calling thread's launches use ``threads`` workers (:func:`cpu_threads`).
+
+    For callers that run independent work on several threads themselves, one launch at a time each.
+    """
+    before = getattr(_THIS_THREAD, "threads", None)
+    _THIS_THREAD.threads = threads
+    try:
+        yield
+    finally:
+        _THIS_THREAD.threads = before
+
+
 def cpu_threads() -> int:
-    """Worker threads for CPU launches: ``TEXSIM_THREADS`` or the usable core count.
+    """Worker threads for CPU launches: ``TEXSIM_THREADS`` or the usable core count (:func:`launch_threads` aside).
 
     Raises:
         ValueError: naming ``TEXSIM_THREADS`` when it is set but not a positive integer.
     """
+    forced = getattr(_THIS_THREAD, "threads", None)
+    if forced is not None:
+        return forced
     env = os.environ.get("TEXSIM_THREADS")
     if env is not None and env.strip():
         text = env.strip()
@@ -39,7 +62,13 @@ def _pool(threads: int) -> ThreadPoolExecutor:
 
 
 def parallel_launch(
-    kernel, n: int, inputs: list, device=None, threads: int | None = None, min_items_per_tile: int = MIN_ITEMS_PER_TILE
+    kernel,
+    n: int,
+    inputs: list,
+    device=None,
+    threads: int | None = None,
+    min_items_per_tile: int = MIN_ITEMS_PER_TILE,
+    work=None,
 ) -> None:
     """Launch ``kernel`` over ``n`` items, split over CPU threads; ``inputs`` exclude the start index.
 
@@ -54,6 +83,9 @@ def parallel_launch(
         threads: worker count (default :func:`cpu_threads`).
         min_items_per_tile: the fewest items worth a thread of their own (1 where each item is a
             long serial loop, as one simulated cache is).
+        work: (n,) the work each item takes (e.g. the rows a trace kernel's sample writes), where it
+            varies enough across the items that equal item counts would leave a thread idle: the
+            tiles are then cut at equal shares of the work (a kernel without ``samples_per_thread``).
     """
     import warp as wp
 
@@ -68,9 +100,16 @@ def parallel_launch(
         wp.launch(kernel, dim=groups, inputs=[*inputs, 0], device=dev)
         return
     bounds = [groups * k // tiles for k in range(tiles + 1)]
+    if work is not None and per_thread == 1:
+        import numpy as np
+
+        done = np.cumsum(np.asarray(work, dtype=np.float64))
+        cuts = np.searchsorted(done, done[-1] * np.arange(1, tiles) / tiles, side="right") if done[-1] > 0 else []
+        bounds = [0, *(int(c) for c in cuts), groups]
 
     def run(k: int) -> None:
-        wp.launch(kernel, dim=bounds[k + 1] - bounds[k], inputs=[*inputs, bounds[k]], device=dev)
+        if bounds[k + 1] > bounds[k]:
+            wp.launch(kernel, dim=bounds[k + 1] - bounds[k], inputs=[*inputs, bounds[k]], device=dev)
 
     for future in [_pool(threads).submit(run, k) for k in range(tiles)]:
         future.result()

@@ -16,7 +16,7 @@ from sampling.cost.texel_trace import texel_rows
 from sampling.cost.trace import IndexedRows
 from sampling.report import select_configs
 from sampling.report.configs import DEFAULT_FILTERS
-from sampling.report.cost import DEFAULT_MODEL, frame_trace, frame_traces, frame_traffic
+from sampling.report.cost import DEFAULT_MODEL, TrafficJob, frame_trace, frame_traces, frame_traffic, frames_traffic
 from sampling.report.replay import record_lookups, replay_frame
 from sampling.report.residency import flagged_tile_keys, frame_residency
 from sampling.residency.layout import ChainLayout
@@ -40,20 +40,25 @@ def _plain_figures(batches, config, shape, model):
 
 
 @pytest.mark.parametrize("model", [DEFAULT_MODEL, CacheModel(size_bytes=4096, ways=4, layout="morton")])
-def test_replay_stats_and_memo_give_the_plain_figures(batches, model):
+def test_replay_stats_memo_and_threads_give_the_plain_figures(batches, model):
     memo: dict = {}
     shape = (24, 40)
-    for config in select_configs(",".join(DEFAULT_FILTERS)):
-        frame = replay_frame(batches, config.sampler, config.seamless)
+    configs = select_configs(",".join(DEFAULT_FILTERS))
+    frames = [replay_frame(batches, c.sampler, c.seamless) for c in configs]
+    done = []
+    together = frames_traffic([TrafficJob(batches, c.sampler, c.seamless, (f.lod, f.texels))
+                               for c, f in zip(configs, frames, strict=True)], shape, model, progress=done.append)
+    for config, frame, threaded in zip(configs, frames, together, strict=True):
         fast = frame_traffic(batches, config.sampler, shape, model, seamless=config.seamless,
                              lookup_stats=(frame.lod, frame.texels), memo=memo)  # fmt: skip
         alone = frame_traffic(batches, config.sampler, shape, model, seamless=config.seamless)
         plain = _plain_figures(batches, config, shape, model)
         for key, value in plain.items():
-            assert fast[key] == alone[key] == value, (config.name, key)
+            assert threaded[key] == fast[key] == alone[key] == value, (config.name, key)
+        assert threaded == alone
     # The irradiance lookups are the same for every filter: priced once, as the cube lookups SAT
     # falls back to trilinear for.
-    assert len(memo) < 4 * len(select_configs(",".join(DEFAULT_FILTERS)))
+    assert len(memo) < 4 * len(configs) and len(done) == len(memo) and done[-1] == 1.0
 
 
 def test_stochastic_traffic_traces_the_renders_draws(batches):

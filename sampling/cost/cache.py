@@ -142,8 +142,8 @@ def _address_pass(rows: IndexedRows, model: CacheModel, tables, image_shape: tup
                   caches: int, dev) -> tuple:  # fmt: skip
     """The line stream in ``order`` (cache by cache), the flags, and where each cache's stream starts.
 
-    The flags: texels read, texels read with a non-zero weight, lines read. ``rows`` holds one unit
-    per pixel (row-major over ``image_shape``).
+    The flags: texels read, and texels read with a non-zero weight. ``rows`` holds one unit per
+    pixel (row-major over ``image_shape``).
     """
     import warp as wp
 
@@ -173,10 +173,9 @@ def _address_pass(rows: IndexedRows, model: CacheModel, tables, image_shape: tup
     lines = wp.empty(int(stream_start[-1]), dtype=wp.int64, device=dev)
     texel_seen = wp.zeros(tables.total_texels, dtype=wp.uint8, device=dev)
     weighted = wp.zeros(tables.total_texels, dtype=wp.uint8, device=dev)
-    line_seen = wp.zeros(tables.total_lines, dtype=wp.uint8, device=dev)
     parallel_launch(make_address_kernel(Layout[model.layout.upper()]), h * w, [dev_rows, amap, lines, texel_seen,
-                    weighted, line_seen], dev)  # fmt: skip
-    return lines, texel_seen, weighted, line_seen, to_warp(stream_start[starts].astype(np.int32), wp.int32, dev)
+                    weighted], dev, work=count[pixels] + 1)  # fmt: skip
+    return lines, texel_seen, weighted, to_warp(stream_start[starts].astype(np.int32), wp.int32, dev)
 
 
 def trace_lines(trace: TexelTrace, model: CacheModel, *, device: object = "cpu") -> np.ndarray:
@@ -310,7 +309,7 @@ def simulate_rows(rows: IndexedRows, model: CacheModel, *, image_shape: tuple[in
 
     init_warp(device)
     dev = wp.get_device(device)
-    lines, texel_seen, weighted, line_seen, cache_start = _address_pass(rows, model, tables, (h, w), order, caches,
+    lines, texel_seen, weighted, cache_start = _address_pass(rows, model, tables, (h, w), order, caches,
                                                                         dev)  # fmt: skip
 
     st = LruState()
@@ -325,7 +324,8 @@ def simulate_rows(rows: IndexedRows, model: CacheModel, *, image_shape: tuple[in
     parallel_launch(make_lru_kernel(geo.set_mask >= 0), caches * geo.partitions, inputs, dev, min_items_per_tile=1)
     accesses, hits, misses, cold = (int(v) for v in counts.numpy().sum(axis=0))
     texels = int(np.count_nonzero(texel_seen.numpy()))
-    distinct_lines = int(np.count_nonzero(line_seen.numpy()))
+    # A line any row read has a state in the cache that read it (resident or evicted, never 0).
+    distinct_lines = int(np.count_nonzero(st.state.numpy().reshape(caches, -1).any(axis=0)))
     n_pixels = h * w
     stats = CacheStats(
         accesses=accesses,

@@ -82,7 +82,8 @@ class Rows:
         import warp as wp
 
         num_samples = self.host["count"].size
-        parallel_launch(kernel, num_samples, [*head, self.record], self.device)
+        # Rows per sample vary (anisotropic footprints at grazing angles): the threads split the rows evenly.
+        parallel_launch(kernel, num_samples, [*head, self.record], self.device, work=np.diff(self.starts) + 1)
         host = self.host
         if not wp.get_device(self.device).is_cpu:  # copy the results back from a CUDA device
             host = {name: getattr(self.record, name).numpy() for name in self.host}

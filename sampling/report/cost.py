@@ -319,6 +319,43 @@ def _price_texture(group: list, model: CacheModel, image_shape: tuple[int, int],
     return _PricedTexture(stats, resident, layout.full_chain_bytes, fmt, tuple(traced), tuple(untraced))
 
 
+def _texture_groups(batches: list[LookupBatch], overrides: dict, seamless: bool,
+                    model: CacheModel, image_shape: tuple[int, int]) -> list[tuple[tuple, list]]:  # fmt: skip
+    """The textures a frame reads, in batch order: per texture a key of what decides its figures, and its batches."""
+    reads: dict[int, list] = {}
+    for batch in batches:
+        lookup = _batch_lookup(batch, overrides, seamless)
+        if lookup is not None:
+            reads.setdefault(id(lookup.source), []).append((batch, lookup))
+    return [((repr(model), image_shape, id(g[0][1].source), *((id(b.request), repr(lk.key)) for b, lk in g)), g)
+            for g in reads.values()]  # fmt: skip
+
+
+def _frame_figures(batches: list[LookupBatch], priced: list[_PricedTexture], model: CacheModel) -> dict:
+    """The results.json cost fields of a frame from its textures' shares (see :func:`frame_traffic`)."""
+    order = {b.name: k for k, b in enumerate(batches)}
+    traced = tuple(sorted((n for p in priced for n in p.traced), key=order.get))
+    untraced = tuple(sorted((n for p in priced for n in p.untraced), key=order.get))
+    parts = [p.stats for p in priced if p.stats is not None]
+    st = CacheStats.total(parts, model.line_bytes) if traced else None
+    figures = dict.fromkeys(TRAFFIC_FIELDS) if st is None else dict(zip(TRAFFIC_FIELDS, (
+        st.bytes_per_pixel, st.hit_rate, st.unique_texels_per_pixel), strict=True))  # fmt: skip
+    out = figures if not untraced else dict.fromkeys(TRAFFIC_FIELDS)
+    blocks = {p.block_format for p in priced if p.traced and p.block_format is not None}
+    if blocks:  # the textures are stored in a block format (a -bc1 configuration, or --cache ...,bc1)
+        out["texel_format"] = ",".join(sorted(blocks))
+    out["traffic_untraced"] = list(untraced)
+    out["traffic_partial"] = bool(untraced and traced)
+    if out["traffic_partial"]:
+        out["traffic_traced"] = {**figures, "batches": list(traced)}
+    read = [p for p in priced if p.traced]
+    tiles = residency_figures(sum(p.resident_bytes for p in read), sum(p.full_chain_bytes for p in read), len(read))
+    out.update(tiles if not untraced else dict.fromkeys(tiles))
+    if out["traffic_partial"]:
+        out["traffic_traced"].update(tiles)
+    return out
+
+
 def frame_traffic(batches: list[LookupBatch], overrides: dict, image_shape: tuple[int, int],
                   model: CacheModel = DEFAULT_MODEL, seamless: bool = True, *,
                   lookup_stats: tuple[np.ndarray, np.ndarray] | None = None,
@@ -347,14 +384,8 @@ def frame_traffic(batches: list[LookupBatch], overrides: dict, image_shape: tupl
             configurations that differ only where cube maps do not look).
     """
     image_shape = (int(image_shape[0]), int(image_shape[1]))
-    reads: dict[int, list] = {}  # the batches of each texture or cube map, in batch order
-    for batch in batches:
-        lookup = _batch_lookup(batch, overrides, seamless)
-        if lookup is not None:
-            reads.setdefault(id(lookup.source), []).append((batch, lookup))
     priced = []
-    for group in reads.values():
-        key = (repr(model), image_shape, id(group[0][1].source), *((id(b.request), repr(lk.key)) for b, lk in group))
+    for key, group in _texture_groups(batches, overrides, seamless, model, image_shape):
         found = memo.get(key) if memo is not None else None
         if found is None:
             # The entry keeps the group (its source and requests) alive: no id in its key is reused meanwhile.
@@ -362,24 +393,69 @@ def frame_traffic(batches: list[LookupBatch], overrides: dict, image_shape: tupl
             if memo is not None:
                 memo[key] = found
         priced.append(found[0])
-    order = {b.name: k for k, b in enumerate(batches)}
-    traced = tuple(sorted((n for p in priced for n in p.traced), key=order.get))
-    untraced = tuple(sorted((n for p in priced for n in p.untraced), key=order.get))
-    parts = [p.stats for p in priced if p.stats is not None]
-    st = CacheStats.total(parts, model.line_bytes) if traced else None
-    figures = dict.fromkeys(TRAFFIC_FIELDS) if st is None else dict(zip(TRAFFIC_FIELDS, (
-        st.bytes_per_pixel, st.hit_rate, st.unique_texels_per_pixel), strict=True))  # fmt: skip
-    out = figures if not untraced else dict.fromkeys(TRAFFIC_FIELDS)
-    blocks = {p.block_format for p in priced if p.traced and p.block_format is not None}
-    if blocks:  # the textures are stored in a block format (a -bc1 configuration, or --cache ...,bc1)
-        out["texel_format"] = ",".join(sorted(blocks))
-    out["traffic_untraced"] = list(untraced)
-    out["traffic_partial"] = bool(untraced and traced)
-    if out["traffic_partial"]:
-        out["traffic_traced"] = {**figures, "batches": list(traced)}
-    read = [p for p in priced if p.traced]
-    tiles = residency_figures(sum(p.resident_bytes for p in read), sum(p.full_chain_bytes for p in read), len(read))
-    out.update(tiles if not untraced else dict.fromkeys(tiles))
-    if out["traffic_partial"]:
-        out["traffic_traced"].update(tiles)
-    return out
+    return _frame_figures(batches, priced, model)
+
+
+@dataclass(frozen=True)
+class TrafficJob:
+    """One configuration's frame for :func:`frames_traffic` (arguments as :func:`frame_traffic`'s)."""
+
+    batches: list[LookupBatch]
+    overrides: dict
+    seamless: bool = True
+    lookup_stats: tuple[np.ndarray, np.ndarray] | None = None
+
+
+def frames_traffic(jobs: list[TrafficJob], image_shape: tuple[int, int], model: CacheModel = DEFAULT_MODEL,
+                   progress: Callable[[float], None] | None = None) -> list[dict]:  # fmt: skip
+    """:func:`frame_traffic` of several configurations' frames, their textures priced on every core at once.
+
+    Each texture of each frame (a texture the frames read under the same lookups once) is one task;
+    the tasks, the largest first, go to one worker thread per core, each running its launches on
+    its own thread: no thread waits on another's share of a launch, and the cache simulation reads
+    its line stream once instead of once per set partition. The figures are :func:`frame_traffic`'s.
+
+    Args:
+        jobs: the frames.
+        image_shape: (height, width) of every frame.
+        model: the cache model.
+        progress: called with the fraction of the tasks done after each.
+
+    Returns:
+        Per job, :func:`frame_traffic`'s fields.
+    """
+    from concurrent.futures import ThreadPoolExecutor, as_completed
+
+    from sampling._launch import cpu_threads, launch_threads
+
+    image_shape = (int(image_shape[0]), int(image_shape[1]))
+    groups = [_texture_groups(j.batches, j.overrides, j.seamless, model, image_shape) for j in jobs]
+    tasks: dict[tuple, tuple] = {}
+    for job, job_groups in zip(jobs, groups, strict=True):
+        for key, group in job_groups:
+            tasks.setdefault(key, (group, job.lookup_stats))
+
+    def size(task) -> int:  # the rows it will trace, as far as the render's counts tell
+        group, stats = task
+        if stats is None:
+            return 0
+        texels = np.asarray(stats[1]).reshape(-1)
+        return int(sum(int(texels[b.request.pixels].sum()) for b, lk in group if lk.reports_stats))
+
+    def price(task) -> _PricedTexture:
+        with launch_threads(1):
+            return _price_texture(task[0], model, image_shape, task[1])
+
+    threads = cpu_threads()
+    pool = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="texsim-traffic")
+    try:
+        futures = {key: pool.submit(price, task) for key, task in sorted(tasks.items(), key=lambda kt: -size(kt[1]))}
+        for done, future in enumerate(as_completed(futures.values()), 1):
+            future.result()
+            if progress is not None:
+                progress(done / len(futures))
+        priced = {key: f.result() for key, f in futures.items()}
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+    return [_frame_figures(job.batches, [priced[key] for key, _ in job_groups], model)
+            for job, job_groups in zip(jobs, groups, strict=True)]  # fmt: skip

@@ -28,7 +28,7 @@ from sampling.cost import CacheModel
 from sampling.report import metrics
 from sampling.report import truth_cache as truth_cache_module
 from sampling.report.configs import FilterConfig, studies_of
-from sampling.report.cost import DEFAULT_MODEL, DEFAULT_ORDER, frame_traffic
+from sampling.report.cost import DEFAULT_MODEL, DEFAULT_ORDER, TrafficJob, frames_traffic
 from sampling.report.lod_sources import lod_maps
 from sampling.report.progress import WorkProgress
 from sampling.report.ranking import RANK_WHAT, kind_times, lookup_kinds
@@ -300,12 +300,11 @@ def _run(
                 r.numbers["ssim"], r.numbers["flip"] = ssim, flip_mean
                 work.fraction(scorer.done())
             work.start("memory traffic")
-            traffic_memo: dict = {}  # textures whose lookups several configurations share are priced once
-            for k, r in enumerate(runs):
-                r.numbers.update(frame_traffic(batches[r.config.lookups_key], r.config.sampler, base.image.shape[:2],
-                                               cache_model, seamless=r.config.seamless, lookup_stats=(r.lod, r.texels),
-                                               memo=traffic_memo))  # fmt: skip
-                work.fraction((k + 1) / len(runs))
+            traffic = frames_traffic([TrafficJob(batches[r.config.lookups_key], r.config.sampler, r.config.seamless,
+                                                 (r.lod, r.texels)) for r in runs], base.image.shape[:2], cache_model,
+                                     progress=work.fraction)  # fmt: skip
+            for r, numbers in zip(runs, traffic, strict=True):
+                r.numbers.update(numbers)
         finally:
             # Until here the worker compiles the texel traces' kernels too; the timing wants both cores.
             if warmer is not None:  # interrupted or failed: no waiting for its kernel to finish compiling
