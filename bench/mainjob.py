@@ -18,7 +18,8 @@ stages ``TEXSIM_STAGES=1`` reports, and checks its results.json: the medians of 
 (``settings.timing.rank_key``) order nearest_mipmap_nearest < bilinear < trilinear < aniso16-gl <
 ewa, each one's q3 below the next one's q1, and the floor (``settings.timing.floor_s``) is at most
 10 % of trilinear's ``time_s``. The exit status is 1 when a median is over its budget or a check
-fails in any run.
+fails in any run at the default size ((a) to (c); (d)'s 160x100 frames are printed, not checked:
+there a frame's fixed cost, not the filter, sets the times).
 ``--dry`` runs each case once on a tiny image (the plane, 32x24) and checks only that the
 machinery works (what tests/test_mainjob.py runs).
 
@@ -201,7 +202,7 @@ def main(argv: list[str] | None = None) -> int:
                   f"{'dry run' if args.dry else 'within' if ok else 'OVER'} budget {budget:g} s")  # fmt: skip
             if not ok:
                 failed.append(case)
-            if not args.dry and not all(ok for r in got for _, ok in r.checks):
+            if not args.dry and case != "d" and not all(ok for r in got for _, ok in r.checks):
                 failed.append(f"{case} (time-axis checks)")
     finally:
         if not args.keep:
