@@ -219,3 +219,12 @@ def test_the_time_plot_is_svg_with_every_point_its_spread_label_and_the_front_ri
     assert sum(1 for p in root.iter(f"{ns}path") if "v5" in p.get("d", "")) == 17  # q1–q3 bars with caps
     svg2, _, _ = traffic_error_plot(str(tmp_path / "m.svg"), rows, "model")
     assert len([g for g in ET.fromstring(svg2).iter(f"{ns}g") if g.find(f"{ns}title") is not None]) == 17
+
+
+def test_counts_are_coloured_as_the_same_values_as_floats():
+    from sampling.report.images import colour_index
+
+    counts = np.random.default_rng(9).integers(0, 400, (31, 17)).astype(np.int32)
+    for scale in (Scale("magma", 1.0, 300.0, True), Scale("cividis", 0.0, 64.0)):
+        np.testing.assert_array_equal(colour_index(counts, scale).index,
+                                      colour_index(counts.astype(np.float64), scale).index)  # fmt: skip

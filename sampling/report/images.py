@@ -25,6 +25,7 @@ from sampling.report.ticks import linear_ticks
 from sampling.texture import linear_to_srgb
 
 PNG_COMPRESS_LEVEL = 1
+Z_RLE = 3  # zlib's run-length strategy: a map's runs of one colour compress a third faster, and no larger
 NO_DATA_GREY = 64
 
 
@@ -57,7 +58,8 @@ def write_png(path: str, picture: np.ndarray | Paletted) -> None:
 
         img = Image.fromarray(np.ascontiguousarray(picture.index, np.uint8))
         img.putpalette(np.ascontiguousarray(picture.palette, np.uint8).tobytes())
-        atomic_write(path, lambda tmp: img.save(tmp, format="PNG", compress_level=PNG_COMPRESS_LEVEL), suffix=".png")
+        atomic_write(path, lambda tmp: img.save(tmp, format="PNG", compress_level=PNG_COMPRESS_LEVEL,
+                                                compress_type=Z_RLE), suffix=".png")  # fmt: skip
         return
     import imagecodecs
 
@@ -143,19 +145,19 @@ class Scale:
     log: bool = False
     label: str = ""
 
-    def normalise(self, values: np.ndarray) -> np.ndarray:
-        """Values → [0, 1] along the bar (clipped at both ends; NaN → 0), float32."""
+    def normalise(self, values: np.ndarray, top: float = 1.0, bottom: float = 0.0) -> np.ndarray:
+        """Values → [bottom, top] along the bar, [0, 1] by default (clipped at both ends; NaN → bottom), float32."""
         v = np.array(values, np.float32)  # 255 colours: float32 is ample, and twice as fast
         lo, hi = self.vmin, self.vmax
-        if self.log:
+        if self.log:  # the natural log: NumPy's float32 log is vectorised, its log10 five times slower
             np.maximum(v, np.float32(lo), out=v)
-            np.log10(v, out=v)
-            lo, hi = math.log10(lo), math.log10(hi)
-        span = hi - lo if hi > lo else 1.0
-        v -= np.float32(lo)
-        v *= np.float32(1.0 / span)
-        np.fmax(v, 0.0, out=v)  # fmax and fmin take the number over a NaN: NaN → 0
-        return np.fmin(v, 1.0, out=v)
+            np.log(v, out=v)
+            lo, hi = math.log(lo), math.log(hi)
+        gain = (top - bottom) / (hi - lo if hi > lo else 1.0)
+        v *= np.float32(gain)
+        v += np.float32(bottom - lo * gain)
+        np.fmax(v, bottom, out=v)  # fmax and fmin take the number over a NaN: NaN → bottom
+        return np.fmin(v, top, out=v)
 
     def ticks(self, count: int = 5) -> list[tuple[float, str]]:
         """(position in [0, 1], label) of the bar's ticks: decades on a log scale, even steps otherwise."""
@@ -177,14 +179,21 @@ class Scale:
 
 def colour_index(values: np.ndarray, scale: Scale, mask: np.ndarray | None = None) -> Paletted:
     """A scalar map (H, W) through ``scale`` as a paletted picture; pixels where ``mask`` is False are grey."""
-    t = scale.normalise(values)
-    t *= np.float32(LEVELS - 1)
-    t += np.float32(0.5)
-    idx = t.astype(np.uint8)  # rounded: t is not negative
+    values = np.asarray(values)
+    small_ints = values.dtype.kind in "iu" and values.size and 0 <= values.min() and values.max() < 1 << 16
+    if small_ints:  # counts (texels, probes, samples): each distinct count coloured once, then looked up
+        idx = np.take(_index(np.arange(int(values.max()) + 1), scale), values)
+    else:
+        idx = _index(values, scale)
     if mask is not None:
         idx[~np.asarray(mask, bool)] = LEVELS  # the palette's entry after the map's colours
     palette = np.concatenate([table(scale.cmap), np.full((1, 3), NO_DATA_GREY, np.uint8)])
     return Paletted(idx, palette)
+
+
+def _index(values: np.ndarray, scale: Scale) -> np.ndarray:
+    """Each value's palette entry in ``scale``'s colour map, (H, W) uint8."""
+    return scale.normalise(values, LEVELS - 0.5, 0.5).astype(np.uint8)  # truncating x + 0.5: rounding x
 
 
 def false_colour(values: np.ndarray, scale: Scale, mask: np.ndarray | None = None) -> np.ndarray:
@@ -196,7 +205,9 @@ def zoom(rgb8: np.ndarray, box: tuple[int, int, int, int], scale: int) -> np.nda
     """Crop ``box`` = (x0, y0, x1, y1) and enlarge it ``scale`` times with square pixels."""
     x0, y0, x1, y1 = box
     crop = rgb8[y0:y1, x0:x1]
-    return np.repeat(np.repeat(crop, scale, axis=0), scale, axis=1)
+    h, w = crop.shape[:2]
+    blocks = np.broadcast_to(crop[:, None, :, None], (h, scale, w, scale, *crop.shape[2:]))  # one copy, not two
+    return blocks.reshape(h * scale, w * scale, *crop.shape[2:])
 
 
 def outline(rgb8: np.ndarray, boxes: Iterable[tuple[int, int, int, int]], colour=(255, 64, 255)) -> np.ndarray:

@@ -72,12 +72,14 @@ class Shown:
 
     Attributes:
         image: display range, float32 (H, W, 3).
+        rgb8: the image in 8-bit sRGB (H, W, 3), as its PNG and crops show it.
         signed: filter − box truth, mean of R, G, B, display range, float32 (H, W).
         signed_p: the 90th percentile of |signed|.
         error_top: the 99.9th percentile of the |error| map.
     """
 
     image: np.ndarray
+    rgb8: np.ndarray
     signed: np.ndarray
     signed_p: float
     error_top: float
@@ -90,12 +92,22 @@ def shown_of(r, truth_mean: np.ndarray) -> Shown:
     signed += image[..., 2]
     signed /= 3.0
     signed -= truth_mean
-    return Shown(image, signed, float(np.percentile(np.abs(signed), SIGNED_PERCENTILE)),
+    return Shown(image, images.to_srgb8(r.image), signed, float(np.percentile(np.abs(signed), SIGNED_PERCENTILE)),
                  float(np.percentile(r.error_map, 99.9)))  # fmt: skip
 
 
-def map_scales(cmp: Comparison, shown: list[Shown]) -> dict[str, Scale]:
-    """The shared colour scales of every filter's maps (one scale per kind of map, stated on the page)."""
+def lod_range(runs) -> tuple[float, float]:
+    """The 0.5th and 99.5th percentiles of every run's finite λ together (the λ maps' shared scale)."""
+    lods = np.concatenate([r.lod[np.isfinite(r.lod)] for r in runs] + [np.zeros(1, np.float32)])
+    lo, hi = np.percentile(lods, [0.5, 99.5])
+    return float(lo), float(hi)
+
+
+def map_scales(cmp: Comparison, shown: list[Shown], lods: tuple[float, float] | None = None) -> dict[str, Scale]:
+    """The shared colour scales of every filter's maps (one scale per kind of map, stated on the page).
+
+    ``lods``: :func:`lod_range` of the runs, when already known.
+    """
     runs = cmp.runs
     top = _decade_above(max(s.error_top for s in shown))
     # Below the truth's own noise a difference means nothing: that is where the scale starts.
@@ -106,9 +118,8 @@ def map_scales(cmp: Comparison, shown: list[Shown]) -> dict[str, Scale]:
     # The median filter's 90th percentile of |difference|: a higher one is set by the few pixels on
     # texture edges and leaves the broad bias (blur, darkening toward the horizon) too pale to see.
     half = _two_digits(float(np.median([s.signed_p for s in shown])))
-    lods = np.concatenate([r.lod[np.isfinite(r.lod)] for r in runs] + [np.zeros(1, np.float32)])
     # the horizon's few pixels reach λ ~ 20; the 0.5..99.5 % range leaves the ground's levels readable
-    lod_lo, lod_hi = (float(x) for x in np.percentile(lods, [0.5, 99.5]))
+    lod_lo, lod_hi = lods or lod_range(runs)
     max_texels = max(int(r.texels.max()) for r in runs)
     return {
         "error": Scale("inferno", lo, top, True, "|filter − box truth|, mean of R, G, B (linear, display range)"),
@@ -191,20 +202,16 @@ def _summary_pick(rows: list[dict], key: str, time_key: str = "time_s") -> dict 
     return {"name": rows[i]["name"], "best": best["name"], "tolerance": GOOD_ENOUGH}
 
 
-def filter_images(r, signed: np.ndarray, scales: dict[str, Scale], crops: list, crop_scale: int) -> dict:
-    """One filter's pictures by kind: image, the maps on the shared scales (paletted), crop0, crop1, ..."""
-    rgb = images.to_srgb8(r.image)
+def filter_maps(r, shown: Shown, scales: dict[str, Scale]) -> dict[str, images.Paletted]:
+    """One filter's maps on the shared scales (paletted), by kind."""
     worked = r.texels > 0
-    out = {
-        "image": rgb,
+    return {
         "error": images.colour_index(r.error_map, scales["error"]),
-        "signed": images.colour_index(signed, scales["signed"]),
+        "signed": images.colour_index(shown.signed, scales["signed"]),
         "lod": images.colour_index(r.lod, scales["lod"], mask=np.isfinite(r.lod)),
         "texels": images.colour_index(r.texels, scales["texels"], mask=worked),
         "probes": images.colour_index(r.probes, scales["probes"], mask=worked),
     }
-    out.update({f"crop{k}": images.zoom(rgb, c.box, crop_scale) for k, c in enumerate(crops)})
-    return out
 
 
 def write_report(cmp: Comparison, out_dir: str) -> dict:
@@ -233,52 +240,71 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
     truth = cmp.truth.reference
     truth8 = images.to_srgb8(truth.image)
     truth_mean = display32(truth.image).mean(axis=-1)
-    # One pool for all the pixel work: NumPy's array operations and zlib release the GIL.
+
+    def png(name: str, picture: np.ndarray | images.Paletted) -> str:
+        images.write_png(os.path.join(img_dir, f"{name}.png"), picture)
+        return f"images/{name}.png"
+
+    def first_pass(r) -> tuple[Shown, str]:
+        # what the shared scales and the crops need, and the image's own PNG meanwhile
+        shown = shown_of(r, truth_mean)
+        return shown, png(r.config.name, shown.rgb8)
+
+    def maps_pass(r, shown: Shown) -> dict[str, str]:
+        return {kind: png(f"{r.config.name}_{kind}", m) for kind, m in filter_maps(r, shown, scales).items()}
+
+    def crops_pass(r, shown: Shown) -> list[str]:
+        return [png(f"{r.config.name}_crop{k}", images.zoom(shown.rgb8, c.box, crop_scale))
+                for k, c in enumerate(crops)]  # fmt: skip
+
+    # One pool for all the pixel work (NumPy's array operations and zlib release the GIL), kept
+    # busy: each filter's first pass; once the scales are known its maps, while the crops are
+    # chosen; then its crops.
     pool = ThreadPoolExecutor(max_workers=cpu_threads(), thread_name_prefix="texsim-report")
     try:
-        shown = list(pool.map(lambda r: shown_of(r, truth_mean), cmp.runs))
-        scales = map_scales(cmp, shown)
+        firsts = [pool.submit(first_pass, r) for r in cmp.runs]
+        lods = pool.submit(lod_range, cmp.runs)
+        pictures: dict = {"truth": put("truth", truth8)}
+        stderr_top = _decade_above(float(np.percentile(truth.stderr, 99.9)))
+        stderr_scale = Scale("viridis", stderr_top * 1e-3, stderr_top, True, "standard error of the truth (linear)")
+        pictures["truth_stderr"] = put("truth_stderr", images.colour_index(truth.stderr, stderr_scale))
+        samples_map = cmp.truth.samples_map
+        if samples_map is not None:
+            samples_scale = Scale("magma", 1.0, float(max(int(np.max(samples_map)), 10)), True, "sub-samples/pixel")
+            pictures["truth_samples"] = put("truth_samples", images.colour_index(samples_map, samples_scale))
+        if cmp.truth_gaussian is not None:
+            pictures["truth_gaussian"] = put("truth_gaussian", images.to_srgb8(cmp.truth_gaussian.reference.image))
+        written = [pool.submit(images.write_png, path, picture) for path, picture in jobs]
+        jobs.clear()
+
+        shown = [f.result()[0] for f in firsts]
         scene = cmp.base.scene
         zone = zone_plate_material(scene)
         zone_id = scene.material_names.index(zone) if zone is not None else None
-        crops = choose_crops([s.image for s in shown], cmp.base.rays.material_id, zone_id,
+        chosen = pool.submit(choose_crops, [s.image for s in shown], cmp.base.rays.material_id, zone_id,
                              material_names=scene.material_names)  # fmt: skip
+        scales = map_scales(cmp, shown, lods.result())
+        maps = [pool.submit(maps_pass, r, s) for r, s in zip(cmp.runs, shown, strict=True)]
+        crops = chosen.result()
         crop_scale = crop_zoom(crops[0].x1 - crops[0].x0) if crops else 1
+        zoomed = [pool.submit(crops_pass, r, s) for r, s in zip(cmp.runs, shown, strict=True)]
 
-        pictures: dict = {"truth": put("truth", truth8), "scales": scales}
-        pictures["truth_outlined"] = put("truth_crops_outlined", images.outline(truth8, [c.box for c in crops]))
-        stderr_top = _decade_above(float(np.percentile(truth.stderr, 99.9)))
-        scales["stderr"] = Scale("viridis", stderr_top * 1e-3, stderr_top, True, "standard error of the truth (linear)")
-        pictures["truth_stderr"] = put("truth_stderr", images.colour_index(truth.stderr, scales["stderr"]))
-        samples_map = cmp.truth.samples_map
+        scales["stderr"] = stderr_scale
         if samples_map is not None:
-            scales["samples"] = Scale("magma", 1.0, float(max(int(np.max(samples_map)), 10)), True, "sub-samples/pixel")
-            pictures["truth_samples"] = put("truth_samples", images.colour_index(samples_map, scales["samples"]))
-        if cmp.truth_gaussian is not None:
-            pictures["truth_gaussian"] = put("truth_gaussian", images.to_srgb8(cmp.truth_gaussian.reference.image))
+            scales["samples"] = samples_scale
+        pictures["scales"] = scales
+        pictures["truth_outlined"] = put("truth_crops_outlined", images.outline(truth8, [c.box for c in crops]))
         pictures["truth_crops"] = [
             put(f"truth_crop{k}", images.zoom(truth8, c.box, crop_scale)) for k, c in enumerate(crops)
         ]
         pictures["lod_sources"] = lod_source_pictures(cmp, put)
         pictures["stochastic"] = study_pictures(cmp.stochastic, put, os.path.join(img_dir, STUDY_PLOT))
         pictures["residency"] = residency_pictures(cmp.residency, put, os.path.join(img_dir, RESIDENCY_PLOT))
-        written = [pool.submit(images.write_png, path, picture) for path, picture in jobs]
-
-        def one_filter(r, signed: np.ndarray) -> dict:
-            # one filter's colouring and PNG encoding, on a worker
-            name, paths = r.config.name, {}
-            for kind, picture in filter_images(r, signed, scales, crops, crop_scale).items():
-                stem = name if kind == "image" else f"{name}_{kind}"
-                images.write_png(os.path.join(img_dir, f"{stem}.png"), picture)
-                paths[kind] = f"images/{stem}.png"
-            paths["crops"] = [paths.pop(f"crop{k}") for k in range(len(crops))]
-            return paths
-
-        filters = [pool.submit(one_filter, r, s.signed) for r, s in zip(cmp.runs, shown, strict=True)]
+        written += [pool.submit(images.write_png, path, picture) for path, picture in jobs]
         for f in written:
             f.result()
-        for r, f in zip(cmp.runs, filters, strict=True):
-            pictures[r.config.name] = f.result()
+        for r, first, m, z in zip(cmp.runs, firsts, maps, zoomed, strict=True):
+            pictures[r.config.name] = {"image": first.result()[1], **m.result(), "crops": z.result()}
     finally:
         pool.shutdown(cancel_futures=True)
     pictures["plots"] = drawn
