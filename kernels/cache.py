@@ -124,8 +124,8 @@ class CacheSets:
 
 
 @functools.cache
-def make_address_kernel(layout: Layout):
-    """``addresses(rows, amap, lines, texel_seen, weighted, start)``: one thread per visited pixel.
+def make_address_kernel(layout: Layout, collapse: bool = True):
+    """``addresses(rows, amap, lines, repeats, texel_seen, weighted, start)``: one thread per visited pixel.
 
     Thread i writes the lines of pixel ``order[i]``'s rows, in trace order, to
     ``lines[stream_start[i]:]`` (−1 for a border read, which touches no memory), so each cache's
@@ -133,17 +133,24 @@ def make_address_kernel(layout: Layout):
     ``weighted`` of the texels read with a non-zero weight (every writer writes 1, so threads racing
     on a flag agree). Rows outside their level are CLAMP_TO_BORDER's border colour. (The lines read
     are those the LRU pass leaves a state for.)
+
+    With ``collapse``, a read of the line the pixel's previous row read is written as −1 and counted
+    in ``repeats[i]`` instead: nothing came between the two accesses, so the second is a hit on its
+    set's most recently used line, which changes no LRU state; the LRU pass is spared it.
     """
     line_of = make_line_func(layout)
 
     @wp.kernel(module="unique")
-    def addresses(rows: TraceRows, amap: AddressMap, lines: wp.array(dtype=wp.int64),
-                  texel_seen: wp.array(dtype=wp.uint8), weighted: wp.array(dtype=wp.uint8), start: int):  # fmt: skip
+    def addresses(rows: TraceRows, amap: AddressMap, lines: wp.array(dtype=wp.int32),
+                  repeats: wp.array(dtype=wp.int32), texel_seen: wp.array(dtype=wp.uint8),
+                  weighted: wp.array(dtype=wp.uint8), start: int):  # fmt: skip
         i = wp.tid() + start
         pixel = rows.order[i]
         out = rows.stream_start[i]
         first = rows.start[pixel]
         levels, block_shift = amap.levels, amap.block_shift
+        previous = wp.int64(-1)
+        repeated = int(0)  # noqa: UP018 - a Warp variable the loop changes, not a constant
         for r in range(first, first + rows.count[pixel]):
             k = rows.level[r]
             lv = amap.lv[k]
@@ -158,8 +165,15 @@ def make_address_kernel(layout: Layout):
                 texel_seen[texel] = wp.uint8(1)
                 if rows.weight[r] != 0.0:
                     weighted[texel] = wp.uint8(1)
-            lines[out] = line
+                if wp.static(collapse):
+                    if line == previous:
+                        repeated += 1
+                        line = wp.int64(-1)
+                    else:
+                        previous = line
+            lines[out] = int(line)
             out += 1
+        repeats[i] = repeated
 
     return addresses
 
@@ -228,7 +242,7 @@ def make_lru_kernel(pow2_sets: bool):
         return line % geo.sets
 
     @wp.kernel(module="unique")
-    def lru(lines: wp.array(dtype=wp.int64), cache_start: wp.array(dtype=wp.int32), geo: CacheSets,
+    def lru(lines: wp.array(dtype=wp.int32), cache_start: wp.array(dtype=wp.int32), geo: CacheSets,
             total_lines: wp.int64, st: LruState, counts: wp.array2d(dtype=wp.int64), start: int):  # fmt: skip
         item = wp.tid() + start
         c = item / geo.partitions
@@ -242,7 +256,7 @@ def make_lru_kernel(pow2_sets: bool):
         misses = wp.int64(0)
         cold = wp.int64(0)
         for r in range(cache_start[c], cache_start[c + 1]):
-            line = lines[r]
+            line = wp.int64(lines[r])
             set_index = set_of(line, geo)
             if line >= wp.int64(0) and set_index >= lo and set_index < hi:
                 s = sets0 + set_index

@@ -139,11 +139,12 @@ def _check_types(trace: object, model: object) -> None:
 
 
 def _address_pass(rows: IndexedRows, model: CacheModel, tables, image_shape: tuple[int, int], order: str,
-                  caches: int, dev) -> tuple:  # fmt: skip
-    """The line stream in ``order`` (cache by cache), the flags, and where each cache's stream starts.
+                  caches: int, dev, collapse: bool = True) -> tuple:  # fmt: skip
+    """The line stream in ``order`` (cache by cache), the repeats, the flags, and where each cache's stream starts.
 
     The flags: texels read, and texels read with a non-zero weight. ``rows`` holds one unit per
-    pixel (row-major over ``image_shape``).
+    pixel (row-major over ``image_shape``). ``collapse``: a pixel's repeated reads of the line it
+    read last are −1 in the stream and counted per pixel in the repeats (``make_address_kernel``).
     """
     import warp as wp
 
@@ -152,7 +153,12 @@ def _address_pass(rows: IndexedRows, model: CacheModel, tables, image_shape: tup
     h, w = image_shape
     pixels, starts = pixel_order((h, w), order, caches)
     count = np.ascontiguousarray(rows.count, dtype=np.int32)
-    stream_start = np.concatenate([[0], np.cumsum(count[pixels], dtype=np.int64)])
+    visited = count[pixels]
+    stream_start = np.concatenate([[0], np.cumsum(visited, dtype=np.int64)])
+    cache_start = stream_start[starts]
+    # Only the pixels with rows get a thread (a texture covers part of the screen): the stream is the same.
+    keep = np.flatnonzero(visited)
+    pixels, stream_start, visited = pixels[keep], stream_start[keep], visited[keep]
     dev_rows = TraceRows()
     for name in ("level", "x", "y", "face"):
         setattr(dev_rows, name, to_warp(getattr(rows, name), wp.int32, dev))
@@ -160,7 +166,7 @@ def _address_pass(rows: IndexedRows, model: CacheModel, tables, image_shape: tup
     dev_rows.start = to_warp(np.ascontiguousarray(rows.start, dtype=np.int32), wp.int32, dev)
     dev_rows.count = to_warp(count, wp.int32, dev)
     dev_rows.order = to_warp(pixels, wp.int32, dev)
-    dev_rows.stream_start = to_warp(stream_start[:-1].astype(np.int32), wp.int32, dev)
+    dev_rows.stream_start = to_warp(stream_start.astype(np.int32), wp.int32, dev)
     amap = AddressMap()
     amap.lv = to_warp(tables.lv, wp.vec4i, dev)
     amap.base = to_warp(tables.base, wp.int64, dev)
@@ -170,12 +176,15 @@ def _address_pass(rows: IndexedRows, model: CacheModel, tables, image_shape: tup
     amap.unit_shift = model.unit_bytes.bit_length() - 1
     amap.line_shift = model.line_bytes.bit_length() - 1
     amap.tile_w_shift, amap.tile_h_shift = (side.bit_length() - 1 for side in model.tile_shape)
-    lines = wp.empty(int(stream_start[-1]), dtype=wp.int64, device=dev)
+    if tables.total_lines >= 2**31:  # the stream and the LRU links hold lines as int32
+        raise ValueError(f"model: the texture takes {tables.total_lines} lines; at most 2^31 − 1 are supported")
+    lines = wp.empty(int(cache_start[-1]), dtype=wp.int32, device=dev)
+    repeats = wp.zeros(pixels.size, dtype=wp.int32, device=dev)
     texel_seen = wp.zeros(tables.total_texels, dtype=wp.uint8, device=dev)
     weighted = wp.zeros(tables.total_texels, dtype=wp.uint8, device=dev)
-    parallel_launch(make_address_kernel(Layout[model.layout.upper()]), h * w, [dev_rows, amap, lines, texel_seen,
-                    weighted], dev, work=count[pixels] + 1)  # fmt: skip
-    return lines, texel_seen, weighted, to_warp(stream_start[starts].astype(np.int32), wp.int32, dev)
+    parallel_launch(make_address_kernel(Layout[model.layout.upper()], collapse), pixels.size, [dev_rows, amap, lines,
+                    repeats, texel_seen, weighted], dev, work=visited)  # fmt: skip
+    return lines, repeats, texel_seen, weighted, to_warp(cache_start.astype(np.int32), wp.int32, dev)
 
 
 def trace_lines(trace: TexelTrace, model: CacheModel, *, device: object = "cpu") -> np.ndarray:
@@ -192,8 +201,8 @@ def trace_lines(trace: TexelTrace, model: CacheModel, *, device: object = "cpu")
     tables = address_tables(model, trace.level_sizes, trace.faces)
     # One "pixel" per sample in scanline order: the stream is then the rows in trace order.
     lines, *_ = _address_pass(IndexedRows.of_trace(trace), model, tables, (1, trace.num_samples), "scanline", 1,
-                              wp.get_device(device))  # fmt: skip
-    return lines.numpy()
+                              wp.get_device(device), collapse=False)  # fmt: skip
+    return lines.numpy().astype(np.int64)
 
 
 STATE_BYTES_PER_LINE = 9  # LRU state per line of each cache: a state byte and two int32 links
@@ -309,7 +318,7 @@ def simulate_rows(rows: IndexedRows, model: CacheModel, *, image_shape: tuple[in
 
     init_warp(device)
     dev = wp.get_device(device)
-    lines, texel_seen, weighted, cache_start = _address_pass(rows, model, tables, (h, w), order, caches,
+    lines, repeats, texel_seen, weighted, cache_start = _address_pass(rows, model, tables, (h, w), order, caches,
                                                                         dev)  # fmt: skip
 
     st = LruState()
@@ -323,6 +332,8 @@ def simulate_rows(rows: IndexedRows, model: CacheModel, *, image_shape: tuple[in
     inputs = [lines, cache_start, geo, tables.total_lines, st, counts]
     parallel_launch(make_lru_kernel(geo.set_mask >= 0), caches * geo.partitions, inputs, dev, min_items_per_tile=1)
     accesses, hits, misses, cold = (int(v) for v in counts.numpy().sum(axis=0))
+    repeated = int(repeats.numpy().sum(dtype=np.int64))  # hits the address pass kept from the LRU pass
+    accesses, hits = accesses + repeated, hits + repeated
     texels = int(np.count_nonzero(texel_seen.numpy()))
     # A line any row read has a state in the cache that read it (resident or evicted, never 0).
     distinct_lines = int(np.count_nonzero(st.state.numpy().reshape(caches, -1).any(axis=0)))
