@@ -34,6 +34,31 @@ is not replaced."""
 _RENAME_EXCHANGE = 2
 
 
+def remove_tree(path: str, threads: int = 8) -> None:
+    """``shutil.rmtree(path, ignore_errors=True)``, each folder's files unlinked on ``threads`` threads.
+
+    On a journalling file system the unlink of a file already written back to disk waits on the
+    disk (about 3 ms each on the development machine), and a report holds a few hundred files: one
+    at a time that is half a second, in parallel a fraction of it. The folders are walked by file
+    descriptor (``os.fwalk``), so a link inside is removed, never followed.
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    def unlink(name: str, folder: int) -> None:
+        try:
+            os.unlink(name, dir_fd=folder)
+        except OSError:
+            pass  # what is left, rmtree below removes or leaves, as it would have
+
+    try:
+        with ThreadPoolExecutor(max_workers=threads) as pool:
+            for _, _, files, folder in os.fwalk(path):
+                list(pool.map(unlink, files, [folder] * len(files)))  # done before fwalk closes the folder
+    except OSError:
+        pass
+    shutil.rmtree(path, ignore_errors=True)
+
+
 class FolderBusyError(Exception):
     """The folder is held by another live run (or cannot be used); the message is one line."""
 
@@ -121,7 +146,7 @@ class StagedFolder:
                 old = tempfile.mkdtemp(prefix=f".{self.name}.old-", dir=self.parent)
                 os.rename(self.path, os.path.join(old, "report"))
                 os.rename(staged, self.path)
-            shutil.rmtree(old, ignore_errors=True)
+            remove_tree(old)
         except BaseException:
             if os.path.isdir(staged) and os.path.lexists(self.path):
                 shutil.rmtree(staged, ignore_errors=True)

@@ -228,3 +228,20 @@ def test_counts_are_coloured_as_the_same_values_as_floats():
     for scale in (Scale("magma", 1.0, 300.0, True), Scale("cividis", 0.0, 64.0)):
         np.testing.assert_array_equal(colour_index(counts, scale).index,
                                       colour_index(counts.astype(np.float64), scale).index)  # fmt: skip
+
+
+def test_removing_an_old_report_removes_it_all_and_follows_no_link(tmp_path):
+    from sampling._outdir import remove_tree
+
+    old, outside = tmp_path / "old", tmp_path / "outside"
+    (old / "images").mkdir(parents=True)
+    outside.mkdir()
+    (outside / "keep.png").write_bytes(b"mine")
+    for k in range(40):
+        (old / "images" / f"f{k}.png").write_bytes(b"x" * k)
+    (old / "index.html").write_text("page")
+    (old / "images" / "link").symlink_to(outside)
+    (old / "to_file").symlink_to(outside / "keep.png")
+    remove_tree(str(old))
+    assert not old.exists() and (outside / "keep.png").read_bytes() == b"mine"
+    remove_tree(str(tmp_path / "absent"))  # nothing there: nothing to do, no error
