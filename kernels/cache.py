@@ -124,8 +124,8 @@ class CacheSets:
 
 
 @functools.cache
-def make_address_kernel(layout: Layout, collapse: bool = True):
-    """``addresses(rows, amap, lines, repeats, texel_seen, weighted, start)``: one thread per visited pixel.
+def make_address_kernel(layout: Layout):
+    """``addresses(rows, amap, collapse, weigh, lines, repeats, texel_seen, weighted, start)``: a thread a pixel.
 
     Thread i writes the lines of pixel ``order[i]``'s rows, in trace order, to
     ``lines[stream_start[i]:]`` (−1 for a border read, which touches no memory), so each cache's
@@ -134,14 +134,16 @@ def make_address_kernel(layout: Layout, collapse: bool = True):
     on a flag agree). Rows outside their level are CLAMP_TO_BORDER's border colour. (The lines read
     are those the LRU pass leaves a state for.)
 
-    With ``collapse``, a read of the line the pixel's previous row read is written as −1 and counted
-    in ``repeats[i]`` instead: nothing came between the two accesses, so the second is a hit on its
-    set's most recently used line, which changes no LRU state; the LRU pass is spared it.
+    With ``collapse`` (non-zero), a read of the line the pixel's previous row read is written as −1
+    and counted in ``repeats[i]`` instead: nothing came between the two accesses, so the second is a
+    hit on its set's most recently used line, which changes no LRU state; the LRU pass is spared it.
+    With ``weigh`` zero, ``weighted`` is left as it is (to measure what the resident tiles cost). Both
+    are arguments, not specialisations: one kernel to compile.
     """
     line_of = make_line_func(layout)
 
     @wp.kernel(module="unique")
-    def addresses(rows: TraceRows, amap: AddressMap, lines: wp.array(dtype=wp.int32),
+    def addresses(rows: TraceRows, amap: AddressMap, collapse: int, weigh: int, lines: wp.array(dtype=wp.int32),
                   repeats: wp.array(dtype=wp.int32), texel_seen: wp.array(dtype=wp.uint8),
                   weighted: wp.array(dtype=wp.uint8), start: int):  # fmt: skip
         i = wp.tid() + start
@@ -163,9 +165,9 @@ def make_address_kernel(layout: Layout, collapse: bool = True):
                                amap.line_shift, amap.tile_w_shift, amap.tile_h_shift)  # fmt: skip
                 texel = int(amap.texel_base[slot] + wp.int64(y) * wp.int64(lv[0]) + wp.int64(x))
                 texel_seen[texel] = wp.uint8(1)
-                if rows.weight[r] != 0.0:
+                if weigh != 0 and rows.weight[r] != 0.0:
                     weighted[texel] = wp.uint8(1)
-                if wp.static(collapse):
+                if collapse != 0:
                     if line == previous:
                         repeated += 1
                         line = wp.int64(-1)

@@ -139,12 +139,13 @@ def _check_types(trace: object, model: object) -> None:
 
 
 def _address_pass(rows: IndexedRows, model: CacheModel, tables, image_shape: tuple[int, int], order: str,
-                  caches: int, dev, collapse: bool = True) -> tuple:  # fmt: skip
+                  caches: int, dev, collapse: bool = True, weigh: bool = True) -> tuple:  # fmt: skip
     """The line stream in ``order`` (cache by cache), the repeats, the flags, and where each cache's stream starts.
 
     The flags: texels read, and texels read with a non-zero weight. ``rows`` holds one unit per
     pixel (row-major over ``image_shape``). ``collapse``: a pixel's repeated reads of the line it
-    read last are −1 in the stream and counted per pixel in the repeats (``make_address_kernel``).
+    read last are −1 in the stream and counted per pixel in the repeats (``make_address_kernel``);
+    without ``weigh`` the weighted-texel flags stay zero.
     """
     import warp as wp
 
@@ -182,7 +183,8 @@ def _address_pass(rows: IndexedRows, model: CacheModel, tables, image_shape: tup
     repeats = wp.zeros(pixels.size, dtype=wp.int32, device=dev)
     texel_seen = wp.zeros(tables.total_texels, dtype=wp.uint8, device=dev)
     weighted = wp.zeros(tables.total_texels, dtype=wp.uint8, device=dev)
-    parallel_launch(make_address_kernel(Layout[model.layout.upper()], collapse), pixels.size, [dev_rows, amap, lines,
+    kernel = make_address_kernel(Layout[model.layout.upper()])
+    parallel_launch(kernel, pixels.size, [dev_rows, amap, int(collapse), int(weigh), lines,
                     repeats, texel_seen, weighted], dev, work=visited)  # fmt: skip
     return lines, repeats, texel_seen, weighted, to_warp(cache_start.astype(np.int32), wp.int32, dev)
 
@@ -287,11 +289,13 @@ class SimulatedRows:
 
 
 def simulate_rows(rows: IndexedRows, model: CacheModel, *, image_shape: tuple[int, int], order: str = "tiles",
-                  caches: int = 1, device: object = "cpu", partitions: int | None = None) -> SimulatedRows:  # fmt: skip
+                  caches: int = 1, device: object = "cpu", partitions: int | None = None,
+                  weigh: bool = True) -> SimulatedRows:  # fmt: skip
     """:func:`simulate_cache` of rows held per pixel (``rows``: one unit per pixel of ``image_shape``, row-major).
 
     The rows of several batches of one texture need not be merged: each pixel's rows are read where
-    they lie. Arguments and stats as :func:`simulate_cache`'s.
+    they lie. Arguments and stats as :func:`simulate_cache`'s; ``weigh``: flag the texels read with a
+    non-zero weight (:attr:`SimulatedRows.weighted`; all zero without it).
     """
     import warp as wp
 
@@ -319,7 +323,7 @@ def simulate_rows(rows: IndexedRows, model: CacheModel, *, image_shape: tuple[in
     init_warp(device)
     dev = wp.get_device(device)
     lines, repeats, texel_seen, weighted, cache_start = _address_pass(rows, model, tables, (h, w), order, caches,
-                                                                        dev)  # fmt: skip
+                                                                        dev, weigh=weigh)  # fmt: skip
 
     st = LruState()
     st.state = wp.zeros(caches * tables.total_lines, dtype=wp.uint8, device=dev)
