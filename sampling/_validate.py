@@ -10,6 +10,7 @@ import os
 
 import numpy as np
 
+from sampling._interop import host_view
 from sampling._warp import init_warp
 
 
@@ -30,7 +31,7 @@ def coordinate_array(
     """
     if isinstance(value, (str, bytes)) or value is None:
         raise TypeError(f"{name}: expected an array of real numbers, got {type(value).__name__}")
-    arr = np.asarray(value)
+    arr = np.asarray(host_view(value, name))
     if arr.dtype == object or not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)):
         raise TypeError(f"{name}: expected real numbers, got dtype {arr.dtype}")
     if arr.dtype == np.bool_:

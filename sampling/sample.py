@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from sampling.lookup.floor import FLOOR, run_floor
-from sampling.lookup.inputs import LookupInputs, texture_inputs
+from sampling.lookup.inputs import LookupInputs, result_kind, texture_inputs
 from sampling.lookup.outputs import SampleStats
 from sampling.lookup.plan import run
 from sampling.lookup.plan2d import lod_base, plan_2d
@@ -46,7 +46,9 @@ def sample(
         texture: the texture; its mip chain is built lazily, only up to the levels read.
         sampler: filters, wrap modes, LOD bias and clamps.
         uv: float array (..., 2): normalised coordinates (u, v); texel (i, j) is centred at
-            ((i + 0.5) / W, (j + 0.5) / H). Must be finite.
+            ((i + 0.5) / W, (j + 0.5) / H). Must be finite. A NumPy array, a Warp array or any
+            DLPack array (torch, JAX, CuPy), read in place on the CPU (sampling/_interop.py); the
+            results come back as the same kind of array on its device.
             Or a :class:`sampling.PreparedLookup` from ``sampling.prepare`` (checked once, kept on
             the device, for repeated lookups): it carries the derivatives and lod.
         duv_dx: float array (..., 2): ∂(u, v)/∂x in normalised units per pixel (textureGrad's dPdx).
@@ -71,7 +73,7 @@ def sample(
 
     Returns:
         Colours (..., C) in linear space (float32; float64 with ``precision="float64"``), and with
-        ``stats=True`` the pair ``(colours, stats)``.
+        ``stats=True`` the pair ``(colours, stats)``: NumPy arrays, or the kind ``uv`` was.
 
     Raises:
         TypeError: ``texture`` or ``sampler`` of the wrong type, non-numeric arrays.
@@ -83,11 +85,12 @@ def sample(
         raise TypeError(f"texture: expected sampling.Texture, got {type(texture).__name__}")
     if not isinstance(sampler, Sampler):
         raise TypeError(f"sampler: expected sampling.Sampler, got {type(sampler).__name__}")
+    kind = result_kind(uv)
     inputs = texture_inputs(texture, uv, duv_dx, duv_dy, lod, stats, precision, device)
     options = stochastic_options(sampler, seed, spp, noise, pixel, inputs.shape)
     if FLOOR.enabled:
-        return run_floor(inputs, texture.channels)
-    return run(plan_2d(texture, sampler, inputs, options), texture.mipmaps(), inputs)
+        return kind.wrap_result(run_floor(inputs, texture.channels))
+    return kind.wrap_result(run(plan_2d(texture, sampler, inputs, options), texture.mipmaps(), inputs))
 
 
 def lod_base_array(texture: Texture, uv: np.ndarray, duv_dx, duv_dy, precision: str = "float32",

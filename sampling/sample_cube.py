@@ -14,7 +14,7 @@ import numpy as np
 
 from sampling.environment.cube_faces import CubeFaces
 from sampling.lookup.floor import FLOOR, run_floor
-from sampling.lookup.inputs import cube_inputs
+from sampling.lookup.inputs import cube_inputs, result_kind
 from sampling.lookup.outputs import SampleStats
 from sampling.lookup.plan import run
 from sampling.lookup.plancube import plan_cube
@@ -60,7 +60,8 @@ def sample_cube(
             to cube maps: seamless filtering reads across edges, non-seamless clamps to the face
             edge. None: trilinear.
         direction: (..., 3), any length > 0, finite. The zero vector returns zeros (every channel)
-            and reads no texel.
+            and reads no texel. NumPy, Warp or DLPack arrays, as ``sample``'s ``uv``: the results
+            come back as the kind ``direction`` is.
             Or a :class:`sampling.PreparedLookup` from ``sampling.prepare_cube``, as for ``sample``.
         ddir_dx: (..., 3) ∂direction/∂x per pixel (e.g. the ray differential ∂R/∂x); the LOD is
             GL's ρ of S·∂(s, t), with ∂s = (|ma|·∂sc − sc·∂|ma|)/(2·ma²). Give both or neither.
@@ -99,8 +100,9 @@ def sample_cube(
         raise NotImplementedError("sampler: min_filter='sat' is not implemented for cube maps yet")
     if not isinstance(seamless, (bool, np.bool_)):
         raise TypeError(f"seamless: expected a bool, got {type(seamless).__name__}")
+    kind = result_kind(direction)
     inputs = cube_inputs(direction, ddir_dx, ddir_dy, lod, stats, precision, device)
     options = stochastic_options(sampler, seed, spp, noise, pixel, inputs.shape)
     if FLOOR.enabled:
-        return run_floor(inputs, cube.channels)
-    return run(plan_cube(cube, sampler, inputs, bool(seamless), options), cube, inputs)
+        return kind.wrap_result(run_floor(inputs, cube.channels))
+    return kind.wrap_result(run(plan_cube(cube, sampler, inputs, bool(seamless), options), cube, inputs))

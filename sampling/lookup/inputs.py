@@ -14,6 +14,7 @@ import numpy as np
 
 from sampling import _validate
 from sampling._buffers import to_warp
+from sampling._interop import NUMPY, ArrayKind, array_kind
 from sampling.kernels.types import Precision
 
 
@@ -81,11 +82,14 @@ class PreparedLookup:
         cube: True for directions (``prepare_cube``), False for uv (``prepare``).
         worst: the largest |component| of each derivative (0.0 without derivatives), for the
             per-texture check that derivatives stay finite in texel units.
+        kind: the kind of array the coordinates were (NumPy, Warp, torch...): the lookups' results
+            come back as it.
     """
 
     inputs: LookupInputs
     cube: bool
     worst: tuple[float, float] = (0.0, 0.0)
+    kind: ArrayKind = NUMPY
 
     @property
     def shape(self) -> tuple:
@@ -191,3 +195,8 @@ def cube_inputs(direction, ddir_dx, ddir_dy, lod, stats, precision, device) -> L
     if isinstance(direction, PreparedLookup):
         return direction.bind(names, None, ddir_dx, ddir_dy, lod, stats, precision, device)
     return checked(direction, ddir_dx, ddir_dy, lod, stats, precision, device, names, 3, None)
+
+
+def result_kind(coords: object) -> ArrayKind:
+    """The kind of array a lookup's results come back as: its coordinates' (a prepared lookup's own)."""
+    return coords.kind if isinstance(coords, PreparedLookup) else array_kind(coords)

@@ -17,6 +17,7 @@ import dataclasses
 
 import numpy as np
 
+from sampling._interop import array_kind
 from sampling.lookup.inputs import PreparedLookup, checked
 
 __all__ = ["PreparedLookup", "prepare", "prepare_cube"]
@@ -29,7 +30,7 @@ def _prepare(coords, dx, dy, lod, precision, device, names, dim: int) -> Prepare
     inputs = checked(coords, dx, dy, lod, False, precision, device, names, dim, None)
     worst = tuple(float(np.abs([g.min(), g.max()]).max()) if g is not None and g.size else 0.0
                   for g in (inputs.dx, inputs.dy))  # fmt: skip
-    return PreparedLookup(dataclasses.replace(inputs, outputs_cache={}), dim == 3, worst)
+    return PreparedLookup(dataclasses.replace(inputs, outputs_cache={}), dim == 3, worst, array_kind(coords))
 
 
 def prepare(uv, duv_dx=None, duv_dy=None, *, lod=None, precision: str = "float32",
@@ -37,7 +38,8 @@ def prepare(uv, duv_dx=None, duv_dy=None, *, lod=None, precision: str = "float32
     """``sample()``'s coordinates checked once, for repeated lookups: pass the result as ``uv``.
 
     Args:
-        uv: float array (..., 2), as for :func:`sampling.sample`. Must be finite.
+        uv: float array (..., 2), as for :func:`sampling.sample` (NumPy, Warp or DLPack: the
+            prepared lookups' results come back as that kind). Must be finite.
         duv_dx: float array (..., 2) ∂(u, v)/∂x, or None. Give both derivatives or neither.
         duv_dy: float array (..., 2) ∂(u, v)/∂y, or None.
         lod: explicit λbase (textureLod), a scalar or an array of shape ``uv.shape[:-1]``; not with
