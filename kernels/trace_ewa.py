@@ -36,28 +36,30 @@ def make_ewa_trace(F: type, ewa: SimpleNamespace, site, Src: type) -> SimpleName
             rows of ``ewa_lookup`` (level d, and d + 1 blended by f).
     """
     V2, V4 = vector_types(F)
+    if F is not wp.float32:  # a row's raw weight is stored exactly before its scaling only in float32
+        raise ValueError(f"precision: EWA traces are float32, got {F.__name__}")
 
     @wp.func
     def level_trace(levels: wp.array(dtype=wp.vec3i), k: int, s: F, t: F, a: V2, b: V2, src: Src, max_texels: int,
                     weight: F, rows: TraceOut, r: int) -> int:  # fmt: skip
         lvl, s0, s1, t0, t1, cs, ct, A, B, C = ewa.clipped_box(levels, k, s, t, a, b, src, max_texels)
-        # The lookup divides by the float64 weight sum at the end; the trace needs that sum first.
+        # The lookup divides by the float64 weight sum at the end: the rows get their raw weights
+        # (float32 values, so stored exactly) and are scaled once the sum is known, as the lookup
+        # scales its colour sum; one pass over the box.
         weights = wp.float64(0.0)
-        for jt in range(t0, t1 + 1):
-            dt = F(jt) - ct
-            for it in range(s0, s1 + 1):
-                r2 = ewa.texel_r2(A, B, C, F(it) - cs, dt)
-                if r2 < F(1.0):
-                    weights += ewa.texel_weight(r2)
-        scale = wp.float64(weight) / weights
         row = r
         for jt in range(t0, t1 + 1):
             dt = F(jt) - ct
             for it in range(s0, s1 + 1):
                 r2 = ewa.texel_r2(A, B, C, F(it) - cs, dt)
                 if r2 < F(1.0):
+                    w = ewa.texel_weight(r2)
+                    weights += w
                     at = site(levels, k, lvl, it, jt, src)
-                    row = put_row(rows, row, k, at[0], at[1], at[2], ewa.texel_weight(r2) * scale)
+                    row = put_row(rows, row, k, at[0], at[1], at[2], w)
+        scale = wp.float64(weight) / weights
+        for i in range(r, row):
+            rows.weight[i] = wp.float32(wp.float64(rows.weight[i]) * scale)
         return row
 
     @wp.func

@@ -50,7 +50,7 @@ SCORE_WORKERS_MIN_PIXELS = 40_000
 _GEOMETRY_S_PER_PIXEL = 2e-6
 _RENDER_S_PER_PIXEL = 4e-7
 _SCORE_S_PER_PIXEL = 2e-6
-_TRAFFIC_S_PER_PIXEL = 3e-6  # a traced configuration's texel trace and cache simulation (bench/cache_scene.py)
+_TRAFFIC_S_PER_PIXEL = 1e-6  # a configuration's traces and cache simulation on two cores (bench/cache_stage.py)
 _TRUTH_S_PER_PIXEL = 1.0e-4  # an uncached truth of the default scene at 640x400 in about 25 s
 _TRUTH_CACHED_S = 0.1
 # With an empty Warp kernel cache the kernels compile on first use (about 45 s of one core for the
