@@ -105,7 +105,7 @@ def texel_trace(texture: Texture, sampler: Sampler, uv: np.ndarray, duv_dx: np.n
     """
     rows = texel_rows(texture, sampler, uv, duv_dx, duv_dy, lod=lod, device=device, seed=seed, spp=spp, noise=noise,
                       pixel=pixel)  # fmt: skip
-    return rows.trace(grid_shape=tuple(np.shape(uv)[:-1]))
+    return rows.trace()
 
 
 def texel_rows(texture: Texture, sampler: Sampler, uv: np.ndarray, duv_dx: np.ndarray | None = None,
@@ -166,7 +166,8 @@ def texel_rows(texture: Texture, sampler: Sampler, uv: np.ndarray, duv_dx: np.nd
     if kind == "sat":  # and under CLAMP_TO_BORDER one border row per box corner (its kernel counts its rows)
         counts = counts + 4 if Wrap.CLAMP_TO_BORDER in wraps else counts
         level_sizes, entry_bytes = (sat_table_size(texture, *wraps),), SAT_ENTRY_BYTES
-    return Rows(counts, device).launch(kernel, head, level_sizes, faces=1, sat_entry_bytes=entry_bytes)
+    return Rows(counts, device).launch(kernel, head, level_sizes, faces=1, sat_entry_bytes=entry_bytes,
+                                       grid_shape=tuple(inputs.shape))  # fmt: skip
 
 
 def flat_stats(lookup_stats: tuple[np.ndarray, np.ndarray], n: int) -> tuple[np.ndarray, np.ndarray]:

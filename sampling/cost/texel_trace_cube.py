@@ -35,7 +35,7 @@ def texel_trace_cube(cube: CubeFaces, sampler: Sampler, direction: np.ndarray, d
     """
     rows = texel_rows_cube(cube, sampler, direction, ddir_dx, ddir_dy, lod=lod, seamless=seamless, device=device,
                            seed=seed, spp=spp, noise=noise, pixel=pixel)  # fmt: skip
-    return rows.trace(grid_shape=tuple(np.shape(direction)[:-1]))
+    return rows.trace()
 
 
 def texel_rows_cube(cube: CubeFaces, sampler: Sampler, direction: np.ndarray, ddir_dx: np.ndarray | None = None,
@@ -80,4 +80,5 @@ def texel_rows_cube(cube: CubeFaces, sampler: Sampler, direction: np.ndarray, dd
                                               options.mask is not None)  # fmt: skip
     # GL's filters and probes: a seamless corner tap reads 3 texels where the lookup counts one.
     per_read = 3 if kind in ("gl", "profile", "aniso") else 1
-    return Rows(per_read * texels, device).launch(kernel, head, tuple(cube.chains()[0].sizes), faces=6)
+    return Rows(per_read * texels, device).launch(kernel, head, tuple(cube.chains()[0].sizes), faces=6,
+                                                  grid_shape=tuple(inputs.shape))  # fmt: skip

@@ -139,7 +139,8 @@ class IndexedRows:
     Attributes:
         level, x, y, face, weight: (R,) as :class:`TexelTrace`'s.
         start: (U,) int32 first row of each unit; count: (U,) int32 its rows.
-        level_sizes, faces, sat_entry_bytes: as :class:`TexelTrace`'s.
+        level_sizes, faces, sat_entry_bytes, grid_shape: as :class:`TexelTrace`'s (the grid of the
+            lookup's samples, where the units are they).
     """
 
     level: np.ndarray
@@ -152,6 +153,7 @@ class IndexedRows:
     level_sizes: tuple[tuple[int, int], ...]
     faces: int = 1
     sat_entry_bytes: int = 0
+    grid_shape: tuple[int, ...] | None = None
 
     @property
     def rows(self) -> int:
@@ -165,7 +167,7 @@ class IndexedRows:
         return cls(trace.level, trace.x, trace.y, trace.face, trace.weight, starts[:-1].astype(np.int32),
                    np.diff(starts).astype(np.int32), trace.level_sizes, trace.faces, trace.sat_entry_bytes)  # fmt: skip
 
-    def trace(self, grid_shape: tuple[int, ...] | None = None) -> TexelTrace:
+    def trace(self) -> TexelTrace:
         """The :class:`TexelTrace` of these rows, one sample per unit, the unused rows dropped."""
         count = self.count.astype(np.int64)
         n = count.size
@@ -178,4 +180,4 @@ class IndexedRows:
             rows = {name: arr[keep] for name, arr in rows.items()}
         return TexelTrace.unchecked(sample=np.repeat(np.arange(n, dtype=np.int64), count), **rows, num_samples=n,
                                     level_sizes=self.level_sizes, faces=self.faces,
-                                    sat_entry_bytes=self.sat_entry_bytes, grid_shape=grid_shape)  # fmt: skip
+                                    sat_entry_bytes=self.sat_entry_bytes, grid_shape=self.grid_shape)  # fmt: skip
