@@ -227,11 +227,11 @@ def test_a_full_disk_during_compare_keeps_the_old_report(tmp_path, capsys, monke
     (out / "results.json").write_text("old")
     real, calls = images.write_png, []
 
-    def fills_up(path, rgb8):
+    def fills_up(path, rgb8, *args, **kwargs):
         calls.append(path)
         if len(calls) > 3:  # a few images fit, then the disk is full
             _disk_full(path)
-        real(path, rgb8)
+        real(path, rgb8, *args, **kwargs)
 
     monkeypatch.setattr(images, "write_png", fills_up)
     argv = ["compare", "--scene", "plane", "--size", "16x12", "--filters", "nearest", "--repeats", "1",

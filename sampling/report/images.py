@@ -12,14 +12,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import cache
 
 import numpy as np
 
 from sampling._files import atomic_write
-from sampling._launch import cpu_threads
 from sampling.report.colormaps import LEVELS, table
 from sampling.report.ticks import linear_ticks
 from sampling.texture import linear_to_srgb
@@ -51,33 +49,38 @@ class Paletted:
         return np.take(self.palette, self.index, axis=0)
 
 
-def write_png(path: str, picture: np.ndarray | Paletted) -> None:
-    """Write an 8-bit RGB (H, W, 3) or grey (H, W) image, or a :class:`Paletted` one, to ``path`` atomically."""
+def write_png(path: str, picture: np.ndarray | Paletted, atomic: bool = True) -> None:
+    """Write an 8-bit RGB (H, W, 3) or grey (H, W) image, or a :class:`Paletted` one, to ``path``.
+
+    Args:
+        path: the file.
+        picture: what to write.
+        atomic: through a temporary file renamed into place, so that no partial file is ever left;
+            False writes ``path`` directly, for a folder that is itself put in place whole (a
+            report's staging folder), where the temporary file and rename only cost time.
+    """
     if isinstance(picture, Paletted):
         from PIL import Image
 
         img = Image.fromarray(np.ascontiguousarray(picture.index, np.uint8))
         img.putpalette(np.ascontiguousarray(picture.palette, np.uint8).tobytes())
-        atomic_write(path, lambda tmp: img.save(tmp, format="PNG", compress_level=PNG_COMPRESS_LEVEL,
-                                                compress_type=Z_RLE), suffix=".png")  # fmt: skip
-        return
-    import imagecodecs
 
-    data = imagecodecs.png_encode(np.ascontiguousarray(picture, np.uint8), level=PNG_COMPRESS_LEVEL,
-                                  filter=imagecodecs.PNG.FILTER.PAETH)  # fmt: skip
+        def write(target: str) -> None:
+            img.save(target, format="PNG", compress_level=PNG_COMPRESS_LEVEL, compress_type=Z_RLE)
+    else:
+        import imagecodecs
 
-    def write(tmp: str) -> None:
-        with open(tmp, "wb") as fh:
-            fh.write(data)
+        data = imagecodecs.png_encode(np.ascontiguousarray(picture, np.uint8), level=PNG_COMPRESS_LEVEL,
+                                      filter=imagecodecs.PNG.FILTER.PAETH)  # fmt: skip
 
-    atomic_write(path, write, suffix=".png")
+        def write(target: str) -> None:
+            with open(target, "wb") as fh:
+                fh.write(data)
 
-
-def write_pngs(jobs: Iterable[tuple[str, np.ndarray | Paletted]]) -> None:
-    """Write every (path, picture) of ``jobs`` on a thread pool (zlib releases the GIL); the first error is raised."""
-    with ThreadPoolExecutor(max_workers=cpu_threads()) as pool:
-        for f in [pool.submit(write_png, p, img) for p, img in jobs]:
-            f.result()
+    if atomic:
+        atomic_write(path, write, suffix=".png")
+    else:
+        write(path)
 
 
 def to_srgb8(linear: np.ndarray) -> np.ndarray:

@@ -92,8 +92,8 @@ def shown_of(r, truth_mean: np.ndarray) -> Shown:
     signed += image[..., 2]
     signed /= 3.0
     signed -= truth_mean
-    return Shown(image, images.to_srgb8(r.image), signed, float(np.percentile(np.abs(signed), SIGNED_PERCENTILE)),
-                 float(np.percentile(r.error_map, 99.9)))  # fmt: skip
+    return Shown(image, images.to_srgb8(image), signed, float(np.percentile(np.abs(signed), SIGNED_PERCENTILE)),
+                 float(np.percentile(np.asarray(r.error_map, np.float32), 99.9)))  # fmt: skip
 
 
 def lod_range(runs) -> tuple[float, float]:
@@ -242,7 +242,8 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
     truth_mean = display32(truth.image).mean(axis=-1)
 
     def png(name: str, picture: np.ndarray | images.Paletted) -> str:
-        images.write_png(os.path.join(img_dir, f"{name}.png"), picture)
+        # not file by file atomically: the folder is a staging folder, put in place whole or removed
+        images.write_png(os.path.join(img_dir, f"{name}.png"), picture, atomic=False)
         return f"images/{name}.png"
 
     def first_pass(r) -> tuple[Shown, str]:
@@ -274,7 +275,7 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
             pictures["truth_samples"] = put("truth_samples", images.colour_index(samples_map, samples_scale))
         if cmp.truth_gaussian is not None:
             pictures["truth_gaussian"] = put("truth_gaussian", images.to_srgb8(cmp.truth_gaussian.reference.image))
-        written = [pool.submit(images.write_png, path, picture) for path, picture in jobs]
+        written = [pool.submit(images.write_png, path, picture, False) for path, picture in jobs]
         jobs.clear()
 
         shown = [f.result()[0] for f in firsts]
@@ -300,7 +301,7 @@ def write_report(cmp: Comparison, out_dir: str) -> dict:
         pictures["lod_sources"] = lod_source_pictures(cmp, put)
         pictures["stochastic"] = study_pictures(cmp.stochastic, put, os.path.join(img_dir, STUDY_PLOT))
         pictures["residency"] = residency_pictures(cmp.residency, put, os.path.join(img_dir, RESIDENCY_PLOT))
-        written += [pool.submit(images.write_png, path, picture) for path, picture in jobs]
+        written += [pool.submit(images.write_png, path, picture, False) for path, picture in jobs]
         for f in written:
             f.result()
         for r, first, m, z in zip(cmp.runs, firsts, maps, zoomed, strict=True):
