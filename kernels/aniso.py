@@ -39,6 +39,7 @@ from sampling.kernels.types import (
     FilterKnobs,
     Precision,
     Wrap,
+    kernel_factory,
 )
 from sampling.kernels.weighted_probes import make_probe_weight, make_weighted_plan
 
@@ -182,7 +183,7 @@ def make_aniso_probes(scheme: Anisotropy, wrap_u: Wrap, wrap_v: Wrap, precision:
     return aniso_probes
 
 
-@functools.cache
+@kernel_factory
 def aniso_kernel(
     scheme: Anisotropy,
     min_filter: Filter,

@@ -25,6 +25,8 @@ import functools
 
 import warp as wp
 
+from sampling.kernels.types import kernel_factory
+
 
 class Layout(enum.IntEnum):
     """How a mip level's units are laid out in memory."""
@@ -123,7 +125,7 @@ class CacheSets:
     partitions: int  # threads per cache, each owning a contiguous range of sets
 
 
-@functools.cache
+@kernel_factory
 def make_address_kernel(layout: Layout):
     """``addresses(rows, amap, collapse, weigh, lines, repeats, texel_seen, weighted, start)``: a thread a pixel.
 
@@ -225,7 +227,7 @@ def unlink(st: LruState, lines0: wp.int64, s: wp.int64, line: int):
         st.tail[s] = up
 
 
-@functools.cache
+@kernel_factory
 def make_lru_kernel(pow2_sets: bool):
     """``lru(lines, cache_start, geo, total_lines, st, counts, start)``.
 

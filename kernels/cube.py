@@ -25,6 +25,8 @@ from typing import Any
 
 import warp as wp
 
+from sampling.kernels.types import kernel_factory
+
 # The largest |∂s| or |∂t| (face widths per pixel) a lookup uses, 2^64: squares stay finite in
 # float32 texel space for any face size, and λ >= 64 − MAX_TEXTURE_LOD_BIAS is past every level.
 FACE_DERIVATIVE_MAX = 2.0**64
@@ -223,7 +225,7 @@ def cube_funcs(F: Any) -> Any:
     )
 
 
-@functools.cache
+@kernel_factory
 def face_coords_kernel(F: Any) -> Any:
     """Kernel: per direction, face index (-1 for zero), s and t (0 for zero) and (ds, dt) per derivative."""
     fn = cube_funcs(F)
@@ -253,7 +255,7 @@ def face_coords_kernel(F: Any) -> Any:
     return face_coords
 
 
-@functools.cache
+@kernel_factory
 def seamless_kernel() -> Any:
     """Kernel exposing seamless_address for tests: (face, i, j, size) -> (face', i', j')."""
     fn = cube_funcs(wp.float32)

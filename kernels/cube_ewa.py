@@ -24,7 +24,7 @@ from sampling.kernels.args import lookup_args, make_stats_writer
 from sampling.kernels.cube import cube_funcs
 from sampling.kernels.ewa import make_ewa_box, make_ewa_filter
 from sampling.kernels.texel import make_coord_func, texel_address, vector_types
-from sampling.kernels.types import EWA_STATS, Precision, Wrap
+from sampling.kernels.types import EWA_STATS, Precision, Wrap, kernel_factory
 
 
 @functools.cache
@@ -78,7 +78,7 @@ def make_cube_ewa_source(F: Any, seamless: bool) -> Any:
     return SimpleNamespace(level_entry=level_entry, site=site, fetch=fetch)
 
 
-@functools.cache
+@kernel_factory
 def cube_ewa_kernel(seamless: bool, precision: str, with_stats: bool) -> Any:
     """The cube EWA lookup kernel.
 

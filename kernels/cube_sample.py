@@ -30,11 +30,12 @@ from sampling.kernels.types import (
     Log2,
     Precision,
     Rho,
+    kernel_factory,
 )
 from sampling.kernels.weighted_probes import make_probe_weight
 
 
-@functools.cache
+@kernel_factory
 def cube_lod_kernel(precision: str, rho: Rho = Rho.EXACT, log2: Log2 = Log2.EXACT, cube_rho: CubeRho = CubeRho.FACE,
                     face_ties: CubeFaceTies = CubeFaceTies.ZYX) -> Any:  # fmt: skip
     """λbase per direction from its derivatives (the cube LOD pre-pass), under the LOD knobs.
@@ -86,7 +87,7 @@ def cube_lod_kernel(precision: str, rho: Rho = Rho.EXACT, log2: Log2 = Log2.EXAC
     return cube_lod
 
 
-@functools.cache
+@kernel_factory
 def cube_sample_kernel(
     min_filter: Filter, mag_filter: Filter, seamless: bool, precision: str, with_stats: bool, corner: str = "mean",
     face_ties: str = "zyx",
@@ -137,7 +138,7 @@ def cube_sample_kernel(
     return sample_cube
 
 
-@functools.cache
+@kernel_factory
 def cube_grad_kernel(min_filter: Filter, mag_filter: Filter, seamless: bool, precision: str, with_stats: bool) -> Any:
     """TextureGrad on a cube map in one pass: λ from each direction's derivatives, then GL's probe on its face.
 
@@ -244,7 +245,7 @@ def make_cube_aniso_plan(scheme: Anisotropy, precision: str) -> Any:
     return SimpleNamespace(plan=plan, probe_site=probe_site)
 
 
-@functools.cache
+@kernel_factory
 def cube_aniso_kernel(
     scheme: Anisotropy, min_filter: Filter, mag_filter: Filter, seamless: bool, precision: str, with_stats: bool
 ) -> Any:

@@ -33,7 +33,7 @@ from sampling.kernels.args import lookup_args, make_stats_writer
 from sampling.kernels.footprint import footprint_funcs
 from sampling.kernels.lod import make_lod_funcs
 from sampling.kernels.texel import make_coord_func, make_reduce_func, make_texel_funcs, make_wrap_func, vector_types
-from sampling.kernels.types import EWA_STATS, Precision, Wrap
+from sampling.kernels.types import EWA_STATS, Precision, Wrap, kernel_factory
 
 EWA_ALPHA = 2.0
 _MAX_HALF_EXTENT = 1.0e6  # keeps float-to-int conversions of the box defined for any input
@@ -255,7 +255,7 @@ def make_texture_source(F: type, wrap_u: Wrap, wrap_v: Wrap):
     return SimpleNamespace(level_entry=level_entry, site=site, fetch=fetch)
 
 
-@functools.cache
+@kernel_factory
 def ewa_kernel(wrap_u: Wrap, wrap_v: Wrap, precision: str, with_stats: bool):
     """The EWA lookup kernel.
 

@@ -6,15 +6,14 @@ costs what the call, the launch and the memory traffic of the inputs and outputs
 """
 
 
-import functools
 
 import warp as wp
 
 from sampling.kernels.args import lookup_args, make_stats_writer
-from sampling.kernels.types import FOOTPRINT_STATS, Precision
+from sampling.kernels.types import FOOTPRINT_STATS, Precision, kernel_factory
 
 
-@functools.cache
+@kernel_factory
 def floor_kernel(precision: str, dim: int, with_stats: bool):
     """The floor kernel of one precision, coordinate size (2: uv, 3: directions) and stats choice.
 

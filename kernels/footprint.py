@@ -22,6 +22,8 @@ from types import SimpleNamespace
 import numpy as np
 import warp as wp
 
+from sampling.kernels.types import kernel_factory
+
 FLT_MAX = float(np.finfo(np.float32).max)  # exactly a float32: survives Warp's float32 closure constants
 
 @functools.cache
@@ -76,7 +78,7 @@ def footprint_funcs(F):
     return SimpleNamespace(ellipse_axes=ellipse_axes)
 
 
-@functools.cache
+@kernel_factory
 def footprint_kernel(F):
     """Kernel writing every field of :class:`sampling.Footprint` for arrays of derivatives.
 

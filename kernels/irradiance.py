@@ -12,11 +12,12 @@ with c1 = 0.429043, c2 = 0.511664, c3 = 0.743125, c4 = 0.886227, c5 = 0.247708. 
 stored in the order l² + l + m: L00, L1−1, L10, L11, L2−2, L2−1, L20, L21, L22.
 """
 
-import functools
 import math
 from typing import Any
 
 import warp as wp
+
+from sampling.kernels.types import kernel_factory
 
 # Real SH normalisation constants (l <= 2), Ramamoorthi & Hanrahan 2001 eq. 3, in closed form (the
 # paper prints them to 6 digits: 0.282095, 0.488603, 1.092548, 0.315392, 0.546274).
@@ -35,7 +36,7 @@ C4 = math.pi * Y00
 C5 = (math.pi / 4.0) * Y20
 
 
-@functools.cache
+@kernel_factory
 def brute_kernel(F: Any) -> Any:
     """E(n) for each normal by summing over every environment texel.
 
@@ -69,7 +70,7 @@ def brute_kernel(F: Any) -> Any:
     return irradiance_brute
 
 
-@functools.cache
+@kernel_factory
 def sh_project_kernel(F: Any) -> Any:
     """Partial SH projections: thread r sums row r (``width`` texels) into partials[9r .. 9r+8].
 
@@ -114,7 +115,7 @@ def sh_project_kernel(F: Any) -> Any:
     return sh_project
 
 
-@functools.cache
+@kernel_factory
 def sh_eval_kernel(F: Any) -> Any:
     """E(n) per normal from 9 coefficients, the closed form above.
 

@@ -27,7 +27,7 @@ import numpy as np
 import warp as wp
 
 from sampling.kernels.texel import vector_types
-from sampling.kernels.types import Log2, Precision, Rho
+from sampling.kernels.types import Log2, Precision, Rho, kernel_factory
 
 
 @functools.cache
@@ -251,7 +251,7 @@ def make_profile_lod_funcs(F: type, rho: str, log2: str) -> SimpleNamespace:
     return SimpleNamespace(lod_base=lod_base, exponent_level=exponent_level, lod_from_rho=lod_from_rho)
 
 
-@functools.cache
+@kernel_factory
 def lod_kernel(precision: str, rho: Rho = Rho.EXACT, log2: Log2 = Log2.EXACT, per_quad: bool = False,
                exponent_levels: bool = False):  # fmt: skip
     """The 2D LOD pre-pass: λbase = log2 ρ per sample from its uv derivatives, under the LOD knobs.

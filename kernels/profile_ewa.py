@@ -24,7 +24,7 @@ import warp as wp
 from sampling.kernels.args import lookup_args
 from sampling.kernels.lod import make_float_bits_funcs
 from sampling.kernels.texel import make_texel_funcs, vector_types
-from sampling.kernels.types import Wrap
+from sampling.kernels.types import Wrap, kernel_factory
 
 WEIGHT_LUT_SIZE = 1024
 
@@ -178,7 +178,7 @@ def make_driver_ewa(wrap_u: Wrap, wrap_v: Wrap, variant: str = "softpipe") -> Si
     return SimpleNamespace(lod=lod, ellipse=ellipse, row_q=row_q, lut_index=lut_index, texel_site=texel_site)
 
 
-@functools.cache
+@kernel_factory
 def softpipe_ewa_kernel(wrap_u: Wrap, wrap_v: Wrap, with_stats: bool, variant: str = "softpipe"):
     """The kernel (float32 only: it reproduces the drivers' float32 arithmetic).
 

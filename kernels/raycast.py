@@ -32,7 +32,7 @@ import warp as wp
 
 from sampling.kernels.cones import cone_funcs
 from sampling.kernels.surfaces import PARAM_WIDTH, PLANE, QUAD, SPHERE, primitive_kinds
-from sampling.kernels.types import Precision
+from sampling.kernels.types import Precision, kernel_factory
 
 __all__ = ["DERIVATIVE_MODES", "PARAM_WIDTH", "PLANE", "QUAD", "SPHERE", "raycast_kernel", "scene_funcs"]
 
@@ -153,7 +153,7 @@ def scene_funcs(precision: str, triangles: bool = False) -> SimpleNamespace:
     )
 
 
-@functools.cache
+@kernel_factory
 def raycast_kernel(mode: str, precision: str, triangles: bool = False):
     """The primary-ray kernel for one derivative mode and precision (cached, one module each).
 

@@ -25,10 +25,11 @@ from sampling.kernels.types import (
     MipRounding,
     Precision,
     Wrap,
+    kernel_factory,
 )
 
 
-@functools.cache
+@kernel_factory
 def sample_kernel(
     min_filter: Filter, mag_filter: Filter, wrap_u: Wrap, wrap_v: Wrap, precision: str, with_stats: bool,
     knobs: FilterKnobs = SPEC_KNOBS,
@@ -119,7 +120,7 @@ def make_needed_level(F: type, min_filter: Filter):
     return needed_level
 
 
-@functools.cache
+@kernel_factory
 def sample_grad_kernel(
     min_filter: Filter, mag_filter: Filter, wrap_u: Wrap, wrap_v: Wrap, precision: str, with_stats: bool
 ):

@@ -25,7 +25,7 @@ import warp as wp
 
 from sampling.kernels.args import lookup_args, make_stats_writer
 from sampling.kernels.texel import vector_types
-from sampling.kernels.types import FOOTPRINT_STATS, Precision, Wrap
+from sampling.kernels.types import FOOTPRINT_STATS, Precision, Wrap, kernel_factory
 
 V4D = wp.vec4d
 
@@ -176,7 +176,7 @@ def make_sat_funcs(wrap_u: Wrap, wrap_v: Wrap, precision: str) -> SimpleNamespac
                            extended=extended)  # fmt: skip
 
 
-@functools.cache
+@kernel_factory
 def sat_kernel(wrap_u: Wrap, wrap_v: Wrap, precision: str, with_stats: bool):
     """The SAT lookup kernel.
 

@@ -34,7 +34,7 @@ from sampling.kernels.lod import make_lod_funcs
 from sampling.kernels.noise import estimate_key, make_sample_pixel, stochastic_params
 from sampling.kernels.stochastic_draws import make_draws, make_pick
 from sampling.kernels.texel import vector_types
-from sampling.kernels.types import EWA_STATS, Filter, Precision, Stochastic, Wrap
+from sampling.kernels.types import EWA_STATS, Filter, Precision, Stochastic, Wrap, kernel_factory
 
 
 @functools.cache
@@ -158,7 +158,7 @@ def make_stochastic_2d(kind: Stochastic, min_filter: Filter, wrap_u: Wrap, wrap_
     return SimpleNamespace(look=look, source=source, locate=locate)
 
 
-@functools.cache
+@kernel_factory
 def stochastic_kernel(kind: Stochastic, min_filter: Filter, wrap_u: Wrap, wrap_v: Wrap, precision: str,
                       with_stats: bool, stochastic_lod: bool, blue: bool):  # fmt: skip
     """The 2D stochastic lookup kernel.
@@ -251,7 +251,7 @@ def make_stochastic_cube(kind: Stochastic, min_filter: Filter, seamless: bool, p
     return SimpleNamespace(look=look, source=source, locate=locate)
 
 
-@functools.cache
+@kernel_factory
 def stochastic_cube_kernel(kind: Stochastic, min_filter: Filter, seamless: bool, precision: str, with_stats: bool,
                            stochastic_lod: bool, blue: bool):  # fmt: skip
     """The cube-map stochastic kernel: the 2D draws on the direction's face, texels off it re-projected.

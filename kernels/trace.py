@@ -21,7 +21,17 @@ from sampling.kernels.args import lookup_args
 from sampling.kernels.cubic import make_cubic_axis
 from sampling.kernels.gl_filter import make_level_taps, make_minify_levels
 from sampling.kernels.texel import make_texel_funcs, vector_types
-from sampling.kernels.types import SPEC_KNOBS, Anisotropy, Coords, Filter, FilterKnobs, MipRounding, Precision, Wrap
+from sampling.kernels.types import (
+    SPEC_KNOBS,
+    Anisotropy,
+    Coords,
+    Filter,
+    FilterKnobs,
+    MipRounding,
+    Precision,
+    Wrap,
+    kernel_factory,
+)
 from sampling.kernels.weighted_probes import make_probe_weight
 
 
@@ -154,7 +164,7 @@ def make_gl_trace(F: type, min_filter: Filter, mag_filter: Filter, wrap_u: Wrap,
                             make_minify_levels(F, min_filter, knobs))  # fmt: skip
 
 
-@functools.cache
+@kernel_factory
 def trace_kernel(min_filter: Filter, mag_filter: Filter, wrap_u: Wrap, wrap_v: Wrap, precision: str,
                  knobs: FilterKnobs = SPEC_KNOBS):  # fmt: skip
     """``trace_2d(tex, uv, lam, level_in, rows, start)``: the rows of GL's lookups and the cubic filters'.
@@ -216,7 +226,7 @@ def make_probe_weights(F: type, weighted: bool) -> SimpleNamespace:
     return SimpleNamespace(offset=offset, weight_sum=weight_sum)
 
 
-@functools.cache
+@kernel_factory
 def aniso_trace_kernel(scheme: Anisotropy, min_filter: Filter, mag_filter: Filter, wrap_u: Wrap, wrap_v: Wrap,
                        precision: str, knobs: FilterKnobs = SPEC_KNOBS):  # fmt: skip
     """``trace_aniso(tex, params, uv, duv_dx, duv_dy, rows, start)``: the rows of anisotropic lookups.

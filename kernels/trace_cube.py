@@ -17,7 +17,7 @@ from sampling.kernels.cubic import make_cubic_axis
 from sampling.kernels.gl_filter import make_minify_levels
 from sampling.kernels.texel import make_coord_func
 from sampling.kernels.trace import TraceOut, make_probe_trace, make_probe_weights, put_row
-from sampling.kernels.types import Anisotropy, CubeCorner, CubeFaceTies, Filter, Precision
+from sampling.kernels.types import Anisotropy, CubeCorner, CubeFaceTies, Filter, Precision, kernel_factory
 
 
 @functools.cache
@@ -114,7 +114,7 @@ def make_cube_probe_trace(F: type, min_filter: Filter, mag_filter: Filter, seaml
                             make_minify_levels(F, min_filter))  # fmt: skip
 
 
-@functools.cache
+@kernel_factory
 def cube_trace_kernel(min_filter: Filter, mag_filter: Filter, seamless: bool, precision: str,
                       corner: str = CubeCorner.MEAN, face_ties: str = CubeFaceTies.ZYX):  # fmt: skip
     """``trace_cube(tex, dirs, lam, rows, start)``: the rows of GL's filters on a cube map.
@@ -147,7 +147,7 @@ def cube_trace_kernel(min_filter: Filter, mag_filter: Filter, seamless: bool, pr
     return trace_cube
 
 
-@functools.cache
+@kernel_factory
 def cube_aniso_trace_kernel(scheme: Anisotropy, min_filter: Filter, mag_filter: Filter, seamless: bool,
                             precision: str):  # fmt: skip
     """``trace_cube_aniso(tex, params, dirs, ddx, ddy, rows, start)``: the rows of anisotropic cube lookups.

@@ -11,7 +11,6 @@ whose weight rounds to 0, is read by the lookup and is a row). The drivers' EWA 
 llvmpipe) is traced the same way from its own pieces (kernels/profile_ewa.py).
 """
 
-import functools
 from types import SimpleNamespace
 
 import warp as wp
@@ -23,7 +22,7 @@ from sampling.kernels.ewa import make_ewa_box, make_ewa_filter, make_texture_sou
 from sampling.kernels.profile_ewa import make_driver_ewa
 from sampling.kernels.texel import vector_types
 from sampling.kernels.trace import TraceOut, make_level_trace, put_row
-from sampling.kernels.types import Precision, Wrap
+from sampling.kernels.types import Precision, Wrap, kernel_factory
 
 
 def make_ewa_trace(F: type, ewa: SimpleNamespace, site, Src: type) -> SimpleNamespace:
@@ -74,7 +73,7 @@ def make_ewa_trace(F: type, ewa: SimpleNamespace, site, Src: type) -> SimpleName
     return SimpleNamespace(level_trace=level_trace, lookup_trace=lookup_trace)
 
 
-@functools.cache
+@kernel_factory
 def ewa_trace_kernel(wrap_u: Wrap, wrap_v: Wrap, precision: str):
     """``trace_ewa(tex, params, uv, duv_dx, duv_dy, rows, start)``: the rows of 2D EWA lookups.
 
@@ -102,7 +101,7 @@ def ewa_trace_kernel(wrap_u: Wrap, wrap_v: Wrap, precision: str):
     return trace_ewa
 
 
-@functools.cache
+@kernel_factory
 def cube_ewa_trace_kernel(seamless: bool, precision: str):
     """``trace_cube_ewa(tex, params, dirs, ddx, ddy, rows, start)``: the rows of cube EWA lookups.
 
@@ -139,7 +138,7 @@ def cube_ewa_trace_kernel(seamless: bool, precision: str):
     return trace_cube_ewa
 
 
-@functools.cache
+@kernel_factory
 def driver_ewa_trace_kernel(wrap_u: Wrap, wrap_v: Wrap, variant: str):
     """``trace_driver_ewa(tex, params, uv, dx, dy, table, lut, rows, start)``: the drivers' EWA rows (float32).
 

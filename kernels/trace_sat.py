@@ -14,7 +14,6 @@ are sums of texels, not texels. Positions, fractions and coefficients come
 from :func:`~sampling.kernels.sat.make_sat_funcs`, the lookup's own pieces.
 """
 
-import functools
 
 import warp as wp
 
@@ -22,10 +21,10 @@ from sampling.kernels.args import lookup_args
 from sampling.kernels.sat import make_sat_funcs
 from sampling.kernels.texel import vector_types
 from sampling.kernels.trace import TraceOut, put_row
-from sampling.kernels.types import Precision, Wrap
+from sampling.kernels.types import Precision, Wrap, kernel_factory
 
 
-@functools.cache
+@kernel_factory
 def sat_trace_kernel(wrap_u: Wrap, wrap_v: Wrap, precision: str):
     """``trace_sat(params, table, uv, duv_dx, duv_dy, rows, start)``: the table entries of SAT lookups.
 

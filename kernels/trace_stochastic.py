@@ -18,7 +18,7 @@ from sampling.kernels.noise import estimate_key, make_sample_pixel, stochastic_p
 from sampling.kernels.stochastic import make_stochastic_2d, make_stochastic_cube
 from sampling.kernels.texel import vector_types
 from sampling.kernels.trace import TraceOut, put_row
-from sampling.kernels.types import Filter, Precision, Stochastic, Wrap
+from sampling.kernels.types import Filter, Precision, Stochastic, Wrap, kernel_factory
 
 
 @functools.cache
@@ -53,7 +53,7 @@ def make_estimate_trace(F: type, draws, site, Src: type):
     return estimate_trace
 
 
-@functools.cache
+@kernel_factory
 def stochastic_trace_kernel(kind: Stochastic, min_filter: Filter, wrap_u: Wrap, wrap_v: Wrap, precision: str,
                             stochastic_lod: bool, blue: bool):  # fmt: skip
     """``trace_stochastic(tex, params, sp, uv, lod_base, lod_stride, duv_dx, duv_dy, rows, start)``.
@@ -81,7 +81,7 @@ def stochastic_trace_kernel(kind: Stochastic, min_filter: Filter, wrap_u: Wrap, 
     return trace_stochastic
 
 
-@functools.cache
+@kernel_factory
 def stochastic_cube_trace_kernel(kind: Stochastic, min_filter: Filter, seamless: bool, precision: str,
                                  stochastic_lod: bool, blue: bool):  # fmt: skip
     """``trace_cube_stochastic(tex, params, sp, dirs, lod_base, lod_stride, ddx, ddy, rows, start)``.

@@ -36,7 +36,7 @@ from sampling.kernels.cube import cube_funcs
 from sampling.kernels.cube_fetch import make_cube_level_filter
 from sampling.kernels.raycast import scene_funcs
 from sampling.kernels.texel import make_texel_funcs
-from sampling.kernels.types import Wrap
+from sampling.kernels.types import Wrap, kernel_factory
 
 F = wp.float64
 vec2 = wp.vec2d
@@ -212,7 +212,7 @@ def gaussian_weight(u: F, v: F) -> F:
 
 
 
-@functools.cache
+@kernel_factory
 def truth_box_kernel(materials: tuple, background: tuple, seamless: bool, triangles: bool = False) -> Any:
     """The sampling kernel for one scene shape (cached, one module each): box truth and Gaussian partial sums.
 
@@ -335,7 +335,7 @@ def truth_box_kernel(materials: tuple, background: tuple, seamless: bool, triang
     return truth_box
 
 
-@functools.cache
+@kernel_factory
 def truth_gauss_kernel() -> Any:
     """The Gaussian truth of each image pixel from its neighbours' partial sums (see the module doc).
 

@@ -8,18 +8,41 @@ into these enums once, and kernel factories specialise on them.
 from __future__ import annotations
 
 import enum
+import functools
+import threading
 from dataclasses import dataclass
 
 import numpy as np
+
+_FACTORY_LOCK = threading.RLock()
+
+
+def kernel_factory(fn):
+    """``functools.cache`` for a kernel factory that also holds across threads: one build per arguments.
+
+    Callers build kernels from worker threads (the report's memory-traffic tasks), and
+    ``functools.cache`` alone lets two threads that ask for the same kernel at once both build it,
+    each paying Warp's ~50 ms of Python to construct and hash a kernel. One re-entrant lock for
+    every factory: a factory may call another, and no order between locks can deadlock.
+    """
+    cached = functools.cache(fn)
+
+    @functools.wraps(fn)
+    def factory(*args, **kwargs):
+        with _FACTORY_LOCK:
+            return cached(*args, **kwargs)
+
+    factory.cache_info, factory.cache_clear = cached.cache_info, cached.cache_clear
+    return factory
 
 # The most probes one anisotropic lookup takes, whatever max_anisotropy asks (GL lets an
 # implementation clamp the degree to its MAX_TEXTURE_MAX_ANISOTROPY; hardware stops at 16). 1024
 # trilinear probes read at most 8192 texels, EWA's default bound twice over; the count must also
 # stay an int32 (2^31 probes wrapped to −2^31).
+MAX_ANISOTROPY_PROBES = 1024
 # Samples one thread of a lookup kernel filters (its launch counts groups of this many:
 # sampling/_launch.py). 4 and 8 measured the same; 4 keeps the unrolled kernels smaller.
 SAMPLES_PER_THREAD = 4
-MAX_ANISOTROPY_PROBES = 1024
 # GL's MAX_TEXTURE_LOD_BIAS as Mesa reports it; the spec requires at least 2.
 MAX_TEXTURE_LOD_BIAS = 16.0
 
