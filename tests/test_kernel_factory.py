@@ -1,0 +1,50 @@
+"""kernel_factory: a kernel factory's result is built once per arguments, whichever threads ask."""
+
+import threading
+import time
+
+from sampling.kernels.types import kernel_factory
+
+
+def test_two_threads_asking_for_the_same_kernel_build_it_once():
+    builds = []
+
+    def build(tag: str):
+        builds.append(tag)
+        time.sleep(0.05)  # a build releases the GIL (Warp's hashing and loading): the other thread runs
+        return object()
+
+    factory = kernel_factory(build)
+    results, start = [], threading.Barrier(3)
+
+    def ask(tag: str):
+        start.wait()
+        results.append((tag, factory(tag)))
+
+    threads = [threading.Thread(target=ask, args=(t,)) for t in ("a", "a", "b")]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert sorted(builds) == ["a", "b"]
+    got = {}
+    for tag, obj in results:
+        assert got.setdefault(tag, obj) is obj
+    assert factory("a") is got["a"] and factory.cache_info().currsize == 2
+    assert factory.__wrapped__ is build
+
+
+def test_a_factory_may_call_another_from_within_its_build():
+    @kernel_factory
+    def inner(n: int):
+        return n * 2
+
+    @kernel_factory
+    def outer(n: int):
+        return inner(n) + 1
+
+    done = []
+    worker = threading.Thread(target=lambda: done.append(outer(3)))
+    worker.start()
+    worker.join(timeout=10)
+    assert done == [7]
