@@ -10,8 +10,9 @@ import sys
 import time
 
 import numpy as np
-import pyarrow.parquet as pq
 import pytest
+from sweep_rows import results as _results
+from sweep_rows import rows as _rows
 
 from sampling.cli import main
 from sampling.sweep.aggregate import corpus_front, summarise
@@ -52,14 +53,6 @@ def swept(tmp_path_factory):
     finally:
         os.chdir(cwd)
     return root, out, code
-
-
-def _results(out):
-    return sorted(f for f in (out / "results").glob("*.parquet") if not f.name.startswith("."))
-
-
-def _rows(out):
-    return [row for f in _results(out) for row in pq.read_table(f).to_pylist()]
 
 
 def test_each_task_writes_its_rows_and_the_broken_texture_is_a_recorded_failure(swept):
@@ -266,8 +259,11 @@ def test_a_sweep_stopped_by_sigint_resumes_where_it_stopped_without_a_row_lost_o
     argv = ["sweep", "--scenes", "plane", "--textures", textures, "--sizes", "16x16", "--filters", "bilinear",
             "--derivatives", "exact", "--repeats", "1", "--reports", "--out", str(out), *COMMON]  # fmt: skip
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    # A shell that starts pytest in the background has it ignore SIGINT, and a child keeps that:
+    # the sweep gets Ctrl-C's default disposition back, as a terminal would give it.
     proc = subprocess.Popen([sys.executable, "-m", "sampling.cli", *argv, "--workers", "1"], env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)  # fmt: skip
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # fmt: skip
     try:
         deadline = time.monotonic() + 240
         while not (out / "results").is_dir() or not _results(out):

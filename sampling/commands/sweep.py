@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import errno
 import json
 import os
 import sys
@@ -99,18 +100,42 @@ def run(args: argparse.Namespace) -> int:
 
         if todo:
             client()
-        store.claim(args.out)
-        if todo:
-            failed = _run_tasks(args, client(), tasks, todo)
-        missing = _missing_reports(args, tasks)
-        if missing:
-            _run_reports(client(), args.out, missing)
-    _write_index(args.out, tasks, command_line(args.argv))
+        with _out_full(args.out, tasks):
+            store.claim(args.out)
+            if todo:
+                failed = _run_tasks(args, client(), tasks, todo)
+            missing = _missing_reports(args, tasks)
+            if missing:
+                _run_reports(client(), args.out, missing)
+    with _out_full(args.out, tasks):
+        _write_index(args.out, tasks, command_line(args.argv))
     print(f"sweep report: {os.path.join(args.out, 'index.html')}")
     if failed:
         print(f"texsim sweep: {failed} of {len(todo)} tasks failed (failures/ and the report list them)",
               file=sys.stderr)  # fmt: skip
     return min(failed, FAILED_CAP)
+
+
+# Errors of the folder under --out rather than of a task: the sweep stops (nothing is recorded as a
+# task's failure), and what it wrote whole stays for the rerun.
+_OUT_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EIO, errno.EFBIG})
+
+
+@contextlib.contextmanager
+def _out_full(out: str, tasks):
+    """Turn a full disk (or quota, read-only, I/O error) under ``out`` into one UsageError line."""
+    from sampling.sweep import store
+
+    try:
+        yield
+    except OSError as exc:
+        if exc.errno not in _OUT_ERRNOS:
+            raise
+        where = f" ({exc.filename})" if exc.filename else ""
+        done = sum(store.is_complete(out, t.id, len(t.configs)) for t in tasks)
+        raise UsageError(f"--out {out}: {os.strerror(exc.errno)}{where}; the sweep stopped with {done} of "
+                         f"{len(tasks)} tasks' results complete there: make room and run the same command "
+                         "again to resume") from None  # fmt: skip
 
 
 # Up to this many tasks, every task is some configuration's best, median or worst case: their

@@ -12,6 +12,7 @@ import contextlib
 import logging
 import os
 import sys
+import uuid
 from collections.abc import Callable, Iterator
 
 from sampling.sweep.tasks import Task, TaskResult, one_line, run_task
@@ -83,8 +84,13 @@ def run_tasks(client, tasks: list[Task], report: Callable[[Task], bool], on_resu
 
     if not tasks:
         return
-    futures = {client.submit(run_task, t, report(t), pure=False, key=f"texsim-{t.id}-{os.getpid()}"): t
-               for t in tasks}  # fmt: skip
+    # Keys unique to this call: sweeps sharing a scheduler, and a task run again for its report in
+    # the same process, never find another run's result under their key.
+    run = uuid.uuid4().hex[:12]
+    # Largest first (Dask runs higher priorities first): the last tasks to start are the short
+    # ones, so the workers run out of work at nearly the same time.
+    futures = {client.submit(run_task, t, report(t), pure=False, key=f"texsim-{t.id}-{run}",
+                             priority=t.width * t.height): t for t in tasks}  # fmt: skip
     failed = 0
     # tqdm's estimate is the mean time of the finished tasks over the ones left
     with tqdm(total=len(tasks), desc=desc, unit="task", file=sys.stderr, smoothing=0) as bar:
