@@ -14,7 +14,9 @@ Printed and written: per run its wall-clock seconds, the CPU seconds of the swee
 (min to max); the ratio of the medians (2 workers / 1, required <= 0.6). The wall-clock ratio means
 something only on an otherwise idle machine: Linux groups each login session's processes
 (autogroup) and shares the cores between the groups, so on a machine other sessions keep busy a
-second worker adds little CPU to the sweep. The CPU seconds show whether it adds work.
+second worker adds little CPU to the sweep: "cores busy" (CPU seconds / wall seconds) then stays
+near the 1-worker run's instead of doubling. The CPU seconds also show whether the second worker
+adds work (its own start-up: Python, Dask, texsim and Warp imports, kernel loads).
 """
 
 from __future__ import annotations
@@ -72,8 +74,9 @@ def main() -> None:
             for workers in (1, 2) if k % 2 == 0 else (2, 1):
                 run = sweep(workers, os.path.join(tmp, f"r{k}w{workers}"))
                 runs[workers].append(run)
-                print(f"round {k}: {workers} worker(s): {run['wall_s']:6.1f} s wall, {run['cpu_s']:6.1f} s CPU, "
-                      f"load {run['load_before']:.1f} before", file=sys.stderr)  # fmt: skip
+                print(f"round {k}: {workers} worker(s): {run['wall_s']:6.1f} s wall, {run['cpu_s']:6.1f} s CPU "
+                      f"({run['cpu_s'] / run['wall_s']:.2f} cores busy), load {run['load_before']:.1f} before",
+                      file=sys.stderr)  # fmt: skip
     wall = {w: _summary(r, "wall_s") for w, r in runs.items()}
     cpu = {w: _summary(r, "cpu_s") for w, r in runs.items()}
     ratio = wall[2]["median"] / wall[1]["median"]
@@ -86,7 +89,8 @@ def main() -> None:
         json.dump(result, fh, indent=1)
     for w in (1, 2):
         print(f"{w} worker(s): wall median {wall[w]['median']:.1f} s (min {wall[w]['min']:.1f}, max "
-              f"{wall[w]['max']:.1f}), CPU median {cpu[w]['median']:.1f} s")  # fmt: skip
+              f"{wall[w]['max']:.1f}), CPU median {cpu[w]['median']:.1f} s "
+              f"({cpu[w]['median'] / wall[w]['median']:.2f} cores busy)")  # fmt: skip
     verdict = "meets" if ratio <= REQUIRED else "misses"
     print(f"ratio 2 workers / 1 worker (medians): {ratio:.2f}, {verdict} <= {REQUIRED}; load average "
           f"{min(loads):.1f} to {max(loads):.1f} on {cores} cores"
