@@ -157,7 +157,7 @@ def stochastic_study(configs, runs, batches, truths, *, spp: tuple[int, ...] = S
 
 def study_plot(rows: list[dict], path: str) -> None:
     """Three panels against spp (log-log): RMSE to the box truth, to the Gaussian truth, std and bias."""
-    # The Figure API, not pyplot: the report's time-error plots use pyplot on another thread meanwhile.
+    # The Figure API, not pyplot: it draws off the main thread and imports less (no backend selection).
     from matplotlib import colormaps
     from matplotlib.figure import Figure
 
