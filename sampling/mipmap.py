@@ -15,6 +15,7 @@ All levels are built in linear light (a texture's data is decoded to linear when
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -172,6 +173,18 @@ class MipChain:
         self.explicit = bool(explicit)
         self._codec = codec
         self._decoded: list[np.ndarray] = []
+        # Lookups and texel traces of one texture may run on several threads (the report's traffic
+        # tasks): building a level twice would append it twice, so building and packing take turns.
+        self._lock = threading.RLock()
+
+    def __getstate__(self) -> dict:
+        state = dict(self.__dict__)
+        del state["_lock"]  # a lock does not pickle (scenes go to worker processes); each copy gets its own
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._lock = threading.RLock()
 
     @property
     def num_levels(self) -> int:
@@ -186,8 +199,9 @@ class MipChain:
     def ensure(self, last: int) -> None:
         """Build every level up to ``last`` (inclusive), each from its parent."""
         last = min(int(last), self.num_levels - 1)
-        while len(self._levels) <= last:
-            self._levels.append(downsample(self._levels[-1], self.filter))
+        with self._lock:
+            while len(self._levels) <= last:
+                self._levels.append(downsample(self._levels[-1], self.filter))
 
     def level(self, k: int) -> np.ndarray:
         """Level ``k`` as lookups read it, float32 (h, w, C), building it (and its parents) if needed."""
@@ -207,9 +221,10 @@ class MipChain:
         """Levels 0..count−1 (built) after the codec."""
         if self._codec is None:
             return self._levels[:count]
-        while len(self._decoded) < count:
-            self._decoded.append(self._codec(self._levels[len(self._decoded)]))
-        return self._decoded[:count]
+        with self._lock:
+            while len(self._decoded) < count:
+                self._decoded.append(self._codec(self._levels[len(self._decoded)]))
+            return self._decoded[:count]
 
     @property
     def bytes_per_level(self) -> list[int]:
@@ -228,10 +243,11 @@ class MipChain:
             raise ValueError(f"precision: expected 'float32' or 'float64', got {precision!r}")
         num_levels = max(1, min(num_levels, self.num_levels))
         key = (precision, str(device))
-        cached = self._storage.get(key)
-        if cached is not None and cached.num_levels >= num_levels:
-            return cached
-        self.ensure(num_levels - 1)
-        storage = texel_storage(self._sampled(num_levels), num_levels, precision, device)
-        self._storage[key] = storage
-        return storage
+        with self._lock:
+            cached = self._storage.get(key)
+            if cached is not None and cached.num_levels >= num_levels:
+                return cached
+            self.ensure(num_levels - 1)
+            storage = texel_storage(self._sampled(num_levels), num_levels, precision, device)
+            self._storage[key] = storage
+            return storage

@@ -8,6 +8,7 @@ face f is the texel centred at s = (i + ½)/S, t = (j + ½)/S of Table 8.19's fa
 from __future__ import annotations
 
 import os
+import threading
 from collections.abc import Sequence
 
 import numpy as np
@@ -114,6 +115,16 @@ class CubeMap(CubeFaces):
         self.name = name
         self.faces = np.stack([t.data for t in self.textures])
         self._storage: dict[tuple, object] = {}
+        self._lock = threading.Lock()  # packing takes turns, as MipChain's building does
+
+    def __getstate__(self) -> dict:
+        state = dict(self.__dict__)
+        del state["_lock"]  # as MipChain's: each unpickled copy gets its own
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._lock = threading.Lock()
 
     @property
     def size(self) -> int:
@@ -143,13 +154,14 @@ class CubeMap(CubeFaces):
         chains = self.chains()
         num_levels = max(1, min(int(num_levels), self.num_levels))
         key = (precision, str(device))
-        cached = self._storage.get(key)
-        if cached is not None and cached.num_levels >= num_levels:
-            return cached
-        levels = [chains[f].level(k) for k in range(num_levels) for f in range(6)]
-        storage = texel_storage(levels, num_levels, precision, device)
-        self._storage[key] = storage
-        return storage
+        with self._lock:
+            cached = self._storage.get(key)
+            if cached is not None and cached.num_levels >= num_levels:
+                return cached
+            levels = [chains[f].level(k) for k in range(num_levels) for f in range(6)]
+            storage = texel_storage(levels, num_levels, precision, device)
+            self._storage[key] = storage
+            return storage
 
     # --- equirectangular conversion ---------------------------------------------------------------------
 
