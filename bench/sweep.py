@@ -1,13 +1,13 @@
 """Scaling of ``texsim sweep``: one 12-task sweep on a LocalCluster of 1 worker and of 2, timed.
 
-Usage: ``python bench/sweep.py [--rounds 3] [--out bench/sweep-scaling.json]``.
+Usage: ``python bench/sweep.py [--rounds 3] [--sizes 320x200,640x400] [--out bench/sweep-scaling.json]``.
 
-The sweep is 2 scenes x 3 procedural textures x 2 sizes (12 tasks, four filters each), without
-``--reports``, so it also runs the best, median and worst cases again for their reports, as a
-user's sweep does. A first run fills the truth cache and Warp's kernel cache, so the timed runs
-differ only in their worker count; each timed run is a fresh ``texsim sweep`` process into a fresh
-folder (cluster start-up and the workers' imports included, as a user sees them), 1 and 2 workers
-alternating, ``--rounds`` times.
+The sweep is 2 scenes x 3 procedural textures x 2 sizes (12 tasks, four filters each; ``--sizes``,
+by default a corpus's 320x200 and 640x400), without ``--reports``, so it also runs the best,
+median and worst cases again for their reports, as a user's sweep does. A first run fills the
+truth cache and Warp's kernel cache, so the timed runs differ only in their worker count; each
+timed run is a fresh ``texsim sweep`` process into a fresh folder (cluster start-up and the
+workers' imports included, as a user sees them), 1 and 2 workers alternating, ``--rounds`` times.
 
 Printed and written: per run its wall-clock seconds, the CPU seconds of the sweep and its workers
 (user + sys), and the 1-minute load average before it; per worker count the median and the spread
@@ -31,9 +31,16 @@ import sys
 import tempfile
 import time
 
-SWEEP = ["--scenes", "plane,spheres", "--textures", "procedural:checkerboard:256,procedural:noise:128,"
-         "procedural:zoneplate:256", "--sizes", "96x64,128x80", "--filters", "bilinear,trilinear,aniso4-gl,ewa",
-         "--derivatives", "exact", "--repeats", "3", "--truth-strata", "32"]  # fmt: skip
+SIZES = "320x200,640x400"
+"""The sizes a corpus is swept at (docs/sweep.md). Tiny images (``--sizes 96x64,128x80``) measure
+mostly the fixed costs that do not halve: start-up, the index page, each phase's last task."""
+
+
+def sweep_args(sizes: str) -> list[str]:
+    """The bench sweep's ``texsim sweep`` arguments at ``sizes`` (two of them: 12 tasks)."""
+    return ["--scenes", "plane,spheres", "--textures", "procedural:checkerboard:256,procedural:noise:128,"
+            "procedural:zoneplate:256", "--sizes", sizes, "--filters", "bilinear,trilinear,aniso4-gl,ewa",
+            "--derivatives", "exact", "--repeats", "3", "--truth-strata", "32"]  # fmt: skip
 TASKS = 12
 REQUIRED = 0.6
 BUSY = 0.5
@@ -45,11 +52,11 @@ def _children_cpu() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def sweep(workers: int, out: str) -> dict:
+def sweep(args: list[str], workers: int, out: str) -> dict:
     """One ``texsim sweep`` with ``workers`` local workers: wall and CPU seconds, load before it."""
     load = os.getloadavg()[0]
     cpu0, t0 = _children_cpu(), time.perf_counter()
-    cmd = [sys.executable, "-m", "sampling.cli", "sweep", *SWEEP, "--workers", str(workers), "--out", out]
+    cmd = [sys.executable, "-m", "sampling.cli", "sweep", *args, "--workers", str(workers), "--out", out]
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     # the sweep waits for its worker processes, so their CPU is in its own children's usage
     return {"wall_s": time.perf_counter() - t0, "cpu_s": _children_cpu() - cpu0, "load_before": load}
@@ -63,16 +70,20 @@ def _summary(runs: list[dict], key: str) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=3, help="timed runs per worker count (default 3)")
+    ap.add_argument("--sizes", default=SIZES, help=f"two image sizes, WxH,WxH (default {SIZES})")
     ap.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "sweep-scaling.json"))
     args = ap.parse_args()
+    if len(args.sizes.split(",")) != 2:
+        ap.error("--sizes: give two sizes (2 scenes x 3 textures x 2 sizes = 12 tasks)")
+    argv = sweep_args(args.sizes)
     cores = len(os.sched_getaffinity(0))
     runs: dict[int, list[dict]] = {1: [], 2: []}
     with tempfile.TemporaryDirectory() as tmp:
-        warm = sweep(2, os.path.join(tmp, "warm"))
+        warm = sweep(argv, 2, os.path.join(tmp, "warm"))
         print(f"warm-up (truths, kernels): {warm['wall_s']:.1f} s", file=sys.stderr)
         for k in range(args.rounds):
             for workers in (1, 2) if k % 2 == 0 else (2, 1):
-                run = sweep(workers, os.path.join(tmp, f"r{k}w{workers}"))
+                run = sweep(argv, workers, os.path.join(tmp, f"r{k}w{workers}"))
                 runs[workers].append(run)
                 print(f"round {k}: {workers} worker(s): {run['wall_s']:6.1f} s wall, {run['cpu_s']:6.1f} s CPU "
                       f"({run['cpu_s'] / run['wall_s']:.2f} cores busy), load {run['load_before']:.1f} before",
@@ -82,7 +93,7 @@ def main() -> None:
     ratio = wall[2]["median"] / wall[1]["median"]
     loads = [r["load_before"] for rs in runs.values() for r in rs]
     busy = max(loads) > BUSY * cores
-    result = {"tasks": TASKS, "sweep": SWEEP, "cores": cores, "runs": runs, "wall_s": wall, "cpu_s": cpu,
+    result = {"tasks": TASKS, "sweep": argv, "cores": cores, "runs": runs, "wall_s": wall, "cpu_s": cpu,
               "ratio_2_over_1": ratio, "required": REQUIRED, "load_average_range": [min(loads), max(loads)],
               "machine_busy": busy}  # fmt: skip
     with open(args.out, "w") as fh:
