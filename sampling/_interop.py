@@ -82,7 +82,7 @@ def array_kind(value: object) -> ArrayKind:
         return NUMPY
     if _is_warp_array(value):
         return ArrayKind("warp", str(value.device))
-    if hasattr(value, "__dlpack__") and hasattr(value, "__dlpack_device__"):
+    if _exports_dlpack(value):
         root = type(value).__module__.split(".")[0]
         if root == "torch":
             return ArrayKind("torch", value.device)
@@ -106,7 +106,7 @@ def host_view(value: object, name: str) -> object:
         return value
     if _is_warp_array(value):
         return value.numpy()  # a view on the CPU; a CUDA array comes to the host for the checks
-    if hasattr(value, "__dlpack__") and hasattr(value, "__dlpack_device__"):
+    if _exports_dlpack(value):
         try:
             if value.__dlpack_device__()[0] == _DLPACK_CPU:
                 return np.from_dlpack(value)
@@ -117,6 +117,10 @@ def host_view(value: object, name: str) -> object:
             reason = " ".join(str(exc).split()) or type(exc).__name__
             raise TypeError(f"{name}: a {type(value).__name__} that cannot be read through DLPack ({reason})") from None
     return value
+
+
+def _exports_dlpack(value: object) -> bool:
+    return hasattr(value, "__dlpack__") and hasattr(value, "__dlpack_device__")
 
 
 def _is_warp_array(value: object) -> bool:
