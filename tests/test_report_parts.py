@@ -182,7 +182,7 @@ def _rows(n: int, rng) -> list[dict]:
 
 
 def test_plot_labels_stay_inside_the_axes_and_overlap_no_other_label():
-    from sampling.report.plots import Box, place_labels
+    from sampling.report.labels import Box, place_labels
 
     rng = np.random.default_rng(2)
     centres = [(300 + rng.normal() * 25, 200 + rng.normal() * 25) for _ in range(30)]  # one dense cluster
@@ -245,3 +245,34 @@ def test_removing_an_old_report_removes_it_all_and_follows_no_link(tmp_path):
     remove_tree(str(old))
     assert not old.exists() and (outside / "keep.png").read_bytes() == b"mine"
     remove_tree(str(tmp_path / "absent"))  # nothing there: nothing to do, no error
+
+
+def test_box_plots_put_each_box_at_its_rows_quartiles_on_a_linear_or_a_log_axis():
+    import xml.etree.ElementTree as ET
+
+    from sampling.report.boxplot import Panel, box_plot_svg
+
+    rng = np.random.default_rng(11)
+    linear = [rng.uniform(1.0, 3.0, 9), rng.uniform(2.0, 4.0, 14)]  # spans under 20x: a linear axis
+    wide = [rng.uniform(0.01, 0.1, 7), rng.uniform(1.0, 50.0, 12)]  # over 20x: log
+    svg, w, h = box_plot_svg(["a", "b"], [Panel("lin", linear), Panel("log", wide, " ms")], ["#123", "#456"], "t")
+    ns = "{http://www.w3.org/2000/svg}"
+    root = ET.fromstring(svg)
+    assert (int(root.get("width")), int(root.get("height"))) == (w, h)
+    boxes = [g for g in root.iter(f"{ns}g") if g.find(f"{ns}title") is not None]
+    assert len(boxes) == 4 and "log (log)" in {t.text for t in root.iter(f"{ns}text")}
+    for g, values, log in zip(boxes, [*linear, *wide], [False, False, True, True], strict=True):  # panel by panel
+        q = np.quantile(values, [0.0, 0.25, 0.5, 0.75, 1.0])
+        f = np.log10 if log else (lambda v: v)
+        rect, median = g.find(f"{ns}rect"), g.find(f"{ns}line")
+        x0, x1 = float(rect.get("x")), float(rect.get("x")) + float(rect.get("width"))
+        # the median's place between the quartiles, in pixels, is its place in value (or log value)
+        np.testing.assert_allclose((float(median.get("x1")) - x0) / (x1 - x0),
+                                   (f(q[2]) - f(q[1])) / (f(q[3]) - f(q[1])), atol=0.02)  # fmt: skip
+        lo, _, q1, q3, _, hi = (float(v) for v in g.find(f"{ns}path").get("d").replace("M", " ").replace("H", " ")
+                                .split()[:6])  # the whiskers: min to q1, q3 to max  # fmt: skip
+        assert (q1, q3) == pytest.approx((x0, x1), abs=0.11)
+        iqr = f(q[3]) - f(q[1])
+        np.testing.assert_allclose([(x0 - lo) / (x1 - x0), (hi - x1) / (x1 - x0)],
+                                   [(f(q[1]) - f(q[0])) / iqr, (f(q[4]) - f(q[3])) / iqr], atol=0.02)  # fmt: skip
+        assert f"median {q[2]:.4g}" in g.find(f"{ns}title").text

@@ -128,7 +128,9 @@ def test_the_sweep_report_opens_in_chromium_sorts_and_links_each_textures_report
         page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
         page.goto((out / "index.html").as_uri())
         page.wait_for_load_state("load")
-        sizes = page.evaluate("Array.from(document.images).map(i => [i.getAttribute('src'), i.naturalWidth])")
+        plots = page.evaluate("Array.from(document.querySelectorAll('figure.plot svg')).map(s => "
+                              "[s.closest('section').id, s.getBoundingClientRect().width, "
+                              "s.querySelectorAll('g > title').length])")  # fmt: skip
         first = "document.querySelector('#configs tbody tr td').textContent"
         names = [page.evaluate(first)]
         for _ in range(2):  # sort by the box RMSE, then the other way
@@ -138,8 +140,12 @@ def test_the_sweep_report_opens_in_chromium_sorts_and_links_each_textures_report
         text = page.inner_text("body")
         browser.close()
     assert not errors, errors
-    assert {s for s, _ in sizes} >= {"images/distributions.png", "images/front_rmse.png"}
-    assert all(w > 0 for _, w in sizes), sizes
+    # the box plots, then one front plot per truth, drawn inline at their size: a box per
+    # configuration and figure, a point per configuration and a line per texture and the corpus's
+    assert [(section, tips) for section, _, tips in plots] == [("distributions", 2 * 5)] + [("front", 2 + 2 + 1)] * 2
+    assert all(w >= 600 for _, w, _ in plots), plots
+    files = ("distributions.svg", "front_rmse.svg", "front_rmse_gaussian.svg")
+    assert all((out / "images" / f).is_file() for f in files)
     assert names[1] == "trilinear" and names[2] == "bilinear"  # trilinear's error is lower on both textures
     assert len(links) == 2 and all((out / link).is_file() for link in links)
     assert "broken.png" in text and "failed" in text

@@ -8,10 +8,7 @@ markers the LOD sources; hovering a point gives its numbers.
 The SVG is written here rather than by matplotlib with adjustText placing the labels: importing the
 two and placing the labels of three plots took about 5 s of CPU, several times what the rest of a
 default report takes, where these few dozen marks take milliseconds, stay sharp at any zoom and
-carry their numbers. The labels are set in a monospace font, so their boxes are known without a
-font's metrics, and placed greedily (:func:`place_labels`): the most crowded points first, each
-label at the nearest of a ring of candidate positions that overlaps no label, marker or bar already
-there, with a leader line when it had to move away from its point.
+carry their numbers. The labels go where they cover the least (sampling.report.labels).
 """
 
 from __future__ import annotations
@@ -21,9 +18,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from html import escape
 
-import numpy as np
-
 from sampling._files import atomic_write_text
+from sampling.report.labels import LABEL_FONT, MARKER_R, Box, place_labels
 from sampling.report.pareto import timing_of
 from sampling.report.ticks import log_ticks, plain
 
@@ -41,12 +37,11 @@ TIME_AXES = {
 
 WIDTH = 650
 PLOT = (66, 34, 570, 400)  # the axes' box: left, top, width, height (px)
-LABEL_FONT = 10  # px, monospace: a character is 0.6 em wide in every common monospace font
-CHAR_W = 0.6 * LABEL_FONT
-MARKER_R = 3.5
 RING_R = 7.5
 LEGEND_COLUMNS = 4
 LEGEND_ROW = 18
+LEGEND_MARK_W = 13 + 8  # a legend entry's mark and the gap after its text (px)
+LEGEND_CHAR_W = 6.3  # px per character of an 11 px legend text, generously
 MONO = "DejaVu Sans Mono, Menlo, Consolas, Liberation Mono, monospace"
 SANS = "system-ui, DejaVu Sans, Helvetica, Arial, sans-serif"
 
@@ -73,6 +68,27 @@ class Point:
     x_lo: float | None = None
     x_hi: float | None = None
     ring: bool = False
+    tip: str = ""
+
+
+@dataclass
+class Polyline:
+    """A line through values on a plot, drawn under the points, with a dot at each vertex.
+
+    Attributes:
+        xy: the vertices' (x, y) values (both > 0), in drawing order.
+        colour: CSS colour.
+        width: stroke width in pixels.
+        opacity: stroke opacity.
+        dots: draw each vertex as a small dot.
+        tip: the hover text.
+    """
+
+    xy: Sequence[tuple[float, float]]
+    colour: str = "#8c8c8c"
+    width: float = 0.8
+    opacity: float = 0.7
+    dots: bool = True
     tip: str = ""
 
 
@@ -108,94 +124,6 @@ class LogAxes:
         return top + h * (math.log10(self.y1) - math.log10(y)) / (math.log10(self.y1) - math.log10(self.y0))
 
 
-@dataclass
-class Box:
-    """An axis-aligned rectangle in pixels."""
-
-    x0: float
-    y0: float
-    x1: float
-    y1: float
-
-    def nearest(self, x: float, y: float) -> tuple[float, float]:
-        """The point of the box nearest to (x, y)."""
-        return min(max(x, self.x0), self.x1), min(max(y, self.y0), self.y1)
-
-
-@dataclass
-class Placed:
-    """Where a label went: its box and whether it needs a leader line to its point."""
-
-    box: Box
-    leader: bool = False
-
-
-# 16 directions, up-right first (a tie goes to the reading position), at growing distances
-_DIRECTIONS = sorted(((math.cos(a), -math.sin(a)) for a in (k * math.pi / 8 for k in range(16))),
-                     key=lambda d: abs(math.atan2(-d[1], d[0]) - math.pi / 8))  # fmt: skip
-_RADII = (2.0, 8.0, 16.0, 28.0, 44.0, 64.0, 90.0, 120.0)
-_OVERLAP_LABEL = 50.0  # cost of a pixel of label over label, in pixels of distance from the point
-_OVERLAP_MARK = 20.0  # ... of label over a marker, ring or bar
-
-
-def label_size(name: str) -> tuple[float, float]:
-    """(width, height) in pixels of ``name`` as a label."""
-    return len(name) * CHAR_W + 2.0, LABEL_FONT + 3.0
-
-
-def _overlaps(boxes: np.ndarray, others: np.ndarray) -> np.ndarray:
-    """Area each of ``boxes`` (N, 4: x0, y0, x1, y1) shares with all of ``others`` (M, 4) together."""
-    if len(others) == 0:
-        return np.zeros(len(boxes))
-    b, o = boxes[:, None, :], others[None, :, :]
-    w = np.minimum(b[..., 2], o[..., 2]) - np.maximum(b[..., 0], o[..., 0])
-    h = np.minimum(b[..., 3], o[..., 3]) - np.maximum(b[..., 1], o[..., 1])
-    return (np.maximum(w, 0.0) * np.maximum(h, 0.0)).sum(axis=1)
-
-
-def place_labels(centres: Sequence[tuple[float, float]], names: Sequence[str], obstacles: Sequence[Box],
-                 area: Box) -> list[Placed]:  # fmt: skip
-    """A box for each label, near its point, overlapping as little as it can.
-
-    Each label, the most crowded points' first, takes the candidate position of least cost: its
-    distance from the point plus a price per pixel it covers of labels already placed and of
-    ``obstacles``; candidates lie on rings of growing radius around the point (box side or corner
-    nearest the point at that distance) and must lie inside ``area``.
-
-    Args:
-        centres: the points' pixel positions.
-        names: their labels.
-        obstacles: what labels should not cover (markers, rings, bars).
-        area: where labels must stay (the axes' box).
-    """
-    n = len(centres)
-    if n == 0:
-        return []
-    xy = np.asarray(centres, np.float64)
-    crowd = (np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)) < 60).sum(axis=1)
-    marks = np.array([[o.x0, o.y0, o.x1, o.y1] for o in obstacles], np.float64).reshape(-1, 4)
-    radii = np.repeat(np.asarray(_RADII), len(_DIRECTIONS))
-    dx, dy = (np.tile(np.asarray(c), len(_RADII)) for c in zip(*_DIRECTIONS, strict=True))
-    placed: list[Placed | None] = [None] * n
-    taken = np.zeros((0, 4))
-    for i in sorted(range(n), key=lambda k: (-crowd[k], centres[k][0])):
-        (cx, cy), (w, h) = centres[i], label_size(names[i])
-        # the box's side (or corner) nearest the point sits the radius plus the marker's from it
-        x0 = cx + dx * (MARKER_R + radii) + (dx - 1) * w / 2
-        y0 = cy + dy * (MARKER_R + radii) + (dy - 1) * h / 2
-        boxes = np.stack([x0, y0, x0 + w, y0 + h], axis=1)
-        cost = radii + _OVERLAP_LABEL * _overlaps(boxes, taken) + _OVERLAP_MARK * _overlaps(boxes, marks)
-        inside = (x0 >= area.x0) & (y0 >= area.y0) & (x0 + w <= area.x1) & (y0 + h <= area.y1)
-        if inside.any():
-            k = int(np.argmin(np.where(inside, cost, np.inf)))  # the first of equal costs: nearest, up-right
-            best = Placed(Box(*boxes[k]), bool(radii[k] > 8.0))
-        else:  # no room inside the axes at all: right of the point
-            best = Placed(Box(cx + MARKER_R + 2, cy - h / 2, cx + MARKER_R + 2 + w, cy + h / 2))
-        placed[i] = best
-        taken = np.vstack([taken, [[best.box.x0, best.box.y0, best.box.x1, best.box.y1]]])
-    return [p for p in placed if p is not None]
-
-
 def _marker(x: float, y: float, kind: str, colour: str) -> str:
     r = MARKER_R
     fill = f"fill='{colour}'"
@@ -209,18 +137,32 @@ def _marker(x: float, y: float, kind: str, colour: str) -> str:
     return f"<polygon points='{pts}' {fill}/>"
 
 
-def _axes_marks(ax: LogAxes, xlabel: Sequence[str], ylabel: str, title: str) -> list[str]:
-    """Grid, ticks with plain labels, axis labels and title."""
-    left, top, w, h = ax.box
-    out = [f"<rect x='{left}' y='{top}' width='{w}' height='{h}' fill='white' stroke='#333' stroke-width='1'/>"]
-    for v, labelled in log_ticks(ax.x0, ax.x1):
-        x = ax.px(v)
+def x_grid(ticks: Sequence[tuple[float, bool]], px, top: float, h: float) -> list[str]:
+    """Vertical grid lines, ticks below the axes and the labelled ticks' values.
+
+    Args:
+        ticks: (value, labelled) per tick (:func:`sampling.report.ticks.log_ticks`).
+        px: value -> pixel column.
+        top: the axes' top row in pixels.
+        h: their height in pixels.
+    """
+    out = []
+    for v, labelled in ticks:
+        x = px(v)
         out.append(f"<line x1='{x:.1f}' y1='{top}' x2='{x:.1f}' y2='{top + h}' stroke='#000' "
                    f"stroke-opacity='{0.22 if labelled else 0.09}'/>")  # fmt: skip
         out.append(f"<line x1='{x:.1f}' y1='{top + h}' x2='{x:.1f}' y2='{top + h + (5 if labelled else 3)}' "
                    "stroke='#333'/>")  # fmt: skip
         if labelled:
             out.append(f"<text x='{x:.1f}' y='{top + h + 17}' text-anchor='middle' font-size='11'>{plain(v)}</text>")
+    return out
+
+
+def _axes_marks(ax: LogAxes, xlabel: Sequence[str], ylabel: str, title: str) -> list[str]:
+    """Grid, ticks with plain labels, axis labels and title."""
+    left, top, w, h = ax.box
+    out = [f"<rect x='{left}' y='{top}' width='{w}' height='{h}' fill='white' stroke='#333' stroke-width='1'/>"]
+    out += x_grid(log_ticks(ax.x0, ax.x1), ax.px, top, h)
     for v, labelled in log_ticks(ax.y0, ax.y1):
         y = ax.py(v)
         out.append(f"<line x1='{left}' y1='{y:.1f}' x2='{left + w}' y2='{y:.1f}' stroke='#000' "
@@ -237,8 +179,31 @@ def _axes_marks(ax: LogAxes, xlabel: Sequence[str], ylabel: str, title: str) -> 
     return out
 
 
+def _legend_mark(x: float, y: float, marker: str, colour: str) -> str:
+    """A legend entry's mark: a marker, the front's ring (``ring``), a thin line (``line``) or a bold ringed one."""
+    if marker == "ring":
+        return f"<circle cx='{x:.1f}' cy='{y}' r='{RING_R}' fill='none' stroke='#000'/>"
+    if marker in ("line", "front"):
+        width, ring = (0.8, "") if marker == "line" else (2.0, _legend_mark(x, y, "ring", colour))
+        return (f"<line x1='{x - 10:.1f}' y1='{y}' x2='{x + 10:.1f}' y2='{y}' stroke='{colour}' "
+                f"stroke-width='{width}'/>{ring}")  # fmt: skip
+    return _marker(x, y, marker, colour)
+
+
+def _polyline(ax: LogAxes, line: Polyline) -> str:
+    pts = " ".join(f"{ax.px(x):.1f},{ax.py(y):.1f}" for x, y in line.xy)
+    out = [f"<g><title>{escape(line.tip)}</title>" if line.tip else "<g>",
+           f"<polyline points='{pts}' fill='none' stroke='{line.colour}' stroke-width='{line.width}' "
+           f"stroke-opacity='{line.opacity}' stroke-linejoin='round'/>"]  # fmt: skip
+    if line.dots:
+        out += [f"<circle cx='{ax.px(x):.1f}' cy='{ax.py(y):.1f}' r='1.6' fill='{line.colour}' "
+                f"fill-opacity='{line.opacity}'/>" for x, y in line.xy]  # fmt: skip
+    return "".join(out) + "</g>"
+
+
 def scatter_svg(points: Sequence[Point], xlabel: Sequence[str], ylabel: str, title: str,
-                legend: Sequence[tuple[str, str, str]], ring_legend: bool) -> tuple[str, int, int]:  # fmt: skip
+                legend: Sequence[tuple[str, str, str]], ring_legend: bool,
+                lines: Sequence[Polyline] = ()) -> tuple[str, int, int]:  # fmt: skip
     """The plot as an SVG document; (text, width, height) in CSS pixels.
 
     Args:
@@ -246,21 +211,28 @@ def scatter_svg(points: Sequence[Point], xlabel: Sequence[str], ylabel: str, tit
         xlabel: the x axis label's lines.
         ylabel: the y axis label.
         title: above the axes.
-        legend: (colour, marker, text) per legend entry.
+        legend: (colour, marker, text) per legend entry; marker a :data:`SOURCE_MARKERS` value, or
+            ``ring``, ``line`` (a thin line) or ``front`` (a bold line through a ring).
         ring_legend: add the Pareto front's ring to the legend.
+        lines: polylines drawn under the points (the axes span their vertices too).
     """
     xs = [p.x for p in points] + [p.x_lo for p in points if p.x_lo] + [p.x_hi for p in points if p.x_hi]
-    ax = LogAxes.around(xs or [1.0], [p.y for p in points] or [1.0])
+    vertices = [v for line in lines for v in line.xy]
+    xs += [x for x, _ in vertices]
+    ax = LogAxes.around(xs or [1.0], [p.y for p in points] + [y for _, y in vertices] or [1.0])
     entries = [("#000", "ring", "Pareto front")] * ring_legend + list(legend)
     left, top, w, h = ax.box
     legend_top = top + h + 36 + 15 * len(xlabel) + 12
-    height = legend_top + LEGEND_ROW * -(-len(entries) // LEGEND_COLUMNS) + 6
+    # as many columns as the longest entry leaves room for, at most LEGEND_COLUMNS
+    widest = max((LEGEND_MARK_W + LEGEND_CHAR_W * len(text) for _, _, text in entries), default=0.0)
+    columns = max(1, min(LEGEND_COLUMNS, int((WIDTH - 24) // max(widest, 1.0))))
+    height = legend_top + LEGEND_ROW * -(-len(entries) // columns) + 6
     out = [f"<svg xmlns='http://www.w3.org/2000/svg' width='{WIDTH}' height='{height}' viewBox='0 0 {WIDTH} {height}' "
            f"font-family='{SANS}' fill='#222' role='img' aria-label='{escape(title)}'>",
            f"<rect width='{WIDTH}' height='{height}' fill='white'/>"]  # fmt: skip
     out += _axes_marks(ax, xlabel, ylabel, title)
     centres = [(ax.px(p.x), ax.py(p.y)) for p in points]
-    obstacles = []
+    obstacles = [Box(ax.px(x) - 2, ax.py(y) - 2, ax.px(x) + 2, ax.py(y) + 2) for x, y in vertices]
     for p, (x, y) in zip(points, centres, strict=True):
         obstacles.append(Box(x - MARKER_R - 1, y - MARKER_R - 1, x + MARKER_R + 1, y + MARKER_R + 1))
         if p.x_lo is not None and p.x_hi is not None:
@@ -269,7 +241,8 @@ def scatter_svg(points: Sequence[Point], xlabel: Sequence[str], ylabel: str, tit
             obstacles.append(Box(x - RING_R, y - RING_R, x + RING_R, y + RING_R))
     area = Box(left + 2, top + 2, left + w - 2, top + h - 2)
     labels = place_labels(centres, [p.name for p in points], obstacles, area)
-    for placed, (x, y) in zip(labels, centres, strict=True):  # leader lines under everything
+    out += [_polyline(ax, line) for line in lines]
+    for placed, (x, y) in zip(labels, centres, strict=True):  # leader lines under the points
         if placed.leader:
             tx, ty = placed.box.nearest(x, y)
             out.append(f"<line x1='{x:.1f}' y1='{y:.1f}' x2='{tx:.1f}' y2='{ty:.1f}' stroke='#999' "
@@ -289,18 +262,17 @@ def scatter_svg(points: Sequence[Point], xlabel: Sequence[str], ylabel: str, tit
         b = placed.box
         out.append(f"<text x='{b.x0 + 1:.1f}' y='{b.y1 - 3.5:.1f}'>{escape(p.name)}</text>")
     out.append("</g>")
-    col_w = WIDTH / LEGEND_COLUMNS
+    col_w = WIDTH / columns
     for k, (colour, marker, text) in enumerate(entries):
-        x = 24 + col_w * (k % LEGEND_COLUMNS)
-        y = legend_top + LEGEND_ROW * (k // LEGEND_COLUMNS) + 6
-        mark = (f"<circle cx='{x:.1f}' cy='{y}' r='{RING_R}' fill='none' stroke='#000'/>" if marker == "ring"
-                else _marker(x, y, marker, colour))  # fmt: skip
-        out.append(f"{mark}<text x='{x + 13:.1f}' y='{y + 4}' font-size='11'>{escape(text)}</text>")
+        x = 24 + col_w * (k % columns)
+        y = legend_top + LEGEND_ROW * (k // columns) + 6
+        out.append(f"{_legend_mark(x, y, marker, colour)}<text x='{x + 13:.1f}' y='{y + 4}' font-size='11'>"
+                   f"{escape(text)}</text>")  # fmt: skip
     out.append("</svg>")
     return "\n".join(out), WIDTH, height
 
 
-def _styles(rows: Sequence[dict], ok: Sequence[int]) -> tuple[list[tuple[str, str]], list[tuple[str, str, str]]]:
+def point_styles(rows: Sequence[dict], ok: Sequence[int]) -> tuple[list[tuple[str, str]], list[tuple[str, str, str]]]:
     """(colour, marker) per row of ``ok``, and the legend: one entry per filter family and LOD source."""
     families = list(dict.fromkeys(r["family"] for r in rows))
     colours = {f: FAMILY_COLOURS[k % len(FAMILY_COLOURS)] for k, f in enumerate(families)}
@@ -313,7 +285,8 @@ def _styles(rows: Sequence[dict], ok: Sequence[int]) -> tuple[list[tuple[str, st
     return styles, [legend[k] for k in sorted(legend, key=lambda k: (k[0], str(k[1])))]
 
 
-def _write(path: str, svg: tuple[str, int, int]) -> tuple[str, int, int]:
+def write_svg(path: str, svg: tuple[str, int, int]) -> tuple[str, int, int]:
+    """Write ``svg`` (text, width, height) to ``path`` atomically; return it."""
     atomic_write_text(path, svg[0] + "\n")
     return svg
 
@@ -336,7 +309,7 @@ def time_error_plot(
     """
     t = [timing_of(r, error_key, time_key) for r in rows]
     ok = [i for i, x in enumerate(t) if x.error == x.error and x.error > 0 and x.median > 0]
-    styles, legend = _styles(rows, ok)
+    styles, legend = point_styles(rows, ok)
     on_front = set(front)
     points = [
         Point(t[i].median * 1e3, t[i].error, rows[i]["name"], colour, marker, t[i].q1 * 1e3, t[i].q3 * 1e3,
@@ -347,7 +320,7 @@ def time_error_plot(
     xlabel = (f"{TIME_AXES.get(time_key, time_key)}: {time_kind} per frame",
               "(ms; median, bars: q1–q3 of repeats; log)")  # fmt: skip
     title = f"time against RMSE: ground truth with the {dict(PANELS)[error_key]}"
-    return _write(path, scatter_svg(points, xlabel, "RMSE (linear, display range; log)", title, legend, True))
+    return write_svg(path, scatter_svg(points, xlabel, "RMSE (linear, display range; log)", title, legend, True))
 
 
 def traffic_error_plot(path: str, rows: Sequence[dict], model: str) -> tuple[str, int, int]:
@@ -356,7 +329,7 @@ def traffic_error_plot(path: str, rows: Sequence[dict], model: str) -> tuple[str
     Rows without a traffic figure (filters without a texel trace) are left out.
     """
     ok = [i for i, r in enumerate(rows) if r.get("dram_bytes_per_pixel") and (r.get("rmse") or 0) > 0]
-    styles, legend = _styles(rows, ok)
+    styles, legend = point_styles(rows, ok)
     points = [
         Point(rows[i]["dram_bytes_per_pixel"], rows[i]["rmse"], rows[i]["name"], colour, marker,
               tip=f"{rows[i]['name']}: {rows[i]['dram_bytes_per_pixel']:.3g} B/px, RMSE {rows[i]['rmse']:.4g}")
@@ -364,4 +337,4 @@ def traffic_error_plot(path: str, rows: Sequence[dict], model: str) -> tuple[str
     ]  # fmt: skip
     xlabel = ("DRAM bytes per pixel, all texture lookups (log)", model)
     title = "memory traffic against RMSE: ground truth with the box pixel filter"
-    return _write(path, scatter_svg(points, xlabel, "RMSE (linear, display range; log)", title, legend, False))
+    return write_svg(path, scatter_svg(points, xlabel, "RMSE (linear, display range; log)", title, legend, False))

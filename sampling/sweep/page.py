@@ -3,8 +3,10 @@
 The corpus's error and cost per configuration, the Pareto fronts, a sortable table, and each
 texture's tasks with links to their comparison reports.
 
-Like the comparison report, the page is one file with inline CSS and script, its plots PNGs under
-``images/``, so the folder can be moved whole.
+Like the comparison report, the page is one file with inline CSS, script and SVG plots (each also
+written under ``images/``), so the folder can be moved whole. The plots are drawn as SVG with the
+comparison report's building blocks (sampling.report.plots, sampling.report.boxplot), not by
+matplotlib, whose import and drawing cost the sweep's client about 3 s of CPU.
 """
 
 from __future__ import annotations
@@ -14,91 +16,63 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from sampling._files import atomic_write, atomic_write_text
+from sampling._files import atomic_write_text
 from sampling.report.assets import SCRIPT, STYLE
-from sampling.report.sections import esc, figure, ms, num, toc
+from sampling.report.boxplot import Panel, box_plot_svg
+from sampling.report.plots import Point, Polyline, point_styles, scatter_svg, write_svg
+from sampling.report.sections import esc, ms, num, plot_figure, toc
 from sampling.sweep.aggregate import COSTS, ERRORS, ConfigSummary, corpus_front, summarise, texture_fronts
 from sampling.sweep.tasks import Task
 
 
-def _save(fig, path: str) -> tuple[int, int]:
-    import matplotlib.pyplot as plt
+def distributions_plot(path: str, summaries: Sequence[ConfigSummary]) -> tuple[str, int, int]:
+    """Write the box plots over the corpus (SVG): one row per configuration, one panel per error and cost figure.
 
-    atomic_write(path, lambda tmp: fig.savefig(tmp, format="png"), suffix=".png")
-    w, h = (int(round(x)) for x in fig.get_size_inches() * fig.dpi)
-    plt.close(fig)
-    return w, h
-
-
-def distributions_plot(path: str, summaries: Sequence[ConfigSummary]) -> tuple[int, int]:
-    """Box plots over the corpus, one row per configuration, one panel per error and cost figure."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    panels = [(k, t) for k, t in ERRORS + COSTS if any(s.values.get(k, np.zeros(0)).size for s in summaries)]
-    height = 1.4 + 0.22 * len(summaries)
-    fig, axes = plt.subplots(1, len(panels), figsize=(2.2 * len(panels) + 1.6, height), dpi=100, sharey=True,
-                             squeeze=False)  # fmt: skip
-    names = [s.name for s in summaries]
-    for ax, (key, title) in zip(axes[0], panels, strict=True):
-        scale = 1e3 if key == "time_s" else 1.0  # shown in ms
-        data = [s.values.get(key, np.zeros(0)) * scale for s in summaries]
-        shown = [d[d > 0] if d.size else np.array([np.nan]) for d in data]
-        ax.boxplot([d if d.size else np.array([np.nan]) for d in shown], orientation="horizontal", widths=0.6,
-                   whis=(0, 100), medianprops={"color": "k"})  # fmt: skip
-        if any(d.size and np.nanmax(d) / max(np.nanmin(d), 1e-30) > 20 for d in shown if np.isfinite(d).any()):
-            ax.set_xscale("log")
-        ax.set_title(title.replace("(s)", "(ms)"), fontsize=9)
-        ax.tick_params(labelsize=7)
-        ax.grid(axis="x", alpha=0.3)
-    axes[0][0].set_yticks(range(1, len(names) + 1), names)
-    axes[0][0].invert_yaxis()
-    fig.tight_layout()
-    return _save(fig, path)
+    Returns the SVG, its width and its height in pixels.
+    """
+    keys = [(k, t) for k, t in ERRORS + COSTS if any(s.values.get(k, np.zeros(0)).size for s in summaries)]
+    panels = []
+    for key, title in keys:
+        scale, unit = (1e3, " ms") if key == "time_s" else (1.0, "")  # times shown in ms
+        panels.append(Panel(title.replace("(s)", "(ms)"), [s.values.get(key, np.zeros(0)) * scale for s in summaries],
+                            unit))  # fmt: skip
+    rows = [s.median_row() for s in summaries]
+    styles, _ = point_styles(rows, range(len(rows)))
+    svg = box_plot_svg([s.name for s in summaries], panels, [c for c, _ in styles],
+                       "error and cost per configuration over the corpus", "tasks")  # fmt: skip
+    return write_svg(path, svg)
 
 
 def front_plot(path: str, summaries: Sequence[ConfigSummary], rows: Sequence[dict], key: str, title: str,
-               time_kind: str) -> tuple[int, int]:  # fmt: skip
-    """Corpus medians (bars: median q1–q3 of the tasks' repeats), their front bold, each texture's front thin."""
-    import matplotlib
+               time_kind: str) -> tuple[str, int, int]:  # fmt: skip
+    """Write one truth's front plot (SVG); return the SVG, its width and its height in pixels.
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib import ticker
-
-    fig, ax = plt.subplots(figsize=(6.8, 5.2), dpi=100)
-    for k, front in enumerate(texture_fronts(rows, key).values()):
-        ax.plot([r["time_s"] * 1e3 for r in front], [r[key] for r in front], "-", marker=".", ms=3, lw=0.7,
-                alpha=0.6, color="0.55", label="each texture's own front" if k == 0 else None)  # fmt: skip
+    The corpus medians (bars: median q1–q3 of the tasks' repeats), coloured by family, their front
+    ringed and joined bold; each texture's own front a thin grey line.
+    """
     medians = [s.median_row() for s in summaries]
-    ok = [m for m in medians if m.get(key) and m["time_s"] > 0]
-    palette = plt.get_cmap("tab10")
-    families = list(dict.fromkeys(m["family"] for m in ok))
-    for m in ok:
-        q1, q3 = m.get("time_s_q1", m["time_s"]), m.get("time_s_q3", m["time_s"])
-        ax.errorbar([m["time_s"] * 1e3], [m[key]], xerr=[[(m["time_s"] - q1) * 1e3], [(q3 - m["time_s"]) * 1e3]],
-                    fmt="o", ms=4, color=palette(families.index(m["family"]) % 10), zorder=3)  # fmt: skip
-        ax.annotate(m["name"], (m["time_s"] * 1e3, m[key]), fontsize=6, xytext=(3, 2), textcoords="offset points")
-    front = {n for n in corpus_front(summaries, key)}
-    line = sorted((m for m in ok if m["name"] in front), key=lambda m: m["time_s"])
-    # ringed as well as joined: a front of one configuration is a point, not a line
-    ax.plot([m["time_s"] * 1e3 for m in line], [m[key] for m in line], "-", marker="o", ms=11, mfc="none", mec="k",
-            color="k", lw=2, zorder=2, label="front of the corpus medians")  # fmt: skip
-    for fam in families:
-        ax.plot([], [], "o", color=palette(families.index(fam) % 10), label=fam)
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    for axis in (ax.xaxis, ax.yaxis):  # plain numbers, not 5x10^0: the medians often span under a decade
-        axis.set_major_formatter(ticker.FuncFormatter(lambda v, _: f"{v:g}"))
-        axis.set_minor_formatter(ticker.FuncFormatter(lambda v, _: f"{v:.2g}"))
-    ax.set_xlabel(f"median texture {time_kind} per frame over the corpus (ms, log)")
-    ax.set_ylabel(f"median {title} (log)")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=7, loc="best")
-    fig.tight_layout()
-    return _save(fig, path)
+    ok = [i for i, m in enumerate(medians) if m.get(key) and m["time_s"] > 0]
+    styles, legend = point_styles(medians, ok)
+    front = set(corpus_front(summaries, key))
+    points = []
+    for i, (colour, marker) in zip(ok, styles, strict=True):
+        m = medians[i]
+        t, q1, q3 = (m.get(k, m["time_s"]) * 1e3 for k in ("time_s", "time_s_q1", "time_s_q3"))
+        points.append(Point(t, m[key], m["name"], colour, marker, q1, q3, m["name"] in front,
+                            f"{m['name']}: median {t:.3g} ms (q1–q3 {q1:.3g}–{q3:.3g}), median {title} {m[key]:.4g}"
+                            + (", on the front of the corpus medians" if m["name"] in front else "")))  # fmt: skip
+    line = sorted((p for p in points if p.ring), key=lambda p: p.x)
+    # joined as well as ringed: the corpus front reads as one curve beside the textures' own
+    lines = [Polyline([(r["time_s"] * 1e3, r[key]) for r in f], tip=f"{texture}: its own front ("
+                      + ", ".join(r["name"] for r in f) + ")")
+             for texture, f in texture_fronts(rows, key).items() if f]  # fmt: skip
+    lines.append(Polyline([(p.x, p.y) for p in line], "#000", 2.0, 1.0, False, "front of the corpus medians"))
+    legend = [("#000", "front", "front of the corpus medians"), ("#8c8c8c", "line", "each texture's own front"),
+              *legend]  # fmt: skip
+    xlabel = (f"median texture {time_kind} per frame over the corpus", "(ms; bars: median q1–q3 of repeats; log)")
+    svg = scatter_svg(points, xlabel, f"median {title} (log)", f"time against {title}: corpus medians", legend,
+                      False, lines)  # fmt: skip
+    return write_svg(path, svg)
 
 
 _TABLE = (
@@ -199,18 +173,20 @@ def write_page(out: str, tasks: Sequence[Task], rows: Sequence[dict], failures: 
                      "<a href='#tasks-h'>tasks</a> table and <code>failures/</code>.</p>")  # fmt: skip
     if summaries:
         os.makedirs(os.path.join(out, "images"), exist_ok=True)
-        w, h = distributions_plot(os.path.join(out, "images", "distributions.png"), summaries)
+        svg, _, _ = distributions_plot(os.path.join(out, "images", "distributions.svg"), summaries)
         parts.append("<section id='distributions'><h2>Error and cost over the corpus</h2><p>Per configuration, "
-                     "its figures over every task: boxes q1–q3, the line the median, whiskers min and max.</p>"
-                     f"{figure('images/distributions.png', w, h, 'error and cost per configuration over the corpus')}"
+                     "its figures over every task: boxes q1–q3 (the filter family's colour), the line the median, "
+                     "whiskers min and max; hover a box for its numbers.</p>"
+                     f"{plot_figure('images/distributions.svg', svg, 'error and cost per configuration')}"
                      "</section>")  # fmt: skip
         parts.append("<section id='front'><h2>Pareto front</h2><p>Each configuration at its corpus median (bars: "
                      "the median over the tasks of their repeats' q1–q3); bold: the noise-aware front of those "
-                     "medians (rings); thin grey lines: each texture's own front.</p><div class='grid'>")  # fmt: skip
+                     "medians (rings); thin grey lines: each texture's own front. Hover a point or a line for "
+                     "its numbers.</p><div class='grid'>")  # fmt: skip
         for key, title in ERRORS:
-            name = f"front_{key}.png"
-            pw, ph = front_plot(os.path.join(out, "images", name), summaries, rows, key, title, time_kind)
-            parts.append(figure(f"images/{name}", pw, ph, f"time against {title}"))
+            name = f"images/front_{key}.svg"
+            svg, _, _ = front_plot(os.path.join(out, name), summaries, rows, key, title, time_kind)
+            parts.append(plot_figure(name, svg, f"time against {title}"))
         parts.append("</div></section>")
         front = set(corpus_front(summaries))
         parts.append("<section id='table'><h2>Configurations</h2><p>Click a column's head to sort by it; bold: "
