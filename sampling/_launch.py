@@ -19,6 +19,31 @@ MIN_ITEMS_PER_TILE = 4096
 
 
 _THIS_THREAD = threading.local()
+_LOADED: set = set()
+_LOAD_LOCKS: dict = {}
+_LOAD_LOCKS_GUARD = threading.Lock()
+
+
+def ensure_loaded(kernel, device) -> None:
+    """Compile (or read from Warp's cache) and load ``kernel``'s module on ``device``, once.
+
+    Warp compiles a module on its first launch, and two threads launching the same new module at
+    once both compile it (nothing in ``Module.load`` serialises one module's build): with a cold
+    cache that doubled the cost of every kernel whose first launch is split over threads. Every
+    threaded launch calls this first; a second thread waits for the first one's build.
+    """
+    import warp as wp
+
+    module = kernel.module
+    key = (id(module), str(device))
+    if key in _LOADED:
+        return
+    with _LOAD_LOCKS_GUARD:
+        lock = _LOAD_LOCKS.setdefault(key, threading.Lock())
+    with lock:
+        if key not in _LOADED:
+            wp.load_module(module, device=device)  # the variant (block size) a launch on device uses
+            _LOADED.add(key)
 
 
 @contextmanager
@@ -96,6 +121,7 @@ def parallel_launch(
     tiles = 1 if dev.is_cuda else max(1, min(threads, n // min_items_per_tile))
     per_thread = getattr(kernel, "samples_per_thread", 1)
     groups = -(-n // per_thread)
+    ensure_loaded(kernel, dev)
     if tiles == 1:
         wp.launch(kernel, dim=groups, inputs=[*inputs, 0], device=dev)
         return

@@ -48,3 +48,39 @@ def test_a_factory_may_call_another_from_within_its_build():
     worker.start()
     worker.join(timeout=10)
     assert done == [7]
+
+
+def test_threads_launching_a_new_module_at_once_load_it_once(monkeypatch):
+    """Warp does not serialise one module's build: ``ensure_loaded`` makes the second thread wait."""
+    import warp as wp
+
+    from sampling import _launch
+
+    loads = []
+
+    def slow_load(module, device=None):
+        loads.append((module, str(device)))
+        time.sleep(0.05)  # a build releases the GIL: without the lock the other thread loads too
+
+    monkeypatch.setattr(wp, "load_module", slow_load)
+    monkeypatch.setattr(_launch, "_LOADED", set())
+
+    class Kernel:
+        def __init__(self):
+            self.module = object()
+
+    one, other = Kernel(), Kernel()
+    start = threading.Barrier(4)
+
+    def launch(kernel):
+        start.wait()
+        _launch.ensure_loaded(kernel, "cpu")
+
+    threads = [threading.Thread(target=launch, args=(k,)) for k in (one, one, one, other)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert sorted(map(id, (m for m, _ in loads))) == sorted([id(one.module), id(other.module)])
+    _launch.ensure_loaded(one, "cpu")
+    assert len(loads) == 2

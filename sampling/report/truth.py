@@ -24,7 +24,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from sampling._buffers import from_warp, output_array, to_warp
-from sampling._launch import cpu_threads, parallel_launch
+from sampling._launch import cpu_threads, ensure_loaded, parallel_launch
 from sampling.reference import Reference, integrate
 
 # Level 0, bilinear: the reconstruction the truth integrates (no mip level, no anisotropy).
@@ -220,6 +220,8 @@ def _run_fused(base, packed, settings: TruthSettings, device, say) -> tuple[Scen
         n = len(pixels)
         batches = 1 if dev.is_cuda else max(1, min(n, 32 * threads))
         bounds = [n * k // batches for k in range(batches + 1)]
+
+        ensure_loaded(packed.kernel, dev)
 
         def run(k: int) -> None:
             wp.launch(packed.kernel, dim=bounds[k + 1] - bounds[k], inputs=[*inputs, bounds[k]], device=dev)
