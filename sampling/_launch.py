@@ -8,9 +8,10 @@ each a launch whose last kernel argument is the tile's first index. On CUDA it i
 from __future__ import annotations
 
 import os
+import queue
 import threading
 from collections.abc import Iterator
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from contextlib import contextmanager
 from functools import cache
 
@@ -20,30 +21,74 @@ MIN_ITEMS_PER_TILE = 4096
 
 _THIS_THREAD = threading.local()
 _LOADED: set = set()
-_LOAD_LOCKS: dict = {}
-_LOAD_LOCKS_GUARD = threading.Lock()
+_PENDING: dict = {}
+_PENDING_GUARD = threading.Lock()
+
+
+class _Compilers:
+    """Daemon threads, one per core, that load (compile, or read from Warp's cache) every module this process launches.
+
+    Warp builds its precompiled header once per *thread* (about 6 s of a core), and two threads
+    launching the same new module at once both compile it. Loading every module on these threads
+    pays the header once per core and builds each module once (:func:`ensure_loaded` hands a
+    second request for a module the first one's build). Daemon threads, so that an interrupted run
+    does not wait for a build to finish before it exits.
+    """
+
+    def __init__(self) -> None:
+        self._jobs: queue.SimpleQueue = queue.SimpleQueue()
+        self._threads = 0
+        self._guard = threading.Lock()
+
+    def submit(self, job) -> Future:
+        """``job()`` on a compile thread: its future."""
+        with self._guard:
+            if self._threads < _process_threads():
+                threading.Thread(target=self._serve, name=f"texsim-compile-{self._threads}", daemon=True).start()
+                self._threads += 1
+        done: Future = Future()
+        self._jobs.put((job, done))
+        return done
+
+    def _serve(self) -> None:
+        while True:
+            job, done = self._jobs.get()
+            try:
+                done.set_result(job())
+            except BaseException as error:  # noqa: BLE001 (handed to the waiting caller)
+                done.set_exception(error)
+
+
+_COMPILERS = _Compilers()
 
 
 def ensure_loaded(kernel, device) -> None:
-    """Compile (or read from Warp's cache) and load ``kernel``'s module on ``device``, once.
+    """Load ``kernel``'s module on ``device`` (compiling it on a cold cache) on a compile thread, once.
 
-    Warp compiles a module on its first launch, and two threads launching the same new module at
-    once both compile it (nothing in ``Module.load`` serialises one module's build): with a cold
-    cache that doubled the cost of every kernel whose first launch is split over threads. Every
-    threaded launch calls this first; a second thread waits for the first one's build.
+    Every launch texsim makes calls this first (``parallel_launch`` does), so no other thread
+    ever compiles: see :class:`_Compilers`. A build's error is raised here, and a later call tries again.
     """
-    import warp as wp
-
     module = kernel.module
-    key = (id(module), str(device))
+    key = (module, str(device))
     if key in _LOADED:
         return
-    with _LOAD_LOCKS_GUARD:
-        lock = _LOAD_LOCKS.setdefault(key, threading.Lock())
-    with lock:
-        if key not in _LOADED:
+
+    def load() -> None:
+        import warp as wp
+
+        try:
             wp.load_module(module, device=device)  # the variant (block size) a launch on device uses
             _LOADED.add(key)
+        finally:
+            with _PENDING_GUARD:
+                _PENDING.pop(key, None)
+
+    with _PENDING_GUARD:
+        pending = _PENDING.get(key)
+        if pending is None and key not in _LOADED:
+            pending = _PENDING[key] = _COMPILERS.submit(load)
+    if pending is not None:
+        pending.result()
 
 
 @contextmanager
@@ -67,8 +112,11 @@ def cpu_threads() -> int:
         ValueError: naming ``TEXSIM_THREADS`` when it is set but not a positive integer.
     """
     forced = getattr(_THIS_THREAD, "threads", None)
-    if forced is not None:
-        return forced
+    return forced if forced is not None else _process_threads()
+
+
+def _process_threads() -> int:
+    """``TEXSIM_THREADS`` or the usable core count (:func:`cpu_threads` without :func:`launch_threads`)."""
     env = os.environ.get("TEXSIM_THREADS")
     if env is not None and env.strip():
         text = env.strip()

@@ -50,8 +50,9 @@ def test_a_factory_may_call_another_from_within_its_build():
     assert done == [7]
 
 
-def test_threads_launching_a_new_module_at_once_load_it_once(monkeypatch):
-    """Warp does not serialise one module's build: ``ensure_loaded`` makes the second thread wait."""
+def test_threads_launching_new_modules_load_each_once_on_the_compile_threads(monkeypatch):
+    """Warp builds its precompiled header per thread and lets two threads build one module: ``ensure_loaded``
+    loads every module once, on the compile threads."""
     import warp as wp
 
     from sampling import _launch
@@ -59,8 +60,8 @@ def test_threads_launching_a_new_module_at_once_load_it_once(monkeypatch):
     loads = []
 
     def slow_load(module, device=None):
-        loads.append((module, str(device)))
-        time.sleep(0.05)  # a build releases the GIL: without the lock the other thread loads too
+        loads.append((module, str(device), threading.current_thread().name))
+        time.sleep(0.05)  # a build releases the GIL: the other threads ask meanwhile
 
     monkeypatch.setattr(wp, "load_module", slow_load)
     monkeypatch.setattr(_launch, "_LOADED", set())
@@ -81,6 +82,30 @@ def test_threads_launching_a_new_module_at_once_load_it_once(monkeypatch):
         t.start()
     for t in threads:
         t.join()
-    assert sorted(map(id, (m for m, _ in loads))) == sorted([id(one.module), id(other.module)])
+    assert sorted(id(m) for m, _, _ in loads) == sorted([id(one.module), id(other.module)])
+    assert all(name.startswith("texsim-compile-") for _, _, name in loads)
     _launch.ensure_loaded(one, "cpu")
     assert len(loads) == 2
+
+
+def test_a_failed_load_raises_in_the_launching_thread(monkeypatch):
+    import warp as wp
+
+    from sampling import _launch
+
+    def broken(module, device=None):
+        raise RuntimeError("clang: error")
+
+    monkeypatch.setattr(wp, "load_module", broken)
+    monkeypatch.setattr(_launch, "_LOADED", set())
+
+    class Kernel:
+        module = object()
+
+    try:
+        _launch.ensure_loaded(Kernel(), "cpu")
+    except RuntimeError as error:
+        assert "clang" in str(error)
+    else:
+        raise AssertionError("the build's error was not raised")
+    assert not _launch._LOADED and not _launch._PENDING

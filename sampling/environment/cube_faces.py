@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from sampling import _validate
+from sampling._launch import ensure_loaded
 from sampling._validate import coordinate_array
 from sampling._warp import init_warp
 from sampling.kernels.types import Precision
@@ -89,8 +90,10 @@ def cube_face_coords(
     st = wp.array(np.full((n, 2), np.nan, dtype), dtype=v2, device="cpu")
     dst = wp.array(np.full((n, 2), np.nan, dtype), dtype=v2, device="cpu")
     if n:
+        kernel = face_coords_kernel(F)
+        ensure_loaded(kernel, "cpu")
         wp.launch(
-            face_coords_kernel(F),
+            kernel,
             n,
             [wp.array(d.reshape(-1, 3), dtype=v3, device="cpu"), wp.array(dd.reshape(-1, 3), dtype=v3, device="cpu"),
              faces, st, dst],
