@@ -41,7 +41,7 @@ def main() -> None:
         cold.append(time.perf_counter() - t0)
         print(
             f"  cold: {cold[-1]:6.2f} s  {box.samples / 1e6:7.1f} M sub-samples"
-            f"  {box.samples_per_second / 1e6:5.2f} M/s"
+            f"  {box.samples / max(box.seconds, 1e-9) / 1e6:5.2f} M/s"
             f"  box stopped early {box.early_share:.1%}  gaussian {gauss.early_share:.1%}"
             f"  (a fixed truth at the cap: {box.samples_cap / 1e6:.0f} M)"
         )

@@ -151,3 +151,18 @@ def test_a_custom_shader_is_integrated_through_the_renderer(monkeypatch):
     assert chrome.sum() > 4
     # the sphere's inside is the custom shader's red, whatever the silhouette pixels blend
     np.testing.assert_allclose(np.median(box.reference.image[chrome], axis=0), [1, 0, 0], atol=1e-6)
+
+
+def test_the_truth_benchmark_script_runs_and_reports_its_rate():
+    """bench/truth_time.py (docs/performance.md's truth figures) on a tiny image: it prints a rate per run."""
+    import pathlib
+    import re
+    import subprocess
+    import sys
+
+    root = pathlib.Path(__file__).resolve().parents[1]
+    proc = subprocess.run([sys.executable, "bench/truth_time.py", "--size", "16x10", "--repeats", "1"], cwd=root,
+                          capture_output=True, text=True, timeout=300, check=False)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    rate = re.search(r"M sub-samples\s+([0-9.]+) M/s", proc.stdout)
+    assert rate is not None and float(rate.group(1)) > 0, proc.stdout
