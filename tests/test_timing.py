@@ -236,3 +236,47 @@ def test_floor_replay_reads_the_inputs_and_writes_constants(small_default):
                         cpu_clock=counting_clock(2.0), floor_out=floor)  # fmt: skip
     assert floor["floor_s"] == pytest.approx(2.0) and floor["floor_s_q1"] <= floor["floor_s"] <= floor["floor_s_q3"]
     assert rows[0]["time_s"] == pytest.approx(2.0 * len(batches))  # the floor item leaves the rows as they were
+
+
+@pytest.mark.parametrize("modules", [0, 10_000])
+def test_the_kernel_warmer_starts_before_the_geometry_only_on_a_cache_known_to_be_cold(monkeypatch, modules):
+    """Empty cache: the warmer compiles on the second core while the geometry compiles on the first."""
+    from sampling import scene as scene_pkg
+    from sampling.report import runner
+
+    events = []
+
+    class Recorded:
+        def __init__(self, *args, **kwargs):
+            events.append("warmer")
+
+        def finished(self):
+            return 0
+
+        def stop(self, timeout_s=5.0):
+            events.append("stopped")
+
+    real_render = scene_pkg.render
+
+    def render(*args, **kwargs):
+        events.append("render")
+        return real_render(*args, **kwargs)
+
+    class StoppedHereError(Exception):
+        pass
+
+    def stop_here(*args, **kwargs):
+        raise StoppedHereError
+
+    monkeypatch.setenv("TEXSIM_THREADS", "2")  # the warmer needs a second core
+    monkeypatch.setattr(runner, "cached_modules", lambda: modules)
+    monkeypatch.setattr(runner, "KernelWarmer", Recorded)
+    monkeypatch.setattr(runner, "compile_up_front", stop_here)
+    monkeypatch.setattr(runner, "scene_truths", stop_here)  # where a run without the warmer gets to
+    monkeypatch.setattr(scene_pkg, "render", render)
+    with pytest.raises(StoppedHereError):
+        run_comparison("plane", select_configs("nearest,bilinear,trilinear"), size=(16, 12), repeats=1)
+    if modules == 0:
+        assert events[:2] == ["warmer", "render"] and events[-1] == "stopped", events
+    else:
+        assert "warmer" not in events and events[0] == "render", events
