@@ -80,6 +80,8 @@ def test_rows_hold_every_per_configuration_figure_of_the_tasks_results_json(swep
     rows = _rows(out)
     for task_id in {r["task_id"] for r in rows}:
         report = json.loads((out / "reports" / task_id / "results.json").read_text())
+        # the studies `texsim compare` runs for the task's command line (none): no perceptual scores
+        assert report["settings"]["studies"] == [] and not any("flip" in r for r in report["results"])
         mine = {r["name"]: r for r in rows if r["task_id"] == task_id}
         assert set(mine) == {r["name"] for r in report["results"]}
         for entry in report["results"]:

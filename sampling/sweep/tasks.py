@@ -171,7 +171,8 @@ def _compare(task: Task, out: str, report: bool) -> tuple[list[dict], dict[str, 
     warned: list[str] = []
     cmp = run_comparison(scene, configs, repeats=args.repeats, device=args.device, truth_max_strata=args.truth_strata,
                          truth_cache=args.truth_cache, on_warning=warned.append,
-                         command=compare.command_line(args.argv), cache_model=args.cache_model)  # fmt: skip
+                         command=compare.command_line(args.argv), cache_model=args.cache_model,
+                         studies=args.studies)  # fmt: skip
     machine = machine_info(args.device, cmp.versions)
     truth = truth_details(cmp)
     common = {**task.axes(), "machine_host": platform.node(), "machine_cpu": machine["cpu"],
