@@ -288,3 +288,18 @@ def test_a_sweep_stopped_by_sigint_resumes_where_it_stopped_without_a_row_lost_o
     rows = _rows(out)
     assert len(rows) == 6 and len({r["task_id"] for r in rows}) == 6
     assert all((out / "results" / name).stat().st_mtime_ns == ns for name, ns in kept.items())
+
+
+def test_the_local_cluster_takes_the_sweeps_dask_settings_except_those_the_user_set():
+    import dask.config
+
+    from sampling.sweep.engine import dask_client
+
+    with dask.config.set({"distributed.worker.profile.interval": "20ms"}), dask_client(None, 1, 10.0) as client:
+        worker = client.run(lambda: (dask.config.get("distributed.worker.profile.interval"),
+                                     dask.config.get("distributed.admin.tick.interval")))  # fmt: skip
+        scheduler = client.run_on_scheduler(lambda dask_scheduler: {
+            k: dask_scheduler.periodic_callbacks[k].callback_time for k in ("tick", "monitor")})  # fmt: skip
+        saturation = client.run_on_scheduler(lambda dask_scheduler: dask_scheduler.WORKER_SATURATION)
+    assert list(worker.values()) == [("20ms", "500ms")]  # the user's profile rate kept, the tick the sweep's
+    assert scheduler == {"tick": 500, "monitor": 2000} and saturation == 1.0  # milliseconds

@@ -21,6 +21,38 @@ DASHBOARD = "127.0.0.1:0"
 """The local cluster's dashboard: this machine only, on a free port (several sweeps may run at once)."""
 
 
+LOCAL_CONFIG = {
+    "distributed.scheduler.worker-saturation": 1.0,
+    "distributed.admin.tick.interval": "500ms",
+    "distributed.admin.system-monitor.interval": "2s",
+    "distributed.admin.system-monitor.disk": False,
+    "distributed.worker.memory.monitor-interval": "500ms",
+    "distributed.worker.profile.interval": "100ms",
+}
+"""The local cluster's Dask settings, where the user's Dask configuration leaves them at Dask's defaults.
+
+Saturation 1.0: a worker holds only the task it runs and the scheduler keeps the rest, so whichever
+worker finishes first takes the largest task left (at Dask's 1.1 each one-thread worker holds a
+second task, and near the end one worker can sit idle while the other still has one queued).
+
+The rest are polling rates. By default every scheduler, nanny and worker measures its event loop
+every 20 ms and reads psutil's counters every 0.5 s, each nanny its worker's memory every 0.1 s,
+each worker its task's stack every 10 ms. A LocalCluster's scheduler and nannies share the sweep's
+own process, whose polling then took about a tenth of a core beside the tasks (a second worker's
+share on 2 cores); at these rates it takes about half as much, and the dashboard, its profiles and
+the nannies' memory limit still work.
+"""
+
+
+def local_config() -> dict:
+    """:data:`LOCAL_CONFIG`, less the keys the user's Dask configuration sets to other than Dask's defaults."""
+    import dask.config
+
+    defaults = dask.config.merge(*dask.config.defaults)
+    return {k: v for k, v in LOCAL_CONFIG.items()
+            if dask.config.get(k, None) == dask.config.get(k, None, config=defaults)}  # fmt: skip
+
+
 class SchedulerError(ValueError):
     """The scheduler given did not answer; the message is one line naming it."""
 
@@ -40,6 +72,7 @@ def dask_client(scheduler: str | None, workers: int | None, timeout_s: float) ->
     Raises:
         SchedulerError: ``scheduler`` did not answer within ``timeout_s`` seconds.
     """
+    import dask.config
     from distributed import Client, LocalCluster
 
     cluster = None
@@ -50,8 +83,9 @@ def dask_client(scheduler: str | None, workers: int | None, timeout_s: float) ->
             raise SchedulerError(f"--scheduler: no Dask scheduler answered at {scheduler} within {timeout_s:g} s "
                                  f"({one_line(exc)})") from None  # fmt: skip
     else:
-        cluster = LocalCluster(n_workers=workers or usable_cores(), threads_per_worker=1, processes=True,
-                               dashboard_address=DASHBOARD, silence_logs=logging.ERROR)  # fmt: skip
+        with dask.config.set(local_config()):  # the scheduler reads it here, the nannies hand it on
+            cluster = LocalCluster(n_workers=workers or usable_cores(), threads_per_worker=1, processes=True,
+                                   dashboard_address=DASHBOARD, silence_logs=logging.ERROR)  # fmt: skip
         client = Client(cluster)
     try:
         yield client
@@ -88,9 +122,11 @@ def run_tasks(client, tasks: list[Task], report: Callable[[Task], bool], on_resu
     # the same process, never find another run's result under their key.
     run = uuid.uuid4().hex[:12]
     # Largest first (Dask runs higher priorities first): the last tasks to start are the short
-    # ones, so the workers run out of work at nearly the same time.
+    # ones, so the workers run out of work at nearly the same time. Submitted in that order too:
+    # the first few go to the workers as they arrive, before Dask queues the rest by priority.
+    ordered = sorted(tasks, key=lambda t: t.width * t.height, reverse=True)
     futures = {client.submit(run_task, t, report(t), pure=False, key=f"texsim-{t.id}-{run}",
-                             priority=t.width * t.height): t for t in tasks}  # fmt: skip
+                             priority=t.width * t.height): t for t in ordered}  # fmt: skip
     failed = 0
     # tqdm's estimate is the mean time of the finished tasks over the ones left
     with tqdm(total=len(tasks), desc=desc, unit="task", file=sys.stderr, smoothing=0) as bar:
