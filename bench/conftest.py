@@ -22,3 +22,12 @@ def pytest_collect_file(file_path, parent):
     if file_path.suffix == ".py" and file_path.name.startswith("bench_") and not parent.session.isinitpath(file_path):
         return pytest.Module.from_parent(parent, path=file_path)
     return None
+
+
+def pytest_xdist_auto_num_workers(config) -> int:
+    """No xdist workers for benchmarks: pyproject's ``-n auto`` is for the tests.
+
+    A benchmark times one process on an otherwise idle machine, and pytest-benchmark turns itself off
+    under xdist (``--benchmark-only`` then stops with a usage error).
+    """
+    return 0

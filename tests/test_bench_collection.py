@@ -5,6 +5,8 @@ import pathlib
 import subprocess
 import sys
 
+from child_env import user_environment
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
@@ -22,7 +24,7 @@ def test_the_documented_command_collects_every_benchmark():
     assert len(wanted) >= 10
     proc = subprocess.run([sys.executable, "-m", "pytest", "bench", "--benchmark-only", "--collect-only", "-q",
                            "-p", "no:randomly", "-p", "no:cacheprovider"],
-                          cwd=ROOT, capture_output=True, text=True, check=False)
+                          cwd=ROOT, env=user_environment(), capture_output=True, text=True, check=False)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     ids = [line for line in proc.stdout.splitlines() if "::" in line]
     collected = {line.split("/", 1)[1].split("[")[0] for line in ids}

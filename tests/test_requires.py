@@ -1,22 +1,24 @@
 """Missing real drivers and browsers: failures under CI=true, skips with their reason elsewhere."""
 
-import os
 import pathlib
 import subprocess
 import sys
 
 import pytest
+from child_env import user_environment
 
 TESTS = pathlib.Path(__file__).resolve().parent
 ROOT = TESTS.parent
 
 
 def _pytest(args: list[str], ci: bool, extra_env: dict[str, str] | None = None, cwd=ROOT):
-    env = {k: v for k, v in os.environ.items() if k != "CI"}
+    env = user_environment()
+    env.pop("CI", None)
     env.update(extra_env or {})
     if ci:
         env["CI"] = "true"
-    return subprocess.run([sys.executable, "-m", "pytest", "-p", "no:randomly", "-p", "no:cacheprovider", *args],
+    return subprocess.run([sys.executable, "-m", "pytest", "-n", "0", "-p", "no:randomly", "-p", "no:cacheprovider",
+                           *args],
                           cwd=cwd, env=env, capture_output=True, text=True, check=False, timeout=600)
 
 
