@@ -44,11 +44,14 @@ def _random_lookups(rng, n, max_ratio=40.0):
     return uv, np.where(swap[:, None], b, a), np.where(swap[:, None], a, b)
 
 
-@pytest.mark.parametrize("scheme", SCHEMES)
-@pytest.mark.parametrize(
-    "min_filter, wrap", [("linear_mipmap_linear", "repeat"), ("nearest_mipmap_nearest", "mirrored_repeat"),
-                         ("linear_mipmap_nearest", "clamp_to_border")]
-)  # fmt: skip
+FILTER_WRAPS = [("linear_mipmap_linear", "repeat"), ("nearest_mipmap_nearest", "mirrored_repeat"),
+                ("linear_mipmap_nearest", "clamp_to_border")]
+
+
+# Each scheme under two of the three per-probe filter and wrap pairs, each pair under two schemes (every
+# case is a float64 anisotropic kernel to compile).
+@pytest.mark.parametrize(("scheme", "min_filter", "wrap"),
+                         [(s, *FILTER_WRAPS[(i + k) % 3]) for i, s in enumerate(SCHEMES) for k in (0, 1)])
 def test_matches_numpy_model(scheme, min_filter, wrap, device):
     rng = np.random.default_rng(SCHEMES.index(scheme) * 7 + len(min_filter))
     tex = Texture(rng.random((23, 37, 3)).astype(np.float32))

@@ -42,7 +42,8 @@ def test_weights_times_texels_is_the_lookup(device, min_filter, mag_filter, wrap
                                border_color=border)  # fmt: skip
     uv, dx, dy = random_lookup(rng)
     trace = texel_trace(texture, sampler, uv, dx, dy, device=device)
-    expected = sampling.sample(texture, sampler, uv, dx, dy, device=device).reshape(-1, 3)
+    # stats=True: the lookup texel_trace ran for its λ (one kernel to compile, not a second without stats)
+    expected = sampling.sample(texture, sampler, uv, dx, dy, stats=True, device=device)[0].reshape(-1, 3)
     np.testing.assert_allclose(reconstruct(trace, texture, border), expected, rtol=0, atol=2e-6)
     sums = np.bincount(trace.sample, weights=trace.weight, minlength=trace.num_samples)
     np.testing.assert_allclose(sums, 1.0, rtol=0, atol=1e-6)
@@ -58,7 +59,7 @@ def test_texture_lod_and_no_derivatives(device):
     lod = rng.uniform(-1, 6, 40).astype(np.float32)
     for kwargs in (dict(lod=lod), {}):
         trace = texel_trace(texture, sampler, uv, device=device, **kwargs)
-        expected = sampling.sample(texture, sampler, uv, device=device, **kwargs)
+        expected = sampling.sample(texture, sampler, uv, stats=True, device=device, **kwargs)[0]
         np.testing.assert_allclose(reconstruct(trace, texture, (0, 0, 0, 0)), expected, rtol=0, atol=2e-6)
 
 
@@ -81,8 +82,11 @@ def test_nearest_one_to_one_trace_through_the_cache(device):
     assert (st.misses, st.bytes_per_pixel) == (256, 4.0)
 
 
-@pytest.mark.parametrize("scheme", ["gl", "vulkan", "ellipse", "feline", "ewa_probes"])
-@pytest.mark.parametrize("min_filter", ["linear_mipmap_linear", "nearest_mipmap_nearest", "linear"])
+# Every scheme's probe placement (equal and Gaussian weights), and each per-probe filter (mip blend,
+# nearest level, level 0) under more than one scheme; the per-probe filter's own trace is the GL one above.
+@pytest.mark.parametrize(("scheme", "min_filter"), [
+    ("gl", "linear_mipmap_linear"), ("gl", "nearest_mipmap_nearest"), ("vulkan", "linear"),
+    ("ellipse", "nearest_mipmap_nearest"), ("feline", "linear"), ("ewa_probes", "linear_mipmap_linear")])  # fmt: skip
 def test_anisotropic_probes(device, scheme, min_filter):
     rng = np.random.default_rng(zlib.crc32(f"{scheme} {min_filter}".encode()))
     texture = sampling.Texture(rng.random((32, 16, 2)).astype(np.float32))
@@ -99,8 +103,12 @@ def test_anisotropic_probes(device, scheme, min_filter):
     assert stats.probes.max() > 1 and not np.isnan(trace.weight).any()
 
 
-@pytest.mark.parametrize("seamless", [True, False])
-@pytest.mark.parametrize("min_filter", GL_FILTERS)
+# Every filter once: the linear-tap ones seamless (a tap then reads across an edge or a corner), and
+# seamless and not for a nearest-tap and a linear-tap blending filter.
+@pytest.mark.parametrize(("min_filter", "seamless"), [
+    ("linear", True), ("linear_mipmap_nearest", True), ("linear_mipmap_linear", True), ("linear_mipmap_linear", False),
+    ("nearest", False), ("nearest_mipmap_nearest", False), ("nearest_mipmap_linear", True),
+    ("nearest_mipmap_linear", False)])  # fmt: skip
 def test_cube_weights_times_texels_is_the_lookup(device, min_filter, seamless):
     rng = np.random.default_rng(zlib.crc32(f"cube {min_filter} {seamless}".encode()))
     cube = sampling.CubeMap(rng.random((6, 8, 8, 3)).astype(np.float32))

@@ -16,11 +16,12 @@ def _levels(tex):
     return [chain.level(k).astype(np.float64) for k in range(chain.num_levels)]
 
 
-@pytest.mark.parametrize("scheme", SCHEMES)
-@pytest.mark.parametrize(
-    "min_filter, wrap", [("linear_mipmap_linear", "repeat"), ("linear_mipmap_nearest", "clamp_to_border"),
-                         ("nearest_mipmap_linear", "mirrored_repeat")]
-)  # fmt: skip
+# Every per-probe filter and wrap pair once, and GL's blend under both schemes (each case is a float64
+# anisotropic kernel to compile).
+@pytest.mark.parametrize(("scheme", "min_filter", "wrap"), [
+    ("feline", "linear_mipmap_linear", "repeat"), ("ewa_probes", "linear_mipmap_linear", "repeat"),
+    ("feline", "linear_mipmap_nearest", "clamp_to_border"),
+    ("ewa_probes", "nearest_mipmap_linear", "mirrored_repeat")])  # fmt: skip
 def test_matches_numpy_model(scheme, min_filter, wrap, device):
     rng = np.random.default_rng([SCHEMES.index(scheme), len(min_filter), len(wrap)])
     tex = Texture(rng.random((23, 37, 3)).astype(np.float32))

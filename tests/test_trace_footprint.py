@@ -38,7 +38,9 @@ def test_ewa(device, wrap, max_texels):
     rng = np.random.default_rng(zlib.crc32(f"ewa {wrap} {max_texels}".encode()))
     texture = random_texture(rng, 32, 16, 3)
     border = (0.9, 0.2, 0.4, 1.0)
-    sampler = sampling.Sampler(min_filter="ewa", wrap_u=wrap, wrap_v=str(rng.choice(WRAPS)), max_anisotropy=64.0,
+    # wrap_v: every wrap on v too, the same for both texel bounds (a runtime argument: one kernel for both)
+    wrap_v = WRAPS[(WRAPS.index(wrap) + 2) % len(WRAPS)]
+    sampler = sampling.Sampler(min_filter="ewa", wrap_u=wrap, wrap_v=wrap_v, max_anisotropy=64.0,
                                border_color=border, ewa_max_texels=max_texels, lod_bias=float(rng.uniform(-1, 1)))
     uv, dx, dy = footprints(rng, 48)
     trace = texel_trace(texture, sampler, uv, dx, dy, device=device)
@@ -89,8 +91,10 @@ GL_FILTERS = ["nearest", "linear", "nearest_mipmap_nearest", "linear_mipmap_near
               "linear_mipmap_linear"]  # fmt: skip
 
 
-@pytest.mark.parametrize("seamless", [True, False])
-@pytest.mark.parametrize("scheme", ["gl", "vulkan", "ellipse", "feline", "ewa_probes"])
+# Every scheme once, seamless or not in turn, and GL's both ways (seamless corner taps are the GL
+# filter's, traced under every filter in tests/test_cache_trace.py).
+@pytest.mark.parametrize(("scheme", "seamless"), [("gl", True), ("gl", False), ("vulkan", False), ("ellipse", True),
+                                                  ("feline", False), ("ewa_probes", True)])  # fmt: skip
 def test_cube_anisotropic_probes(device, scheme, seamless):
     rng = np.random.default_rng(zlib.crc32(f"cube aniso {scheme} {seamless}".encode()))
     cube = random_cube(rng, 8, 2)

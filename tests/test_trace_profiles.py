@@ -56,8 +56,10 @@ def check_profile_trace(device, texture, sampler, uv, dx=None, dy=None, **kwargs
     return trace
 
 
-@pytest.mark.parametrize("wrap", WRAPS)
-@pytest.mark.parametrize("profile", list(PROFILES))
+# Every wrap on u under two profiles and every profile with two or three wraps on u (wrap_v drawn at
+# random), not all 20 pairs: each pair is two kernels to compile.
+@pytest.mark.parametrize(("profile", "wrap"), [
+    (p, WRAPS[(i + k) % 5]) for i, p in enumerate(PROFILES) for k in ((0, 2, 3) if i % 2 else (0, 2))])  # fmt: skip
 def test_profile_wraps(device, profile, wrap):
     rng = np.random.default_rng(zlib.crc32(f"profile {profile} {wrap}".encode()))
     texture = random_texture(rng, 16, 12, 3)
@@ -158,8 +160,9 @@ def test_driver_ewa(device, variant, wrap, size):
     assert stats.texels.max() > 16 and (trace.level > 0).any()
 
 
-@pytest.mark.parametrize("scheme", ["gl", "feline"])
-@pytest.mark.parametrize("profile", ["hw8", "custom"])
+# Equal and Gaussian probe weights, each under one of the two profiles (an anisotropic kernel is among
+# the largest to compile).
+@pytest.mark.parametrize(("scheme", "profile"), [("gl", "hw8"), ("feline", "custom")])
 def test_probe_schemes_under_a_profiles_knobs(device, scheme, profile):
     """A profile without a driver's filter runs the sampler's probes, each under its knobs (per-quad λ for hw8)."""
     rng = np.random.default_rng(zlib.crc32(f"probes {scheme} {profile}".encode()))
