@@ -144,7 +144,7 @@ def make_address_kernel(layout: Layout):
     """
     line_of = make_line_func(layout)
 
-    @wp.kernel(module="unique")
+    @wp.kernel(enable_backward=False, module="unique")
     def addresses(rows: TraceRows, amap: AddressMap, collapse: int, weigh: int, lines: wp.array(dtype=wp.int32),
                   repeats: wp.array(dtype=wp.int32), texel_seen: wp.array(dtype=wp.uint8),
                   weighted: wp.array(dtype=wp.uint8), start: int):  # fmt: skip
@@ -245,7 +245,7 @@ def make_lru_kernel(pow2_sets: bool):
             return line & geo.set_mask
         return line % geo.sets
 
-    @wp.kernel(module="unique")
+    @wp.kernel(enable_backward=False, module="unique")
     def lru(lines: wp.array(dtype=wp.int32), cache_start: wp.array(dtype=wp.int32), geo: CacheSets,
             total_lines: wp.int64, st: LruState, counts: wp.array2d(dtype=wp.int64), start: int):  # fmt: skip
         item = wp.tid() + start

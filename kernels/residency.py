@@ -21,7 +21,7 @@ def tile_key(level: int, x: int, y: int, base: wp.array(dtype=wp.int32), across:
     return base[level] + (y / tile_h) * across[level] + x / tile_w
 
 
-@wp.kernel
+@wp.kernel(enable_backward=False)
 def mark_tiles_kernel(level: wp.array(dtype=wp.int32), x: wp.array(dtype=wp.int32), y: wp.array(dtype=wp.int32),
                       face: wp.array(dtype=wp.int32), weight: wp.array(dtype=wp.float32),
                       widths: wp.array(dtype=wp.int32), heights: wp.array(dtype=wp.int32),
