@@ -11,6 +11,10 @@ import tempfile
 # every machine without libcuda, whether or not a CUDA device is ever used.
 _CUDA_DRIVER_NOTICE = re.compile(r"^Warp CUDA (warning|error).*(CUDA driver|libcuda)", re.IGNORECASE)
 _initialised = False
+# Replaces Warp's CPU compiler flags (wp.config.cpu_compiler_flags) for every kernel texsim builds,
+# when set and not empty. Warp's own raise LLVM's inlining thresholds: lookups run up to 2x faster,
+# and each kernel takes 2-3x as long to compile. The flags are part of Warp's cache key.
+CPU_FLAGS_VARIABLE = "TEXSIM_WARP_CPU_FLAGS"
 
 
 def wants_cuda(device: object) -> bool:
@@ -34,6 +38,9 @@ def init_warp(device: object = None) -> None:
     import warp as wp
 
     wp.config.log_level = wp.LOG_WARNING
+    flags = os.environ.get(CPU_FLAGS_VARIABLE, "").strip()
+    if flags:
+        wp.config.cpu_compiler_flags = flags
     if wants_cuda(device):
         wp.init()
     else:

@@ -8,8 +8,25 @@ import pytest
 sys.path.insert(0, os.path.dirname(__file__))  # tests/glref.py and friends import as plain modules
 
 from sampling._buffers import POISON  # noqa: E402
-from sampling._warp import init_warp  # noqa: E402
+from sampling._warp import CPU_FLAGS_VARIABLE, init_warp  # noqa: E402
 
+
+def _quick_compile_flags() -> str:
+    """Warp's CPU compiler flags without its raised LLVM inlining thresholds.
+
+    Compiling kernel variants is most of a cold run (~900 modules); these flags compile them 2-3x
+    faster, and the kernels run up to 2x slower on the suite's small inputs. Same source, same target
+    features (floating-point contraction included): tests/test_kernel_flags.py checks that Warp's own
+    flags give bit-identical results. The variable reaches the CLI processes and sweep workers the
+    tests start, so they share the suite's compiled kernels. ``TEXSIM_WARP_CPU_FLAGS= pytest`` (empty)
+    runs the suite with Warp's own flags.
+    """
+    import warp as wp
+
+    return " ".join(flag for flag in (wp.config.cpu_compiler_flags or "").split() if "-inline-" not in flag)
+
+
+os.environ.setdefault(CPU_FLAGS_VARIABLE, _quick_compile_flags())
 init_warp()
 
 
