@@ -8,7 +8,6 @@ turn, alone on the machine.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import os
 import platform
@@ -259,18 +258,7 @@ def _run(
     work.plan("residency", residency_study_cost(pixels) if budget_study else 0.0)
     work.plan("memory traffic", _TRAFFIC_S_PER_PIXEL * pixels * len(configs))
     work.plan("timing", 0.0)
-    # A cache known to be cold starts the worker at once: the geometry compiles its kernels on one
-    # core (the ray caster's, ~10 s) and the worker, rendering the same scene, on the other, which
-    # would idle otherwise, before it goes on to the filters'. A cache the geometry finds stale (its
-    # kernels compiled although there were many) starts the worker after it.
-    warmer = None
-    with contextlib.ExitStack() as stack:
-        # Stopped on the way out, however the run ends: interrupted or failed, without waiting for the
-        # kernel it is compiling; otherwise once the memory-traffic stage is done (below).
-        stack.callback(lambda: warmer is not None and warmer.stop(5.0 if sys.exc_info()[0] is None else 0.0))
-        if cold and pickled is not None:
-            warmer = KernelWarmer(pickled, configs, device)
-        scorer = stack.enter_context(metrics.ScoreWorkers(2 if pooled else 0))
+    with metrics.ScoreWorkers(2 if pooled else 0) as scorer:
         work.start("geometry")
         base = render(scene, filter="bilinear", device=device)
         bases = {"exact": base}
@@ -286,40 +274,41 @@ def _run(
                     encoded[c.texel_format] = base.scene.with_texel_format(c.texel_format)
                 batches[c.lookups_key] = with_materials(batches[c.derivatives], encoded[c.texel_format])
                 tiny[c.lookups_key] = with_materials(tiny[c.derivatives], encoded[c.texel_format])
-        # Started before the truth at the latest: while this process compiles and runs the truth's
-        # kernel, the filters' kernels compile on the other core. A stale cache (texsim's kernels
-        # changed since they were cached) compiled the geometry's.
+        # Started before the truth: while this process compiles and runs the truth's kernel, the
+        # filters' kernels compile on the other core (the geometry's are in the cache by now).
+        # A stale cache (texsim's kernels changed since they were cached) compiled the geometry's.
         cold = cold or cached_modules() > modules_before
-        if warmer is None and cold and pickled is not None:
-            warmer = KernelWarmer(pickled, configs, device)
-        compile_stage_s = compile_up_front(warmer, configs, tiny, work) if warmer is not None else 0.0
-        work.start("ground truth")
-        t0 = time.perf_counter()
-        truth, truth_g = scene_truths(base, settings, device=device, cache=truth_cache, progress=work.fraction)
-        truth_s = time.perf_counter() - t0
-        work.finish()
-        runs = _render_configs(configs, batches, (truth, truth_g), scorer if perceptual else None, work, clock)
-        work.plan("timing", repeats * sum(_replay_estimate(r, batches["exact"]) for r in runs))
-        work.start("stochastic")
-        study = (stochastic_study(configs, runs, batches["exact"], (truth, truth_g), fraction=work.fraction)
-                 if spp_study else {})  # fmt: skip
-        work.start("residency")
-        budgets = (residency_study(batches["exact"], truth.reference.image, device=device, fraction=work.fraction)
-                   if budget_study else {})  # fmt: skip
-        work.start("scores")
-        for r in runs if perceptual else ():
-            ssim, flip_mean, r.flip_map = scorer.result(r.config.name)
-            r.numbers["ssim"], r.numbers["flip"] = ssim, flip_mean
-            work.fraction(scorer.done())
-        work.start("memory traffic")
-        traffic = frames_traffic([TrafficJob(batches[r.config.lookups_key], r.config.sampler, r.config.seamless,
-                                             (r.lod, r.texels)) for r in runs], base.image.shape[:2], cache_model,
-                                 progress=work.fraction)  # fmt: skip
-        for r, numbers in zip(runs, traffic, strict=True):
-            r.numbers.update(numbers)
-        # Until here the worker compiles the texel traces' kernels too; the timing wants both cores.
-        if warmer is not None:
-            warmer.stop(5.0)
+        warmer = KernelWarmer(pickled, configs, device) if cold and pickled is not None else None
+        try:
+            compile_stage_s = compile_up_front(warmer, configs, tiny, work) if warmer is not None else 0.0
+            work.start("ground truth")
+            t0 = time.perf_counter()
+            truth, truth_g = scene_truths(base, settings, device=device, cache=truth_cache, progress=work.fraction)
+            truth_s = time.perf_counter() - t0
+            work.finish()
+            runs = _render_configs(configs, batches, (truth, truth_g), scorer if perceptual else None, work, clock)
+            work.plan("timing", repeats * sum(_replay_estimate(r, batches["exact"]) for r in runs))
+            work.start("stochastic")
+            study = (stochastic_study(configs, runs, batches["exact"], (truth, truth_g), fraction=work.fraction)
+                     if spp_study else {})  # fmt: skip
+            work.start("residency")
+            budgets = (residency_study(batches["exact"], truth.reference.image, device=device, fraction=work.fraction)
+                       if budget_study else {})  # fmt: skip
+            work.start("scores")
+            for r in runs if perceptual else ():
+                ssim, flip_mean, r.flip_map = scorer.result(r.config.name)
+                r.numbers["ssim"], r.numbers["flip"] = ssim, flip_mean
+                work.fraction(scorer.done())
+            work.start("memory traffic")
+            traffic = frames_traffic([TrafficJob(batches[r.config.lookups_key], r.config.sampler, r.config.seamless,
+                                                 (r.lod, r.texels)) for r in runs], base.image.shape[:2], cache_model,
+                                     progress=work.fraction)  # fmt: skip
+            for r, numbers in zip(runs, traffic, strict=True):
+                r.numbers.update(numbers)
+        finally:
+            # Until here the worker compiles the texel traces' kernels too; the timing wants both cores.
+            if warmer is not None:  # interrupted or failed: no waiting for its kernel to finish compiling
+                warmer.stop(5.0 if sys.exc_info()[0] is None else 0.0)
     work.start("timing")
     # A CUDA lookup's work is not this process's CPU time: on a GPU both clocks are the wall clock.
     on_gpu = wants_cuda(device)
