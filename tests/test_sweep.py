@@ -303,3 +303,25 @@ def test_the_local_cluster_takes_the_sweeps_dask_settings_except_those_the_user_
         saturation = client.run_on_scheduler(lambda dask_scheduler: dask_scheduler.WORKER_SATURATION)
     assert list(worker.values()) == [("20ms", "500ms")]  # the user's profile rate kept, the tick the sweep's
     assert scheduler == {"tick": 500, "monitor": 2000} and saturation == 1.0  # milliseconds
+
+
+def test_a_small_sweep_writes_its_reports_as_it_runs_and_keeps_only_the_cases_the_index_links(tmp_path, monkeypatch):
+    """Five tasks of one configuration: the three cases' reports, written in the one pass (no second run)."""
+    from sampling.commands import sweep as sweep_command
+
+    def no_second_pass(*args, **kwargs):
+        raise AssertionError("the sweep ran tasks again for their reports")
+
+    monkeypatch.setattr(sweep_command, "_run_reports", no_second_pass)
+    out = tmp_path / "out"
+    textures = ",".join(f"procedural:{n}:{s}" for n, s in (("checkerboard", 16), ("checkerboard", 48), ("noise", 16),
+                                                            ("noise", 32), ("noise", 48)))  # fmt: skip
+    assert main(["sweep", "--scenes", "plane", "--textures", textures, "--sizes", "16x16", "--filters", "bilinear",
+                 "--derivatives", "exact", "--repeats", "1", "--workers", "1", "--out", str(out), *COMMON]) == 0
+    rows = _rows(out)
+    assert len({r["task_id"] for r in rows}) == 5
+    (cases,) = [s.cases for s in summarise(rows)]
+    assert sorted(p.name for p in (out / "reports").iterdir()) == sorted(set(cases.values()))
+    index = (out / "index.html").read_text()
+    for task_id in cases.values():
+        assert f"reports/{task_id}/index.html" in index

@@ -138,17 +138,35 @@ def _out_full(out: str, tasks):
                          "again to resume") from None  # fmt: skip
 
 
-# Up to this many tasks, every task is some configuration's best, median or worst case: their
-# reports are written as they run instead of by running them again.
-ALL_CASES = 3
+# Running a task again for its comparison report costs about this many times what writing the
+# report as the task runs does (3.8 s of CPU against 0.4 s for a 12-task bench sweep's tasks).
+REPORT_RERUN_COST = 10.0
+
+
+def _reports_as_they_run(args, tasks) -> bool:
+    """Whether the first pass writes every task's report (the unwanted ones removed after it).
+
+    The index links each configuration's best, median and worst task: at most three per
+    configuration. Writing every report as its task runs is cheaper than running those tasks
+    again unless the sweep has many more tasks than that.
+    """
+    if args.reports:
+        return True
+    configs = max((len(t.configs) for t in tasks), default=0)
+    return len(tasks) <= REPORT_RERUN_COST * min(len(tasks), 3 * configs)
 
 
 def _run_tasks(args, client, tasks, todo) -> int:
-    """Run ``todo``, keeping each result as it comes; the number that failed."""
+    """Run ``todo``, keeping each result as it comes; the number that failed.
+
+    Reports written as the tasks ran that the index does not link (without ``--reports``) are
+    removed afterwards; reports earlier runs wrote are left as they are.
+    """
     from sampling.sweep import store
     from sampling.sweep.engine import run_tasks
 
     failed = 0
+    written: list[str] = []
 
     def keep(task, result) -> None:
         nonlocal failed
@@ -160,24 +178,36 @@ def _run_tasks(args, client, tasks, todo) -> int:
             store.write_failure(args.out, task.id, task.axes(), error)
         if result.report_files:
             store.write_report_files(args.out, task.id, result.report_files)
+            written.append(task.id)
 
-    with_report = args.reports or len(tasks) <= ALL_CASES
+    with_report = _reports_as_they_run(args, tasks)
     run_tasks(client, todo, lambda t: with_report, keep)
+    if written and not args.reports:
+        wanted = _wanted_reports(args, tasks)
+        for task_id in written:
+            if task_id not in wanted:
+                store.remove_report(args.out, task_id)
     return failed
+
+
+def _wanted_reports(args, tasks) -> set[str]:
+    """The complete tasks whose comparison report the index links: all with ``--reports``, else the cases'."""
+    from sampling.sweep import store
+    from sampling.sweep.aggregate import summarise
+
+    done = [t.id for t in tasks if store.is_complete(args.out, t.id, len(t.configs))]
+    if args.reports:
+        return set(done)
+    rows = store.read_rows(args.out, done).to_pylist()
+    return {task_id for s in summarise(rows) for task_id in s.cases.values()}
 
 
 def _missing_reports(args, tasks) -> list:
     """The complete tasks whose comparison report the index links to but that is not written."""
     from sampling.sweep import store
-    from sampling.sweep.aggregate import summarise
 
-    done = [t for t in tasks if store.is_complete(args.out, t.id, len(t.configs))]
-    if args.reports:
-        wanted = {t.id for t in done}
-    else:
-        rows = store.read_rows(args.out, [t.id for t in done]).to_pylist()
-        wanted = {task_id for s in summarise(rows) for task_id in s.cases.values()}
-    return [t for t in done if t.id in wanted and not store.has_report(args.out, t.id)]
+    wanted = _wanted_reports(args, tasks)
+    return [t for t in tasks if t.id in wanted and not store.has_report(args.out, t.id)]
 
 
 def _run_reports(client, out: str, tasks) -> None:

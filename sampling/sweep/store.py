@@ -129,6 +129,11 @@ def has_report(out: str, task_id: str) -> bool:
     return os.path.isfile(os.path.join(report_path(out, task_id), "index.html"))
 
 
+def remove_report(out: str, task_id: str) -> None:
+    """Remove a task's comparison report (one the index does not link)."""
+    shutil.rmtree(report_path(out, task_id), ignore_errors=True)
+
+
 def write_report_files(out: str, task_id: str, files: dict[str, bytes]) -> None:
     """Write a task's comparison report from its files: into a staging folder, then renamed in place."""
     final = report_path(out, task_id)
