@@ -18,6 +18,7 @@ import warp as wp
 
 from sampling.kernels.aniso import make_aniso_probes
 from sampling.kernels.args import lookup_args
+from sampling.kernels.build import quick_build_options
 from sampling.kernels.cubic import make_cubic_axis
 from sampling.kernels.gl_filter import make_level_taps, make_minify_levels
 from sampling.kernels.texel import make_texel_funcs, vector_types
@@ -180,7 +181,7 @@ def trace_kernel(min_filter: Filter, mag_filter: Filter, wrap_u: Wrap, wrap_v: W
     gl_trace = make_gl_trace(F, min_filter, mag_filter, wrap_u, wrap_v, knobs)
     exponent = knobs.mip_rounding == MipRounding.EXPONENT
 
-    @wp.kernel(enable_backward=False, module="unique")
+    @wp.kernel(enable_backward=False, module="unique", module_options=quick_build_options())
     def trace_2d(tex: args.MipStorage, uv: wp.array(dtype=V2), lam: wp.array(dtype=F),
                  level_in: wp.array(dtype=wp.int32), rows: TraceOut, start: int):  # fmt: skip
         tid = wp.tid() + start

@@ -10,6 +10,7 @@ import functools
 import warp as wp
 
 from sampling.kernels.args import lookup_args
+from sampling.kernels.build import quick_build_options
 from sampling.kernels.cube import cube_funcs
 from sampling.kernels.cube_fetch import make_cube_sites
 from sampling.kernels.cube_sample import make_cube_aniso_plan
@@ -130,7 +131,7 @@ def cube_trace_kernel(min_filter: Filter, mag_filter: Filter, seamless: bool, pr
     probe_trace = make_cube_probe_trace(F, min_filter, mag_filter, seamless, corner)
     cube_face = fn.cube_face_xyz if face_ties == CubeFaceTies.XYZ else fn.cube_face
 
-    @wp.kernel(enable_backward=False, module="unique")
+    @wp.kernel(enable_backward=False, module="unique", module_options=quick_build_options())
     def trace_cube(tex: args.MipStorage, dirs: wp.array(dtype=fn.vec3), lam: wp.array(dtype=F), rows: TraceOut,
                    start: int):  # fmt: skip
         tid = wp.tid() + start
@@ -164,7 +165,7 @@ def cube_aniso_trace_kernel(scheme: Anisotropy, min_filter: Filter, mag_filter: 
     probes = make_probe_weights(F, weighted)
     probe_trace = make_cube_probe_trace(F, min_filter, mag_filter, seamless)
 
-    @wp.kernel(enable_backward=False, module="unique")
+    @wp.kernel(enable_backward=False, module="unique", module_options=quick_build_options())
     def trace_cube_aniso(tex: args.MipStorage, params: args.SamplerParams, dirs: wp.array(dtype=fn.vec3),
                          ddx: wp.array(dtype=fn.vec3), ddy: wp.array(dtype=fn.vec3), rows: TraceOut,
                          start: int):  # fmt: skip

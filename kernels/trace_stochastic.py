@@ -13,6 +13,7 @@ import functools
 import warp as wp
 
 from sampling.kernels.args import lookup_args
+from sampling.kernels.build import quick_build_options
 from sampling.kernels.cube import cube_funcs
 from sampling.kernels.noise import estimate_key, make_sample_pixel, stochastic_params
 from sampling.kernels.stochastic import make_stochastic_2d, make_stochastic_cube
@@ -68,7 +69,7 @@ def stochastic_trace_kernel(kind: Stochastic, min_filter: Filter, wrap_u: Wrap, 
     pieces = make_stochastic_2d(kind, min_filter, wrap_u, wrap_v, precision, stochastic_lod, blue)
     trace = make_estimate_trace(F, pieces.look.draws, pieces.source.site, V4)
 
-    @wp.kernel(enable_backward=False, module="unique")
+    @wp.kernel(enable_backward=False, module="unique", module_options=quick_build_options())
     def trace_stochastic(tex: args.MipStorage, params: args.SamplerParams, sp: SP, uv: wp.array(dtype=V2),
                          lod_base: wp.array(dtype=F), lod_stride: int, duv_dx: wp.array(dtype=V2),
                          duv_dy: wp.array(dtype=V2), rows: TraceOut, start: int):  # fmt: skip
@@ -96,7 +97,7 @@ def stochastic_cube_trace_kernel(kind: Stochastic, min_filter: Filter, seamless:
     pieces = make_stochastic_cube(kind, min_filter, seamless, precision, stochastic_lod, blue)
     trace = make_estimate_trace(F, pieces.look.draws, pieces.source.site, int)
 
-    @wp.kernel(enable_backward=False, module="unique")
+    @wp.kernel(enable_backward=False, module="unique", module_options=quick_build_options())
     def trace_cube_stochastic(tex: args.MipStorage, params: args.SamplerParams, sp: SP, dirs: wp.array(dtype=fn.vec3),
                               lod_base: wp.array(dtype=F), lod_stride: int, ddx: wp.array(dtype=fn.vec3),
                               ddy: wp.array(dtype=fn.vec3), rows: TraceOut, start: int):  # fmt: skip

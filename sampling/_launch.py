@@ -26,25 +26,31 @@ _PENDING_GUARD = threading.Lock()
 
 
 class _Compilers:
-    """Daemon threads, one per core, that load (compile, or read from Warp's cache) every module this process launches.
+    """Daemon threads that load (compile, or read from Warp's cache) the modules of one set of compiler flags.
 
-    Warp builds its precompiled header once per *thread* (about 6 s of a core), and two threads
-    launching the same new module at once both compile it. Loading every module on these threads
-    pays the header once per core and builds each module once (:func:`ensure_loaded` hands a
-    second request for a module the first one's build). Daemon threads, so that an interrupted run
-    does not wait for a build to finish before it exits.
+    Warp builds its precompiled header once per *thread* and set of CPU compiler flags (about 6 s
+    of a core), and two threads launching the same new module at once both compile it. Loading
+    every module on these threads pays the header once per thread and builds each module once
+    (:func:`ensure_loaded` hands a second request for a module the first one's build). Daemon
+    threads, so that an interrupted run does not wait for a build to finish before it exits.
+
+    Args:
+        threads: at most this many threads (None: one per core, :func:`_process_threads`).
+        name: the threads' name prefix.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, threads: int | None, name: str) -> None:
         self._jobs: queue.SimpleQueue = queue.SimpleQueue()
         self._threads = 0
+        self._most = threads
+        self._name = name
         self._guard = threading.Lock()
 
     def submit(self, job) -> Future:
         """``job()`` on a compile thread: its future."""
         with self._guard:
-            if self._threads < _process_threads():
-                threading.Thread(target=self._serve, name=f"texsim-compile-{self._threads}", daemon=True).start()
+            if self._threads < (self._most or _process_threads()):
+                threading.Thread(target=self._serve, name=f"{self._name}-{self._threads}", daemon=True).start()
                 self._threads += 1
         done: Future = Future()
         self._jobs.put((job, done))
@@ -59,7 +65,23 @@ class _Compilers:
                 done.set_exception(error)
 
 
-_COMPILERS = _Compilers()
+# Modules with Warp's global flags (the lookups, the truth) compile on one thread per core. Modules
+# with flags of their own (the traces and the cache model, sampling.kernels.build) are few and cheap
+# to build: one thread, so that a process pays their precompiled header once, not once per core.
+_COMPILERS: dict = {None: _Compilers(None, "texsim-compile")}
+
+
+def _compilers_for(module) -> _Compilers:
+    import warp as wp
+
+    flags = module.options.get("cpu_compiler_flags")
+    if flags == wp.config.cpu_compiler_flags:
+        flags = None
+    with _PENDING_GUARD:
+        compilers = _COMPILERS.get(flags)
+        if compilers is None:
+            compilers = _COMPILERS[flags] = _Compilers(1, f"texsim-compile-{len(_COMPILERS)}")
+    return compilers
 
 
 def ensure_loaded(kernel, device) -> None:
@@ -83,10 +105,11 @@ def ensure_loaded(kernel, device) -> None:
             with _PENDING_GUARD:
                 _PENDING.pop(key, None)
 
+    compilers = _compilers_for(module)
     with _PENDING_GUARD:
         pending = _PENDING.get(key)
         if pending is None and key not in _LOADED:
-            pending = _PENDING[key] = _COMPILERS.submit(load)
+            pending = _PENDING[key] = compilers.submit(load)
     if pending is not None:
         pending.result()
 

@@ -12,7 +12,7 @@ from sampling._warp import CPU_FLAGS_VARIABLE, init_warp  # noqa: E402
 
 
 def _quick_compile_flags() -> str:
-    """Warp's CPU compiler flags without its raised LLVM inlining thresholds.
+    """Warp's CPU compiler flags without its raised LLVM inlining thresholds (``quick_cpu_flags``).
 
     Compiling kernel variants is most of a cold run (~900 modules); these flags compile them 2-3x
     faster, and the kernels run up to 2x slower on the suite's small inputs. Same source, same target
@@ -23,7 +23,9 @@ def _quick_compile_flags() -> str:
     """
     import warp as wp
 
-    return " ".join(flag for flag in (wp.config.cpu_compiler_flags or "").split() if "-inline-" not in flag)
+    from sampling.kernels.build import quick_cpu_flags
+
+    return quick_cpu_flags(wp.config.cpu_compiler_flags)
 
 
 os.environ.setdefault(CPU_FLAGS_VARIABLE, _quick_compile_flags())

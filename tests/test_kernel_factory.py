@@ -2,6 +2,7 @@
 
 import threading
 import time
+import types
 
 from sampling.kernels.types import kernel_factory
 
@@ -50,6 +51,14 @@ def test_a_factory_may_call_another_from_within_its_build():
     assert done == [7]
 
 
+class FakeModule:
+    """What ``ensure_loaded`` reads of a Warp module: hashable, with its options."""
+
+    def __init__(self, name: str = "", flags: str | None = None):
+        self.name = name
+        self.options = {"cpu_compiler_flags": flags}
+
+
 def test_threads_launching_new_modules_load_each_once_on_the_compile_threads(monkeypatch):
     """Warp builds its precompiled header per thread and lets two threads build one module: ``ensure_loaded``
     loads every module once, on the compile threads."""
@@ -68,7 +77,7 @@ def test_threads_launching_new_modules_load_each_once_on_the_compile_threads(mon
 
     class Kernel:
         def __init__(self):
-            self.module = object()
+            self.module = FakeModule()
 
     one, other = Kernel(), Kernel()
     start = threading.Barrier(4)
@@ -88,6 +97,38 @@ def test_threads_launching_new_modules_load_each_once_on_the_compile_threads(mon
     assert len(loads) == 2
 
 
+def test_modules_with_flags_of_their_own_load_on_one_thread_of_their_own(monkeypatch):
+    """Warp builds a precompiled header per thread *and* set of flags: the modules whose flags are not
+    Warp's global ones (the untimed kernels) all load on one thread, the others on the per-core threads."""
+    import warp as wp
+
+    from sampling import _launch
+    from sampling.kernels.build import quick_build_options
+
+    loads = []
+
+    def slow_load(module, device=None):
+        loads.append((module.name, threading.current_thread().name))
+        time.sleep(0.02)
+
+    monkeypatch.setattr(wp, "load_module", slow_load)
+    monkeypatch.setattr(_launch, "_LOADED", set())
+    monkeypatch.setattr(wp.config, "cpu_compiler_flags", wp.config.cpu_compiler_flags + " -mllvm=-inline-threshold=1")
+    own = quick_build_options()["cpu_compiler_flags"]
+    assert "-inline-" not in own and own != wp.config.cpu_compiler_flags
+    kernels = [types.SimpleNamespace(module=FakeModule(f"{kind}{k}", flags))
+               for k in range(4) for kind, flags in (("global", None), ("own", own))]  # fmt: skip
+    threads = [threading.Thread(target=_launch.ensure_loaded, args=(k, "cpu")) for k in kernels]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert sorted(name for name, _ in loads) == sorted(k.module.name for k in kernels)
+    own_threads = {thread for name, thread in loads if name.startswith("own")}
+    global_threads = {thread for name, thread in loads if name.startswith("global")}
+    assert len(own_threads) == 1 and not own_threads & global_threads
+
+
 def test_a_failed_load_raises_in_the_launching_thread(monkeypatch):
     import warp as wp
 
@@ -100,7 +141,7 @@ def test_a_failed_load_raises_in_the_launching_thread(monkeypatch):
     monkeypatch.setattr(_launch, "_LOADED", set())
 
     class Kernel:
-        module = object()
+        module = FakeModule()
 
     try:
         _launch.ensure_loaded(Kernel(), "cpu")

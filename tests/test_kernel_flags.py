@@ -3,6 +3,9 @@
 The suite compiles every kernel without Warp's raised LLVM inlining thresholds; users run Warp's
 flags. Inlining must not change a result: one lookup of each kernel family, on coordinates and
 derivatives that use all 24 mantissa bits, is run here and in a process with Warp's own flags.
+The texel traces of GL's filters, the cubic, stochastic and cube-map filters compile without the
+raised thresholds for users too (sampling/kernels/build.py), beside lookups that keep them: their
+rows must not depend on which flags the lookup whose λ and texel counts they take had.
 """
 
 import os
@@ -47,6 +50,14 @@ def lookups() -> dict[str, np.ndarray]:
     d = rng.normal(size=(n, 3)).astype(np.float32)
     ddx, ddy = ((rng.normal(size=(n, 3)) * 0.05).astype(np.float32) for _ in range(2))
     out["cube"] = sampling.sample_cube(cube, sampling.Sampler(), d, ddx, ddy, seamless=True, stats=True)[0]
+    traces = {f"trace_{name}": sampling.texel_trace(texture, sampling.Sampler(**SAMPLERS[name]), uv, dx, dy,
+                                                    **(dict(seed=3, spp=2) if name == "stochastic" else {}))
+              for name in ("trilinear", "cubic", "stochastic")}  # fmt: skip
+    for name, kw in (("cube", {}), ("cube_aniso16", SAMPLERS["aniso16"])):
+        traces[f"trace_{name}"] = sampling.texel_trace_cube(cube, sampling.Sampler(**kw), d, ddx, ddy, seamless=True)
+    for name, trace in traces.items():
+        out[name] = np.stack([trace.sample, trace.level, trace.x, trace.y, trace.face]).astype(np.int64)
+        out[name + "_weight"] = trace.weight
     return out
 
 
