@@ -150,6 +150,76 @@ def make_probe_trace(F: type, mag, minf, minify_levels):
     return probe_trace
 
 
+# What the traces of GL's and the cubic filters choose at run time (:func:`filter_codes`): the
+# texel filter within a level, and how minification picks its levels.
+TEXEL_NEAREST, TEXEL_LINEAR, TEXEL_CATMULL_ROM, TEXEL_BSPLINE = 0, 1, 2, 3
+MIP_NONE, MIP_NEAREST, MIP_LINEAR = 0, 1, 2
+# A filter of each texel filter and of each level choice, whose pieces the run-time traces branch between.
+TEXEL_FILTERS = (Filter.NEAREST, Filter.LINEAR, Filter.CUBIC, Filter.BSPLINE)
+MIP_FILTERS = (Filter.NEAREST, Filter.NEAREST_MIPMAP_NEAREST, Filter.NEAREST_MIPMAP_LINEAR)
+
+
+def filter_codes(min_filter: Filter, mag_filter: Filter) -> tuple[int, int, int]:
+    """(mag's texel filter, min's texel filter, min's level choice): the ``filters`` argument of the GL traces.
+
+    The texel filters are ``TEXEL_*`` (NEAREST; LINEAR and LINEAR_MIPMAP_*; the Catmull-Rom and the
+    B-spline filters), the level choice ``MIP_*`` (level 0; the nearest level; two levels blended).
+    """
+
+    def texel(f: Filter) -> int:
+        if f.texel_filter_is_cubic:
+            return TEXEL_BSPLINE if f.is_bspline else TEXEL_CATMULL_ROM
+        return TEXEL_LINEAR if f.texel_filter_is_linear else TEXEL_NEAREST
+
+    mip = MIP_LINEAR if min_filter.blends_levels else MIP_NEAREST if min_filter.uses_mipmaps else MIP_NONE
+    return texel(Filter(mag_filter)), texel(Filter(min_filter)), mip
+
+
+def make_filter_choice_trace(F: type, texel_traces: tuple, minify: tuple):
+    """``probe_trace(levels, q, face, s, t, lam, level_in, weight, rows, r, filters) -> r'``: filters at run time.
+
+    :func:`make_probe_trace` with the texel filters and the level choice of ``filters`` (a vec3i of
+    :func:`filter_codes`) instead of fixed ones: ``texel_traces`` are the level traces of
+    ``TEXEL_FILTERS``, ``minify`` the ``minify_levels`` of ``MIP_FILTERS``, each the very piece a
+    fixed-filter trace would use. A trace is never timed, and one kernel for every filter is one
+    module to build instead of one per filter pair.
+    """
+    near, linear, catmull_rom, bspline = texel_traces
+    level0, nearest_level, two_levels = minify
+
+    @wp.func
+    def texel_trace(code: int, levels: wp.array(dtype=wp.vec3i), k: int, face: int, s: F, t: F, weight: F,
+                    rows: TraceOut, r: int) -> int:  # fmt: skip
+        if code == 1:  # TEXEL_LINEAR
+            return linear(levels, k, face, s, t, weight, rows, r)
+        if code == 2:  # TEXEL_CATMULL_ROM
+            return catmull_rom(levels, k, face, s, t, weight, rows, r)
+        if code == 3:  # TEXEL_BSPLINE
+            return bspline(levels, k, face, s, t, weight, rows, r)
+        return near(levels, k, face, s, t, weight, rows, r)
+
+    @wp.func
+    def minify_levels(mode: int, lam: F, q: int, level_in: int):
+        if mode == 2:  # MIP_LINEAR
+            return two_levels(lam, q, level_in)
+        if mode == 1:  # MIP_NEAREST
+            return nearest_level(lam, q, level_in)
+        return level0(lam, q, level_in)
+
+    @wp.func
+    def probe_trace(levels: wp.array(dtype=wp.vec3i), q: int, face: int, s: F, t: F, lam: F, level_in: int,
+                    weight: F, rows: TraceOut, r: int, filters: wp.vec3i) -> int:  # fmt: skip
+        if lam <= F(0.0):
+            return texel_trace(filters[0], levels, 0, face, s, t, weight, rows, r)
+        k1, k2, f = minify_levels(filters[2], lam, q, level_in)
+        if k2 < 0:
+            return texel_trace(filters[1], levels, k1, face, s, t, weight, rows, r)
+        r1 = texel_trace(filters[1], levels, k1, face, s, t, weight * (F(1.0) - f), rows, r)
+        return texel_trace(filters[1], levels, k2, face, s, t, weight * f, rows, r1)
+
+    return probe_trace
+
+
 @functools.cache
 def make_gl_trace(F: type, min_filter: Filter, mag_filter: Filter, wrap_u: Wrap, wrap_v: Wrap,
                   knobs: FilterKnobs = SPEC_KNOBS):  # fmt: skip
@@ -166,30 +236,30 @@ def make_gl_trace(F: type, min_filter: Filter, mag_filter: Filter, wrap_u: Wrap,
 
 
 @kernel_factory
-def trace_kernel(min_filter: Filter, mag_filter: Filter, wrap_u: Wrap, wrap_v: Wrap, precision: str,
-                 knobs: FilterKnobs = SPEC_KNOBS):  # fmt: skip
-    """``trace_2d(tex, uv, lam, level_in, rows, start)``: the rows of GL's lookups and the cubic filters'.
+def trace_kernel(wrap_u: Wrap, wrap_v: Wrap, precision: str, knobs: FilterKnobs = SPEC_KNOBS):
+    """``trace_2d(tex, uv, lam, level_in, filters, rows, start)``: the rows of GL's lookups and the cubic filters'.
 
-    ``lam`` is each sample's λ after bias and clamps (the lookup's ``lod`` stat); ``knobs`` the
-    lookup kernel's (a profile's mip rounding, weight and fraction bits, brilinear, coordinates);
-    ``level_in`` the LOD pre-pass's level per sample, read by ``mip_rounding="exponent"`` only
-    (else a length-1 array).
+    ``lam`` is each sample's λ after bias and clamps (the lookup's ``lod`` stat); ``filters`` the
+    lookup's min and mag filters as :func:`filter_codes` (a vec3i); ``knobs`` the lookup kernel's (a
+    profile's mip rounding, weight and fraction bits, brilinear, coordinates); ``level_in`` the LOD
+    pre-pass's level per sample, read by ``mip_rounding="exponent"`` only (else a length-1 array).
     """
     F = Precision(precision).warp
     V2 = vector_types(F)[0]
     args = lookup_args(F)
-    gl_trace = make_gl_trace(F, min_filter, mag_filter, wrap_u, wrap_v, knobs)
+    gl_trace = make_filter_choice_trace(F, tuple(make_texel_trace(F, f, wrap_u, wrap_v, knobs) for f in TEXEL_FILTERS),
+                                        tuple(make_minify_levels(F, f, knobs) for f in MIP_FILTERS))  # fmt: skip
     exponent = knobs.mip_rounding == MipRounding.EXPONENT
 
     @wp.kernel(enable_backward=False, module="unique", module_options=quick_build_options())
     def trace_2d(tex: args.MipStorage, uv: wp.array(dtype=V2), lam: wp.array(dtype=F),
-                 level_in: wp.array(dtype=wp.int32), rows: TraceOut, start: int):  # fmt: skip
+                 level_in: wp.array(dtype=wp.int32), filters: wp.vec3i, rows: TraceOut, start: int):  # fmt: skip
         tid = wp.tid() + start
         p = uv[tid]
         d_in = int(0)  # noqa: UP018 (Warp: a mutable int variable)
         if wp.static(exponent):
             d_in = level_in[tid]
-        gl_trace(tex.levels, tex.q, 0, p[0], p[1], lam[tid], d_in, F(1.0), rows, rows.start[tid])
+        gl_trace(tex.levels, tex.q, 0, p[0], p[1], lam[tid], d_in, F(1.0), rows, rows.start[tid], filters)
 
     return trace_2d
 

@@ -17,7 +17,15 @@ from sampling.kernels.cube_sample import make_cube_aniso_plan
 from sampling.kernels.cubic import make_cubic_axis
 from sampling.kernels.gl_filter import make_minify_levels
 from sampling.kernels.texel import make_coord_func
-from sampling.kernels.trace import TraceOut, make_probe_trace, make_probe_weights, put_row
+from sampling.kernels.trace import (
+    MIP_FILTERS,
+    TEXEL_FILTERS,
+    TraceOut,
+    make_filter_choice_trace,
+    make_probe_trace,
+    make_probe_weights,
+    put_row,
+)
 from sampling.kernels.types import Anisotropy, CubeCorner, CubeFaceTies, Filter, Precision, kernel_factory
 
 
@@ -116,24 +124,26 @@ def make_cube_probe_trace(F: type, min_filter: Filter, mag_filter: Filter, seaml
 
 
 @kernel_factory
-def cube_trace_kernel(min_filter: Filter, mag_filter: Filter, seamless: bool, precision: str,
-                      corner: str = CubeCorner.MEAN, face_ties: str = CubeFaceTies.ZYX):  # fmt: skip
-    """``trace_cube(tex, dirs, lam, rows, start)``: the rows of GL's filters on a cube map.
+def cube_trace_kernel(seamless: bool, precision: str, corner: str = CubeCorner.MEAN,
+                      face_ties: str = CubeFaceTies.ZYX):  # fmt: skip
+    """``trace_cube(tex, dirs, lam, filters, rows, start)``: the rows of GL's filters on a cube map.
 
     As ``cube_sample_kernel`` with the same ``corner`` and ``face_ties`` knobs: the face and (s, t)
-    of each direction, then the levels of ``make_minify_levels`` at λ (the lookup's ``lod`` stat);
-    writes ``rows.count[sample]``, the rows it wrote from ``rows.start[sample]`` on (none for the
-    zero direction).
+    of each direction, then the levels of ``make_minify_levels`` at λ (the lookup's ``lod`` stat),
+    with the lookup's min and mag filters given at run time (``filters``:
+    :func:`~sampling.kernels.trace.filter_codes`); writes ``rows.count[sample]``, the rows it wrote
+    from ``rows.start[sample]`` on (none for the zero direction).
     """
     F = Precision(precision).warp
     args = lookup_args(F)
     fn = cube_funcs(F)
-    probe_trace = make_cube_probe_trace(F, min_filter, mag_filter, seamless, corner)
+    texel_traces = tuple(make_cube_texel_trace(F, f, seamless, corner) for f in TEXEL_FILTERS)
+    probe_trace = make_filter_choice_trace(F, texel_traces, tuple(make_minify_levels(F, f) for f in MIP_FILTERS))
     cube_face = fn.cube_face_xyz if face_ties == CubeFaceTies.XYZ else fn.cube_face
 
     @wp.kernel(enable_backward=False, module="unique", module_options=quick_build_options())
-    def trace_cube(tex: args.MipStorage, dirs: wp.array(dtype=fn.vec3), lam: wp.array(dtype=F), rows: TraceOut,
-                   start: int):  # fmt: skip
+    def trace_cube(tex: args.MipStorage, dirs: wp.array(dtype=fn.vec3), lam: wp.array(dtype=F), filters: wp.vec3i,
+                   rows: TraceOut, start: int):  # fmt: skip
         tid = wp.tid() + start
         r0 = rows.start[tid]
         r = r0
@@ -142,7 +152,7 @@ def cube_trace_kernel(min_filter: Filter, mag_filter: Filter, seamless: bool, pr
         if face >= 0:
             s, t, ama = fn.face_st(face, d)
             if wp.isfinite(s) and wp.isfinite(t):
-                r = probe_trace(tex.levels, tex.q, face, s, t, lam[tid], 0, F(1.0), rows, r)
+                r = probe_trace(tex.levels, tex.q, face, s, t, lam[tid], 0, F(1.0), rows, r, filters)
         rows.count[tid] = r - r0
 
     return trace_cube

@@ -123,7 +123,7 @@ def texel_rows(texture: Texture, sampler: Sampler, uv: np.ndarray, duv_dx: np.nd
     """
     import warp as wp
 
-    from sampling.kernels.trace import aniso_trace_kernel, trace_kernel
+    from sampling.kernels.trace import aniso_trace_kernel, filter_codes, trace_kernel
     from sampling.kernels.trace_ewa import driver_ewa_trace_kernel, ewa_trace_kernel
     from sampling.kernels.trace_sat import sat_trace_kernel
     from sampling.kernels.trace_stochastic import stochastic_trace_kernel
@@ -148,8 +148,9 @@ def texel_rows(texture: Texture, sampler: Sampler, uv: np.ndarray, duv_dx: np.nd
         knobs, level_in = SPEC_KNOBS, to_warp(np.zeros(1, np.int32), wp.int32, device)
         if kind == "profile":
             knobs, level_in = plan.kernel.knobs, head[5]  # sample_kernel(tex, params, uv, lod_base, stride, level_in)
-        kernel = trace_kernel(*filters, *wraps, "float32", knobs)
-        head = [head[0], to_warp(inputs.coords, wp.vec2f, device), to_warp(lam, wp.float32, device), level_in]
+        kernel = trace_kernel(*wraps, "float32", knobs)
+        head = [head[0], to_warp(inputs.coords, wp.vec2f, device), to_warp(lam, wp.float32, device), level_in,
+                wp.vec3i(*filter_codes(*filters))]  # fmt: skip
     elif kind == "aniso":  # the other traces take the lookup kernel's own arguments
         kernel = aniso_trace_kernel(s.anisotropy, *filters, *wraps, "float32", plan.kernel.knobs)
     elif kind == "driver_ewa":

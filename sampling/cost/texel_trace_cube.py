@@ -50,6 +50,7 @@ def texel_rows_cube(cube: CubeFaces, sampler: Sampler, direction: np.ndarray, dd
     """
     import warp as wp
 
+    from sampling.kernels.trace import filter_codes
     from sampling.kernels.trace_cube import cube_aniso_trace_kernel, cube_trace_kernel
     from sampling.kernels.trace_ewa import cube_ewa_trace_kernel
     from sampling.kernels.trace_stochastic import stochastic_cube_trace_kernel
@@ -68,9 +69,9 @@ def texel_rows_cube(cube: CubeFaces, sampler: Sampler, direction: np.ndarray, dd
     plan = plan_cube(cube, s, inputs, seamless, options)
     head = plan.head(mip_storage(cube.storage(max(plan.levels, 1), "float32", device), inputs))
     if kind in ("gl", "profile"):  # a profile's cube lookups take only its corner and face-tie knobs
-        kernel = cube_trace_kernel(s.min_filter, s.mag_filter, seamless, "float32", s.profile.cube_corner,
-                                   s.profile.cube_face_ties)  # fmt: skip
-        head = [head[0], to_warp(inputs.coords, wp.vec3f, device), to_warp(lam, wp.float32, device)]
+        kernel = cube_trace_kernel(seamless, "float32", s.profile.cube_corner, s.profile.cube_face_ties)
+        head = [head[0], to_warp(inputs.coords, wp.vec3f, device), to_warp(lam, wp.float32, device),
+                wp.vec3i(*filter_codes(s.min_filter, s.mag_filter))]  # fmt: skip
     elif kind == "aniso":  # the other traces take the lookup kernel's own arguments
         kernel = cube_aniso_trace_kernel(s.anisotropy, s.min_filter, s.mag_filter, seamless, "float32")
     elif kind == "ewa":
