@@ -127,29 +127,6 @@ def make_texel_trace(F: type, f: Filter, wrap_u: Wrap, wrap_v: Wrap, knobs: Filt
     return cubic_level_trace
 
 
-def make_probe_trace(F: type, mag, minf, minify_levels):
-    """``probe_trace(levels, q, face, s, t, lam, level_in, weight, rows, r) -> r'``: the rows of one GL probe.
-
-    As ``make_gl_filter`` (kernels/gl_filter.py) and ``make_cube_probe`` (kernels/cube_fetch.py):
-    magnification (λ <= 0) reads level 0 with the level trace ``mag``, minification the levels
-    ``minify_levels`` chooses (``level_in``: the pre-pass's level, for ``mip_rounding="exponent"``)
-    with ``minf``, blended by f (weights 1 − f, f).
-    """
-
-    @wp.func
-    def probe_trace(levels: wp.array(dtype=wp.vec3i), q: int, face: int, s: F, t: F, lam: F, level_in: int,
-                    weight: F, rows: TraceOut, r: int) -> int:  # fmt: skip
-        if lam <= F(0.0):
-            return mag(levels, 0, face, s, t, weight, rows, r)
-        k1, k2, f = minify_levels(lam, q, level_in)
-        if k2 < 0:
-            return minf(levels, k1, face, s, t, weight, rows, r)
-        r1 = minf(levels, k1, face, s, t, weight * (F(1.0) - f), rows, r)
-        return minf(levels, k2, face, s, t, weight * f, rows, r1)
-
-    return probe_trace
-
-
 # What the traces of GL's and the cubic filters choose at run time (:func:`filter_codes`): the
 # texel filter within a level, and how minification picks its levels.
 TEXEL_NEAREST, TEXEL_LINEAR, TEXEL_CATMULL_ROM, TEXEL_BSPLINE = 0, 1, 2, 3
@@ -176,13 +153,16 @@ def filter_codes(min_filter: Filter, mag_filter: Filter) -> tuple[int, int, int]
 
 
 def make_filter_choice_trace(F: type, texel_traces: tuple, minify: tuple):
-    """``probe_trace(levels, q, face, s, t, lam, level_in, weight, rows, r, filters) -> r'``: filters at run time.
+    """``probe_trace(levels, q, face, s, t, lam, level_in, weight, rows, r, filters) -> r'``: one probe's rows.
 
-    :func:`make_probe_trace` with the texel filters and the level choice of ``filters`` (a vec3i of
-    :func:`filter_codes`) instead of fixed ones: ``texel_traces`` are the level traces of
-    ``TEXEL_FILTERS``, ``minify`` the ``minify_levels`` of ``MIP_FILTERS``, each the very piece a
-    fixed-filter trace would use. A trace is never timed, and one kernel for every filter is one
-    module to build instead of one per filter pair.
+    GL 4.6 §8.14, as ``make_mip_filter`` (kernels/gl_filter.py) and ``make_cube_probe``
+    (kernels/cube_fetch.py) filter: magnification (λ <= 0) reads level 0 with the mag filter's level
+    trace, minification the levels the min filter's level choice picks (``level_in``: the pre-pass's
+    level, for ``mip_rounding="exponent"``) with its level trace, blended by f (weights 1 − f, f).
+    The filters are ``filters`` (a vec3i of :func:`filter_codes`), chosen at run time:
+    ``texel_traces`` are the level traces of ``TEXEL_FILTERS``, ``minify`` the ``minify_levels`` of
+    ``MIP_FILTERS``, each the very piece the lookup filters with. A trace is never timed, and one
+    kernel for every filter is one module to build instead of one per filter pair.
     """
     near, linear, catmull_rom, bspline = texel_traces
     level0, nearest_level, two_levels = minify
@@ -220,21 +200,6 @@ def make_filter_choice_trace(F: type, texel_traces: tuple, minify: tuple):
     return probe_trace
 
 
-@functools.cache
-def make_gl_trace(F: type, min_filter: Filter, mag_filter: Filter, wrap_u: Wrap, wrap_v: Wrap,
-                  knobs: FilterKnobs = SPEC_KNOBS):  # fmt: skip
-    """``gl_trace(levels, q, face, s, t, lam, level_in, weight, rows, r) -> r'``: the rows of one 2D lookup.
-
-    :func:`make_probe_trace` of GL's filters and the cubic ones (:func:`make_texel_trace`) with the
-    lookup's ``knobs``. The blend order knob (``lerp_blend``) changes the result's rounding, not the
-    weights (1 − f, f), and ``output_bits`` rounds the result, not a texel: Σ weight · texel is the
-    lookup before that rounding.
-    """
-    return make_probe_trace(F, make_texel_trace(F, mag_filter, wrap_u, wrap_v, knobs),
-                            make_texel_trace(F, min_filter, wrap_u, wrap_v, knobs),
-                            make_minify_levels(F, min_filter, knobs))  # fmt: skip
-
-
 @kernel_factory
 def trace_kernel(wrap_u: Wrap, wrap_v: Wrap, precision: str, knobs: FilterKnobs = SPEC_KNOBS):
     """``trace_2d(tex, uv, lam, level_in, filters, rows, start)``: the rows of GL's lookups and the cubic filters'.
@@ -247,8 +212,7 @@ def trace_kernel(wrap_u: Wrap, wrap_v: Wrap, precision: str, knobs: FilterKnobs 
     F = Precision(precision).warp
     V2 = vector_types(F)[0]
     args = lookup_args(F)
-    gl_trace = make_filter_choice_trace(F, tuple(make_texel_trace(F, f, wrap_u, wrap_v, knobs) for f in TEXEL_FILTERS),
-                                        tuple(make_minify_levels(F, f, knobs) for f in MIP_FILTERS))  # fmt: skip
+    gl_trace = gl_filter_choice_trace(F, wrap_u, wrap_v, knobs)
     exponent = knobs.mip_rounding == MipRounding.EXPONENT
 
     @wp.kernel(enable_backward=False, module="unique", module_options=quick_build_options())
@@ -297,35 +261,92 @@ def make_probe_weights(F: type, weighted: bool) -> SimpleNamespace:
     return SimpleNamespace(offset=offset, weight_sum=weight_sum)
 
 
-@kernel_factory
-def aniso_trace_kernel(scheme: Anisotropy, min_filter: Filter, mag_filter: Filter, wrap_u: Wrap, wrap_v: Wrap,
-                       precision: str, knobs: FilterKnobs = SPEC_KNOBS):  # fmt: skip
-    """``trace_aniso(tex, params, uv, duv_dx, duv_dy, rows, start)``: the rows of anisotropic lookups.
+@functools.cache
+def make_scheme_choice_probes(wrap_u: Wrap, wrap_v: Wrap, precision: str) -> SimpleNamespace:
+    """The anisotropic lookups' probe plans and weights with the scheme chosen at run time.
 
-    The arguments of ``aniso_kernel`` (kernels/aniso.py) before its outputs; the probes are placed by
-    the same ``make_aniso_probes``, each a GL lookup weighted 1/N (the weighted schemes: its
-    ``make_probe_weight`` weight over their sum, as the lookup normalises them). ``knobs``: the
-    lookup kernel's (a profile's, on each probe; its output rounding is not a weight, so Σ
-    weight·texel is the lookup before it).
+    Returns a namespace of ``aniso_probes(scheme, params, uv, dx, dy)`` (``make_aniso_probes`` of
+    the ``Anisotropy`` value ``scheme``), ``offset(scheme, i, n, g)`` and ``weight_sum(scheme, n,
+    g)`` (:func:`make_probe_weights` of its weighting): each scheme's own pieces, picked per launch.
     """
     F = Precision(precision).warp
     V2 = vector_types(F)[0]
     args = lookup_args(F)
-    aniso_probes = make_aniso_probes(scheme, wrap_u, wrap_v, precision)
-    weighted = Anisotropy(scheme).weighted
-    probes = make_probe_weights(F, weighted)
-    gl_trace = make_gl_trace(F, min_filter, mag_filter, wrap_u, wrap_v, knobs)
+    gl, vulkan, ellipse, feline, ewa_probes = (make_aniso_probes(a, wrap_u, wrap_v, precision) for a in Anisotropy)
+    equal, weighted = make_probe_weights(F, False), make_probe_weights(F, True)
+
+    @wp.func
+    def aniso_probes(scheme: int, params: args.SamplerParams, uv: V2, dx: V2, dy: V2):
+        if scheme == 1:  # Anisotropy.VULKAN
+            return vulkan(params, uv, dx, dy)
+        if scheme == 2:  # Anisotropy.ELLIPSE
+            return ellipse(params, uv, dx, dy)
+        if scheme == 3:  # Anisotropy.FELINE
+            return feline(params, uv, dx, dy)
+        if scheme == 4:  # Anisotropy.EWA_PROBES
+            return ewa_probes(params, uv, dx, dy)
+        return gl(params, uv, dx, dy)
+
+    return SimpleNamespace(aniso_probes=aniso_probes, **_scheme_weights(F, equal, weighted))
+
+
+def _scheme_weights(F: type, equal: SimpleNamespace, weighted: SimpleNamespace) -> dict:
+    """``offset`` and ``weight_sum`` of :func:`make_probe_weights`, equal or weighted by the run-time scheme."""
+
+    @wp.func
+    def offset(scheme: int, i: int, n: int, g: wp.float64):
+        if scheme >= 3:  # Anisotropy.FELINE, EWA_PROBES: Anisotropy.weighted
+            return weighted.offset(i, n, g)
+        return equal.offset(i, n, g)
+
+    @wp.func
+    def weight_sum(scheme: int, n: int, g: wp.float64) -> wp.float64:
+        if scheme >= 3:
+            return weighted.weight_sum(n, g)
+        return equal.weight_sum(n, g)
+
+    return {"offset": offset, "weight_sum": weight_sum}
+
+
+def gl_filter_choice_trace(F: type, wrap_u: Wrap, wrap_v: Wrap, knobs: FilterKnobs = SPEC_KNOBS):
+    """:func:`make_filter_choice_trace` of the 2D level traces and level choices with ``knobs``."""
+    return make_filter_choice_trace(F, tuple(make_texel_trace(F, f, wrap_u, wrap_v, knobs) for f in TEXEL_FILTERS),
+                                    tuple(make_minify_levels(F, f, knobs) for f in MIP_FILTERS))  # fmt: skip
+
+
+@kernel_factory
+def aniso_trace_kernel(min_filter: Filter, mag_filter: Filter, wrap_u: Wrap, wrap_v: Wrap, precision: str,
+                       knobs: FilterKnobs = SPEC_KNOBS):  # fmt: skip
+    """``trace_aniso(tex, params, uv, duv_dx, duv_dy, scheme, rows, start)``: the rows of anisotropic lookups.
+
+    The arguments of ``aniso_kernel`` (kernels/aniso.py) before its outputs, then its scheme (an
+    ``Anisotropy`` value); the probes are placed by the scheme's ``make_aniso_probes``, each a GL
+    lookup weighted 1/N (the weighted schemes: its ``make_probe_weight`` weight over their sum, as
+    the lookup normalises them). ``knobs``: the lookup kernel's (a profile's, on each probe; its
+    output rounding is not a weight, so Σ weight·texel is the lookup before it). The min and mag
+    filters are constants of the kernel, which the compiler folds into the probe loop (chosen at
+    run time there, they made this trace 30-50 % slower); the scheme, chosen once per sample, costs
+    nothing measurable at run time.
+    """
+    F = Precision(precision).warp
+    V2 = vector_types(F)[0]
+    args = lookup_args(F)
+    probes = make_scheme_choice_probes(wrap_u, wrap_v, precision)
+    gl_trace = gl_filter_choice_trace(F, wrap_u, wrap_v, knobs)
+    mag_code, min_code, mip_code = filter_codes(min_filter, mag_filter)
 
     @wp.kernel(enable_backward=False, module="unique")
     def trace_aniso(tex: args.MipStorage, params: args.SamplerParams, uv: wp.array(dtype=V2),
-                    duv_dx: wp.array(dtype=V2), duv_dy: wp.array(dtype=V2), rows: TraceOut, start: int):  # fmt: skip
+                    duv_dx: wp.array(dtype=V2), duv_dy: wp.array(dtype=V2), scheme: int, rows: TraceOut,
+                    start: int):  # fmt: skip
         tid = wp.tid() + start
-        p, lam, n, d, g = aniso_probes(params, uv[tid], duv_dx[tid], duv_dy[tid])
-        weight_sum = probes.weight_sum(n, g)
+        filters = wp.vec3i(wp.static(mag_code), wp.static(min_code), wp.static(mip_code))
+        p, lam, n, d, g = probes.aniso_probes(scheme, params, uv[tid], duv_dx[tid], duv_dy[tid])
+        weight_sum = probes.weight_sum(scheme, n, g)
         r = rows.start[tid]
         for i in range(1, n + 1):
-            offset, w = probes.offset(i, n, g)
+            offset, w = probes.offset(scheme, i, n, g)
             r = gl_trace(tex.levels, tex.q, 0, p[0] + offset * d[0], p[1] + offset * d[1], lam, 0,
-                         F(w / weight_sum), rows, r)  # fmt: skip
+                         F(w / weight_sum), rows, r, filters)  # fmt: skip
 
     return trace_aniso

@@ -21,12 +21,12 @@ from sampling.kernels.trace import (
     MIP_FILTERS,
     TEXEL_FILTERS,
     TraceOut,
+    filter_codes,
     make_filter_choice_trace,
-    make_probe_trace,
-    make_probe_weights,
+    make_scheme_choice_probes,
     put_row,
 )
-from sampling.kernels.types import Anisotropy, CubeCorner, CubeFaceTies, Filter, Precision, kernel_factory
+from sampling.kernels.types import Anisotropy, CubeCorner, CubeFaceTies, Filter, Precision, Wrap, kernel_factory
 
 
 @functools.cache
@@ -111,18 +111,6 @@ def make_cube_texel_trace(F: type, f: Filter, seamless: bool, corner: str = Cube
     return cube_cubic_level_trace
 
 
-@functools.cache
-def make_cube_probe_trace(F: type, min_filter: Filter, mag_filter: Filter, seamless: bool,
-                          corner: str = CubeCorner.MEAN):  # fmt: skip
-    """``probe_trace(levels, q, face, s, t, lam, level_in, weight, rows, r) -> r'``: the rows of one cube probe.
-
-    :func:`~sampling.kernels.trace.make_probe_trace` of the cube level traces (level_in unused: 0).
-    """
-    return make_probe_trace(F, make_cube_texel_trace(F, mag_filter, seamless, corner),
-                            make_cube_texel_trace(F, min_filter, seamless, corner),
-                            make_minify_levels(F, min_filter))  # fmt: skip
-
-
 @kernel_factory
 def cube_trace_kernel(seamless: bool, precision: str, corner: str = CubeCorner.MEAN,
                       face_ties: str = CubeFaceTies.ZYX):  # fmt: skip
@@ -158,43 +146,70 @@ def cube_trace_kernel(seamless: bool, precision: str, corner: str = CubeCorner.M
     return trace_cube
 
 
-@kernel_factory
-def cube_aniso_trace_kernel(scheme: Anisotropy, min_filter: Filter, mag_filter: Filter, seamless: bool,
-                            precision: str):  # fmt: skip
-    """``trace_cube_aniso(tex, params, dirs, ddx, ddy, rows, start)``: the rows of anisotropic cube lookups.
+@functools.cache
+def make_scheme_choice_cube_plan(precision: str):
+    """``plan(scheme, params, face, d, ddx, ddy)``: ``make_cube_aniso_plan``'s plan of the ``Anisotropy`` ``scheme``."""
+    F = Precision(precision).warp
+    args = lookup_args(F)
+    fn = cube_funcs(F)
+    gl, vulkan, ellipse, feline, ewa_probes = (make_cube_aniso_plan(a, precision).plan for a in Anisotropy)
 
-    The arguments of ``cube_aniso_kernel`` before its outputs; its plan and probe sites from the
-    same :func:`~sampling.kernels.cube_sample.make_cube_aniso_plan`, each probe weighted 1/N (the
-    weighted schemes: its ``make_probe_weight`` weight over their sum). Writes ``rows.count``.
+    @wp.func
+    def plan(scheme: int, params: args.SamplerParams, face: int, d: fn.vec3, ddx: fn.vec3, ddy: fn.vec3):
+        if scheme == 1:  # Anisotropy.VULKAN
+            return vulkan(params, face, d, ddx, ddy)
+        if scheme == 2:  # Anisotropy.ELLIPSE
+            return ellipse(params, face, d, ddx, ddy)
+        if scheme == 3:  # Anisotropy.FELINE
+            return feline(params, face, d, ddx, ddy)
+        if scheme == 4:  # Anisotropy.EWA_PROBES
+            return ewa_probes(params, face, d, ddx, ddy)
+        return gl(params, face, d, ddx, ddy)
+
+    return plan
+
+
+@kernel_factory
+def cube_aniso_trace_kernel(min_filter: Filter, mag_filter: Filter, seamless: bool, precision: str):
+    """``trace_cube_aniso(tex, params, dirs, ddx, ddy, scheme, rows, start)``: anisotropic cube lookups' rows.
+
+    The arguments of ``cube_aniso_kernel`` before its outputs, then its scheme (an ``Anisotropy``
+    value); the scheme's plan and the probe sites from the same
+    :func:`~sampling.kernels.cube_sample.make_cube_aniso_plan`, each probe weighted 1/N (the
+    weighted schemes: its ``make_probe_weight`` weight over their sum). Writes ``rows.count``. As
+    ``aniso_trace_kernel`` (kernels/trace.py): the filters are constants, the scheme an argument.
     """
     F = Precision(precision).warp
     args = lookup_args(F)
     fn = cube_funcs(F)
-    aniso = make_cube_aniso_plan(scheme, precision)
-    weighted = Anisotropy(scheme).weighted
-    probes = make_probe_weights(F, weighted)
-    probe_trace = make_cube_probe_trace(F, min_filter, mag_filter, seamless)
+    plan = make_scheme_choice_cube_plan(precision)
+    probe_site = make_cube_aniso_plan(Anisotropy.GL, precision).probe_site  # the same for every scheme
+    probes = make_scheme_choice_probes(Wrap.REPEAT, Wrap.REPEAT, precision)  # its weights (wraps unused)
+    texel_traces = tuple(make_cube_texel_trace(F, f, seamless) for f in TEXEL_FILTERS)
+    probe_trace = make_filter_choice_trace(F, texel_traces, tuple(make_minify_levels(F, f) for f in MIP_FILTERS))
+    mag_code, min_code, mip_code = filter_codes(min_filter, mag_filter)
 
     @wp.kernel(enable_backward=False, module="unique", module_options=quick_build_options())
     def trace_cube_aniso(tex: args.MipStorage, params: args.SamplerParams, dirs: wp.array(dtype=fn.vec3),
-                         ddx: wp.array(dtype=fn.vec3), ddy: wp.array(dtype=fn.vec3), rows: TraceOut,
+                         ddx: wp.array(dtype=fn.vec3), ddy: wp.array(dtype=fn.vec3), scheme: int, rows: TraceOut,
                          start: int):  # fmt: skip
         tid = wp.tid() + start
+        filters = wp.vec3i(wp.static(mag_code), wp.static(min_code), wp.static(mip_code))
         r0 = rows.start[tid]
         r = r0
         d = dirs[tid]
         face = fn.cube_face(d)
         if face >= 0:
-            s, t, lam, n, axis, g = aniso.plan(params, face, d, ddx[tid], ddy[tid])
+            s, t, lam, n, axis, g = plan(scheme, params, face, d, ddx[tid], ddy[tid])
             if wp.isfinite(s) and wp.isfinite(t):
                 if n == 1:
-                    r = probe_trace(tex.levels, tex.q, face, s, t, lam, 0, F(1.0), rows, r)
+                    r = probe_trace(tex.levels, tex.q, face, s, t, lam, 0, F(1.0), rows, r, filters)
                 else:
-                    weight_sum = probes.weight_sum(n, g)
+                    weight_sum = probes.weight_sum(scheme, n, g)
                     for i in range(1, n + 1):
-                        offset, w = probes.offset(i, n, g)
-                        pf, ps, pt = aniso.probe_site(face, s, t, offset, axis)
-                        r = probe_trace(tex.levels, tex.q, pf, ps, pt, lam, 0, F(w / weight_sum), rows, r)
+                        offset, w = probes.offset(scheme, i, n, g)
+                        pf, ps, pt = probe_site(face, s, t, offset, axis)
+                        r = probe_trace(tex.levels, tex.q, pf, ps, pt, lam, 0, F(w / weight_sum), rows, r, filters)
         rows.count[tid] = r - r0
 
     return trace_cube_aniso

@@ -152,7 +152,8 @@ def texel_rows(texture: Texture, sampler: Sampler, uv: np.ndarray, duv_dx: np.nd
         head = [head[0], to_warp(inputs.coords, wp.vec2f, device), to_warp(lam, wp.float32, device), level_in,
                 wp.vec3i(*filter_codes(*filters))]  # fmt: skip
     elif kind == "aniso":  # the other traces take the lookup kernel's own arguments
-        kernel = aniso_trace_kernel(s.anisotropy, *filters, *wraps, "float32", plan.kernel.knobs)
+        kernel = aniso_trace_kernel(*filters, *wraps, "float32", plan.kernel.knobs)
+        head = [*head, int(s.anisotropy)]
     elif kind == "driver_ewa":
         kernel = driver_ewa_trace_kernel(*wraps, s.profile.aniso.value)
     elif kind == "sat":

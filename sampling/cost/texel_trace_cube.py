@@ -73,7 +73,8 @@ def texel_rows_cube(cube: CubeFaces, sampler: Sampler, direction: np.ndarray, dd
         head = [head[0], to_warp(inputs.coords, wp.vec3f, device), to_warp(lam, wp.float32, device),
                 wp.vec3i(*filter_codes(s.min_filter, s.mag_filter))]  # fmt: skip
     elif kind == "aniso":  # the other traces take the lookup kernel's own arguments
-        kernel = cube_aniso_trace_kernel(s.anisotropy, s.min_filter, s.mag_filter, seamless, "float32")
+        kernel = cube_aniso_trace_kernel(s.min_filter, s.mag_filter, seamless, "float32")
+        head = [*head, int(s.anisotropy)]
     elif kind == "ewa":
         kernel = cube_ewa_trace_kernel(seamless, "float32")
     else:
