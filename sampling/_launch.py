@@ -84,11 +84,13 @@ def _compilers_for(module) -> _Compilers:
     return compilers
 
 
-def ensure_loaded(kernel, device) -> None:
+def ensure_loaded(kernel, device, wait: bool = True) -> None:
     """Load ``kernel``'s module on ``device`` (compiling it on a cold cache) on a compile thread, once.
 
     Every launch texsim makes calls this first (``parallel_launch`` does), so no other thread
-    ever compiles: see :class:`_Compilers`. A build's error is raised here, and a later call tries again.
+    ever compiles: see :class:`_Compilers`. A build's error is raised here, and a later call tries
+    again. ``wait=False`` only starts the load: a caller that knows a kernel it will launch later
+    has it compiled on an idle core meanwhile (its error is raised by the launch's own call).
     """
     module = kernel.module
     key = (module, str(device))
@@ -110,7 +112,7 @@ def ensure_loaded(kernel, device) -> None:
         pending = _PENDING.get(key)
         if pending is None and key not in _LOADED:
             pending = _PENDING[key] = compilers.submit(load)
-    if pending is not None:
+    if pending is not None and wait:
         pending.result()
 
 

@@ -129,6 +129,32 @@ def test_modules_with_flags_of_their_own_load_on_one_thread_of_their_own(monkeyp
     assert len(own_threads) == 1 and not own_threads & global_threads
 
 
+def test_a_load_started_without_waiting_is_the_one_a_later_launch_waits_for(monkeypatch):
+    import warp as wp
+
+    from sampling import _launch
+
+    started, release, loads = threading.Event(), threading.Event(), []
+
+    def slow_load(module, device=None):
+        loads.append(module)
+        started.set()
+        assert release.wait(5.0)
+
+    monkeypatch.setattr(wp, "load_module", slow_load)
+    monkeypatch.setattr(_launch, "_LOADED", set())
+    kernel = types.SimpleNamespace(module=FakeModule("truth"))
+    _launch.ensure_loaded(kernel, "cpu", wait=False)  # returns while the build runs
+    assert started.wait(5.0)
+    waiter = threading.Thread(target=_launch.ensure_loaded, args=(kernel, "cpu"))
+    waiter.start()
+    waiter.join(0.2)
+    assert waiter.is_alive()  # the launch waits for the build already under way
+    release.set()
+    waiter.join(5.0)
+    assert not waiter.is_alive() and loads == [kernel.module]
+
+
 def test_a_failed_load_raises_in_the_launching_thread(monkeypatch):
     import warp as wp
 

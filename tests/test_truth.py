@@ -118,7 +118,7 @@ def test_a_scene_without_an_environment_builds_no_cube_map():
     from sampling.report.truth_scene import fused_inputs
 
     base = _base("plane", (8, 6))
-    packed = fused_inputs(base, "cpu")
+    packed = fused_inputs(base.scene, "cpu")
     assert all(spec[0] in ("texture", "constant") for spec in packed.materials)
     assert packed.background[0] == "constant"
 
@@ -145,7 +145,7 @@ def test_a_custom_shader_is_integrated_through_the_renderer(monkeypatch):
 
     monkeypatch.setitem(MATERIAL_SHADERS, "mirror", flat_red)
     base = _base("spheres", (24, 16))
-    assert fused_inputs(base, "cpu") is None  # the fused kernel does not model this shader
+    assert fused_inputs(base.scene, "cpu") is None  # the fused kernel does not model this shader
     box, gauss = scene_truths(base, TruthSettings(max_strata=16), cache=False)
     chrome = base.rays.material_id == base.scene.material_names.index("chrome")
     assert chrome.sum() > 4

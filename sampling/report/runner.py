@@ -36,7 +36,7 @@ from sampling.report.replay import LookupBatch, record_lookups, replay_frame, wi
 from sampling.report.replay_timing import time_replays
 from sampling.report.residency_study import residency_study, residency_study_cost
 from sampling.report.stochastic import stochastic_study, study_cost
-from sampling.report.truth import SceneTruth, TruthSettings, scene_truths
+from sampling.report.truth import SceneTruth, TruthSettings, load_truth_kernels_soon, scene_truths
 from sampling.report.workers import KernelWarmer, compile_up_front, scene_pickle
 
 DEFAULT_REPEATS = 3
@@ -260,6 +260,8 @@ def _run(
     work.plan("timing", 0.0)
     with metrics.ScoreWorkers(2 if pooled else 0) as scorer:
         work.start("geometry")
+        if cold and not hit:  # the geometry's kernels compile on one core: the truth's on the other meanwhile
+            load_truth_kernels_soon(scene, device)
         base = render(scene, filter="bilinear", device=device)
         bases = {"exact": base}
         for src in dict.fromkeys(c.derivatives for c in configs):

@@ -168,7 +168,7 @@ def scene_truths(
         if hit is not None:
             say(1.0)
             return hit
-    packed = fused_inputs(base, device)
+    packed = fused_inputs(base.scene, device)
     if packed is None:  # a shader the fused kernel does not model
         truths = _integrated_pair(base, settings, device, say)
     else:
@@ -176,6 +176,26 @@ def scene_truths(
     if key is not None:
         truth_cache.store(key, truths)
     return truths
+
+
+def load_truth_kernels_soon(scene, device: str | None = "cpu") -> None:
+    """Start compiling (or loading) the fused truth's kernels for ``scene`` on a compile thread, and return.
+
+    For a caller that computes the truth later and has work for one core meanwhile: on a cold
+    kernel cache the truth's kernel is about 5 s of a core to build, which ``scene_truths`` would
+    otherwise wait for. Packing the scene builds what its render builds too (the environment's
+    maps, cached on it) and the truth's texel storage (cached, reused by ``scene_truths``).
+    """
+    from sampling.kernels.truth import truth_gauss_kernel
+    from sampling.report.truth_scene import fused_inputs
+
+    packed = fused_inputs(scene, device)
+    if packed is not None:
+        import warp as wp
+
+        dev = wp.get_device(device)
+        ensure_loaded(packed.kernel, dev, wait=False)
+        ensure_loaded(truth_gauss_kernel(), dev, wait=False)
 
 
 def _run_fused(base, packed, settings: TruthSettings, device, say) -> tuple[SceneTruth, SceneTruth]:

@@ -27,8 +27,8 @@ class FusedInputs:
     mesh: Any = None
 
 
-def fused_inputs(base, device) -> FusedInputs | None:
-    """Pack ``base.scene`` for ``sampling.kernels.truth``; None when a shader is not one the kernel models."""
+def fused_inputs(scene, device) -> FusedInputs | None:
+    """Pack ``scene`` for ``sampling.kernels.truth``; None when a shader is not one the kernel models."""
     import warp as wp
 
     from sampling.scene.materials import (
@@ -41,7 +41,6 @@ def fused_inputs(base, device) -> FusedInputs | None:
     from sampling.scene.mesh import pack_geometry
     from sampling.scene.shaders import BACKGROUND_SHADERS, BUILTIN_SHADERS, MATERIAL_SHADERS
 
-    scene = base.scene
     used = {p.material for p in scene.primitives} | {n for m in scene.meshes for n in m.materials}
     # The kernel reproduces texsim's own shaders; a scene with another registered shader (a custom
     # material) is integrated through the renderer instead.
