@@ -15,13 +15,13 @@ All levels are built in linear light (a texture's data is decoded to linear when
 
 from __future__ import annotations
 
-import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from sampling._buffers import to_warp
+from sampling._locked import TakesTurns
 from sampling.kernels.types import Precision
 
 MIP_FILTERS = ("box", "lanczos")
@@ -142,7 +142,7 @@ def texel_storage(levels: Sequence[np.ndarray], num_levels: int, precision: str,
     )
 
 
-class MipChain:
+class MipChain(TakesTurns):
     """The mip pyramid of one texture, built lazily.
 
     Args:
@@ -173,18 +173,7 @@ class MipChain:
         self.explicit = bool(explicit)
         self._codec = codec
         self._decoded: list[np.ndarray] = []
-        # Lookups and texel traces of one texture may run on several threads (the report's traffic
-        # tasks): building a level twice would append it twice, so building and packing take turns.
-        self._lock = threading.RLock()
-
-    def __getstate__(self) -> dict:
-        state = dict(self.__dict__)
-        del state["_lock"]  # a lock does not pickle (scenes go to worker processes); each copy gets its own
-        return state
-
-    def __setstate__(self, state: dict) -> None:
-        self.__dict__.update(state)
-        self._lock = threading.RLock()
+        self._init_lock()  # building a level and packing take turns (TakesTurns)
 
     @property
     def num_levels(self) -> int:

@@ -21,14 +21,19 @@ TINY = ["--scene", "plane", "--size", "16x12", "--repeats", "1", "--truth-strata
 
 # The run's SIGINT is Python's KeyboardInterrupt, as for a terminal's foreground job, whatever this
 # process inherited: a shell starts background jobs (and so pytest and its children) with SIGINT ignored.
+# The "ready" file appears whole (written aside, then renamed): the test reads it as soon as it exists.
 PAUSE = """
 import os, signal, sys, time
 signal.signal(signal.SIGINT, signal.default_int_handler)
+def say_ready(text=""):
+    path = os.environ["TEXSIM_TEST_READY"]
+    with open(path + ".part", "w") as fh:
+        fh.write(text)
+    os.replace(path + ".part", path)
 def pause_after(real):
     def paused(*args, **kwargs):
         out = real(*args, **kwargs)
-        with open(os.environ["TEXSIM_TEST_READY"], "w"):
-            pass
+        say_ready()
         time.sleep(60)
         return out
     return paused
@@ -153,8 +158,7 @@ def test_ctrl_c_ends_the_score_workers_and_the_kernel_warmer(tmp_path):
             pids.append(self._process.pid)
     def paused(configs, batches, truths, scorer, work, clock):
         pids.extend(scorer._pool._processes)
-        with open(os.environ["TEXSIM_TEST_READY"], "w") as fh:
-            fh.write(json.dumps(pids))
+        say_ready(json.dumps(pids))
         time.sleep(60)
     runner.KernelWarmer = Recorded
     runner.scene_truths = lambda *args, **kwargs: (None, None)

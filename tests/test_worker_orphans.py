@@ -28,8 +28,9 @@ def main():
     while len(scores._pool._processes) < 2 and time.monotonic() < deadline:
         time.sleep(0.05)
     pids = [*scores._pool._processes, warmer.pid, resource_tracker._resource_tracker._pid]
-    with open(sys.argv[1], "w") as fh:
+    with open(sys.argv[1] + ".part", "w") as fh:  # the test reads the file as soon as it exists: whole
         json.dump(pids, fh)
+    os.replace(sys.argv[1] + ".part", sys.argv[1])
     time.sleep(600)
 
 if __name__ == "__main__":
@@ -51,10 +52,9 @@ def test_score_workers_and_the_resource_tracker_end_when_the_run_is_killed(tmp_p
     proc = subprocess.Popen([sys.executable, str(script), str(ready)], start_new_session=True)
     try:
         deadline = time.monotonic() + 180
-        while not ready.exists() or not ready.read_text():
+        while not ready.exists():
             assert proc.poll() is None and time.monotonic() < deadline, "the run never started its workers"
             time.sleep(0.1)
-        time.sleep(0.2)
         pids = json.loads(ready.read_text())
         assert len(pids) == 4 and all(_alive(p) for p in pids), pids
         os.kill(proc.pid, signal.SIGKILL)
@@ -65,7 +65,7 @@ def test_score_workers_and_the_resource_tracker_end_when_the_run_is_killed(tmp_p
         left = [p for p in pids if _alive(p)]
         assert left == [], f"still running 30 s after the run was killed: {left} of {pids}"
     finally:
-        for pid in json.loads(ready.read_text()) if ready.exists() and ready.read_text() else []:
+        for pid in json.loads(ready.read_text()) if ready.exists() else []:
             if _alive(pid):
                 os.kill(pid, signal.SIGKILL)
         if proc.poll() is None:

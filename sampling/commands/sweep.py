@@ -102,13 +102,19 @@ def run(args: argparse.Namespace) -> int:
             client()
         with _out_full(args.out, tasks):
             store.claim(args.out)
+            written: list[str] = []
             if todo:
-                failed = _run_tasks(args, client(), tasks, todo)
-            missing = _missing_reports(args, tasks)
+                failed, written = _run_tasks(args, client(), tasks, todo)
+            done, rows = _done_rows(args.out, tasks)
+            wanted = _wanted_reports(args, done, rows)
+            for task_id in written if not args.reports else ():  # written as they ran, not linked
+                if task_id not in wanted:
+                    store.remove_report(args.out, task_id)
+            missing = [t for t in done if t.id in wanted and not store.has_report(args.out, t.id)]
             if missing:
                 _run_reports(client(), args.out, missing)
     with _out_full(args.out, tasks):
-        _write_index(args.out, tasks, command_line(args.argv))
+        _write_index(args.out, tasks, done, rows, command_line(args.argv))
     print(f"sweep report: {os.path.join(args.out, 'index.html')}")
     if failed:
         print(f"texsim sweep: {failed} of {len(todo)} tasks failed (failures/ and the report list them)",
@@ -156,11 +162,11 @@ def _reports_as_they_run(args, tasks) -> bool:
     return len(tasks) <= REPORT_RERUN_COST * min(len(tasks), 3 * configs)
 
 
-def _run_tasks(args, client, tasks, todo) -> int:
-    """Run ``todo``, keeping each result as it comes; the number that failed.
+def _run_tasks(args, client, tasks, todo) -> tuple[int, list[str]]:
+    """Run ``todo``, keeping each result as it comes: the number that failed, and the tasks whose report was written.
 
-    Reports written as the tasks ran that the index does not link (without ``--reports``) are
-    removed afterwards; reports earlier runs wrote are left as they are.
+    Reports are written as the tasks run when that is cheaper than running the linked tasks again
+    (:func:`_reports_as_they_run`); the caller removes the ones the index does not link.
     """
     from sampling.sweep import store
     from sampling.sweep.engine import run_tasks
@@ -182,32 +188,24 @@ def _run_tasks(args, client, tasks, todo) -> int:
 
     with_report = _reports_as_they_run(args, tasks)
     run_tasks(client, todo, lambda t: with_report, keep)
-    if written and not args.reports:
-        wanted = _wanted_reports(args, tasks)
-        for task_id in written:
-            if task_id not in wanted:
-                store.remove_report(args.out, task_id)
-    return failed
+    return failed, written
 
 
-def _wanted_reports(args, tasks) -> set[str]:
-    """The complete tasks whose comparison report the index links: all with ``--reports``, else the cases'."""
+def _done_rows(out: str, tasks) -> tuple[list, list[dict]]:
+    """The tasks whose results are complete under ``out``, and their rows (read once)."""
     from sampling.sweep import store
+
+    done = [t for t in tasks if store.is_complete(out, t.id, len(t.configs))]
+    return done, store.read_rows(out, [t.id for t in done]).to_pylist()
+
+
+def _wanted_reports(args, done, rows) -> set[str]:
+    """The complete tasks whose comparison report the index links: all with ``--reports``, else the cases'."""
     from sampling.sweep.aggregate import summarise
 
-    done = [t.id for t in tasks if store.is_complete(args.out, t.id, len(t.configs))]
     if args.reports:
-        return set(done)
-    rows = store.read_rows(args.out, done).to_pylist()
+        return {t.id for t in done}
     return {task_id for s in summarise(rows) for task_id in s.cases.values()}
-
-
-def _missing_reports(args, tasks) -> list:
-    """The complete tasks whose comparison report the index links to but that is not written."""
-    from sampling.sweep import store
-
-    wanted = _wanted_reports(args, tasks)
-    return [t for t in tasks if t.id in wanted and not store.has_report(args.out, t.id)]
 
 
 def _run_reports(client, out: str, tasks) -> None:
@@ -224,13 +222,12 @@ def _run_reports(client, out: str, tasks) -> None:
     run_tasks(client, tasks, lambda t: True, keep, desc="texsim sweep reports")
 
 
-def _write_index(out: str, tasks, command: str) -> None:
+def _write_index(out: str, tasks, done, rows, command: str) -> None:
+    """The page and sweep.json over every task: ``done`` (complete) with their ``rows``, the rest failed or not run."""
     from sampling._files import atomic_write_text
     from sampling.sweep import store
     from sampling.sweep.page import write_page
 
-    done = [t for t in tasks if store.is_complete(out, t.id, len(t.configs))]
-    rows = store.read_rows(out, [t.id for t in done]).to_pylist()
     failures = {t.id: e for t in tasks if t not in done and (e := store.read_failure(out, t.id)) is not None}
     reports = {t.id for t in tasks if store.has_report(out, t.id)}
     write_page(out, tasks, rows, failures, reports, command)

@@ -8,11 +8,11 @@ face f is the texel centred at s = (i + ½)/S, t = (j + ½)/S of Table 8.19's fa
 from __future__ import annotations
 
 import os
-import threading
 from collections.abc import Sequence
 
 import numpy as np
 
+from sampling._locked import TakesTurns
 from sampling.environment.cube_faces import (
     FACE_NAMES,
     CubeFaces,
@@ -76,7 +76,7 @@ def check_faces(faces: object, name: str = "faces") -> np.ndarray:
     return np.stack([to_linear_float(f, f"{name}[{k}]", "linear") for k, f in enumerate(items)])
 
 
-class CubeMap(CubeFaces):
+class CubeMap(CubeFaces, TakesTurns):
     """A cube map: six square faces and their mip chains.
 
     Args:
@@ -115,16 +115,7 @@ class CubeMap(CubeFaces):
         self.name = name
         self.faces = np.stack([t.data for t in self.textures])
         self._storage: dict[tuple, object] = {}
-        self._lock = threading.Lock()  # packing takes turns, as MipChain's building does
-
-    def __getstate__(self) -> dict:
-        state = dict(self.__dict__)
-        del state["_lock"]  # as MipChain's: each unpickled copy gets its own
-        return state
-
-    def __setstate__(self, state: dict) -> None:
-        self.__dict__.update(state)
-        self._lock = threading.Lock()
+        self._init_lock()  # packing takes turns (TakesTurns)
 
     @property
     def size(self) -> int:
