@@ -5,10 +5,10 @@ kernel takes 2-3x as long to compile. That pays for the lookups, whose run time 
 measures, and for the ground truth, which traces hundreds of millions of rays. It does not pay for
 the texel traces of GL's filters (2D and cube), of the cube anisotropic filters and of the
 stochastic ones: in a cold ``texsim compare`` those 22 modules took 67 s of a core to compile and
-0.67 s to run (the anisotropic 2D trace, 0.86 s a run, and the EWA and SAT traces keep Warp's flags). With LLVM's own
-thresholds they compile in about a third of the time and run about 0.35 s longer in all. The flags
-change how a kernel is optimised, not what it computes: no fast math, the same target features
-and floating-point contraction (tests/test_kernel_flags.py).
+0.67 s to run (the anisotropic 2D trace, 0.86 s a run, and the EWA and SAT traces keep Warp's
+flags). With LLVM's own thresholds they compile in about a third of the time and run about 0.35 s
+longer in all. The flags change how a kernel is optimised, not what it computes: no fast math, the
+same target features and floating-point contraction (tests/test_kernel_flags.py).
 """
 
 from typing import Any

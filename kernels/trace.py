@@ -273,7 +273,6 @@ def make_scheme_choice_probes(wrap_u: Wrap, wrap_v: Wrap, precision: str) -> Sim
     V2 = vector_types(F)[0]
     args = lookup_args(F)
     gl, vulkan, ellipse, feline, ewa_probes = (make_aniso_probes(a, wrap_u, wrap_v, precision) for a in Anisotropy)
-    equal, weighted = make_probe_weights(F, False), make_probe_weights(F, True)
 
     @wp.func
     def aniso_probes(scheme: int, params: args.SamplerParams, uv: V2, dx: V2, dy: V2):
@@ -287,11 +286,14 @@ def make_scheme_choice_probes(wrap_u: Wrap, wrap_v: Wrap, precision: str) -> Sim
             return ewa_probes(params, uv, dx, dy)
         return gl(params, uv, dx, dy)
 
-    return SimpleNamespace(aniso_probes=aniso_probes, **_scheme_weights(F, equal, weighted))
+    weights = make_scheme_choice_weights(F)
+    return SimpleNamespace(aniso_probes=aniso_probes, offset=weights.offset, weight_sum=weights.weight_sum)
 
 
-def _scheme_weights(F: type, equal: SimpleNamespace, weighted: SimpleNamespace) -> dict:
-    """``offset`` and ``weight_sum`` of :func:`make_probe_weights`, equal or weighted by the run-time scheme."""
+@functools.cache
+def make_scheme_choice_weights(F: type) -> SimpleNamespace:
+    """``offset(scheme, i, n, g)``, ``weight_sum(scheme, n, g)``: :func:`make_probe_weights` by the scheme."""
+    equal, weighted = make_probe_weights(F, False), make_probe_weights(F, True)
 
     @wp.func
     def offset(scheme: int, i: int, n: int, g: wp.float64):
@@ -305,7 +307,7 @@ def _scheme_weights(F: type, equal: SimpleNamespace, weighted: SimpleNamespace) 
             return weighted.weight_sum(n, g)
         return equal.weight_sum(n, g)
 
-    return {"offset": offset, "weight_sum": weight_sum}
+    return SimpleNamespace(offset=offset, weight_sum=weight_sum)
 
 
 def gl_filter_choice_trace(F: type, wrap_u: Wrap, wrap_v: Wrap, knobs: FilterKnobs = SPEC_KNOBS):

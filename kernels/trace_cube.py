@@ -23,10 +23,10 @@ from sampling.kernels.trace import (
     TraceOut,
     filter_codes,
     make_filter_choice_trace,
-    make_scheme_choice_probes,
+    make_scheme_choice_weights,
     put_row,
 )
-from sampling.kernels.types import Anisotropy, CubeCorner, CubeFaceTies, Filter, Precision, Wrap, kernel_factory
+from sampling.kernels.types import Anisotropy, CubeCorner, CubeFaceTies, Filter, Precision, kernel_factory
 
 
 @functools.cache
@@ -111,6 +111,12 @@ def make_cube_texel_trace(F: type, f: Filter, seamless: bool, corner: str = Cube
     return cube_cubic_level_trace
 
 
+def cube_filter_choice_trace(F: type, seamless: bool, corner: str = CubeCorner.MEAN):
+    """:func:`~sampling.kernels.trace.make_filter_choice_trace` of the cube level traces and GL's level choices."""
+    texel_traces = tuple(make_cube_texel_trace(F, f, seamless, corner) for f in TEXEL_FILTERS)
+    return make_filter_choice_trace(F, texel_traces, tuple(make_minify_levels(F, f) for f in MIP_FILTERS))
+
+
 @kernel_factory
 def cube_trace_kernel(seamless: bool, precision: str, corner: str = CubeCorner.MEAN,
                       face_ties: str = CubeFaceTies.ZYX):  # fmt: skip
@@ -125,8 +131,7 @@ def cube_trace_kernel(seamless: bool, precision: str, corner: str = CubeCorner.M
     F = Precision(precision).warp
     args = lookup_args(F)
     fn = cube_funcs(F)
-    texel_traces = tuple(make_cube_texel_trace(F, f, seamless, corner) for f in TEXEL_FILTERS)
-    probe_trace = make_filter_choice_trace(F, texel_traces, tuple(make_minify_levels(F, f) for f in MIP_FILTERS))
+    probe_trace = cube_filter_choice_trace(F, seamless, corner)
     cube_face = fn.cube_face_xyz if face_ties == CubeFaceTies.XYZ else fn.cube_face
 
     @wp.kernel(enable_backward=False, module="unique", module_options=quick_build_options())
@@ -184,9 +189,8 @@ def cube_aniso_trace_kernel(min_filter: Filter, mag_filter: Filter, seamless: bo
     fn = cube_funcs(F)
     plan = make_scheme_choice_cube_plan(precision)
     probe_site = make_cube_aniso_plan(Anisotropy.GL, precision).probe_site  # the same for every scheme
-    probes = make_scheme_choice_probes(Wrap.REPEAT, Wrap.REPEAT, precision)  # its weights (wraps unused)
-    texel_traces = tuple(make_cube_texel_trace(F, f, seamless) for f in TEXEL_FILTERS)
-    probe_trace = make_filter_choice_trace(F, texel_traces, tuple(make_minify_levels(F, f) for f in MIP_FILTERS))
+    probes = make_scheme_choice_weights(F)
+    probe_trace = cube_filter_choice_trace(F, seamless)
     mag_code, min_code, mip_code = filter_codes(min_filter, mag_filter)
 
     @wp.kernel(enable_backward=False, module="unique", module_options=quick_build_options())

@@ -66,8 +66,8 @@ class _Compilers:
 
 
 # Modules with Warp's global flags (the lookups, the truth) compile on one thread per core. Modules
-# with flags of their own (the traces and the cache model, sampling.kernels.build) are few and cheap
-# to build: one thread, so that a process pays their precompiled header once, not once per core.
+# with flags of their own (some texel traces, sampling.kernels.build) are few and cheap to build:
+# one thread, so that a process pays their precompiled header once, not once per core.
 _COMPILERS: dict = {None: _Compilers(None, "texsim-compile")}
 
 

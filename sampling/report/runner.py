@@ -260,8 +260,8 @@ def _run(
     work.plan("timing", 0.0)
     with metrics.ScoreWorkers(2 if pooled else 0) as scorer:
         work.start("geometry")
-        if cold and not hit:  # the geometry's kernels compile on one core: the truth's on the other meanwhile
-            load_truth_kernels_soon(scene, device)
+        # The geometry's kernels compile on one core: the truth's on the other meanwhile.
+        packed = load_truth_kernels_soon(scene, device) if cold and not hit else None
         base = render(scene, filter="bilinear", device=device)
         bases = {"exact": base}
         for src in dict.fromkeys(c.derivatives for c in configs):
@@ -285,7 +285,8 @@ def _run(
             compile_stage_s = compile_up_front(warmer, configs, tiny, work) if warmer is not None else 0.0
             work.start("ground truth")
             t0 = time.perf_counter()
-            truth, truth_g = scene_truths(base, settings, device=device, cache=truth_cache, progress=work.fraction)
+            truth, truth_g = scene_truths(base, settings, device=device, cache=truth_cache, progress=work.fraction,
+                                          packed=packed)  # fmt: skip
             truth_s = time.perf_counter() - t0
             work.finish()
             runs = _render_configs(configs, batches, (truth, truth_g), scorer if perceptual else None, work, clock)

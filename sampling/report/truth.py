@@ -143,6 +143,7 @@ def scene_truths(
     device: str | None = "cpu",
     cache: bool = True,
     progress: Callable[[float], None] | None = None,
+    packed=None,
 ) -> tuple[SceneTruth, SceneTruth]:
     """The box and the Gaussian ground truth of the scene ``base`` (a ``RenderResult``) shows.
 
@@ -153,6 +154,8 @@ def scene_truths(
         device: Warp device.
         cache: read and write the on-disk truth cache (``sampling.report.truth_cache``).
         progress: called with the fraction of the work done, in [0, 1].
+        packed: ``base.scene`` already packed for the fused kernel (what :func:`load_truth_kernels_soon`
+            returned), or None to pack it here.
 
     Returns:
         (box truth, Gaussian truth), from one pass of the fused kernel.
@@ -168,7 +171,7 @@ def scene_truths(
         if hit is not None:
             say(1.0)
             return hit
-    packed = fused_inputs(base.scene, device)
+    packed = packed if packed is not None else fused_inputs(base.scene, device)
     if packed is None:  # a shader the fused kernel does not model
         truths = _integrated_pair(base, settings, device, say)
     else:
@@ -178,13 +181,14 @@ def scene_truths(
     return truths
 
 
-def load_truth_kernels_soon(scene, device: str | None = "cpu") -> None:
-    """Start compiling (or loading) the fused truth's kernels for ``scene`` on a compile thread, and return.
+def load_truth_kernels_soon(scene, device: str | None = "cpu"):
+    """Pack ``scene`` for the fused truth and start compiling (or loading) its kernels on a compile thread.
 
     For a caller that computes the truth later and has work for one core meanwhile: on a cold
     kernel cache the truth's kernel is about 5 s of a core to build, which ``scene_truths`` would
     otherwise wait for. Packing the scene builds what its render builds too (the environment's
-    maps, cached on it) and the truth's texel storage (cached, reused by ``scene_truths``).
+    maps, cached on it). Returns the packed inputs, for ``scene_truths(packed=...)`` (None: a
+    shader the fused kernel does not model).
     """
     from sampling.kernels.truth import truth_gauss_kernel
     from sampling.report.truth_scene import fused_inputs
@@ -196,6 +200,7 @@ def load_truth_kernels_soon(scene, device: str | None = "cpu") -> None:
         dev = wp.get_device(device)
         ensure_loaded(packed.kernel, dev, wait=False)
         ensure_loaded(truth_gauss_kernel(), dev, wait=False)
+    return packed
 
 
 def _run_fused(base, packed, settings: TruthSettings, device, say) -> tuple[SceneTruth, SceneTruth]:
