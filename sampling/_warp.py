@@ -7,6 +7,8 @@ import re
 import sys
 import tempfile
 
+from sampling._warp_builds import SHARED_FOLDER, share_cpu_builds
+
 # Warp's native library prints this (C stdio, straight to file descriptor 2) from wp.init() on
 # every machine without libcuda, whether or not a CUDA device is ever used.
 _CUDA_DRIVER_NOTICE = re.compile(r"^Warp CUDA (warning|error).*(CUDA driver|libcuda)", re.IGNORECASE)
@@ -45,6 +47,7 @@ def init_warp(device: object = None) -> None:
         wp.init()
     else:
         _init_without_driver_notice(wp)
+    share_cpu_builds()
     _initialised = True
 
 
@@ -76,6 +79,8 @@ def cached_modules() -> int:
 
     init_warp()
     try:
-        return sum(1 for entry in os.scandir(wp.config.kernel_cache_dir) if entry.is_dir())
+        return sum(
+            1 for entry in os.scandir(wp.config.kernel_cache_dir) if entry.is_dir() and entry.name != SHARED_FOLDER
+        )
     except (OSError, TypeError):
         return 0
