@@ -76,26 +76,38 @@ def shared_build(original: Callable, root: Callable[[], str], headers: str) -> C
         folder = root()
         obj_path = str(options["obj_path"])
         module = _THREAD_SUFFIX.sub("", os.path.basename(os.path.dirname(obj_path)))
-        with _locked(os.path.join(folder, "locks", module + ".lock")):
-            built = os.path.join(os.path.dirname(os.path.dirname(obj_path)), module, os.path.basename(obj_path))
-            if os.path.isfile(built):  # another process built it while this one waited
-                shutil.copyfile(built, obj_path)
+        locks = os.path.join(folder, "locks")
+        # Warp renames the build into the cache after this returns: the object is also kept (a hard
+        # link) beside the lock, so a build that waited finds it whether or not the rename happened.
+        kept = os.path.join(locks, f"{module}.{os.path.basename(obj_path)}")
+        with _locked(os.path.join(locks, module + ".lock")):
+            if os.path.isfile(kept):  # another thread or process built it while this one waited
+                shutil.copyfile(kept, obj_path)
                 return None
-            if not options["use_precompiled_headers"]:
-                return original(*bound.args, **bound.kwargs)
-            options["pch_dir"] = pch = os.path.join(folder, "pch-" + _header_key(options, headers))
-            os.makedirs(pch, exist_ok=True)
-            if not os.path.exists(os.path.join(pch, READY)):
-                with _locked(os.path.join(pch, ".lock")):
-                    if not os.path.exists(os.path.join(pch, READY)):  # the first build makes the header
-                        result = original(*bound.args, **bound.kwargs)
-                        if any(name.endswith(".pch") for name in os.listdir(pch)):
-                            open(os.path.join(pch, READY), "w").close()
-                        return result
-            return original(*bound.args, **bound.kwargs)
+            result = _build(original, bound, folder, headers)
+            with contextlib.suppress(OSError):
+                os.link(obj_path, kept)
+            return result
 
     build_cpu.shares_builds = True
     return build_cpu
+
+
+def _build(original: Callable, bound: inspect.BoundArguments, folder: str, headers: str):
+    """``original`` on ``bound``, with the shared header folder of its options (made by the first build there)."""
+    options = bound.arguments
+    if not options["use_precompiled_headers"]:
+        return original(*bound.args, **bound.kwargs)
+    options["pch_dir"] = pch = os.path.join(folder, "pch-" + _header_key(options, headers))
+    os.makedirs(pch, exist_ok=True)
+    if not os.path.exists(os.path.join(pch, READY)):
+        with _locked(os.path.join(pch, ".lock")):
+            if not os.path.exists(os.path.join(pch, READY)):  # the first build makes the header
+                result = original(*bound.args, **bound.kwargs)
+                if any(name.endswith(".pch") for name in os.listdir(pch)):
+                    open(os.path.join(pch, READY), "w").close()
+                return result
+    return original(*bound.args, **bound.kwargs)
 
 
 def _header_key(options: dict, headers: str) -> str:

@@ -5,6 +5,7 @@ none yet, a precompiled header, and records what each call saw, so the tests can
 once from one built per thread and a module compiled once from one compiled twice.
 """
 
+import contextlib
 import os
 import threading
 import time
@@ -15,9 +16,8 @@ from sampling._warp_builds import READY, SHARED_FOLDER, shared_build
 
 
 class FakeCompiler:
-    def __init__(self, seconds: float = 0.2, renames: bool = False):
+    def __init__(self, seconds: float = 0.2):
         self.seconds = seconds
-        self.renames = renames  # then move the build into the cache, as Warp does after build_cpu
         self.calls = []
         self.lock = threading.Lock()
 
@@ -33,9 +33,6 @@ class FakeCompiler:
                 fh.write("header")
         with open(obj_path, "w") as fh:
             fh.write(f"object of {os.path.basename(os.path.dirname(obj_path))} {threading.get_ident()}")
-        if self.renames:
-            folder = os.path.dirname(obj_path)
-            os.replace(folder, os.path.join(os.path.dirname(folder), os.path.basename(obj_path)[:-2]))
 
 
 def _obj(cache, module: str, thread: int) -> str:
@@ -89,16 +86,22 @@ def test_other_compiler_options_or_another_header_get_a_header_of_their_own(tmp_
 
 def test_a_module_two_builds_want_at_once_is_compiled_once(tmp_path, headers):
     cache = str(tmp_path / "cache")
-    fake = FakeCompiler(renames=True)
-    build = shared_build(fake, lambda: os.path.join(cache, SHARED_FOLDER), headers)
-    objs = [_obj(cache, "wp_same_1234", k) for k in (1, 2)]
+    fake = FakeCompiler()
+    shared = shared_build(fake, lambda: os.path.join(cache, SHARED_FOLDER), headers)
+    objects = {}
+
+    def build(obj_path, cpp_path):  # as Warp does: build, read the object, rename the build into the cache
+        shared(obj_path, cpp_path)
+        with open(obj_path) as fh:
+            objects[obj_path] = fh.read()
+        time.sleep(0.05)  # Warp writes the module's metadata before the rename
+        with contextlib.suppress(OSError):
+            os.rename(os.path.dirname(obj_path), os.path.join(cache, "wp_same_1234"))
+
+    objs = [_obj(cache, "wp_same_1234", k) for k in (1, 2, 3)]
     _run_together(build, [((obj, "same.cpp"), {}) for obj in objs])
     assert len(fake.calls) == 1
-    with open(os.path.join(cache, "wp_same_1234", "wp_same_1234.o")) as built:
-        expected = built.read()
-    waited = next(o for o in objs if os.path.exists(o))  # the build that found the module built
-    with open(waited) as fh:
-        assert fh.read() == expected
+    assert len(set(objects.values())) == 1 and len(objects) == 3
 
 
 def test_warp_builds_through_it_and_the_module_count_leaves_its_folder_out():
