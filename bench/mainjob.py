@@ -131,8 +131,13 @@ def _fresh_venv(root: str) -> tuple[str, float]:
 
 
 def own_kernel_cache() -> str:
-    """This environment's own Warp kernel cache folder (what ``--dry`` starts (b) to (d) from)."""
-    code = "import warp as w; w.config.log_level = w.LOG_ERROR; w.init(); print(w.config.kernel_cache_dir)"
+    """What ``WARP_CACHE_PATH`` must name for this environment's own Warp kernel cache (``--dry``'s (b) to (d)).
+
+    Warp keeps its kernels in a folder named for its version inside ``WARP_CACHE_PATH`` (or its
+    default cache root), so that is the folder's parent, not the folder.
+    """
+    code = ("import os, warp as w; w.config.log_level = w.LOG_ERROR; w.init(); d = w.config.kernel_cache_dir; "
+            "print(os.path.dirname(d) if os.path.basename(d) == w.config.version else d)")  # fmt: skip
     got = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     return got.stdout.strip().splitlines()[-1]
 

@@ -21,3 +21,17 @@ def test_the_benchmark_runs_fresh_processes_and_prints_their_stages(tmp_path):
 def test_an_unknown_case_is_refused():
     got = subprocess.run([sys.executable, BENCH, "--cases", "x"], capture_output=True, text=True)
     assert got.returncode == 2 and "--cases: unknown x" in got.stderr
+
+
+def test_the_dry_run_names_this_environments_own_kernel_cache():
+    import warp as wp
+
+    sys.path.insert(0, os.path.dirname(BENCH))
+    try:
+        from mainjob import own_kernel_cache
+    finally:
+        sys.path.pop(0)
+    env = dict(os.environ, WARP_CACHE_PATH=own_kernel_cache())
+    code = "import warp as w; w.config.log_level = w.LOG_ERROR; w.init(); print(w.config.kernel_cache_dir)"
+    got = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env)
+    assert got.stdout.strip().splitlines()[-1] == os.path.realpath(wp.config.kernel_cache_dir)
