@@ -62,16 +62,21 @@ def checks(rows: dict, key: str = "time_s") -> list[tuple[str, bool]]:
     present = [n for n in ORDER if n in rows]
     if len(present) > 1:
         pairs = list(zip(present, present[1:], strict=False))
-        beyond = all(rows[a][f"{key}_q3"] < rows[b][f"{key}_q1"] for a, b in pairs)
-        out.append((f"{key}: " + " < ".join(present) + " beyond q1-q3", beyond))
+        overlap = [(a, b) for a, b in pairs if not rows[a][f"{key}_q3"] < rows[b][f"{key}_q1"]]
+        what = f"{key}: " + " < ".join(present) + " beyond q1-q3"
+        if overlap:  # name the pairs whose spreads meet, with their figures
+            what += "; not beyond: " + ", ".join(f"{a} {_cell(rows[a], key)} / {b} {_cell(rows[b], key)}"
+                                                 for a, b in overlap)  # fmt: skip
+        out.append((what, not overlap))
     if all(n in rows for n in SAME_WORK):
         a, b = (Spread(rows[n][key], rows[n][f"{key}_q1"], rows[n][f"{key}_q3"], 0.0, 0) for n in SAME_WORK)
         out.append((f"{key}: {SAME_WORK[0]} ≈ {SAME_WORK[1]} (spread or 15 %)", same_work_agrees(a, b)))
     return out
 
 
-def _cell(row: dict) -> str:
-    return f"{row['time_s'] * 1e3:.1f} [{row['time_s_q1'] * 1e3:.1f}-{row['time_s_q3'] * 1e3:.1f}]"
+def _cell(row: dict, key: str = "time_s") -> str:
+    """``key``'s median and quartiles in ms: ``14.0 [13.4-16.4]``."""
+    return f"{row[key] * 1e3:.1f} [{row[f'{key}_q1'] * 1e3:.1f}-{row[f'{key}_q3'] * 1e3:.1f}]"
 
 
 def main() -> int:

@@ -59,6 +59,20 @@ def test_interleaved_runs_every_item_once_per_round_in_order():
     assert cpu == [[0.25] * 3] * 3
 
 
+def test_no_garbage_collection_runs_inside_a_timing_and_the_collector_comes_back_on():
+    import gc
+
+    states = []
+    with pytest.raises(RuntimeError):
+        interleaved(["a", "b"], lambda item: states.append(gc.isenabled()) or (item == "b" and _raise()), 1)
+    assert states == [False, False]
+    assert gc.isenabled()  # restored, after an item that raised too
+
+
+def _raise():
+    raise RuntimeError("an item that fails")
+
+
 def test_replayed_frame_is_the_render(small_default):
     scene, base = small_default
     batches = record_lookups(base)

@@ -8,6 +8,7 @@ is reported with the median so that a difference smaller than it is not read as 
 
 from __future__ import annotations
 
+import gc
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -78,15 +79,26 @@ def interleaved(
 
     Returns:
         Per clock, per item, its ``repeats`` durations in round order.
+
+    Python's cyclic garbage collector is off while the rounds run (after one collection first), as
+    ``timeit`` has it: a collection costs milliseconds and lands in whichever item happened to
+    allocate past its threshold, a spread that belongs to no item.
     """
     times: list[list[list[float]]] = [[[] for _ in items] for _ in clocks]
-    for r in range(repeats):
-        for k, item in enumerate(items):
-            t0 = [clock() for clock in clocks]
-            run(item)
-            t1 = [clock() for clock in clocks]
-            for c in range(len(clocks)):
-                times[c][k].append(t1[c] - t0[c])
-            if after_each is not None:
-                after_each(r, k)
+    collecting = gc.isenabled()
+    gc.collect()
+    gc.disable()
+    try:
+        for r in range(repeats):
+            for k, item in enumerate(items):
+                t0 = [clock() for clock in clocks]
+                run(item)
+                t1 = [clock() for clock in clocks]
+                for c in range(len(clocks)):
+                    times[c][k].append(t1[c] - t0[c])
+                if after_each is not None:
+                    after_each(r, k)
+    finally:
+        if collecting:
+            gc.enable()
     return times
